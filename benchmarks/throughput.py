@@ -1,0 +1,116 @@
+"""Full matches (policies + referee + statistics) vs bare ``mjx.step`` of the same model.
+
+Both are measured in the same process at the same batch, each as one jitted ``lax.scan``
+vmapped over the batch, so their ratio is meaningful on a noisy machine. An env-step is one
+physics step (0.02 s) of one match. Prints one JSON document.
+
+    python benchmarks/throughput.py --batch 256 1024 --seconds 20
+    python benchmarks/throughput.py --batch 32768 --decision-steps 1 5 10   # on a GPU
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import platform
+import time
+
+import jax
+import jax.numpy as jnp
+
+from feaso_jax import compile_cache
+from feaso_jax.engine import rollout
+from feaso_jax.engine.model import load_engine
+from feaso_jax.engine.params import EngineParams
+from feaso_jax.teams import get_team
+from mujoco import mjx
+
+
+def _timed(fn, *args, repeats):
+    t0 = time.perf_counter()
+    compiled = fn.lower(*args).compile()
+    compile_s = time.perf_counter() - t0
+    jax.block_until_ready(compiled(*args))  # warm-up
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        jax.block_until_ready(compiled(*args))
+        best = min(best, time.perf_counter() - t0)
+    return compile_s, best
+
+
+def bare_physics(engine, batch, n_physics, repeats):
+    """Env-steps/s of mjx.step alone: the ball rolling among 22 standing mocap players."""
+
+    def roll(v):
+        s = rollout.init(engine, jax.random.PRNGKey(0), ball_vel=jnp.stack([v, 0.5 * v]))
+
+        def body(d, _):
+            return mjx.step(engine.model, d), None
+
+        d, _ = jax.lax.scan(body, s.data, None, length=n_physics)
+        return d.qpos
+
+    fn = jax.jit(jax.vmap(roll))
+    compile_s, run_s = _timed(fn, jnp.linspace(-8.0, 8.0, batch), repeats=repeats)
+    return {"env_steps_per_s": batch * n_physics / run_s, "run_s": run_s, "compile_s": compile_s}
+
+
+def full_matches(engine, batch, seconds, repeats, home, away):
+    keys = rollout.match_keys(0, jnp.arange(batch))
+    fn = rollout._batched(engine, home, away, engine.steps_for(seconds), False)
+    compile_s, run_s = _timed(fn, (), (), keys, repeats=repeats)
+    n_physics = engine.steps_for(seconds) * engine.params.decision_steps
+    return {"env_steps_per_s": batch * n_physics / run_s, "run_s": run_s, "compile_s": compile_s, "n_physics": n_physics}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--batch", type=int, nargs="+", default=[256])
+    ap.add_argument("--seconds", type=float, default=20.0, help="game time per measured match, s")
+    ap.add_argument("--decision-steps", type=int, nargs="+", default=[EngineParams().decision_steps])
+    ap.add_argument("--home", default="chaser")
+    ap.add_argument("--opponent", default="chaser")
+    ap.add_argument("--repeats", type=int, default=2)
+    ap.add_argument("--no-cache", action="store_true", help="measure compile time without the persistent cache")
+    args = ap.parse_args(argv)
+    if not args.no_cache:
+        compile_cache.enable()
+    home, away = get_team(args.home), get_team(args.opponent)
+    results = []
+    for k in args.decision_steps:
+        engine = load_engine(dataclasses.replace(EngineParams(), decision_steps=k))
+        for b in args.batch:
+            full = full_matches(engine, b, args.seconds, args.repeats, home, away)
+            bare = bare_physics(engine, b, full["n_physics"], args.repeats)
+            results.append(
+                {
+                    "batch": b,
+                    "decision_steps": k,
+                    "match_seconds": args.seconds,
+                    "full": full,
+                    "bare": bare,
+                    "ratio_full_to_bare": full["env_steps_per_s"] / bare["env_steps_per_s"],
+                }
+            )
+    dev = jax.devices()[0]
+    print(
+        json.dumps(
+            {
+                "device": dev.device_kind,
+                "platform": dev.platform,
+                "device_count": jax.device_count(),
+                "jax": jax.__version__,
+                "host": platform.node(),
+                "home": args.home,
+                "opponent": args.opponent,
+                "results": results,
+            },
+            indent=1,
+        )
+    )
+
+
+if __name__ == "__main__":
+    main()

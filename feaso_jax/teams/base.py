@@ -1,0 +1,98 @@
+"""What a team policy sees and does, in its own frame.
+
+Every policy is written as if it played on the left, attacking toward +x: the engine rotates
+the world by 180 deg for the right-hand team. A policy is a pure function
+
+    act(params, obs: TeamObservation, key) -> TeamAction
+
+of a parameter pytree (e.g. the home team's strategy vector, design.md §4), so a batch of
+matches with different parameters is one ``vmap``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, Callable
+
+import jax
+import jax.numpy as jnp
+
+from feaso_jax import playmodes as pm
+
+# The restart situation from the team's point of view.
+PLAY_ON = 0
+OUR_RESTART = 1  # our kick-off, kick-in, corner or goal kick: we must take it
+THEIR_RESTART = 2  # theirs: the referee keeps us 2 m from the ball
+STOPPED = 3  # before kick-off, after a goal, game over: nobody may touch the ball
+
+KICKOFF_FORMATION = jnp.array(
+    [
+        [-14.0, 0.0],  # G
+        [-1.0, 0.0],  # MA
+        [-3.0, 3.0],  # LF
+        [-3.0, -3.0],  # RF
+        [-7.0, 3.0],  # LS
+        [-7.0, -3.0],  # RS
+        [-6.0, 5.5],  # LM
+        [-6.0, -5.5],  # RM
+        [-11.0, 3.0],  # LD
+        [-11.0, -3.0],  # RD
+        [-11.5, 0.0],  # CD
+    ]
+)
+"""Where a team stands at kick-off, in its own frame (roles in the order of design.md §4)."""
+
+ROLE_NAMES = ("G", "MA", "LF", "RF", "LS", "RS", "LM", "RM", "LD", "RD", "CD")
+
+
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass
+class TeamObservation:
+    own_pos: jax.Array  # (11, 2) m
+    own_heading: jax.Array  # (11,) rad
+    own_fallen: jax.Array  # (11,) bool
+    opp_pos: jax.Array  # (11, 2) m
+    opp_fallen: jax.Array  # (11,) bool
+    ball_pos: jax.Array  # (2,) m
+    ball_vel: jax.Array  # (2,) m/s
+    situation: jax.Array  # int: PLAY_ON, OUR_RESTART, THEIR_RESTART or STOPPED
+    time: jax.Array  # s since kick-off of the match
+
+
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass
+class TeamAction:
+    target: jax.Array  # (11, 2) where each player walks to
+    kick: jax.Array  # (11,) bool: kick as soon as the ball is kickable
+    aim: jax.Array  # (11, 2) where a kick should send the ball
+
+
+@dataclasses.dataclass(frozen=True)
+class Team:
+    """A named policy with its default parameters (a pytree with no batch axis)."""
+
+    name: str
+    description: str
+    act: Callable[[Any, TeamObservation, jax.Array], TeamAction]
+    default_params: Any = ()
+
+
+def situation_for(mode, left: bool):
+    """Map a SimSpark play mode to PLAY_ON / OUR_RESTART / THEIR_RESTART / STOPPED."""
+    ours, theirs = (pm.RESTARTS_LEFT, pm.RESTARTS_RIGHT) if left else (pm.RESTARTS_RIGHT, pm.RESTARTS_LEFT)
+    is_in = lambda modes: jnp.any(mode == jnp.array(modes))
+    return jnp.where(
+        mode == pm.PLAY_ON, PLAY_ON, jnp.where(is_in(ours), OUR_RESTART, jnp.where(is_in(theirs), THEIR_RESTART, STOPPED))
+    )
+
+
+def nearest_player(pos, point, available):
+    """Index of the available player nearest to ``point`` (the first player if none is)."""
+    d = jnp.linalg.norm(pos - point, axis=-1)
+    return jnp.argmin(jnp.where(available, d, jnp.inf))
+
+
+def behind_ball(ball, aim, distance):
+    """The point ``distance`` behind the ball on the line from ``aim`` through the ball."""
+    u = aim - ball
+    return ball - distance * u / jnp.maximum(jnp.linalg.norm(u), 1e-6)
