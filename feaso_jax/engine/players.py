@@ -64,9 +64,10 @@ def separate(pos, radius):
     dist = jnp.linalg.norm(d, axis=-1)
     n = pos.shape[0]
     overlap = jnp.where(jnp.eye(n, dtype=bool), 0.0, jnp.maximum(2 * radius - dist, 0.0))
-    # Coincident players are split along a fixed per-pair direction so the push is defined.
-    idx = jnp.arange(n)
-    fallback = jnp.stack([jnp.cos(idx[:, None] - idx[None, :]), jnp.sin(idx[:, None] - idx[None, :])], -1)
+    # Coincident players are split along a fixed, antisymmetric per-pair direction.
+    i, j = jnp.arange(n)[:, None], jnp.arange(n)[None, :]
+    angle, sign = (i + j).astype(pos.dtype), jnp.sign(i - j).astype(pos.dtype)
+    fallback = sign[..., None] * jnp.stack([jnp.cos(angle), jnp.sin(angle)], -1)
     unit = jnp.where((dist > 1e-6)[..., None], d / jnp.maximum(dist, 1e-6)[..., None], fallback)
     return pos + 0.5 * jnp.sum(overlap[..., None] * unit, axis=1)
 

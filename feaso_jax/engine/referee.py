@@ -86,15 +86,24 @@ def restart_side(mode):
 
 
 def clear_players(pos, mode, ball_xy, field: Field, body_radius: float):
-    """Move the non-restarting team out of the free-kick circle; keep halves at kick-off."""
+    """Move the non-restarting team out of the free-kick circle and everybody off the ball's
+    spot; keep each team in its own half at kick-off."""
     n = pos.shape[0]
     team = (jnp.arange(n) >= n // 2).astype(jnp.int32)
     side = restart_side(mode)
-    d = pos - ball_xy
-    dist = jnp.linalg.norm(d, axis=-1)
-    unit = jnp.where((dist > 1e-6)[:, None], d / jnp.maximum(dist, 1e-6)[:, None], jnp.stack([1.0 - 2.0 * team, 0.0 * team], -1))
-    intrude = (side >= 0) & (team != side) & (dist < field.free_kick_distance)
-    pos = jnp.where(intrude[:, None], ball_xy + unit * field.free_kick_move_dist, pos)
+    # own goal side first when a player stands exactly on the spot
+    away_from_spot = jnp.stack([2.0 * team - 1.0, 0.0 * team], -1)
+
+    def push_out(pos, who, within, to):
+        d = pos - ball_xy
+        dist = jnp.linalg.norm(d, axis=-1)
+        unit = jnp.where((dist > 1e-6)[:, None], d / jnp.maximum(dist, 1e-6)[:, None], -away_from_spot)
+        return jnp.where((who & (dist < within))[:, None], ball_xy + unit * to, pos)
+
+    pos = push_out(pos, (side >= 0) & (team != side), field.free_kick_distance, field.free_kick_move_dist)
+    # nobody, of either team, may stand on the ball's spot (it would be pressed into the ground)
+    spot = body_radius + field.ball_radius + 0.05
+    pos = push_out(pos, jnp.broadcast_to(side >= 0, team.shape), spot, spot)
     kickoff = mode_in(mode, (pm.KICK_OFF_LEFT, pm.KICK_OFF_RIGHT))
     own_half_x = jnp.where(team == 0, jnp.minimum(pos[:, 0], -body_radius * (team != side)), jnp.maximum(pos[:, 0], body_radius * (team != side)))
     return pos.at[:, 0].set(jnp.where(kickoff, own_half_x, pos[:, 0]))

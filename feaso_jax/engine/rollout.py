@@ -220,9 +220,9 @@ def step(engine: Engine, home: Team, away: Team, home_params, away_params, s: Ma
     mode_time = mode_time + dt
     judged, spot = referee.judge(event, event_pos, last_touch, field)
     new_mode = jnp.where(play_on, judged, mode)
-    goal_over = referee.mode_in(mode, (pm.GOAL_LEFT, pm.GOAL_RIGHT)) & (mode_time >= p.goal_pause)
+    goal_over = referee.mode_in(mode, (pm.GOAL_LEFT, pm.GOAL_RIGHT)) & (mode_time >= p.goal_pause - 0.5 * dt)
     new_mode = jnp.where(goal_over, jnp.where(mode == pm.GOAL_LEFT, pm.KICK_OFF_RIGHT, pm.KICK_OFF_LEFT), new_mode)
-    timeout = restart & (mode_time >= p.set_piece_timeout)
+    timeout = restart & (mode_time >= p.set_piece_timeout - 0.5 * dt)
     new_mode = jnp.where(timeout, pm.PLAY_ON, new_mode)
     changed = new_mode != mode
     spot = jnp.where(goal_over, jnp.zeros(2), spot)

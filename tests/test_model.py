@@ -1,0 +1,62 @@
+"""The pitch asset: what it holds and how the ball moves in it (real MJX steps)."""
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+import pytest
+from mujoco import mjx
+
+from feaso_jax.engine import rollout
+from feaso_jax.engine.model import load_engine
+
+
+def test_asset_has_field_goals_ball_and_22_players(engine):
+    m = engine.mj_model
+    assert m.nmocap == 22 and m.nq == 7 and m.opt.timestep == pytest.approx(0.02)
+    ball = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "ball")
+    assert m.geom_size[ball][0] == pytest.approx(0.042)
+    assert m.body_mass[m.geom_bodyid[ball]] == pytest.approx(0.026)
+    for side, x in (("left", -15.0), ("right", 15.0)):
+        for post, y in (("left", 1.1), ("right", -1.1)):
+            g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"post_{side}_{post}")
+            assert g >= 0
+            # inner edge of the posts 1.05 m from the centre: goal 2.1 m wide
+            assert abs(y) - m.geom_size[g][0] == pytest.approx(1.05)
+
+
+def test_only_ball_contacts_are_built(engine):
+    """Player-player and player-ground pairs cost time and are filtered out (design.md §3)."""
+    d = jax.jit(mjx.forward)(engine.model, mjx.make_data(engine.model))
+    ball = mujoco.mj_name2id(engine.mj_model, mujoco.mjtObj.mjOBJ_GEOM, "ball")
+    geoms = np.asarray(d._impl.contact.geom)
+    assert len(geoms) > 22
+    assert np.all(np.any(geoms == ball, axis=1))
+
+
+def test_ball_rolls_about_its_speed_in_metres(engine):
+    """Linear drag of 1/s: a ball rolled at v stops after ~v metres (soccer-models.md §3.2)."""
+    s = rollout.init(engine, jax.random.PRNGKey(0), ball_xy=(0.0, -6.0), ball_vel=(4.0, 0.0))
+
+    def roll(d, _):
+        return mjx.step(engine.model, d), None
+
+    d, _ = jax.jit(lambda d: jax.lax.scan(roll, d, None, length=500))(s.data)
+    assert float(d.qpos[0]) == pytest.approx(4.0, rel=0.05)
+    assert float(d.qpos[2]) == pytest.approx(0.042, abs=0.01)
+
+
+def test_ball_bounces_off_the_post(engine):
+    s = rollout.init(engine, jax.random.PRNGKey(0), ball_xy=(-13.0, 1.1), ball_vel=(-6.0, 0.0))
+
+    def roll(d, _):
+        return mjx.step(engine.model, d), None
+
+    d, _ = jax.jit(lambda d: jax.lax.scan(roll, d, None, length=100))(s.data)
+    assert float(d.qpos[0]) > -15.0  # stopped by the post, never in the goal
+    assert np.isfinite(np.asarray(d.qpos)).all()
+
+
+def test_missing_asset_is_a_clear_error(tmp_path):
+    with pytest.raises(FileNotFoundError, match="pitch model not found"):
+        load_engine(path=str(tmp_path / "nope.xml"))

@@ -1,0 +1,94 @@
+"""Whole matches through the batched rollout (real MJX): goals, determinism, a full 300 s match."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from feaso_jax import playmodes as pm
+from feaso_jax.engine import rollout
+from feaso_jax.teams.scripted import CHASER, STATUE
+
+
+@pytest.fixture(scope="module")
+def attack_vs_statues(engine):
+    """16 matches of 60 s: chaser (right) attacks a standing-still home team."""
+    keys = rollout.match_keys(7, jnp.arange(16))
+    stats, frames = rollout.play_matches(engine, STATUE, CHASER, (), (), keys, 60.0, record=True)
+    return keys, jax.device_get(stats), jax.device_get(frames)
+
+
+def test_goals_happen_and_are_counted_once(attack_vs_statues):
+    _, stats, frames = attack_vs_statues
+    assert stats.goals[:, 1].sum() >= 5  # the attackers score against statues
+    assert stats.goals[:, 0].sum() == 0  # statues never kick
+    modes = frames.mode  # (match, step)
+    entered = (modes[:, 1:] == pm.GOAL_RIGHT) & (modes[:, :-1] != pm.GOAL_RIGHT)
+    entered = entered.sum(1) + (modes[:, 0] == pm.GOAL_RIGHT)
+    np.testing.assert_array_equal(entered, stats.goals[:, 1])
+    np.testing.assert_array_equal(frames.goals[:, -1], stats.goals)
+    has_goal = stats.goals[:, 1] > 0
+    assert np.all(stats.first_goal_against_s[has_goal] > 0)
+    assert np.all(stats.first_goal_against_s[~has_goal] == -1)
+
+
+def test_statistics_add_up(attack_vs_statues, engine):
+    _, stats, frames = attack_vs_statues
+    np.testing.assert_array_equal(stats.region_cycles.sum(1), stats.cycles)
+    stopped = np.isin(frames.mode, pm.STOPPED).sum(1)
+    np.testing.assert_array_equal(stats.cycles + stopped, engine.steps_for(60.0))
+    assert np.all(stats.possession_home <= stats.cycles)
+    # attacked from the right, the ball spends most of its time in the home half
+    assert stats.region_cycles[:, :2].sum() > stats.region_cycles[:, 2:].sum()
+
+
+def test_players_keep_their_limits_in_play(attack_vs_statues, engine):
+    _, _, frames = attack_vs_statues
+    step = np.linalg.norm(np.diff(frames.pos, axis=1), axis=-1)  # (match, step, player)
+    beamed = np.isin(frames.mode[:, 1:], [pm.KICK_OFF_LEFT, pm.KICK_OFF_RIGHT])[..., None]
+    # walking speed limit (overlap pushes and referee clearances aside)
+    assert np.quantile(step[~np.broadcast_to(beamed, step.shape)], 0.999) <= engine.params.max_forward_speed * engine.decision_dt + 1e-4
+    d = np.linalg.norm(frames.pos[:, :, :, None] - frames.pos[:, :, None, :], axis=-1)
+    d += np.eye(22) * 100
+    assert d.min() > 1.5 * engine.params.body_radius  # no overlap beyond a few cm
+    ball = frames.ball
+    assert np.all(np.abs(ball[..., 0]) < 16.5) and np.all(np.abs(ball[..., 1]) < 11.0)
+    assert np.all(ball[..., 2] > 0.0) and np.all(ball[..., 2] < 0.2)
+    # fallen players lie still (only a walker bumping into them pushes them a few cm)
+    fallen = frames.fallen[:, 1:] & frames.fallen[:, :-1] & ~np.broadcast_to(beamed, step.shape)
+    assert fallen.sum() > 100
+    assert np.median(step[fallen]) == 0.0 and step[fallen].max() < 0.08
+
+
+def test_same_key_same_match_and_replicas_differ(engine, attack_vs_statues):
+    keys, stats, _ = attack_vs_statues
+    again = jax.device_get(rollout.play_matches(engine, STATUE, CHASER, (), (), keys[::-1], 60.0, record=True)[0])
+    for a, b in zip(jax.tree.leaves(stats), jax.tree.leaves(again)):
+        np.testing.assert_array_equal(a, b[::-1])  # bit-identical whatever the batch position
+    signature = np.stack([stats.kicks[:, 1], stats.possession_home, stats.region_cycles[:, 0]], 1)
+    assert len({tuple(r) for r in signature}) >= 12  # different replicas play different matches
+
+
+def test_match_keys_depend_only_on_the_indices():
+    k = rollout.match_keys(3, jnp.arange(4)[:, None], jnp.arange(3)[None, :])
+    assert k.shape[:2] == (4, 3)
+    np.testing.assert_array_equal(k[2, 1], rollout.match_keys(3, 2, 1))
+    assert not np.array_equal(k[2, 1], k[1, 2])
+    assert not np.array_equal(rollout.match_keys(3, 0), rollout.match_keys(4, 0))
+
+
+def test_full_300_second_match_has_nothing_nan(engine):
+    keys = rollout.match_keys(11, jnp.arange(2))
+    n = engine.steps_for(300.0)
+
+    def one(k):
+        final, _ = rollout.play(engine, CHASER, CHASER, (), (), rollout.init(engine, k), n)
+        return rollout.finish(final)
+
+    final = jax.device_get(jax.jit(jax.vmap(one))(keys))
+    for leaf in jax.tree.leaves(final):
+        if np.issubdtype(np.asarray(leaf).dtype, np.floating):
+            assert np.isfinite(leaf).all()
+    assert np.allclose(final.time, 300.0, atol=1e-2)
+    assert np.all(final.mode == pm.GAME_OVER)
+    assert np.all(final.stats.kicks.sum(1) > 20)
