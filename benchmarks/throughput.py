@@ -11,6 +11,7 @@ physics step (0.02 s) of one match. Prints one JSON document.
 from __future__ import annotations
 
 import argparse
+import copy
 import dataclasses
 import json
 import platform
@@ -18,6 +19,7 @@ import time
 
 import jax
 import jax.numpy as jnp
+import mujoco
 
 from feaso_jax import compile_cache
 from feaso_jax.engine import rollout
@@ -40,14 +42,22 @@ def _timed(fn, *args, repeats):
     return compile_s, best
 
 
-def bare_physics(engine, batch, n_physics, repeats):
-    """Env-steps/s of mjx.step alone: the ball rolling among 22 standing mocap players."""
+def bare_physics(engine, batch, n_physics, repeats, contacts=True):
+    """Env-steps/s of mjx.step alone: the ball rolling among 22 standing mocap players.
+
+    With ``contacts=False`` MuJoCo's contact flag is off, which leaves the smooth dynamics and
+    integration: the difference is the cost of collision detection and the contact solve."""
+    model = engine.model
+    if not contacts:
+        m = copy.copy(engine.mj_model)
+        m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+        model = mjx.put_model(m)
 
     def roll(v):
         s = rollout.init(engine, jax.random.PRNGKey(0), ball_vel=jnp.stack([v, 0.5 * v]))
 
         def body(d, _):
-            return mjx.step(engine.model, d), None
+            return mjx.step(model, d), None
 
         d, _ = jax.lax.scan(body, s.data, None, length=n_physics)
         return d.qpos
@@ -84,6 +94,7 @@ def main(argv=None):
         for b in args.batch:
             full = full_matches(engine, b, args.seconds, args.repeats, home, away)
             bare = bare_physics(engine, b, full["n_physics"], args.repeats)
+            no_contacts = bare_physics(engine, b, full["n_physics"], args.repeats, contacts=False)
             results.append(
                 {
                     "batch": b,
@@ -91,7 +102,9 @@ def main(argv=None):
                     "match_seconds": args.seconds,
                     "full": full,
                     "bare": bare,
+                    "bare_without_contacts": no_contacts,
                     "ratio_full_to_bare": full["env_steps_per_s"] / bare["env_steps_per_s"],
+                    "contact_share_of_bare": 1.0 - bare["env_steps_per_s"] / no_contacts["env_steps_per_s"],
                 }
             )
     dev = jax.devices()[0]
