@@ -89,3 +89,52 @@ def summaries(stats: MatchStats, cycle_seconds: float) -> list[dict]:
             }
         )
     return rows
+
+
+@dataclasses.dataclass(frozen=True)
+class FitnessParams:
+    """The paper's fitness (Eq. 4, Table 6) settings.
+
+    ``penalty_fraction``: T_t as a fraction of T_c. The paper gives no value for its threshold
+    ("more than delta cycles in the opponent half"); 0.5 penalises a match in which the ball
+    spent more than half the counted time in the opponent's half.
+    """
+
+    penalty_fraction: float = 0.5
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.penalty_fraction <= 1.0:
+            raise ValueError(f"penalty_fraction must be in [0, 1], got {self.penalty_fraction}")
+
+
+def fitness_terms(stats: MatchStats, params: FitnessParams = FitnessParams()) -> dict:
+    """The four terms of f(x) (paper Eqs. 1-4, design.md §6), batched over leading axes.
+
+    ``out_of_danger`` is C_LR2 / (C_LR1 + C_LR2), and 1 when the ball never entered the home
+    half. The penalty is 1 when C_RR1 + C_RR2 > T_t: the text's penalty, not Table 6's
+    erratum (which sets it to -1 and then subtracts it).
+    """
+    goal_scored = (stats.goals[..., 0] - stats.goals[..., 1]).astype(jnp.float32)
+    cycles = stats.cycles.astype(jnp.float32)
+    possession = stats.possession_home / jnp.maximum(cycles, 1.0)
+    lr1, lr2, rr2, rr1 = (stats.region_cycles[..., i].astype(jnp.float32) for i in range(4))
+    home_half = lr1 + lr2
+    out_of_danger = jnp.where(home_half > 0, lr2 / jnp.maximum(home_half, 1.0), 1.0)
+    penalty = ((rr1 + rr2) > params.penalty_fraction * cycles).astype(jnp.float32)
+    return {"goal_scored": goal_scored, "possession": possession, "out_of_danger": out_of_danger, "penalty": penalty}
+
+
+def fitness(stats: MatchStats, params: FitnessParams = FitnessParams()):
+    """f(x) = GoalScored + b_p + Avg C_outofdanger - penalty for each match (paper Eq. 4)."""
+    t = fitness_terms(stats, params)
+    return t["goal_scored"] + t["possession"] + t["out_of_danger"] - t["penalty"]
+
+
+def pfem_aggregate(f, axis=-1):
+    """PFEM's aggregate of p replicas (paper Table 4): mean - sum((f_i - mean)^2) / p.
+
+    That is the mean less the (population) variance: noisy candidates are marked down."""
+    f = jnp.asarray(f, jnp.float32)
+    mean = jnp.mean(f, axis=axis, keepdims=True)
+    var = jnp.sum((f - mean) ** 2, axis=axis, keepdims=True) / f.shape[axis]
+    return jnp.squeeze(mean - var, axis=axis)
