@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 
@@ -43,6 +44,41 @@ def _team_name(text):
     return text
 
 
+def _home_spec(text):
+    """base | random | PATH.json (a strategy file, validated now) | a scripted team's name."""
+    from feaso_jax.strategy import StrategyFileError, load_strategy
+    from feaso_jax.teams import TEAMS
+
+    if text in ("base", "random") or text in TEAMS:
+        return text
+    if text.endswith(".json") or os.path.exists(text):
+        try:
+            load_strategy(text)
+        except StrategyFileError as e:
+            raise argparse.ArgumentTypeError(str(e)) from None
+        return text
+    raise argparse.ArgumentTypeError(
+        f"unknown home {text!r} (base, random, a strategy .json file, or one of {', '.join(sorted(TEAMS))})"
+    )
+
+
+def _home_team(spec, keys):
+    """The home team and its per-match parameters for ``spec`` (see ``_home_spec``)."""
+    import jax
+    import jax.numpy as jnp
+
+    from feaso_jax.strategy import load_strategy
+    from feaso_jax.teams import TEAMS, home
+
+    n = keys.shape[0]
+    if spec in TEAMS:
+        return TEAMS[spec], ()
+    if spec == "random":  # KKRandom: a new draw per match, from that match's own key
+        return home.HOME, jax.vmap(lambda k: home.random_strategies(jax.random.fold_in(k, 1), 1)[0])(keys)
+    x = home.SEED if spec == "base" else jnp.asarray(load_strategy(spec))
+    return home.HOME, jnp.broadcast_to(x, (n, x.shape[0]))
+
+
 def _progress(done, total, t0, stream=sys.stderr):
     if stream.isatty():
         rate = done / max(time.perf_counter() - t0, 1e-9)
@@ -63,27 +99,28 @@ def cmd_match(args) -> int:
     from feaso_jax.teams import get_team
 
     engine = load_engine()
-    home, away = get_team(args.home), get_team(args.opponent)
+    away = get_team(args.opponent)
     batch = min(args.batch_size or args.matches, args.matches)
     all_keys = rollout.match_keys(args.seed, jnp.arange(args.matches))
+    home, all_hp = _home_team(args.home, all_keys)
     compiled, compile_s = None, 0.0
     rows, t0 = [], time.perf_counter()
     for start in range(0, args.matches, batch):
-        keys = all_keys[start : start + batch]
-        n = keys.shape[0]
-        if n < batch:  # pad the last chunk so one compiled kernel serves every chunk
-            keys = jnp.concatenate([keys, jnp.broadcast_to(keys[-1:], (batch - n,) + keys.shape[1:])])
+        # pad the last chunk with copies of its last match so one compiled kernel serves all
+        idx = jnp.minimum(jnp.arange(start, start + batch), args.matches - 1)
+        keys, hp = all_keys[idx], jax.tree.map(lambda a: a[idx], all_hp)
+        n = min(batch, args.matches - start)
         if compiled is None:
-            compiled, compile_s = rollout.compile_matches(engine, home, away, (), (), keys, args.seconds)
+            compiled, compile_s = rollout.compile_matches(engine, home, away, hp, (), keys, args.seconds)
             t0 = time.perf_counter()
-        stats = jax.block_until_ready(compiled((), (), keys))
+        stats = jax.block_until_ready(compiled(hp, (), keys))
         rows += summaries(stats, engine.decision_dt)[:n]
         _progress(len(rows), args.matches, t0)
     wall = time.perf_counter() - t0
     steps = engine.steps_for(args.seconds) * engine.params.decision_steps
     mean = {
         key: float(np.mean([r[key] for r in rows]))
-        for key in ("goals_for", "goals_against", "possession_home", "counted_seconds")
+        for key in ("goals_for", "goals_against", "possession_home", "counted_seconds", "fitness")
     }
     firsts = [r["first_goal_against_s"] for r in rows if r["first_goal_against_s"] is not None]
     mean["first_goal_against_s"] = float(np.mean(firsts)) if firsts else None
@@ -110,7 +147,7 @@ def cmd_match(args) -> int:
     else:
         print(f"{args.home} vs {args.opponent}: {args.matches} matches of {args.seconds:g} s on {out['device']}")
         print(f"  goals for {mean['goals_for']:.2f}, against {mean['goals_against']:.2f} per match")
-        print(f"  home possession {100 * mean['possession_home']:.1f} %")
+        print(f"  home possession {100 * mean['possession_home']:.1f} %, fitness f(x) {mean['fitness']:.3f}")
         fg = mean["first_goal_against_s"]
         print(f"  first goal against at {fg:.1f} s (mean of {len(firsts)})" if fg is not None else "  no goal against")
         print("  ball seconds per region: " + ", ".join(f"{k} {v:.1f}" for k, v in mean["ball_seconds_per_region"].items()))
@@ -122,7 +159,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="feaso", description="FEASO on a batched MuJoCo MJX soccer engine")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     m = sub.add_parser("match", help="play N matches in one batch and report their statistics")
-    m.add_argument("--home", type=_team_name, default="chaser", help="home (left) team")
+    m.add_argument(
+        "--home", type=_home_spec, default="base", help="home (left) team: base (KKBase), random (KKRandom), a strategy .json, or a scripted team"
+    )
     m.add_argument("--opponent", type=_team_name, default="chaser", help="opponent (right) team")
     m.add_argument("--matches", type=_positive_int, default=8, help="number of matches")
     m.add_argument("--seconds", type=_positive_float, default=300.0, help="game time per match, s")

@@ -64,8 +64,9 @@ def count_cycle(stats: MatchStats, ball_xy, home_xy, away_xy, counted, edges=FIE
     )
 
 
-def summaries(stats: MatchStats, cycle_seconds: float) -> list[dict]:
+def summaries(stats: MatchStats, cycle_seconds: float, params: "FitnessParams | None" = None) -> list[dict]:
     """A batch of matches' statistics as plain Python records (the `feaso match --json` rows)."""
+    terms = {k: v.tolist() for k, v in jax.device_get(fitness_terms(stats, params or FitnessParams())).items()}
     s = {k: v.tolist() for k, v in dataclasses.asdict(jax.device_get(stats)).items()}
     rows = []
     for i in range(len(s["cycles"])):
@@ -86,6 +87,8 @@ def summaries(stats: MatchStats, cycle_seconds: float) -> list[dict]:
                 "corners": pair("corners"),
                 "goal_kicks": pair("goal_kicks"),
                 "falls": pair("falls"),
+                "fitness": terms["goal_scored"][i] + terms["possession"][i] + terms["out_of_danger"][i] - terms["penalty"][i],
+                "fitness_terms": {k: v[i] for k, v in terms.items()},
             }
         )
     return rows

@@ -24,6 +24,8 @@ def test_match_json_output():
     assert set(row["ball_seconds_per_region"]) == {"LeftRegion1", "LeftRegion2", "RightRegion2", "RightRegion1"}
     assert sum(row["ball_seconds_per_region"].values()) == pytest.approx(row["counted_seconds"], abs=1e-6)
     assert out["mean"]["goals_for"] == 0.0  # a statue never scores
+    t = row["fitness_terms"]
+    assert row["fitness"] == pytest.approx(t["goal_scored"] + t["possession"] + t["out_of_danger"] - t["penalty"])
     # the same seed gives the same matches, in chunks too
     again = json.loads(feaso("match", "--home", "statue", "--opponent", "chaser", "--matches", "3", "--seconds", "20", "--seed", "5", "--batch-size", "2", "--json").stdout)
     assert again["per_match"] == out["per_match"]
@@ -32,11 +34,12 @@ def test_match_json_output():
 @pytest.mark.parametrize(
     "args, message",
     [
-        (["--home", "nobody"], "unknown team 'nobody'"),
+        (["--home", "nobody"], "unknown home 'nobody'"),
         (["--opponent", "x"], "unknown team 'x'"),
         (["--matches", "-3"], "expected a positive integer"),
         (["--matches", "many"], "expected a positive integer"),
         (["--seconds", "0"], "expected a positive number"),
+        (["--home", "nothing.json"], "nothing.json: no such strategy file"),
     ],
 )
 def test_bad_arguments_give_one_line_and_exit_2(args, message):
@@ -45,3 +48,26 @@ def test_bad_arguments_give_one_line_and_exit_2(args, message):
     assert r.stdout == ""
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], r.stderr
+
+
+def test_home_strategy_file_is_validated_before_any_match(tmp_path):
+    bad = tmp_path / "far.json"
+    bad.write_text(json.dumps({"lm_x": 9, "rm_x": 9, "ld_x": 4, "rd_x": 4, "ld_dy": 3, "rd_dy": 3, "cd_ball": 30, "ls_ball": 3, "rs_ball": 3}))
+    r = feaso("match", "--home", str(bad), "--matches", "2", "--json")
+    assert r.returncode == 2 and r.stdout == ""
+    assert r.stderr.strip() == f"feaso match: error: argument --home: {bad}: field 'cd_ball': 30 is outside the bounds [0.5, 10] m"
+
+
+def test_base_random_and_file_homes_play(tmp_path):
+    from feaso_jax.strategy import save_strategy
+    from feaso_jax.teams.home import SEED
+
+    path = tmp_path / "seed.json"
+    save_strategy(path, SEED)
+    runs = {}
+    for home in ("base", "random", str(path)):
+        r = feaso("match", "--home", home, "--opponent", "chaser", "--matches", "2", "--seconds", "10", "--json")
+        assert r.returncode == 0, r.stderr
+        runs[home] = json.loads(r.stdout)["per_match"]
+    assert runs["base"] == runs[str(path)]  # the seed file is KKBase
+    assert runs["random"] != runs["base"]

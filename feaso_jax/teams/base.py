@@ -67,9 +67,11 @@ class TeamAction:
     aim: jax.Array  # (11, 2) where a kick should send the ball
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, eq=False)
 class Team:
-    """A named policy with its default parameters (a pytree with no batch axis)."""
+    """A named policy with its default parameters (a pytree with no batch axis).
+
+    Compared and hashed by identity: it keys the cache of compiled match kernels."""
 
     name: str
     description: str

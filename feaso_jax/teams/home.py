@@ -1,0 +1,118 @@
+"""The FEASO home team (Karachi Koalas' defence, paper section 4.1, Fig. 3, Table 1).
+
+The strategy vector holds the nine distances of Table 1 (design.md §4), in metres, with
+G = (-15, 0) the own goal centre and B the ball, in the team's own frame:
+
+======== ===== ==============================================================================
+name     paper meaning
+======== ===== ==============================================================================
+lm_x     d1    LM = (-15 + d1, clip(0.5 B_y + 5))
+rm_x     d2    RM = (-15 + d2, clip(0.5 B_y - 5))
+ld_x     d3    LD's x = -15 + d3
+rd_x     d4    RD's x = -15 + d4
+ld_dy    d5    LD's y = y_CD + d5
+rd_dy    d6    RD's y = y_CD - d6
+cd_ball  d7    CD on the segment from B to G, d7 from the ball (at G when the ball is closer)
+ls_ball  d8    LS d8 from the ball toward the goal side, 45 deg to the home team's left of B->G
+rs_ball  d9    RS d9 from the ball toward the goal side, 45 deg to the home team's right of B->G
+======== ===== ==============================================================================
+
+Forwards, the main attacker and the goalkeeper are not optimised. The player nearest the ball
+(the goalkeeper only while the ball is in its penalty area) takes it: from the danger zone
+(LeftRegion1) it clears wide and forward, elsewhere it shoots at the goal.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from feaso_jax.field import FIELD, clip_to_field, in_penalty_area
+from feaso_jax.teams.base import OUR_RESTART, PLAY_ON, Team, TeamAction, behind_ball, nearest_player
+from feaso_jax.teams.scripted import SHOT_AIM
+
+STRATEGY_NAMES = ("lm_x", "rm_x", "ld_x", "rd_x", "ld_dy", "rd_dy", "cd_ball", "ls_ball", "rs_ball")
+SEED = jnp.array([9.0, 9.0, 4.0, 4.0, 3.0, 3.0, 3.0, 3.0, 3.0])
+"""KKBase: the hand-coded strategy that seeds the EA (design.md §4), metres."""
+LOWER = jnp.array([2.0, 2.0, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5])
+UPPER = jnp.array([15.0, 15.0, 10.0, 10.0, 6.0, 6.0, 10.0, 8.0, 8.0])
+"""Bounds of each distance: midfielders up to the halfway line, defenders within 10 m of
+their goal line, lateral offsets within the penalty-area-to-touchline band."""
+
+OWN_GOAL = jnp.array([-FIELD.half_length, 0.0])
+G, MA, LF, RF, LS, RS, LM, RM, LD, RD, CD = range(11)
+
+
+def clip_strategy(x):
+    """Clip a strategy vector (..., 9) to the bounds (applied after every mutation)."""
+    return jnp.clip(x, LOWER, UPPER)
+
+
+def random_strategies(key, n: int):
+    """KKRandom: ``n`` strategies drawn uniformly within the bounds (a new one per match)."""
+    return jax.random.uniform(key, (n, len(STRATEGY_NAMES)), minval=LOWER, maxval=UPPER)
+
+
+def _rotate(v, angle):
+    c, s = jnp.cos(angle), jnp.sin(angle)
+    return jnp.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
+
+
+def role_targets(x, ball):
+    """Where each of the eleven roles stands for strategy ``x`` (9,) and ball ``ball`` (2,)."""
+    d1, d2, d3, d4, d5, d6, d7, d8, d9 = (x[i] for i in range(9))
+    hl, hw = FIELD.half_length, FIELD.half_width
+    bx, by = ball[0], ball[1]
+    to_goal = OWN_GOAL - ball
+    dist_goal = jnp.linalg.norm(to_goal)
+    u = to_goal / jnp.maximum(dist_goal, 1e-6)
+    cd = ball + jnp.minimum(d7, dist_goal) * u
+    # facing from B toward G (toward -x), the home team's left (+y) is a clockwise turn
+    ls = ball + d8 * _rotate(u, -jnp.pi / 4)
+    rs = ball + d9 * _rotate(u, jnp.pi / 4)
+    keeper = jnp.stack([-hl + 0.5, jnp.clip(0.3 * by, -0.9, 0.9)])  # between the posts, toward the ball
+    forward_x = jnp.clip(bx + 3.0, -2.0, hl - 3.0)
+    targets = jnp.stack(
+        [
+            keeper,
+            jnp.stack([jnp.clip(bx + 1.5, -3.0, hl - 2.0), jnp.clip(by, -6.0, 6.0)]),
+            jnp.stack([forward_x, jnp.clip(4.0 + 0.3 * by, -hw, hw)]),
+            jnp.stack([forward_x, jnp.clip(-4.0 + 0.3 * by, -hw, hw)]),
+            ls,
+            rs,
+            jnp.stack([-hl + d1, jnp.clip(0.5 * by + 5.0, -hw, hw)]),
+            jnp.stack([-hl + d2, jnp.clip(0.5 * by - 5.0, -hw, hw)]),
+            jnp.stack([-hl + d3, cd[1] + d5]),
+            jnp.stack([-hl + d4, cd[1] - d6]),
+            cd,
+        ]
+    )
+    return clip_to_field(targets)
+
+
+def clearance_aim(ball):
+    """Where the ball taker sends the ball: wide and forward from the danger zone, else at goal."""
+    side = jnp.where(ball[1] >= 0, 1.0, -1.0)
+    clear = jnp.stack([ball[0] + 10.0, side * 8.0])
+    return jnp.where(ball[0] < FIELD.region_edges[0], clear, SHOT_AIM)
+
+
+def home_act(x, obs, key):
+    del key
+    target = role_targets(x, obs.ball_pos)
+    keeper_may = in_penalty_area(obs.ball_pos)
+    available = ~obs.own_fallen & ((jnp.arange(11) != G) | keeper_may)
+    taker = nearest_player(obs.own_pos, obs.ball_pos, available)
+    aim = clearance_aim(obs.ball_pos)
+    takes = (obs.situation == PLAY_ON) | (obs.situation == OUR_RESTART)
+    target = jnp.where(takes, target.at[taker].set(behind_ball(obs.ball_pos, aim, 0.3)), target)
+    kick = (jnp.arange(11) == taker) & takes
+    return TeamAction(target=target, kick=kick, aim=jnp.broadcast_to(aim, (11, 2)))
+
+
+HOME = Team(
+    "feaso",
+    "Karachi Koalas-style defence of the nine Table 1 distances (KKBase by default)",
+    home_act,
+    SEED,
+)
