@@ -29,10 +29,13 @@ from feaso_jax.teams import get_team
 from mujoco import mjx
 
 
-def _timed(fn, *args, repeats):
+def _compile(fn, *args):
     t0 = time.perf_counter()
     compiled = fn.lower(*args).compile()
-    compile_s = time.perf_counter() - t0
+    return compiled, time.perf_counter() - t0
+
+
+def _timed(compiled, compile_s, *args, repeats):
     jax.block_until_ready(compiled(*args))  # warm-up
     best = float("inf")
     for _ in range(repeats):
@@ -62,15 +65,15 @@ def bare_physics(engine, batch, n_physics, repeats, contacts=True):
         d, _ = jax.lax.scan(body, s.data, None, length=n_physics)
         return d.qpos
 
-    fn = jax.jit(jax.vmap(roll))
-    compile_s, run_s = _timed(fn, jnp.linspace(-8.0, 8.0, batch), repeats=repeats)
+    speeds = jnp.linspace(-8.0, 8.0, batch)
+    compile_s, run_s = _timed(*_compile(jax.jit(jax.vmap(roll)), speeds), speeds, repeats=repeats)
     return {"env_steps_per_s": batch * n_physics / run_s, "run_s": run_s, "compile_s": compile_s}
 
 
 def full_matches(engine, batch, seconds, repeats, home, away):
     keys = rollout.match_keys(0, jnp.arange(batch))
-    fn = rollout._batched(engine, home, away, engine.steps_for(seconds), False)
-    compile_s, run_s = _timed(fn, (), (), keys, repeats=repeats)
+    compiled = rollout.compile_matches(engine, home, away, (), (), keys, seconds)
+    compile_s, run_s = _timed(*compiled, (), (), keys, repeats=repeats)
     n_physics = engine.steps_for(seconds) * engine.params.decision_steps
     return {"env_steps_per_s": batch * n_physics / run_s, "run_s": run_s, "compile_s": compile_s, "n_physics": n_physics}
 

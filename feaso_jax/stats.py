@@ -66,7 +66,9 @@ def count_cycle(stats: MatchStats, ball_xy, home_xy, away_xy, counted, edges=FIE
 
 def summaries(stats: MatchStats, cycle_seconds: float, params: "FitnessParams | None" = None) -> list[dict]:
     """A batch of matches' statistics as plain Python records (the `feaso match --json` rows)."""
-    terms = {k: v.tolist() for k, v in jax.device_get(fitness_terms(stats, params or FitnessParams())).items()}
+    terms = fitness_terms(stats, params or FitnessParams())
+    total = _total(terms).tolist()
+    terms = {k: v.tolist() for k, v in jax.device_get(terms).items()}
     s = {k: v.tolist() for k, v in dataclasses.asdict(jax.device_get(stats)).items()}
     rows = []
     for i in range(len(s["cycles"])):
@@ -87,7 +89,7 @@ def summaries(stats: MatchStats, cycle_seconds: float, params: "FitnessParams | 
                 "corners": pair("corners"),
                 "goal_kicks": pair("goal_kicks"),
                 "falls": pair("falls"),
-                "fitness": terms["goal_scored"][i] + terms["possession"][i] + terms["out_of_danger"][i] - terms["penalty"][i],
+                "fitness": total[i],
                 "fitness_terms": {k: v[i] for k, v in terms.items()},
             }
         )
@@ -127,10 +129,13 @@ def fitness_terms(stats: MatchStats, params: FitnessParams = FitnessParams()) ->
     return {"goal_scored": goal_scored, "possession": possession, "out_of_danger": out_of_danger, "penalty": penalty}
 
 
+def _total(t: dict):
+    return t["goal_scored"] + t["possession"] + t["out_of_danger"] - t["penalty"]
+
+
 def fitness(stats: MatchStats, params: FitnessParams = FitnessParams()):
     """f(x) = GoalScored + b_p + Avg C_outofdanger - penalty for each match (paper Eq. 4)."""
-    t = fitness_terms(stats, params)
-    return t["goal_scored"] + t["possession"] + t["out_of_danger"] - t["penalty"]
+    return _total(fitness_terms(stats, params))
 
 
 def pfem_aggregate(f, axis=-1):
