@@ -44,30 +44,36 @@ def _team_name(text):
     return text
 
 
+class _HomeSpec(str):
+    """A ``--home`` value; ``strategy`` holds the loaded vector when it names a strategy file."""
+
+    strategy = None
+
+
 def _home_spec(text):
-    """base | random | PATH.json (a strategy file, validated now) | a scripted team's name."""
+    """base | random | PATH.json (a strategy file, loaded and validated now) | a scripted team."""
     from feaso_jax.strategy import StrategyFileError, load_strategy
     from feaso_jax.teams import TEAMS
 
+    spec = _HomeSpec(text)
     if text in ("base", "random") or text in TEAMS:
-        return text
+        return spec
     if text.endswith(".json") or os.path.exists(text):
         try:
-            load_strategy(text)
+            spec.strategy = load_strategy(text)
         except StrategyFileError as e:
             raise argparse.ArgumentTypeError(str(e)) from None
-        return text
+        return spec
     raise argparse.ArgumentTypeError(
         f"unknown home {text!r} (base, random, a strategy .json file, or one of {', '.join(sorted(TEAMS))})"
     )
 
 
-def _home_team(spec, keys):
+def _home_team(spec: _HomeSpec, keys):
     """The home team and its per-match parameters for ``spec`` (see ``_home_spec``)."""
     import jax
     import jax.numpy as jnp
 
-    from feaso_jax.strategy import load_strategy
     from feaso_jax.teams import TEAMS, home
 
     n = keys.shape[0]
@@ -75,7 +81,7 @@ def _home_team(spec, keys):
         return TEAMS[spec], ()
     if spec == "random":  # KKRandom: a new draw per match, from that match's own key
         return home.HOME, jax.vmap(lambda k: home.random_strategies(jax.random.fold_in(k, 1), 1)[0])(keys)
-    x = home.SEED if spec == "base" else jnp.asarray(load_strategy(spec))
+    x = home.SEED if spec == "base" else jnp.asarray(spec.strategy)
     return home.HOME, jnp.broadcast_to(x, (n, x.shape[0]))
 
 

@@ -6,7 +6,7 @@ import pytest
 from feaso_jax import compile_cache
 from feaso_jax.engine import rollout
 from feaso_jax.engine.model import load_engine
-from feaso_jax.teams.scripted import CHASER, STATUE
+from feaso_jax.teams.scripted import STATUE
 
 compile_cache.enable()
 
@@ -35,8 +35,3 @@ def play_statues(engine):
         return state, frames
 
     return run
-
-
-@pytest.fixture(scope="session")
-def teams():
-    return CHASER, STATUE

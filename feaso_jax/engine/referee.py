@@ -91,13 +91,13 @@ def clear_players(pos, mode, ball_xy, field: Field, body_radius: float):
     n = pos.shape[0]
     team = (jnp.arange(n) >= n // 2).astype(jnp.int32)
     side = restart_side(mode)
-    # own goal side first when a player stands exactly on the spot
-    away_from_spot = jnp.stack([2.0 * team - 1.0, 0.0 * team], -1)
+    # a player standing exactly on the spot is pushed along +x (left team) or -x (right team)
+    on_spot_dir = jnp.stack([1.0 - 2.0 * team, 0.0 * team], -1)
 
     def push_out(pos, who, within, to):
         d = pos - ball_xy
         dist = jnp.linalg.norm(d, axis=-1)
-        unit = jnp.where((dist > 1e-6)[:, None], d / jnp.maximum(dist, 1e-6)[:, None], -away_from_spot)
+        unit = jnp.where((dist > 1e-6)[:, None], d / jnp.maximum(dist, 1e-6)[:, None], on_spot_dir)
         return jnp.where((who & (dist < within))[:, None], ball_xy + unit * to, pos)
 
     pos = push_out(pos, (side >= 0) & (team != side), field.free_kick_distance, field.free_kick_move_dist)
