@@ -161,6 +161,79 @@ def cmd_match(args) -> int:
     return 0
 
 
+def cmd_opponents(args) -> int:
+    from feaso_jax.teams import TEAMS
+    from feaso_jax.teams.opponents import OPPONENTS, TRAINING_OPPONENT
+
+    if args.profile:
+        return _profile_opponents(args, [TEAMS[n] for n in args.opponent] if args.opponent else OPPONENTS)
+
+    rows = [
+        {
+            "name": t.name,
+            "role": "training" if t is TRAINING_OPPONENT else ("opponent" if t in OPPONENTS else "test team"),
+            "speed": t.speed,
+            "kick_noise": t.kick_noise,
+            "description": t.description,
+        }
+        for t in TEAMS.values()
+    ]
+    if args.json:
+        json.dump(rows, sys.stdout, indent=1)
+        sys.stdout.write("\n")
+        return 0
+    width = max(len(r["name"]) for r in rows)
+    for r in rows:
+        tag = {"training": " (training)", "test team": " (test team)"}.get(r["role"], "")
+        skill = f"speed x{r['speed']:g}, kick noise x{r['kick_noise']:g}"
+        print(f"{r['name']:<{width}}  {r['description']}{tag}; {skill}")
+    return 0
+
+
+def _profile_opponents(args, opponents) -> int:
+    import jax
+
+    from feaso_jax import compile_cache
+    from feaso_jax.engine.model import load_engine
+    from feaso_jax.teams import profile
+
+    compile_cache.enable()
+    rows = profile.profile(load_engine(), list(opponents), matches=args.matches, seconds=args.seconds, seed=args.seed)
+    if args.json:
+        json.dump({"device": jax.devices()[0].device_kind, "rows": rows}, sys.stdout, indent=1)
+        sys.stdout.write("\n")
+    else:
+        print(f"{args.matches} matches of {args.seconds:g} s per row on {jax.devices()[0].device_kind}; means per match")
+        print(profile.markdown(rows))
+    return 0
+
+
+def _ball_point(text):
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a ball position X,Y in metres, got {text!r}") from None
+    from feaso_jax.field import FIELD
+
+    if abs(x) > FIELD.half_length or abs(y) > FIELD.half_width:
+        raise argparse.ArgumentTypeError(f"ball position {text!r} is off the 30 x 20 m field")
+    return (x, y)
+
+
+def cmd_formation(args) -> int:
+    from feaso_jax.plots import formation_figure
+    from feaso_jax.teams import home
+
+    if args.home not in ("base",) and args.home.strategy is None:
+        print(f"feaso formation: error: --home must be base or a strategy .json file, got {args.home!r}", file=sys.stderr)
+        return 2
+    x = home.SEED if args.home == "base" else args.home.strategy
+    title = "KKBase" if args.home == "base" else os.path.basename(args.home)
+    formation_figure(x, args.ball or [(-10.0, 5.0), (-3.0, -4.0), (6.0, 0.0)], args.out, title=title)
+    print(f"wrote {args.out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="feaso", description="FEASO on a batched MuJoCo MJX soccer engine")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -168,18 +241,35 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument(
         "--home", type=_home_spec, default="base", help="home (left) team: base (KKBase), random (KKRandom), a strategy .json, or a scripted team"
     )
-    m.add_argument("--opponent", type=_team_name, default="chaser", help="opponent (right) team")
+    m.add_argument("--opponent", type=_team_name, default="direct", help="opponent (right) team (see feaso opponents)")
     m.add_argument("--matches", type=_positive_int, default=8, help="number of matches")
     m.add_argument("--seconds", type=_positive_float, default=300.0, help="game time per match, s")
     m.add_argument("--seed", type=int, default=0, help="run seed; match i uses key fold_in(seed, i)")
     m.add_argument("--batch-size", type=_positive_int, default=None, help="matches per device call (default: all)")
     m.add_argument("--json", action="store_true", help="print the statistics as JSON (format in README)")
     m.set_defaults(func=cmd_match)
+
+    o = sub.add_parser("opponents", help="list the opponent teams, one line each")
+    o.add_argument("--json", action="store_true", help="print the list (or the profile) as JSON")
+    o.add_argument("--profile", action="store_true", help="play each opponent against statue, KKBase and KKRandom and tabulate how it attacks")
+    o.add_argument("--matches", type=_positive_int, default=64, help="matches per row of the profile")
+    o.add_argument("--seconds", type=_positive_float, default=120.0, help="game time per profile match, s")
+    o.add_argument("--seed", type=int, default=0, help="seed of the profile's matches")
+    o.add_argument("--opponent", type=_team_name, action="append", help="profile only this team (repeat; default: the five opponents)")
+    o.set_defaults(func=cmd_opponents)
+
+    f = sub.add_parser("formation", help="plot the home team's role targets for some ball positions (paper Fig. 3)")
+    f.add_argument("--home", type=_home_spec, default="base", help="base (KKBase) or a strategy .json file")
+    f.add_argument("--ball", type=_ball_point, action="append", help="ball position X,Y in m (repeat; default 3 positions)")
+    f.add_argument("--out", default="formation.png", help="PNG file to write")
+    f.set_defaults(func=cmd_formation)
     return parser
 
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    if args.command in ("opponents", "formation"):
+        return args.func(args)
     from feaso_jax import compile_cache
 
     compile_cache.enable()

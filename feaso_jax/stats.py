@@ -28,6 +28,8 @@ class MatchStats:
     corners: jax.Array  # (2,) int corner kicks awarded per team
     goal_kicks: jax.Array  # (2,) int goal kicks awarded per team
     falls: jax.Array  # (2,) int falls per team
+    passes: jax.Array  # (2,) int: the ball went from one player to a teammate >= PASS_METRES away
+    scoring_distance: jax.Array  # (2,) float: sum over goals of the scoring kick's distance to goal, m
 
     @staticmethod
     def zeros() -> "MatchStats":
@@ -43,7 +45,14 @@ class MatchStats:
             corners=z2,
             goal_kicks=z2,
             falls=z2,
+            passes=z2,
+            scoring_distance=jnp.zeros(2, jnp.float32),
         )
+
+
+PASS_METRES = 2.0
+"""A change of the player on the ball counts as a pass when the ball travelled at least this far
+between the two players' touches (closer hand-overs are scrambles, not passes)."""
 
 
 def count_cycle(stats: MatchStats, ball_xy, home_xy, away_xy, counted, edges=FIELD.region_edges) -> MatchStats:
@@ -89,6 +98,11 @@ def summaries(stats: MatchStats, cycle_seconds: float, params: "FitnessParams | 
                 "corners": pair("corners"),
                 "goal_kicks": pair("goal_kicks"),
                 "falls": pair("falls"),
+                "passes": pair("passes"),
+                "mean_scoring_distance_m": {
+                    side: (round(s["scoring_distance"][i][j] / s["goals"][i][j], 3) if s["goals"][i][j] else None)
+                    for j, side in enumerate(("home", "opponent"))
+                },
                 "fitness": total[i],
                 "fitness_terms": {k: v[i] for k, v in terms.items()},
             }

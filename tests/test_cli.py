@@ -71,3 +71,37 @@ def test_base_random_and_file_homes_play(tmp_path):
         runs[home] = json.loads(r.stdout)["per_match"]
     assert runs["base"] == runs[str(path)]  # the seed file is KKBase
     assert runs["random"] != runs["base"]
+
+
+def test_opponents_lists_each_team_with_a_description():
+    from feaso_jax.teams.opponents import OPPONENTS
+
+    r = feaso("opponents")
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.strip().splitlines()
+    for team in OPPONENTS:
+        (line,) = [l for l in lines if l.split()[0] == team.name]
+        assert team.description in line
+    assert "(training)" in [l for l in lines if l.startswith("direct")][0]
+    rows = json.loads(feaso("opponents", "--json").stdout)
+    assert {r["name"] for r in rows} >= {t.name for t in OPPONENTS}
+
+
+def test_opponent_profile_plays_real_matches():
+    r = feaso("opponents", "--profile", "--opponent", "swarm", "--matches", "2", "--seconds", "30", "--json")
+    assert r.returncode == 0, r.stderr
+    rows = json.loads(r.stdout)["rows"]
+    assert [(row["opponent"], row["home"]) for row in rows] == [("swarm", h) for h in ("statue", "KKBase", "KKRandom")]
+    assert all(row["matches"] == 2 for row in rows)
+    assert rows[0]["opponent_kicks"] > 0 and rows[0]["goals_for"] == 0  # the statue never kicks
+
+
+def test_formation_plot_is_written(tmp_path):
+    out = tmp_path / "f.png"
+    r = feaso("formation", "--ball=-10,5", "--ball=6,0", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
+    bad = feaso("formation", "--ball=40,0")
+    assert bad.returncode == 2 and "off the 30 x 20 m field" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
+    notstrategy = feaso("formation", "--home", "random")
+    assert notstrategy.returncode == 2 and "--home must be base or a strategy" in notstrategy.stderr

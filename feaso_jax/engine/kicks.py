@@ -28,8 +28,9 @@ def kickable(pos, heading, ball, p: EngineParams, ball_radius: float):
     return (reach(pos, ball, p, ball_radius) <= p.kick_margin) & (jnp.abs(off) <= p.kick_cone)
 
 
-def kick_velocity(key, pos, heading, ball, aim, p: EngineParams, ball_radius: float):
-    """Ball velocity (2,) for one player's kick from ``pos`` toward ``aim``."""
+def kick_velocity(key, pos, heading, ball, aim, p: EngineParams, ball_radius: float, noise=1.0):
+    """Ball velocity (2,) for one player's kick from ``pos`` toward ``aim``; ``noise`` scales
+    the direction and power errors (the kicking team's skill)."""
     k_dir, k_pow = jax.random.split(key)
     to_aim = aim - ball
     distance = jnp.linalg.norm(to_aim)
@@ -38,6 +39,6 @@ def kick_velocity(key, pos, heading, ball, aim, p: EngineParams, ball_radius: fl
     margin = jnp.clip(reach(pos, ball, p, ball_radius) / jnp.maximum(p.kick_margin, 1e-6), 0.0, 1.0)
     power = (1.0 - angle_loss) * (1.0 - p.kick_distance_loss * margin)
     speed = jnp.minimum(p.kick_speed_per_metre * distance, p.kick_max_speed) * power * p.kick_efficiency
-    speed = speed * jnp.maximum(1.0 + p.kick_power_noise * jax.random.normal(k_pow), 0.0)
-    direction = aim_dir + p.kick_dir_noise * jax.random.normal(k_dir)
+    speed = speed * jnp.maximum(1.0 + noise * p.kick_power_noise * jax.random.normal(k_pow), 0.0)
+    direction = aim_dir + noise * p.kick_dir_noise * jax.random.normal(k_dir)
     return speed * jnp.stack([jnp.cos(direction), jnp.sin(direction)])

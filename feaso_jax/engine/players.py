@@ -24,20 +24,23 @@ def _rotate(v, angle):
     return jnp.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]], axis=-1)
 
 
-def limit_body_velocity(v_body, p: EngineParams):
-    """Scale a body-frame velocity (forward, left) into the NAO's elliptical speed limits."""
-    fwd_lim = jnp.where(v_body[..., 0] >= 0, p.max_forward_speed, p.max_back_speed)
-    r = jnp.sqrt((v_body[..., 0] / fwd_lim) ** 2 + (v_body[..., 1] / p.max_side_speed) ** 2)
+def limit_body_velocity(v_body, p: EngineParams, skill=1.0):
+    """Scale a body-frame velocity (forward, left) into the NAO's elliptical speed limits,
+    times ``skill`` (per player: the team's speed factor)."""
+    fwd_lim = jnp.where(v_body[..., 0] >= 0, p.max_forward_speed, p.max_back_speed) * skill
+    r = jnp.sqrt((v_body[..., 0] / fwd_lim) ** 2 + (v_body[..., 1] / (p.max_side_speed * skill)) ** 2)
     return v_body / jnp.maximum(r, 1.0)[..., None]
 
 
-def move(pos, heading, vel, target, face_point, frozen, dt, p: EngineParams):
+def move(pos, heading, vel, target, face_point, frozen, dt, p: EngineParams, skill=None):
     """One decision step of walking. Returns (new heading, new world velocity).
 
     ``pos``, ``target``, ``face_point``: (n, 2) world points; ``heading``: (n,) rad;
     ``vel``: (n, 2) current world velocity; ``frozen``: (n,) players that must stand still
-    (fallen, or winding up a kick). The returned velocity is held for the whole decision step.
+    (fallen, or winding up a kick); ``skill``: (n,) speed factors (default 1). The returned
+    velocity is held for the whole decision step.
     """
+    skill = jnp.ones(pos.shape[0]) if skill is None else skill
     to_target = target - pos
     dist = jnp.linalg.norm(to_target, axis=-1)
     to_face = face_point - pos
@@ -47,13 +50,13 @@ def move(pos, heading, vel, target, face_point, frozen, dt, p: EngineParams):
     turn = jnp.clip(wrap_angle(want - heading), -p.max_turn_rate * dt, p.max_turn_rate * dt)
     heading = wrap_angle(heading + jnp.where(frozen, 0.0, turn))
 
-    speed = jnp.minimum(dist / p.arrive_time, p.max_forward_speed)
+    speed = jnp.minimum(dist / p.arrive_time, p.max_forward_speed * skill)
     desired = to_target / jnp.maximum(dist, 1e-6)[:, None] * speed[:, None]
-    v_body = limit_body_velocity(_rotate(desired, -heading), p)
+    v_body = limit_body_velocity(_rotate(desired, -heading), p, skill)
     desired = _rotate(v_body, heading)
     dv = desired - vel
     dv_norm = jnp.linalg.norm(dv, axis=-1, keepdims=True)
-    vel = vel + dv * jnp.minimum(1.0, p.max_accel * dt / jnp.maximum(dv_norm, 1e-9))
+    vel = vel + dv * jnp.minimum(1.0, p.max_accel * skill[:, None] * dt / jnp.maximum(dv_norm, 1e-9))
     vel = jnp.where(frozen[:, None], 0.0, vel)
     return heading, vel
 

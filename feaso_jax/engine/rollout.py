@@ -27,7 +27,7 @@ from feaso_jax import playmodes as pm
 from feaso_jax.engine import kicks, players, referee
 from feaso_jax.engine.model import N_PER_TEAM, N_PLAYERS, Engine
 from feaso_jax.field import clip_to_field
-from feaso_jax.stats import MatchStats, count_cycle
+from feaso_jax.stats import PASS_METRES, MatchStats, count_cycle
 from feaso_jax.teams.base import KICKOFF_FORMATION, PLAY_ON, OUR_RESTART, Team, TeamObservation, situation_for
 
 TEAM_OF = jnp.arange(N_PLAYERS) >= N_PER_TEAM  # False: left (home), True: right
@@ -47,6 +47,9 @@ class MatchState:
     mode_time: jax.Array  # s spent in the current mode
     restart_pos: jax.Array  # (2,) ball spot of the current restart
     last_touch: jax.Array  # int: 0 left team, 1 right team, -1 nobody yet
+    last_player: jax.Array  # int: index of the last player to touch or kick the ball, -1 nobody
+    last_player_pos: jax.Array  # (2,) where that player last had the ball (for counting passes)
+    kick_pos: jax.Array  # (2, 2) ball spot of each team's latest kick (for the scoring distance)
     time: jax.Array  # s of game time
     key: jax.Array
     stats: MatchStats
@@ -103,6 +106,9 @@ def init(engine: Engine, key, ball_xy=None, ball_vel=None, mode=None, last_touch
         mode_time=jnp.float32(0.0),
         restart_pos=ball_xy,
         last_touch=jnp.int32(last_touch),
+        last_player=jnp.int32(-1),
+        last_player_pos=jnp.zeros(2),
+        kick_pos=jnp.zeros((2, 2)),
         time=jnp.float32(0.0),
         key=key,
         stats=MatchStats.zeros(),
@@ -129,6 +135,20 @@ def _observe(s: MatchState, left: bool) -> TeamObservation:
 def _count(counts, team_mask, flag):
     """Add 1 to the team's entry of a (2,) counter where ``flag``."""
     return counts + jnp.stack([flag & ~team_mask, flag & team_mask]).astype(jnp.int32)
+
+
+def _on_ball(last_player, last_pos, passes, happened, player, where):
+    """A player had the ball at ``where``: count a pass when it took it over from a teammate
+    at least ``PASS_METRES`` away (stats.PASS_METRES). Returns (last player, spot, passes)."""
+    is_pass = (
+        happened
+        & (last_player >= 0)
+        & (player != last_player)
+        & (TEAM_OF[player] == TEAM_OF[jnp.maximum(last_player, 0)])
+        & (jnp.linalg.norm(where - last_pos) >= PASS_METRES)
+    )
+    passes = _count(passes, TEAM_OF[player], is_pass)
+    return jnp.where(happened, player, last_player), jnp.where(happened, where, last_pos), passes
 
 
 def step(engine: Engine, home: Team, away: Team, home_params, away_params, s: MatchState) -> MatchState:
@@ -169,12 +189,15 @@ def step(engine: Engine, home: Team, away: Team, home_params, away_params, s: Ma
     dist_ball = jnp.linalg.norm(s.pos - ball, axis=-1)
     kicker = jnp.argmin(jnp.where(release, dist_ball, jnp.inf))
     kicked = jnp.any(release)
-    kick_v = kicks.kick_velocity(k_kick, s.pos[kicker], s.heading[kicker], ball, kick_aim[kicker], p, field.ball_radius)
     kicker_right = TEAM_OF[kicker]
+    noise = jnp.where(kicker_right, away.kick_noise, home.kick_noise)
+    kick_v = kicks.kick_velocity(k_kick, s.pos[kicker], s.heading[kicker], ball, kick_aim[kicker], p, field.ball_radius, noise)
     mode = jnp.where(kicked & referee.mode_in(s.mode, referee.RESTART_MODES), pm.PLAY_ON, s.mode)
     mode_time = jnp.where(mode != s.mode, 0.0, s.mode_time)
     last_touch = jnp.where(kicked, kicker_right.astype(jnp.int32), s.last_touch)
-    stats = dataclasses.replace(s.stats, kicks=_count(s.stats.kicks, kicker_right, kicked))
+    last_player, last_player_pos, passes = _on_ball(s.last_player, s.last_player_pos, s.stats.passes, kicked, kicker, ball)
+    kick_pos = jnp.where(kicked, s.kick_pos.at[kicker_right.astype(jnp.int32)].set(ball), s.kick_pos)
+    stats = dataclasses.replace(s.stats, kicks=_count(s.stats.kicks, kicker_right, kicked), passes=passes)
 
     # the ball: held on its spot during a restart, dead after a goal, kicked otherwise
     data = s.data
@@ -187,7 +210,8 @@ def step(engine: Engine, home: Team, away: Team, home_params, away_params, s: Ma
     # 3. walking, then physics with the referee's event check after every physics step
     frozen = ~standing | (timer_left > 0)
     face = jnp.where((want_kick | (timer_left > 0))[:, None], jnp.where((timer_left > 0)[:, None], kick_aim, aim), ball)
-    heading, vel = players.move(s.pos, s.heading, s.vel, target, face, frozen, dt, p)
+    skill = jnp.where(TEAM_OF, away.speed, home.speed)
+    heading, vel = players.move(s.pos, s.heading, s.vel, target, face, frozen, dt, p, skill)
     play_on = mode == pm.PLAY_ON
     z = jnp.zeros((N_PLAYERS, 1))
 
@@ -215,6 +239,8 @@ def step(engine: Engine, home: Team, away: Team, home_params, away_params, s: Ma
     toucher = jnp.argmin(touch_d)
     touched = play_on & (touch_d[toucher] < p.touch_distance)
     last_touch = jnp.where(touched, TEAM_OF[toucher].astype(jnp.int32), last_touch)
+    last_player, last_player_pos, passes = _on_ball(last_player, last_player_pos, stats.passes, touched, toucher, ball)
+    stats = dataclasses.replace(stats, passes=passes)
 
     time = s.time + dt
     mode_time = mode_time + dt
@@ -234,6 +260,13 @@ def step(engine: Engine, home: Team, away: Team, home_params, away_params, s: Ma
         stats,
         goals=stats.goals + jnp.stack([scored_left, scored_right]).astype(jnp.int32),
         first_goal_against_s=jnp.where(scored_right & (stats.goals[1] == 0), time, stats.first_goal_against_s),
+        scoring_distance=stats.scoring_distance
+        + jnp.stack(
+            [
+                jnp.where(scored_left, jnp.linalg.norm(kick_pos[0] - jnp.array([field.half_length, 0.0])), 0.0),
+                jnp.where(scored_right, jnp.linalg.norm(kick_pos[1] + jnp.array([field.half_length, 0.0])), 0.0),
+            ]
+        ),
         kick_ins=_count(stats.kick_ins, new_mode == pm.KICK_IN_RIGHT, changed & referee.mode_in(new_mode, (pm.KICK_IN_LEFT, pm.KICK_IN_RIGHT))),
         corners=_count(stats.corners, new_mode == pm.CORNER_KICK_RIGHT, changed & referee.mode_in(new_mode, (pm.CORNER_KICK_LEFT, pm.CORNER_KICK_RIGHT))),
         goal_kicks=_count(stats.goal_kicks, new_mode == pm.GOAL_KICK_RIGHT, changed & referee.mode_in(new_mode, (pm.GOAL_KICK_LEFT, pm.GOAL_KICK_RIGHT))),
@@ -251,6 +284,7 @@ def step(engine: Engine, home: Team, away: Team, home_params, away_params, s: Ma
     vel = jnp.where(goal_over, 0.0, vel)
     pos = referee.clear_players(pos, new_mode, restart_pos, field, p.body_radius)
     last_touch = jnp.where(goal_over, -1, last_touch)
+    last_player = jnp.where(goal_over, -1, last_player)
     mode_time = jnp.where(changed, 0.0, mode_time)
 
     counted = ~referee.mode_in(new_mode, pm.STOPPED)
@@ -267,6 +301,9 @@ def step(engine: Engine, home: Team, away: Team, home_params, away_params, s: Ma
         mode_time=mode_time,
         restart_pos=restart_pos,
         last_touch=last_touch,
+        last_player=last_player,
+        last_player_pos=last_player_pos,
+        kick_pos=kick_pos,
         time=time,
         key=key,
         stats=stats,

@@ -71,12 +71,21 @@ class TeamAction:
 class Team:
     """A named policy with its default parameters (a pytree with no batch axis).
 
-    Compared and hashed by identity: it keys the cache of compiled match kernels."""
+    ``speed`` scales the engine's walking limits (speed and acceleration) and ``kick_noise``
+    the direction and power errors of its kicks: a "champion" is a policy with better motor
+    skills, not only better decisions (design.md §5). Compared and hashed by identity: it keys
+    the cache of compiled match kernels."""
 
     name: str
     description: str
     act: Callable[[Any, TeamObservation, jax.Array], TeamAction]
     default_params: Any = ()
+    speed: float = 1.0
+    kick_noise: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not (0.0 < self.speed <= 2.0 and 0.0 <= self.kick_noise <= 2.0):
+            raise ValueError(f"team {self.name!r}: speed must be in (0, 2] and kick_noise in [0, 2]")
 
 
 def situation_for(mode, left: bool):

@@ -1,0 +1,74 @@
+"""How the opponents attack: each plays a batch of matches against fixed home sides, and the
+per-match statistics (design.md §6) are reduced to one row per (opponent, home) pair.
+
+The columns say how a team attacks, not only how well: passes (the ball moving between two
+teammates at least ``stats.PASS_METRES`` apart), kicks, and the distance to goal of the kicks
+that scored.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from feaso_jax.engine import rollout
+from feaso_jax.teams import home
+from feaso_jax.teams.base import Team
+from feaso_jax.teams.scripted import STATUE
+
+HOME_SIDES = ("statue", "KKBase", "KKRandom")
+
+
+def _home(name: str, keys):
+    n = keys.shape[0]
+    if name == "statue":
+        return STATUE, jnp.zeros(n)
+    if name == "KKBase":
+        return home.HOME, jnp.broadcast_to(home.SEED, (n, home.SEED.shape[0]))
+    if name == "KKRandom":
+        return home.HOME, jax.vmap(lambda k: home.random_strategies(jax.random.fold_in(k, 1), 1)[0])(keys)
+    raise ValueError(f"unknown home side {name!r}; choose from {', '.join(HOME_SIDES)}")
+
+
+def profile(engine, opponents: list[Team], sides=HOME_SIDES, matches=256, seconds=120.0, seed=0) -> list[dict]:
+    """One row per (opponent, home side): means per match of ``seconds`` game time, with the
+    standard error of the goals against."""
+    keys = rollout.match_keys(seed, jnp.arange(matches))
+    rows = []
+    for team in opponents:
+        for side in sides:
+            h, hp = _home(side, keys)
+            st = jax.device_get(rollout.play_matches(engine, h, team, hp, jnp.zeros(matches), keys, seconds))
+            goals = st.goals[:, 1].astype(float)
+            scored = st.goals[:, 1].sum()
+            rows.append(
+                {
+                    "opponent": team.name,
+                    "home": side,
+                    "matches": matches,
+                    "seconds": seconds,
+                    "goals_against": float(goals.mean()),
+                    "goals_against_se": float(goals.std(ddof=1) / np.sqrt(matches)) if matches > 1 else None,
+                    "goals_for": float(st.goals[:, 0].mean()),
+                    "opponent_possession": float(1.0 - np.mean(st.possession_home / np.maximum(st.cycles, 1))),
+                    "opponent_kicks": float(st.kicks[:, 1].mean()),
+                    "opponent_passes": float(st.passes[:, 1].mean()),
+                    "scoring_distance_m": float(st.scoring_distance[:, 1].sum() / scored) if scored else None,
+                }
+            )
+    return rows
+
+
+def markdown(rows: list[dict]) -> str:
+    """The rows as the README's table."""
+    head = "| opponent | home | goals against | possession | kicks | passes | scoring distance (m) |"
+    lines = [head, "|" + " --- |" * 7]
+    for r in rows:
+        dist = "–" if r["scoring_distance_m"] is None else f"{r['scoring_distance_m']:.1f}"
+        se = "" if r["goals_against_se"] is None else f" ± {r['goals_against_se']:.2f}"
+        lines.append(
+            f"| {r['opponent']} | {r['home']} | {r['goals_against']:.2f}{se} | {100 * r['opponent_possession']:.0f} % "
+            f"| {r['opponent_kicks']:.1f} | {r['opponent_passes']:.1f} | {dist} |"
+        )
+    return "\n".join(lines)
