@@ -7,6 +7,7 @@ import json
 import os
 import sys
 import time
+from pathlib import Path
 
 
 class _Parser(argparse.ArgumentParser):
@@ -208,6 +209,90 @@ def _profile_opponents(args, opponents) -> int:
     return 0
 
 
+def _fmt_seconds(s: float) -> str:
+    s = int(round(s))
+    return f"{s // 3600}h{s % 3600 // 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
+
+
+def cmd_evolve(args) -> int:
+    import warnings
+
+    from feaso_jax import config as config_mod
+    from feaso_jax import run as run_mod
+
+    try:
+        if args.resume:
+            out = args.resume
+            cfg, seed = run_mod.open_existing(out)
+        else:
+            cfg = config_mod.load(args.config)
+            seed = args.seed
+            out = args.out or os.path.join("runs", time.strftime("%Y%m%d-%H%M%S"))
+            run_mod.create(out, cfg, seed)
+    except (config_mod.ConfigError, run_mod.RunError) as e:
+        print(f"feaso evolve: error: {e}", file=sys.stderr)
+        return 2
+
+    import jax
+
+    from feaso_jax import ea
+    from feaso_jax.engine.model import load_engine
+    from feaso_jax.evaluate import make_evaluator
+    from feaso_jax.plots import run_figures
+
+    alg = ea.get(cfg.ea.algorithm)
+    ev = make_evaluator(load_engine(), cfg.evaluation, seed)
+    key = jax.random.PRNGKey(seed)
+    tty = sys.stderr.isatty()
+    say = (lambda msg: print(msg, file=sys.stderr)) if tty else (lambda msg: None)
+    per_gen = alg.candidates_per_generation(cfg) * ev.matches_per_candidate
+    say(f"{cfg.ea.algorithm} on {jax.devices()[0].device_kind}: {cfg.ea.generations} generations of {per_gen} matches of {cfg.evaluation.match_seconds:g} s, run dir {out}")
+    if args.resume:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                state = run_mod.restore(out, jax.eval_shape(lambda: alg.init(cfg, ev, key)))
+            except run_mod.RunError as e:
+                print(f"feaso evolve: error: {e}", file=sys.stderr)
+                return 2
+        for w in caught:
+            print(f"feaso evolve: warning: {w.message}", file=sys.stderr)
+        say(f"resumed at generation {int(state.generation)}")
+    else:
+        say("compiling and playing the initial population ...")
+        state = alg.init(cfg, ev, key)
+        run_mod.save(out, state)
+        run_mod.write_progress(out, state)
+        _report(args, run_mod.state_summary(state), cfg, None, say)
+    t0, g0 = time.perf_counter(), int(state.generation)
+    while int(state.generation) < cfg.ea.generations:
+        state = jax.block_until_ready(alg.step(cfg, ev, state))
+        run_mod.save(out, state)
+        run_mod.write_progress(out, state)
+        g = int(state.generation)
+        elapsed = time.perf_counter() - t0
+        rate = (g - g0) * per_gen / elapsed
+        eta = elapsed / (g - g0) * (cfg.ea.generations - g)
+        _report(args, run_mod.state_summary(state), cfg, (rate, eta), say)
+    plots = run_figures(state, Path(out) / "plots")
+    summary = run_mod.state_summary(state)
+    print(f"done: {out}  BSF {summary['bsf']:.3f} (KKBase {summary['kkbase']:.3f}) after {summary['matches']} matches; best strategy {out}/best.json; plots in {out}/plots ({len(plots)} files)")
+    return 0
+
+
+def _report(args, summary, cfg, rate_eta, say):
+    if args.log_json:
+        row = dict(summary)
+        if rate_eta:
+            row["matches_per_s"], row["eta_s"] = round(rate_eta[0], 3), round(rate_eta[1], 1)
+        print(json.dumps(row), flush=True)
+    speed = f"  {rate_eta[0]:.1f} matches/s  ETA {_fmt_seconds(rate_eta[1])}" if rate_eta else ""
+    say(
+        f"gen {summary['generation']:>3}/{cfg.ea.generations}  matches {summary['matches']:>6}"
+        f"  BSF {summary['bsf']:.3f}  ASF {summary['asf']:.3f}  KKBase {summary['kkbase']:.3f}{speed}"
+    )
+
+
 def _ball_point(text):
     try:
         x, y = (float(v) for v in text.split(","))
@@ -257,6 +342,14 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--seed", type=int, default=0, help="seed of the profile's matches")
     o.add_argument("--opponent", type=_team_name, action="append", help="profile only this team (repeat; default: the five opponents)")
     o.set_defaults(func=cmd_opponents)
+
+    e = sub.add_parser("evolve", help="evolve the defensive strategy (FEASO or ES) into a run directory")
+    e.add_argument("--config", default=os.path.join("experiments", "quick.toml"), help="experiment TOML (default experiments/quick.toml)")
+    e.add_argument("--out", default=None, help="run directory (default runs/<timestamp>)")
+    e.add_argument("--seed", type=int, default=0, help="run seed (population, operators and every match key)")
+    e.add_argument("--resume", metavar="DIR", default=None, help="continue the run in DIR from its last good checkpoint")
+    e.add_argument("--log-json", action="store_true", help="print one JSON line per generation on stdout")
+    e.set_defaults(func=cmd_evolve)
 
     f = sub.add_parser("formation", help="plot the home team's role targets for some ball positions (paper Fig. 3)")
     f.add_argument("--home", type=_home_spec, default="base", help="base (KKBase) or a strategy .json file")

@@ -43,14 +43,11 @@ def formation_figure(strategy, balls, path, title="KKBase"):
     ``path``: the PNG to write. Returns the path.
     """
     import jax.numpy as jnp
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     from feaso_jax.teams.base import ROLE_NAMES
     from feaso_jax.teams.home import role_targets
 
+    plt = _pyplot()
     fig, axes = plt.subplots(1, len(balls), figsize=(5.2 * len(balls), 3.9), squeeze=False)
     for ax, ball in zip(axes[0], balls):
         _pitch(ax)
@@ -68,3 +65,90 @@ def formation_figure(strategy, balls, path, title="KKBase"):
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def bsf_asf_figure(rows, path):
+    """Paper Fig. 9: best-so-far and average-so-far fitness per generation, with KKBase's."""
+    plt = _pyplot()
+    g = [r["generation"] for r in rows]
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    ax.plot(g, [r["bsf"] for r in rows], "o-", label="best so far (BSF)")
+    ax.plot(g, [r["asf"] for r in rows], "s-", label="population average (ASF)")
+    ax.axhline(rows[0]["kkbase"], color="grey", ls="--", label="KKBase (seed)")
+    ax.set_xlabel("generation")
+    ax.set_ylabel("fitness f(x) (PFEM aggregate)")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def strategy_bars_figure(best, seed, path):
+    """Paper Fig. 13: the evolved strategy next to the seed, gene by gene, with the difference."""
+    from feaso_jax.teams.home import STRATEGY_NAMES
+
+    plt = _pyplot()
+    best, seed = np.asarray(best), np.asarray(seed)
+    x = np.arange(len(STRATEGY_NAMES))
+    fig, ax = plt.subplots(figsize=(7.5, 4.0))
+    ax.bar(x - 0.27, seed, 0.27, label="KKBase (seed)", color="#999999")
+    ax.bar(x, best, 0.27, label="evolved (best)", color="#1f4fd1")
+    ax.bar(x + 0.27, best - seed, 0.27, label="difference", color="#d1701f")
+    ax.axhline(0, color="black", lw=0.8)
+    ax.set_xticks(x, STRATEGY_NAMES, rotation=30)
+    ax.set_ylabel("metres")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def population_figure(population, fitness, generations, path):
+    """Paper Fig. 10: the population of two generations, each individual a line across the
+    nine genes, coloured by its fitness."""
+    from feaso_jax.teams.home import STRATEGY_NAMES
+
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(generations), figsize=(6.0 * len(generations), 3.8), sharey=True, squeeze=False)
+    f_all = np.concatenate([np.asarray(fitness[g]) for g in generations])
+    norm = plt.Normalize(np.nanmin(f_all), np.nanmax(f_all))
+    for ax, g in zip(axes[0], generations):
+        for x, f in zip(np.asarray(population[g]), np.asarray(fitness[g])):
+            ax.plot(STRATEGY_NAMES, x, "o-", color=plt.cm.viridis(norm(f)), alpha=0.8)
+        ax.set_title(f"generation {g}")
+        ax.tick_params(axis="x", rotation=30)
+    axes[0][0].set_ylabel("metres")
+    fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap="viridis"), ax=axes[0].tolist(), label="fitness")
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def run_figures(state, plot_dir):
+    """All of a run's figures (called when `feaso evolve` ends). Returns the files written."""
+    import jax
+
+    from feaso_jax.run import history_rows
+    from feaso_jax.teams.home import SEED
+
+    plot_dir.mkdir(parents=True, exist_ok=True)
+    h = jax.device_get(state.history)
+    g = int(state.generation)
+    return [
+        bsf_asf_figure(history_rows(state), plot_dir / "bsf_asf.png"),
+        strategy_bars_figure(h.best, SEED, plot_dir / "best_vs_seed.png"),
+        population_figure(h.population, h.fitness, sorted({0, g}), plot_dir / "population.png"),
+        formation_figure(h.best, [(-10.0, 5.0), (-3.0, -4.0), (6.0, 0.0)], plot_dir / "formation.png", title="evolved"),
+    ]

@@ -88,7 +88,7 @@ def test_opponents_lists_each_team_with_a_description():
 
 
 def test_opponent_profile_plays_real_matches():
-    r = feaso("opponents", "--profile", "--opponent", "swarm", "--matches", "2", "--seconds", "30", "--json")
+    r = feaso("opponents", "--profile", "--opponent", "swarm", "--matches", "2", "--seconds", "20", "--json")
     assert r.returncode == 0, r.stderr
     rows = json.loads(r.stdout)["rows"]
     assert [(row["opponent"], row["home"]) for row in rows] == [("swarm", h) for h in ("statue", "KKBase", "KKRandom")]

@@ -7,7 +7,8 @@ import pytest
 from scipy import stats as sps
 
 from feaso_jax.engine import rollout
-from feaso_jax.teams import TEAMS, get_team
+from feaso_jax.teams import get_team
+from feaso_jax.teams.base import mixture
 from feaso_jax.teams.home import HOME, LOWER, SEED, UPPER, random_strategies
 from feaso_jax.teams.opponents import OPPONENTS, TRAINING_OPPONENT
 from feaso_jax.teams.scripted import STATUE
@@ -32,13 +33,13 @@ def test_bad_strategy_is_within_bounds():
 
 @pytest.fixture(scope="module")
 def against_statue(engine):
-    """8 matches of 90 s of each opponent against the standing-still home team."""
-    keys = rollout.match_keys(7, jnp.arange(8))
-    out = {}
-    for team in OPPONENTS:
-        st = rollout.play_matches(engine, STATUE, team, jnp.zeros(8), jnp.zeros(8), keys, 90.0)
-        out[team.name] = jax.device_get(st)
-    return out
+    """8 matches of 90 s of each opponent against the standing-still home team, in one batch
+    (a ``Mixture`` plays exactly like its members: tests/test_evaluate.py)."""
+    n, k = 8, len(OPPONENTS)
+    keys = rollout.match_keys(7, jnp.arange(n * k))
+    which = jnp.arange(n * k) % k
+    st = jax.device_get(rollout.play_matches(engine, STATUE, mixture(OPPONENTS), jnp.zeros(n * k), which, keys, 90.0))
+    return {team.name: jax.tree.map(lambda a: a[i::k], st) for i, team in enumerate(OPPONENTS)}
 
 
 @pytest.mark.parametrize("name", [t.name for t in OPPONENTS])

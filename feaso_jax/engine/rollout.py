@@ -190,7 +190,8 @@ def step(engine: Engine, home: Team, away: Team, home_params, away_params, s: Ma
     kicker = jnp.argmin(jnp.where(release, dist_ball, jnp.inf))
     kicked = jnp.any(release)
     kicker_right = TEAM_OF[kicker]
-    noise = jnp.where(kicker_right, away.kick_noise, home.kick_noise)
+    (home_speed, home_noise), (away_speed, away_noise) = home.skill(home_params), away.skill(away_params)
+    noise = jnp.where(kicker_right, away_noise, home_noise)
     kick_v = kicks.kick_velocity(k_kick, s.pos[kicker], s.heading[kicker], ball, kick_aim[kicker], p, field.ball_radius, noise)
     mode = jnp.where(kicked & referee.mode_in(s.mode, referee.RESTART_MODES), pm.PLAY_ON, s.mode)
     mode_time = jnp.where(mode != s.mode, 0.0, s.mode_time)
@@ -210,7 +211,7 @@ def step(engine: Engine, home: Team, away: Team, home_params, away_params, s: Ma
     # 3. walking, then physics with the referee's event check after every physics step
     frozen = ~standing | (timer_left > 0)
     face = jnp.where((want_kick | (timer_left > 0))[:, None], jnp.where((timer_left > 0)[:, None], kick_aim, aim), ball)
-    skill = jnp.where(TEAM_OF, away.speed, home.speed)
+    skill = jnp.where(TEAM_OF, away_speed, home_speed)
     heading, vel = players.move(s.pos, s.heading, s.vel, target, face, frozen, dt, p, skill)
     play_on = mode == pm.PLAY_ON
     z = jnp.zeros((N_PLAYERS, 1))

@@ -87,6 +87,41 @@ class Team:
         if not (0.0 < self.speed <= 2.0 and 0.0 <= self.kick_noise <= 2.0):
             raise ValueError(f"team {self.name!r}: speed must be in (0, 2] and kick_noise in [0, 2]")
 
+    def skill(self, params):
+        """(speed factor, kick-noise factor) for a match played with ``params``."""
+        del params
+        return jnp.float32(self.speed), jnp.float32(self.kick_noise)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Mixture(Team):
+    """Several teams behind one policy: the parameter is the index of the team to play.
+
+    A batch of matches against different opponents is then one ``vmap`` (each match switches
+    to its own opponent's policy and skill), so a generation evaluated against a list of
+    opponents is still one batched rollout (paper section 5.1, generalisation)."""
+
+    members: tuple = ()
+
+    def skill(self, params):
+        speeds = jnp.array([t.speed for t in self.members], jnp.float32)
+        noises = jnp.array([t.kick_noise for t in self.members], jnp.float32)
+        return speeds[params], noises[params]
+
+
+def mixture(teams) -> Mixture:
+    """One ``Mixture`` of ``teams`` (each with its own default parameters)."""
+    teams = tuple(teams)
+    if not teams:
+        raise ValueError("a mixture needs at least one team")
+
+    def act(index, obs, key):
+        branches = [lambda o, k, t=t: t.act(t.default_params, o, k) for t in teams]
+        return jax.lax.switch(index, branches, obs, key)
+
+    names = "+".join(t.name for t in teams)
+    return Mixture(names, f"one of {', '.join(t.name for t in teams)} per match", act, jnp.int32(0), members=teams)
+
 
 def situation_for(mode, left: bool):
     """Map a SimSpark play mode to PLAY_ON / OUR_RESTART / THEIR_RESTART / STOPPED."""

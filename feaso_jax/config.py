@@ -1,0 +1,194 @@
+"""Experiment configs: TOML files in ``experiments/`` with three tables, every value named,
+with a unit and a default (the paper's Table 9 where it gives one).
+
+    [ea]          the optimizer: the paper's GA ("feaso") or an evolution strategy ("es")
+    [evaluation]  how a candidate is scored: opponents, replicas p, match length (PFEM, Table 4)
+    [es]          the evolution strategy's own settings (used when ea.algorithm = "es")
+
+An unknown table or key, a missing required key, a value of the wrong type or out of range is a
+``ConfigError`` naming the file and the key (``feaso`` turns it into one line and exit code 2).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from pathlib import Path
+from typing import Any
+
+
+class ConfigError(ValueError):
+    """A config file that cannot be used; the message names the file and the key."""
+
+
+@dataclasses.dataclass(frozen=True)
+class EAConfig:
+    algorithm: str = "feaso"
+    """"feaso" (the paper's steady-state GA, Tables 2-3) or "es" (OpenAI-ES with optax Adam)."""
+    generations: int = 25
+    """n_gen: generations after the initial population (Table 9: 25)."""
+    population: int = 10
+    """n_size: individuals kept between generations (Table 9: 10)."""
+    parents: int = 6
+    """r: parents chosen by rank each generation, crossed in consecutive pairs (Table 9: 6)."""
+    mutation_rate: float = 0.3
+    """k: probability that each gene of an offspring gets Gaussian noise (Table 9: 0.3)."""
+    random_injections: int = 2
+    """n_rand: fresh mutations of the seed added each generation (Table 9: 2)."""
+    sigma: float = 2.0
+    """sigma, metres: standard deviation of every Gaussian mutation (Table 9: 2)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class EvaluationConfig:
+    opponents: tuple[str, ...] = ("direct",)
+    """Opponent team names (``feaso opponents``); the fitness is averaged over them."""
+    replicas: int = 3
+    """p: matches per candidate and opponent; their fitness is PFEM-aggregated (Table 9: 3)."""
+    match_seconds: float = 300.0
+    """Game time of each evaluation match, s (one SimSpark half is 300 s)."""
+    penalty_fraction: float = 0.5
+    """T_t / T_c of the fitness penalty (design.md §6; the paper gives no value)."""
+    batch_size: int = 0
+    """Matches per device call, 0 for all of a generation at once (split only to fit memory)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class ESConfig:
+    population: int = 16
+    """Candidates per generation: population / 2 antithetic pairs around the mean (even)."""
+    sigma: float = 1.0
+    """Exploration noise around the mean, metres."""
+    learning_rate: float = 0.5
+    """Adam step size on the mean, metres per generation."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Config:
+    ea: EAConfig = EAConfig()
+    evaluation: EvaluationConfig = EvaluationConfig()
+    es: ESConfig = ESConfig()
+    source: str = "<defaults>"
+
+    def to_toml(self) -> str:
+        """The resolved config as TOML (written into each run directory)."""
+        lines = [f"# resolved from {self.source}"]
+        for table in ("ea", "evaluation", "es"):
+            lines.append(f"\n[{table}]")
+            for f in dataclasses.fields(getattr(self, table)):
+                lines.append(f"{f.name} = {_toml_value(getattr(getattr(self, table), f.name))}")
+        return "\n".join(lines) + "\n"
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, tuple):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    return repr(v)
+
+
+TABLES = {"ea": EAConfig, "evaluation": EvaluationConfig, "es": ESConfig}
+
+
+def _coerce(where: str, f: dataclasses.Field, value: Any):
+    want = f.type
+    if want == "int":
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{where}: expected an integer, got {value!r}")
+        return value
+    if want == "float":
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ConfigError(f"{where}: expected a number, got {value!r}")
+        return float(value)
+    if want == "str":
+        if not isinstance(value, str):
+            raise ConfigError(f"{where}: expected a string, got {value!r}")
+        return value
+    if want == "tuple[str, ...]":
+        if not isinstance(value, list) or not value or not all(isinstance(x, str) for x in value):
+            raise ConfigError(f"{where}: expected a non-empty list of strings, got {value!r}")
+        return tuple(value)
+    raise AssertionError(f"unhandled config type {want}")
+
+
+def _check(cfg: Config, src: str) -> None:
+    from feaso_jax.teams import TEAMS
+
+    ea, ev, es = cfg.ea, cfg.evaluation, cfg.es
+
+    def need(ok: bool, key: str, what: str):
+        if not ok:
+            raise ConfigError(f"{src}: {key}: {what}")
+
+    need(ea.algorithm in ("feaso", "es"), "ea.algorithm", f'must be "feaso" or "es", got {ea.algorithm!r}')
+    need(ea.generations >= 1, "ea.generations", f"must be >= 1, got {ea.generations}")
+    need(ea.population >= 2, "ea.population", f"must be >= 2, got {ea.population}")
+    need(2 <= ea.parents <= ea.population, "ea.parents", f"r must be in [2, population={ea.population}], got {ea.parents}")
+    need(ea.parents % 2 == 0, "ea.parents", f"r must be even (parents are crossed in pairs), got {ea.parents}")
+    need(0.0 <= ea.mutation_rate <= 1.0, "ea.mutation_rate", f"k must be in [0, 1], got {ea.mutation_rate}")
+    need(
+        0 <= ea.random_injections < ea.population,
+        "ea.random_injections",
+        f"n_rand must be in [0, population={ea.population}), got {ea.random_injections}",
+    )
+    need(ea.sigma > 0, "ea.sigma", f"must be > 0 metres, got {ea.sigma}")
+    for name in ev.opponents:
+        need(name in TEAMS, "evaluation.opponents", f"unknown team {name!r} (choose from {', '.join(TEAMS)})")
+    need(len(set(ev.opponents)) == len(ev.opponents), "evaluation.opponents", "lists a team twice")
+    need(ev.replicas >= 1, "evaluation.replicas", f"p must be >= 1, got {ev.replicas}")
+    need(0 < ev.match_seconds <= 3600, "evaluation.match_seconds", f"must be in (0, 3600] s, got {ev.match_seconds}")
+    need(0 <= ev.penalty_fraction <= 1, "evaluation.penalty_fraction", f"must be in [0, 1], got {ev.penalty_fraction}")
+    need(ev.batch_size >= 0, "evaluation.batch_size", f"must be >= 0, got {ev.batch_size}")
+    need(es.population >= 2 and es.population % 2 == 0, "es.population", f"must be even and >= 2, got {es.population}")
+    need(es.sigma > 0, "es.sigma", f"must be > 0 metres, got {es.sigma}")
+    need(es.learning_rate > 0, "es.learning_rate", f"must be > 0, got {es.learning_rate}")
+
+
+def from_dict(data: dict, source: str = "<dict>", required=()) -> Config:
+    """Build and validate a ``Config`` from parsed TOML: every table and key must be known, the
+    ``required`` ones ("table.key") present, every value of its type and in range."""
+    for table, value in data.items():
+        if table not in TABLES:
+            raise ConfigError(f"{source}: unknown table [{table}] (expected {', '.join(f'[{t}]' for t in TABLES)})")
+        if not isinstance(value, dict):
+            raise ConfigError(f"{source}: {table}: expected a table [{table}]")
+        fields = [f.name for f in dataclasses.fields(TABLES[table])]
+        for key in value:
+            if key not in fields:
+                raise ConfigError(f"{source}: unknown key {table}.{key} (known: {', '.join(fields)})")
+    for dotted in required:
+        table, key = dotted.split(".")
+        if key not in data.get(table, {}):
+            raise ConfigError(f"{source}: missing key {dotted}")
+    tables = {}
+    for table, value in data.items():
+        fields = {f.name: f for f in dataclasses.fields(TABLES[table])}
+        kwargs = {key: _coerce(f"{source}: {table}.{key}", fields[key], v) for key, v in value.items()}
+        tables[table] = TABLES[table](**kwargs)
+    cfg = Config(**tables, source=source)
+    _check(cfg, source)
+    return cfg
+
+
+REQUIRED = ("ea.generations", "evaluation.opponents")
+"""Keys an experiment file must state (the others default to Table 9's values)."""
+
+
+def load(path: str | Path) -> Config:
+    """Read and validate an experiment TOML file."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such config file") from None
+    except OSError as e:
+        raise ConfigError(f"{path}: cannot read: {e.strerror}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{path}: not valid TOML: {e}") from None
+    return from_dict(data, str(path), REQUIRED)

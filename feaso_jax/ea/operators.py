@@ -1,0 +1,61 @@
+"""The GA's operators (paper Tables 2, 3 and 8; design.md §7) as small pure functions.
+
+Genomes are strategy vectors (..., 9) in metres; every operator that moves a genome clips it
+to the strategy bounds (``teams.home.clip_strategy``).
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from feaso_jax.teams.home import clip_strategy
+
+
+def gaussian_around(key, centre, n: int, sigma: float):
+    """``n`` Gaussian mutations of ``centre`` (every gene, std ``sigma``), clipped: the initial
+    population and the random injections are drawn this way around X_seed."""
+    noise = sigma * jax.random.normal(key, (n, centre.shape[-1]))
+    return clip_strategy(centre + noise)
+
+
+def rank_probabilities(fitness):
+    """Linear rank selection: the worst of n has rank 1, the best rank n, and P(i) = rank_i /
+    sum of ranks. Ties are ranked in population order."""
+    n = fitness.shape[0]
+    ranks = jnp.empty(n).at[jnp.argsort(fitness, stable=True)].set(jnp.arange(1, n + 1, dtype=jnp.float32))
+    return ranks / jnp.sum(ranks)
+
+
+def select_parents(key, fitness, r: int):
+    """Indices of ``r`` parents drawn by rank, with replacement."""
+    return jax.random.choice(key, fitness.shape[0], (r,), replace=True, p=rank_probabilities(fitness))
+
+
+def one_point_crossover(key, a, b):
+    """Two children of parents ``a`` and ``b`` (d,): a cut c uniform in 1..d-1, then
+    (a[:c] + b[c:], b[:c] + a[c:])."""
+    d = a.shape[-1]
+    cut = jax.random.randint(key, (), 1, d)
+    left = jnp.arange(d) < cut
+    return jnp.where(left, a, b), jnp.where(left, b, a)
+
+
+def crossover_pairs(key, parents):
+    """One-point crossover of consecutive parents (0, 1), (2, 3), ...: as many children."""
+    r = parents.shape[0]
+    a, b = parents[0::2], parents[1::2]
+    c1, c2 = jax.vmap(one_point_crossover)(jax.random.split(key, r // 2), a, b)
+    return jnp.stack([c1, c2], axis=1).reshape(r, -1)
+
+
+def mutate(key, genomes, rate: float, sigma: float):
+    """Each gene gets N(0, sigma^2) noise with probability ``rate`` (k), then the bounds."""
+    k_mask, k_noise = jax.random.split(key)
+    mask = jax.random.bernoulli(k_mask, rate, genomes.shape)
+    return clip_strategy(genomes + mask * sigma * jax.random.normal(k_noise, genomes.shape))
+
+
+def survivors(fitness, n: int):
+    """Truncation: indices of the ``n`` fittest, best first; ties keep population order."""
+    return jnp.argsort(-fitness, stable=True)[:n]

@@ -1,0 +1,217 @@
+"""A run directory: what `feaso evolve` writes, and how it resumes after a crash.
+
+    run.json          seed, algorithm, package version, the resolved config's text
+    config.toml       the resolved config (every value, defaults included)
+    history.csv       one row per generation: matches, BSF, ASF, KKBase, each individual's fitness
+    best.json         the best strategy so far (a strategy file for `feaso match --home`)
+    checkpoints/<g>/  the optimizer state after generation g, written by orbax-checkpoint, plus
+    checkpoints/<g>.sha256, a digest of the state checked on restore
+    plots/            written when the run ends (``feaso_jax.plots``)
+
+A generation is one jitted step, so a crash loses at most the generation in progress. Resuming
+restores the newest checkpoint whose digest matches (warning about any newer one that does
+not) and replays the same jitted steps from the same state: the history and the best strategy
+are bit-identical to an uninterrupted run.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import io
+import json
+import os
+import tempfile
+import tomllib
+import warnings
+from pathlib import Path
+
+import jax
+import numpy as np
+
+from feaso_jax import config as config_mod
+from feaso_jax.strategy import save_strategy
+from feaso_jax.teams.home import STRATEGY_NAMES
+
+VERSION = "0.1.0"
+
+
+class RunError(RuntimeError):
+    """A run directory that cannot be used as asked (one line; `feaso` exits with 2)."""
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def _identity(cfg: config_mod.Config, seed: int) -> dict:
+    return {"seed": seed, "algorithm": cfg.ea.algorithm, "config": cfg.to_toml().split("\n", 1)[1]}
+
+
+def create(path: Path, cfg: config_mod.Config, seed: int) -> Path:
+    """Make a fresh run directory (refusing one that already holds a run)."""
+    path = Path(path)
+    meta = path / "run.json"
+    if meta.exists():
+        try:
+            same = {k: v for k, v in json.loads(meta.read_text()).items() if k in ("seed", "algorithm", "config")} == _identity(cfg, seed)
+        except (OSError, ValueError):
+            same = False
+        if same:
+            raise RunError(f"{path} already holds this run; continue it with --resume {path}")
+        raise RunError(f"{path} already holds a different run; choose another --out")
+    if path.exists() and any(path.iterdir()):
+        raise RunError(f"{path} is not empty and holds no run; choose another --out")
+    (path / "checkpoints").mkdir(parents=True, exist_ok=True)
+    _atomic_write(path / "config.toml", cfg.to_toml())
+    _atomic_write(meta, json.dumps({**_identity(cfg, seed), "feaso_jax": VERSION, "source": cfg.source}, indent=1) + "\n")
+    return path
+
+
+def open_existing(path: Path) -> tuple[config_mod.Config, int]:
+    """The config and seed of the run in ``path`` (for --resume)."""
+    path = Path(path)
+    meta = path / "run.json"
+    if not meta.exists():
+        raise RunError(f"{path}: not a run directory (no run.json)")
+    try:
+        info = json.loads(meta.read_text())
+        cfg = config_mod.from_dict(tomllib.loads(info["config"]), str(path / "config.toml"))
+    except (ValueError, KeyError, tomllib.TOMLDecodeError) as e:
+        raise RunError(f"{path}/run.json is unreadable: {e}") from None
+    if not checkpoint_steps(path):
+        raise RunError(f"{path}: no checkpoints to resume from")
+    return cfg, int(info["seed"])
+
+
+# --- checkpoints -----------------------------------------------------------------------------
+
+
+def _digest(step_dir: Path) -> str:
+    """SHA-256 over every file of a checkpoint (relative names and contents)."""
+    h = hashlib.sha256()
+    for f in sorted(p for p in step_dir.rglob("*") if p.is_file()):
+        h.update(str(f.relative_to(step_dir)).encode() + b"\0")
+        h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def _manager(path: Path):
+    import orbax.checkpoint as ocp
+
+    options = ocp.CheckpointManagerOptions(max_to_keep=3, create=True, enable_async_checkpointing=False)
+    return ocp.CheckpointManager((Path(path) / "checkpoints").absolute(), options=options)
+
+
+def checkpoint_steps(path: Path) -> list[int]:
+    d = Path(path) / "checkpoints"
+    return sorted(int(p.name) for p in d.iterdir() if p.is_dir() and p.name.isdigit()) if d.exists() else []
+
+
+def save(path: Path, state) -> None:
+    """Checkpoint ``state`` as step ``state.generation`` (synchronously: done when this returns),
+    then record the digest of its files."""
+    import orbax.checkpoint as ocp
+
+    step = int(state.generation)
+    ckpt = Path(path) / "checkpoints"
+    mngr = _manager(path)
+    try:
+        mngr.save(step, args=ocp.args.StandardSave(state))
+        mngr.wait_until_finished()
+    finally:
+        mngr.close()
+    _atomic_write(ckpt / f"{step}.sha256", _digest(ckpt / str(step)) + "\n")
+    kept = set(checkpoint_steps(path))
+    for old in ckpt.glob("*.sha256"):
+        if old.stem.isdigit() and int(old.stem) not in kept:
+            old.unlink()
+
+
+def _set_aside(path: Path, step: int, why: str) -> None:
+    """Move a damaged checkpoint out of orbax's way (kept as checkpoints/damaged-<g>)."""
+    ckpt = Path(path) / "checkpoints"
+    target = ckpt / f"damaged-{step}"
+    n = 1
+    while target.exists():
+        target, n = ckpt / f"damaged-{step}.{n}", n + 1
+    os.replace(ckpt / str(step), target)
+    (ckpt / f"{step}.sha256").unlink(missing_ok=True)
+    warnings.warn(f"checkpoint {step} in {path} is damaged ({why}); moved to {target.name}, using an older one", stacklevel=3)
+
+
+def restore(path: Path, abstract_state):
+    """The newest checkpoint whose files match their digest and restore; a damaged newer one is
+    set aside with a warning."""
+    import orbax.checkpoint as ocp
+
+    ckpt = Path(path) / "checkpoints"
+    for step in reversed(checkpoint_steps(path)):
+        digest_file = ckpt / f"{step}.sha256"
+        if not digest_file.exists():
+            _set_aside(path, step, "no digest: it was being written")
+            continue
+        if digest_file.read_text().strip() != _digest(ckpt / str(step)):
+            _set_aside(path, step, "its files do not match their digest")
+            continue
+        mngr = _manager(path)
+        try:
+            return mngr.restore(step, args=ocp.args.StandardRestore(abstract_state))
+        except Exception as e:  # orbax raises many kinds for a damaged checkpoint
+            _set_aside(path, step, f"{type(e).__name__}: {str(e).splitlines()[0][:160] if str(e) else ''}")
+        finally:
+            mngr.close()
+    raise RunError(f"{path}: no usable checkpoint (all damaged)")
+
+
+# --- history, best strategy -----------------------------------------------------------------
+
+
+def history_rows(state) -> list[dict]:
+    """One row per finished generation (0 = the initial population)."""
+    h = jax.device_get(state.history)
+    rows = []
+    for i in range(int(state.generation) + 1):
+        row = {
+            "generation": i,
+            "matches": int(h.matches[i]),
+            "bsf": float(h.bsf[i]),
+            "asf": float(h.asf[i]),
+            "kkbase": float(h.seed_fitness),
+        }
+        row.update({f"fitness_{j}": float(v) for j, v in enumerate(h.fitness[i])})
+        rows.append(row)
+    return rows
+
+
+def write_progress(path: Path, state) -> None:
+    """history.csv and best.json for the state just checkpointed."""
+    rows = history_rows(state)
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: (f"{v:.9g}" if isinstance(v, float) else v) for k, v in r.items()})
+    _atomic_write(Path(path) / "history.csv", buf.getvalue())
+    save_strategy(Path(path) / "best.json", np.asarray(jax.device_get(state.history.best)))
+
+
+def best_strategy(state) -> dict:
+    return dict(zip(STRATEGY_NAMES, (float(v) for v in jax.device_get(state.history.best))))
+
+
+def state_summary(state) -> dict:
+    h = jax.device_get(state.history)
+    g = int(state.generation)
+    return {
+        "generation": g,
+        "matches": int(h.matches[g]),
+        "bsf": float(h.bsf[g]),
+        "asf": float(h.asf[g]),
+        "kkbase": float(h.seed_fitness),
+    }

@@ -1,0 +1,76 @@
+"""PFEM evaluation (Table 4) through real rollouts, and the ES beside the paper's GA."""
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from feaso_jax import config
+from feaso_jax.ea import es, feaso
+from feaso_jax.engine import rollout
+from feaso_jax.evaluate import evaluate, make_evaluator
+from feaso_jax.stats import pfem_aggregate
+from feaso_jax.teams.base import mixture
+from feaso_jax.teams.home import SEED
+from feaso_jax.teams.opponents import OPPONENTS
+from feaso_jax.teams.scripted import STATUE
+
+EVAL = config.EvaluationConfig(opponents=("direct", "swarm"), replicas=2, match_seconds=10.0)
+
+
+def test_a_mixture_plays_exactly_like_its_members(engine):
+    """Every match of a mixture of the five opponents equals the same match against the member
+    alone (checked for the first and the last member, a compile each)."""
+    k = len(OPPONENTS)
+    keys = rollout.match_keys(3, jnp.arange(2 * k))
+    together = jax.device_get(rollout.play_matches(engine, STATUE, mixture(OPPONENTS), jnp.zeros(2 * k), jnp.arange(2 * k) % k, keys, 10.0))
+    for i in (0, k - 1):
+        alone = jax.device_get(rollout.play_matches(engine, STATUE, OPPONENTS[i], jnp.zeros(2), jnp.zeros(2), keys[i::k], 10.0))
+        for a, b in zip(jax.tree.leaves(alone), jax.tree.leaves(jax.tree.map(lambda x: x[i::k], together))):
+            np.testing.assert_array_equal(a, b)
+
+
+def test_evaluation_is_pfem_over_replicas_averaged_over_opponents(engine):
+    ev = make_evaluator(engine, EVAL, seed=5)
+    x = jnp.stack([SEED, SEED.at[6].set(9.0), SEED.at[0].set(3.0)])
+    f, per_match, against = jax.device_get(jax.jit(lambda s: evaluate(ev, s, 2, jnp.arange(3)))(x))
+    assert per_match.shape == (3, 2, 2) and against.shape == (3, 2, 2)
+    np.testing.assert_allclose(f, np.asarray(pfem_aggregate(per_match, axis=-1)).mean(axis=-1), rtol=1e-6)
+    # a candidate's matches depend on (seed, generation, slot, replica, opponent) only
+    f1, pm1, _ = jax.device_get(jax.jit(lambda s: evaluate(ev, s, 2, jnp.array([1])))(x[1:2]))
+    np.testing.assert_array_equal(pm1[0], per_match[1])
+    chunked = make_evaluator(engine, dataclasses.replace(EVAL, batch_size=5), seed=5)
+    fc, pmc, _ = jax.device_get(jax.jit(lambda s: evaluate(chunked, s, 2, jnp.arange(3)))(x))
+    np.testing.assert_array_equal(pmc, per_match)
+
+
+def test_es_moves_the_mean_and_records_history(engine):
+    cfg = config.Config(
+        ea=config.EAConfig(algorithm="es", generations=2),
+        evaluation=config.EvaluationConfig(replicas=1, match_seconds=10.0),
+        es=config.ESConfig(population=4, sigma=1.0, learning_rate=0.5),
+    )
+    ev = make_evaluator(engine, cfg.evaluation, seed=0)
+    s = es.init(cfg, ev, jax.random.PRNGKey(0))
+    for _ in range(2):
+        s = es.step(cfg, ev, s)
+    h = jax.device_get(s.history)
+    assert int(s.generation) == 2 and not np.array_equal(np.asarray(s.mean), np.asarray(SEED))
+    assert np.all(np.diff(h.bsf) >= 0) and np.isfinite(h.asf).all()
+    assert h.matches.tolist() == [5, 9, 13]  # 4 candidates + KKBase, then 4 per generation
+
+
+def test_feaso_steady_state_keeps_the_population_size_and_best(engine):
+    cfg = config.Config(
+        ea=config.EAConfig(generations=2, population=4, parents=2, random_injections=1),
+        evaluation=config.EvaluationConfig(replicas=1, match_seconds=10.0),
+    )
+    ev = make_evaluator(engine, cfg.evaluation, seed=0)
+    s0 = feaso.init(cfg, ev, jax.random.PRNGKey(1))
+    s1 = feaso.step(cfg, ev, s0)
+    assert s1.population.shape == (4, 9)
+    # the n_size - n_rand survivors are the best of population + offspring, best first
+    survivors = np.asarray(s1.fitness[:3])
+    assert np.all(np.diff(survivors) <= 0) and survivors[0] >= float(s0.fitness.max())
+    assert float(s1.history.best_fitness) == float(s1.history.bsf[1]) >= float(s0.history.bsf[0])
