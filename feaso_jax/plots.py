@@ -121,7 +121,7 @@ def population_figure(population, fitness, generations, path):
     from feaso_jax.teams.home import STRATEGY_NAMES
 
     plt = _pyplot()
-    fig, axes = plt.subplots(1, len(generations), figsize=(6.0 * len(generations), 3.8), sharey=True, squeeze=False)
+    fig, axes = plt.subplots(1, len(generations), figsize=(5.5 * len(generations), 3.8), sharey=True, squeeze=False, layout="constrained")
     f_all = np.concatenate([np.asarray(fitness[g]) for g in generations])
     norm = plt.Normalize(np.nanmin(f_all), np.nanmax(f_all))
     for ax, g in zip(axes[0], generations):
