@@ -214,19 +214,30 @@ def _fmt_seconds(s: float) -> str:
     return f"{s // 3600}h{s % 3600 // 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
 
 
+def _default_config() -> str:
+    """experiments/quick.toml of the working directory, else of the source tree."""
+    here = os.path.join("experiments", "quick.toml")
+    if os.path.exists(here):
+        return here
+    return str(Path(__file__).resolve().parents[1] / "experiments" / "quick.toml")
+
+
 def cmd_evolve(args) -> int:
     import warnings
 
     from feaso_jax import config as config_mod
     from feaso_jax import run as run_mod
 
+    if args.resume and (args.config or args.out or args.seed is not None):
+        print("feaso evolve: error: --resume DIR continues that run with its own config, seed and directory; drop --config/--out/--seed", file=sys.stderr)
+        return 2
     try:
         if args.resume:
             out = args.resume
             cfg, seed = run_mod.open_existing(out)
         else:
-            cfg = config_mod.load(args.config)
-            seed = args.seed
+            cfg = config_mod.load(args.config or _default_config())
+            seed = 0 if args.seed is None else args.seed
             out = args.out or os.path.join("runs", time.strftime("%Y%m%d-%H%M%S"))
             run_mod.create(out, cfg, seed)
     except (config_mod.ConfigError, run_mod.RunError) as e:
@@ -344,9 +355,9 @@ def build_parser() -> argparse.ArgumentParser:
     o.set_defaults(func=cmd_opponents)
 
     e = sub.add_parser("evolve", help="evolve the defensive strategy (FEASO or ES) into a run directory")
-    e.add_argument("--config", default=os.path.join("experiments", "quick.toml"), help="experiment TOML (default experiments/quick.toml)")
+    e.add_argument("--config", default=None, help="experiment TOML (default experiments/quick.toml)")
     e.add_argument("--out", default=None, help="run directory (default runs/<timestamp>)")
-    e.add_argument("--seed", type=int, default=0, help="run seed (population, operators and every match key)")
+    e.add_argument("--seed", type=int, default=None, help="run seed (population, operators and every match key; default 0)")
     e.add_argument("--resume", metavar="DIR", default=None, help="continue the run in DIR from its last good checkpoint")
     e.add_argument("--log-json", action="store_true", help="print one JSON line per generation on stdout")
     e.set_defaults(func=cmd_evolve)

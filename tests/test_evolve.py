@@ -119,6 +119,7 @@ def test_bad_input_one_line_exit_2_nothing_overwritten(reference, tiny, tmp_path
         (("--config", str(tiny), "--out", str(out), "--seed", "9"), "already holds a different run"),
         (("--config", str(tiny), "--out", str(out), "--seed", "3"), "already holds this run; continue it with --resume"),
         (("--resume", str(tmp_path)), "not a run directory"),
+        (("--resume", str(out), "--seed", "4"), "--resume DIR continues that run with its own config"),
     ]
     empty_run = tmp_path / "empty"
     ok = evolve("--config", str(tiny), "--out", str(empty_run), "--seed", "1")
