@@ -281,9 +281,12 @@ def cmd_evolve(args) -> int:
         run_mod.save(out, state)
         run_mod.write_progress(out, state)
         g = int(state.generation)
-        elapsed = time.perf_counter() - t0
-        rate = (g - g0) * per_gen / elapsed
-        eta = elapsed / (g - g0) * (cfg.ea.generations - g)
+        now = time.perf_counter()
+        if g == g0 + 1:  # the first step includes its compile: time the rate from its end
+            t_first, rate = now, per_gen / (now - t0)
+        else:
+            rate = (g - g0 - 1) * per_gen / (now - t_first)
+        eta = per_gen / rate * (cfg.ea.generations - g)
         _report(args, run_mod.state_summary(state), cfg, (rate, eta), say)
     plots = run_figures(state, Path(out) / "plots")
     summary = run_mod.state_summary(state)
