@@ -70,22 +70,6 @@ def _home_spec(text):
     )
 
 
-def _home_team(spec: _HomeSpec, keys):
-    """The home team and its per-match parameters for ``spec`` (see ``_home_spec``)."""
-    import jax
-    import jax.numpy as jnp
-
-    from feaso_jax.teams import TEAMS, home
-
-    n = keys.shape[0]
-    if spec in TEAMS:
-        return TEAMS[spec], ()
-    if spec == "random":  # KKRandom: a new draw per match, from that match's own key
-        return home.HOME, jax.vmap(lambda k: home.random_strategies(jax.random.fold_in(k, 1), 1)[0])(keys)
-    x = home.SEED if spec == "base" else jnp.asarray(spec.strategy)
-    return home.HOME, jnp.broadcast_to(x, (n, x.shape[0]))
-
-
 def _progress(done, total, t0, stream=sys.stderr):
     if stream.isatty():
         rate = done / max(time.perf_counter() - t0, 1e-9)
@@ -103,13 +87,14 @@ def cmd_match(args) -> int:
     from feaso_jax.engine import rollout
     from feaso_jax.engine.model import load_engine
     from feaso_jax.stats import summaries
-    from feaso_jax.teams import get_team
+    from feaso_jax.teams import get_team, home_side
 
     engine = load_engine()
     away = get_team(args.opponent)
     batch = min(args.batch_size or args.matches, args.matches)
     all_keys = rollout.match_keys(args.seed, jnp.arange(args.matches))
-    home, all_hp = _home_team(args.home, all_keys)
+    side = "file" if args.home.strategy is not None else str(args.home)
+    home, all_hp = home_side(side, all_keys, args.home.strategy)
     compiled, compile_s = None, 0.0
     rows, t0 = [], time.perf_counter()
     for start in range(0, args.matches, batch):
@@ -194,11 +179,9 @@ def cmd_opponents(args) -> int:
 def _profile_opponents(args, opponents) -> int:
     import jax
 
-    from feaso_jax import compile_cache
     from feaso_jax.engine.model import load_engine
     from feaso_jax.teams import profile
 
-    compile_cache.enable()
     rows = profile.profile(load_engine(), list(opponents), matches=args.matches, seconds=args.seconds, seed=args.seed)
     if args.json:
         json.dump({"device": jax.devices()[0].device_kind, "rows": rows}, sys.stdout, indent=1)
@@ -375,8 +358,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
-    if args.command in ("opponents", "formation"):
-        return args.func(args)
     from feaso_jax import compile_cache
 
     compile_cache.enable()

@@ -31,7 +31,6 @@ import numpy as np
 
 from feaso_jax import config as config_mod
 from feaso_jax.strategy import save_strategy
-from feaso_jax.teams.home import STRATEGY_NAMES
 
 VERSION = "0.1.0"
 
@@ -199,10 +198,6 @@ def write_progress(path: Path, state) -> None:
         w.writerow({k: (f"{v:.9g}" if isinstance(v, float) else v) for k, v in r.items()})
     _atomic_write(Path(path) / "history.csv", buf.getvalue())
     save_strategy(Path(path) / "best.json", np.asarray(jax.device_get(state.history.best)))
-
-
-def best_strategy(state) -> dict:
-    return dict(zip(STRATEGY_NAMES, (float(v) for v in jax.device_get(state.history.best))))
 
 
 def state_summary(state) -> dict:

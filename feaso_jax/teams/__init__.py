@@ -13,3 +13,27 @@ def get_team(name: str) -> Team:
         return TEAMS[name]
     except KeyError:
         raise KeyError(f"unknown team {name!r}; choose from {', '.join(TEAMS)}") from None
+
+
+def home_side(spec: str, keys, strategy=None):
+    """The home team and its per-match parameters for ``len(keys)`` matches.
+
+    ``spec``: "base" (KKBase), "random" (KKRandom: a new draw per match, from that match's own
+    key), "file" with the ``strategy`` vector of a strategy file, or the name of a scripted team.
+    """
+    import jax
+    import jax.numpy as jnp
+
+    from feaso_jax.teams import home
+
+    if spec in TEAMS:
+        return TEAMS[spec], ()
+    if spec == "random":
+        return home.HOME, jax.vmap(lambda k: home.random_strategies(jax.random.fold_in(k, 1), 1)[0])(keys)
+    if spec == "base":
+        x = home.SEED
+    elif spec == "file" and strategy is not None:
+        x = jnp.asarray(strategy)
+    else:
+        raise ValueError(f"unknown home side {spec!r}")
+    return home.HOME, jnp.broadcast_to(x, (keys.shape[0], x.shape[0]))

@@ -13,22 +13,11 @@ import jax.numpy as jnp
 import numpy as np
 
 from feaso_jax.engine import rollout
-from feaso_jax.teams import home
+from feaso_jax.teams import home_side
 from feaso_jax.teams.base import Team
-from feaso_jax.teams.scripted import STATUE
 
-HOME_SIDES = ("statue", "KKBase", "KKRandom")
-
-
-def _home(name: str, keys):
-    n = keys.shape[0]
-    if name == "statue":
-        return STATUE, jnp.zeros(n)
-    if name == "KKBase":
-        return home.HOME, jnp.broadcast_to(home.SEED, (n, home.SEED.shape[0]))
-    if name == "KKRandom":
-        return home.HOME, jax.vmap(lambda k: home.random_strategies(jax.random.fold_in(k, 1), 1)[0])(keys)
-    raise ValueError(f"unknown home side {name!r}; choose from {', '.join(HOME_SIDES)}")
+HOME_SIDES = {"statue": "statue", "KKBase": "base", "KKRandom": "random"}
+"""The home sides of a profile: display name -> ``teams.home_side`` spec."""
 
 
 def profile(engine, opponents: list[Team], sides=HOME_SIDES, matches=256, seconds=120.0, seed=0) -> list[dict]:
@@ -38,7 +27,7 @@ def profile(engine, opponents: list[Team], sides=HOME_SIDES, matches=256, second
     rows = []
     for team in opponents:
         for side in sides:
-            h, hp = _home(side, keys)
+            h, hp = home_side(HOME_SIDES[side], keys)
             st = jax.device_get(rollout.play_matches(engine, h, team, hp, jnp.zeros(matches), keys, seconds))
             goals = st.goals[:, 1].astype(float)
             scored = st.goals[:, 1].sum()
