@@ -70,13 +70,40 @@ def _home_spec(text):
     )
 
 
-def _progress(done, total, t0, stream=sys.stderr):
-    if stream.isatty():
-        rate = done / max(time.perf_counter() - t0, 1e-9)
-        stream.write(f"\r{done}/{total} matches, {rate:.1f} matches/s")
-        stream.flush()
-        if done == total:
-            stream.write("\n")
+class _MatchProgress:
+    """``done/total matches, matches/s, ETA`` on stderr when it is a terminal.
+
+    Several ``play_in_batches`` calls can share one display (``batches(label)`` gives each its
+    callback). The rate is timed from the end of the first device call, which includes a compile.
+    """
+
+    def __init__(self, total: int, stream=sys.stderr):
+        self.total, self.done, self.stream = total, 0, stream
+        self._first = None  # (time, matches done) at the end of the first device call
+
+    def batches(self, label: str = ""):
+        base = self.done
+
+        def on_batch(done, _total):
+            self.done = base + done
+            self._show(label)
+
+        return on_batch
+
+    def _show(self, label: str) -> None:
+        if not self.stream.isatty():
+            return
+        now = time.perf_counter()
+        line = f"\r{label + ': ' if label else ''}{self.done}/{self.total} matches"
+        if self._first is None:
+            self._first = (now, self.done)
+        elif self.done > self._first[1]:
+            rate = (self.done - self._first[1]) / max(now - self._first[0], 1e-9)
+            line += f", {rate:.1f} matches/s, ETA {_fmt_seconds((self.total - self.done) / rate)}"
+        self.stream.write(line + "\033[K")
+        if self.done == self.total:
+            self.stream.write("\n")
+        self.stream.flush()
 
 
 def cmd_match(args) -> int:
@@ -90,25 +117,14 @@ def cmd_match(args) -> int:
     from feaso_jax.teams import get_team, home_side
 
     engine = load_engine()
-    away = get_team(args.opponent)
-    batch = min(args.batch_size or args.matches, args.matches)
-    all_keys = rollout.match_keys(args.seed, jnp.arange(args.matches))
+    keys = rollout.match_keys(args.seed, jnp.arange(args.matches))
     side = "file" if args.home.strategy is not None else str(args.home)
-    home, all_hp = home_side(side, all_keys, args.home.strategy)
-    compiled, compile_s = None, 0.0
-    rows, t0 = [], time.perf_counter()
-    for start in range(0, args.matches, batch):
-        # pad the last chunk with copies of its last match so one compiled kernel serves all
-        idx = jnp.minimum(jnp.arange(start, start + batch), args.matches - 1)
-        keys, hp = all_keys[idx], jax.tree.map(lambda a: a[idx], all_hp)
-        n = min(batch, args.matches - start)
-        if compiled is None:
-            compiled, compile_s = rollout.compile_matches(engine, home, away, hp, (), keys, args.seconds)
-            t0 = time.perf_counter()
-        stats = jax.block_until_ready(compiled(hp, (), keys))
-        rows += summaries(stats, engine.decision_dt)[:n]
-        _progress(len(rows), args.matches, t0)
-    wall = time.perf_counter() - t0
+    home, hp = home_side(side, keys, args.home.strategy)
+    stats, compile_s, wall = rollout.play_in_batches(
+        engine, home, get_team(args.opponent), hp, (), keys, args.seconds, args.batch_size or 0,
+        on_batch=_MatchProgress(args.matches).batches(),
+    )
+    rows = summaries(stats, engine.decision_dt)
     steps = engine.steps_for(args.seconds) * engine.params.decision_steps
     mean = {
         key: float(np.mean([r[key] for r in rows]))
@@ -290,6 +306,88 @@ def _report(args, summary, cfg, rate_eta, say):
     )
 
 
+def _strategy_source(text):
+    """--strategy: a strategy .json file, or a run directory (its best.json), loaded and
+    validated while the arguments are parsed, before any match is played."""
+    from feaso_jax.strategy import StrategyFileError, load_strategy
+
+    path = Path(text)
+    run_dir = path if path.is_dir() else None
+    file = path / "best.json" if run_dir else path
+    try:
+        return str(file), load_strategy(file), run_dir
+    except StrategyFileError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
+def _opponent_list(text):
+    """--opponents: "all" (the five opponents) or a comma-separated list of team names."""
+    from feaso_jax.teams.opponents import OPPONENTS
+
+    if text == "all":
+        return tuple(t.name for t in OPPONENTS)
+    names = tuple(n.strip() for n in text.split(","))
+    for n in names:
+        _team_name(n)
+    if len(set(names)) != len(names):
+        raise argparse.ArgumentTypeError(f"lists a team twice: {text!r}")
+    return names
+
+
+def cmd_benchmark(args) -> int:
+    from feaso_jax import config as config_mod
+
+    strategy_path, strategy, run_dir = args.strategy
+    flags = {k: v for k, v in (("opponents", args.opponents), ("matches", args.matches), ("seconds", args.seconds),
+                               ("seed", args.seed), ("batch_size", args.batch_size)) if v is not None}
+    if args.matches is not None:
+        flags["training_matches"] = 0  # --matches N: N against every opponent
+    try:
+        cfg = config_mod.load(args.config, required=()) if args.config else config_mod.Config()
+        cfg = config_mod.replace(cfg, "benchmark", "command line", **flags)
+    except config_mod.ConfigError as e:
+        print(f"feaso benchmark: error: {e}", file=sys.stderr)
+        return 2
+    bm = cfg.benchmark
+    out = Path(args.out or (run_dir / "benchmark" if run_dir else os.path.join("runs", "benchmark-" + time.strftime("%Y%m%d-%H%M%S"))))
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        print(f"feaso benchmark: error: {out} exists and is not empty; choose another --out", file=sys.stderr)
+        return 2
+
+    import dataclasses
+
+    import jax
+
+    from feaso_jax import benchmark, benchmark_report
+    from feaso_jax.engine.model import load_engine
+    from feaso_jax.stats import FitnessParams
+    from feaso_jax.strategy import strategy_dict
+
+    plan = benchmark.opponent_plan(bm)
+    device = jax.devices()[0].device_kind
+    if sys.stderr.isatty():
+        print(f"benchmark of {strategy_path} on {device}: " + ", ".join(f"{o} x {n}" for o, n in plan)
+              + f" matches of {bm.seconds:g} s per home team", file=sys.stderr)
+    progress = _MatchProgress(len(benchmark.HOME_TEAMS) * sum(n for _, n in plan))
+    t0 = time.perf_counter()
+    result = benchmark.run(load_engine(), strategy, bm, FitnessParams(cfg.evaluation.penalty_fraction), progress.batches)
+    result = {
+        "strategy_path": strategy_path,
+        "strategy": strategy_dict(strategy),
+        "config": {**dataclasses.asdict(bm), "penalty_fraction": cfg.evaluation.penalty_fraction, "source": cfg.source},
+        "device": device,
+        "wall_seconds": round(time.perf_counter() - t0, 3),
+        **result,
+    }
+    benchmark_report.write(out, result)
+    if args.json:
+        print((out / "benchmark.json").read_text(), end="")
+    else:
+        print(benchmark_report.markdown(result), end="")
+    print(f"wrote {out}: benchmark.md, benchmark.json, benchmark.csv, matches.csv, benchmark.png", file=sys.stderr)
+    return 0
+
+
 def _ball_point(text):
     try:
         x, y = (float(v) for v in text.split(","))
@@ -347,6 +445,18 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--resume", metavar="DIR", default=None, help="continue the run in DIR from its last good checkpoint")
     e.add_argument("--log-json", action="store_true", help="print one JSON line per generation on stdout")
     e.set_defaults(func=cmd_evolve)
+
+    b = sub.add_parser("benchmark", help="KKRandom, KKBase and an evolved strategy on the same fresh matches, with t-tests (paper Tables 10-14)")
+    b.add_argument("--strategy", type=_strategy_source, required=True, help="strategy .json file, or a run directory (its best.json)")
+    b.add_argument("--config", default=None, help="TOML with a [benchmark] table (default: 500 matches vs each opponent; see experiments/paper_benchmark.toml)")
+    b.add_argument("--opponents", type=_opponent_list, default=None, help="comma-separated teams, or all (the five opponents)")
+    b.add_argument("--matches", type=_positive_int, default=None, help="matches per home team against every opponent")
+    b.add_argument("--seconds", type=_positive_float, default=None, help="game time per match, s")
+    b.add_argument("--seed", type=int, default=None, help="seed of the benchmark's match keys")
+    b.add_argument("--batch-size", type=_positive_int, default=None, help="matches per device call (default: an opponent's all)")
+    b.add_argument("--out", default=None, help="output directory (default RUN/benchmark for a run directory, else runs/benchmark-<time>)")
+    b.add_argument("--json", action="store_true", help="print benchmark.json instead of the tables")
+    b.set_defaults(func=cmd_benchmark)
 
     f = sub.add_parser("formation", help="plot the home team's role targets for some ball positions (paper Fig. 3)")
     f.add_argument("--home", type=_home_spec, default="base", help="base (KKBase) or a strategy .json file")

@@ -4,6 +4,7 @@ with a unit and a default (the paper's Table 9 where it gives one).
     [ea]          the optimizer: the paper's GA ("feaso") or an evolution strategy ("es")
     [evaluation]  how a candidate is scored: opponents, replicas p, match length (PFEM, Table 4)
     [es]          the evolution strategy's own settings (used when ea.algorithm = "es")
+    [benchmark]   ``feaso benchmark``: the paper's section 5.3 protocol (opponents, matches)
 
 An unknown table or key, a missing required key, a value of the wrong type or out of range is a
 ``ConfigError`` naming the file and the key (``feaso`` turns it into one line and exit code 2).
@@ -65,14 +66,39 @@ class ESConfig:
 
 
 @dataclasses.dataclass(frozen=True)
+class BenchmarkConfig:
+    opponents: tuple[str, ...] = ("direct", "swarm", "wings", "passing", "champion")
+    """Teams that KKRandom, KKBase and KKEvolved each play (section 5.3: the training opponent,
+    then teams A-C)."""
+    training_opponent: str = "direct"
+    """The team the strategy was evolved against: its table comes first (Tables 10-11)."""
+    matches: int = 500
+    """Matches per home team against each opponent (the paper: 10 against teams A-C)."""
+    training_matches: int = 0
+    """Matches per home team against the training opponent, 0 for ``matches`` (the paper: 40)."""
+    seconds: float = 300.0
+    """Game time of each benchmark match, s."""
+    seed: int = 0
+    """Seed of the benchmark's match keys (a stream of its own, never one the EA played)."""
+    confidence: float = 0.95
+    """Level of every confidence interval."""
+    alpha: float = 0.05
+    """Significance level of the "significant" column (Table 11)."""
+    batch_size: int = 0
+    """Matches per device call, 0 for each opponent's 3 x matches at once."""
+
+
+@dataclasses.dataclass(frozen=True)
 class Config:
     ea: EAConfig = EAConfig()
     evaluation: EvaluationConfig = EvaluationConfig()
     es: ESConfig = ESConfig()
+    benchmark: BenchmarkConfig = BenchmarkConfig()
     source: str = "<defaults>"
 
     def to_toml(self) -> str:
-        """The resolved config as TOML (written into each run directory)."""
+        """The resolved evolution config as TOML (written into each run directory; the
+        [benchmark] table is not part of a run, ``feaso benchmark`` records it in its output)."""
         lines = [f"# resolved from {self.source}"]
         for table in ("ea", "evaluation", "es"):
             lines.append(f"\n[{table}]")
@@ -91,7 +117,7 @@ def _toml_value(v) -> str:
     return repr(v)
 
 
-TABLES = {"ea": EAConfig, "evaluation": EvaluationConfig, "es": ESConfig}
+TABLES = {"ea": EAConfig, "evaluation": EvaluationConfig, "es": ESConfig, "benchmark": BenchmarkConfig}
 
 
 def _coerce(where: str, f: dataclasses.Field, value: Any):
@@ -118,7 +144,7 @@ def _coerce(where: str, f: dataclasses.Field, value: Any):
 def _check(cfg: Config, src: str) -> None:
     from feaso_jax.teams import TEAMS
 
-    ea, ev, es = cfg.ea, cfg.evaluation, cfg.es
+    ea, ev, es, bm = cfg.ea, cfg.evaluation, cfg.es, cfg.benchmark
 
     def need(ok: bool, key: str, what: str):
         if not ok:
@@ -136,9 +162,10 @@ def _check(cfg: Config, src: str) -> None:
         f"n_rand must be in [0, population={ea.population}), got {ea.random_injections}",
     )
     need(ea.sigma > 0, "ea.sigma", f"must be > 0 metres, got {ea.sigma}")
-    for name in ev.opponents:
-        need(name in TEAMS, "evaluation.opponents", f"unknown team {name!r} (choose from {', '.join(TEAMS)})")
-    need(len(set(ev.opponents)) == len(ev.opponents), "evaluation.opponents", "lists a team twice")
+    for key, names in (("evaluation.opponents", ev.opponents), ("benchmark.opponents", bm.opponents)):
+        for name in names:
+            need(name in TEAMS, key, f"unknown team {name!r} (choose from {', '.join(TEAMS)})")
+        need(len(set(names)) == len(names), key, "lists a team twice")
     need(ev.replicas >= 1, "evaluation.replicas", f"p must be >= 1, got {ev.replicas}")
     need(0 < ev.match_seconds <= 3600, "evaluation.match_seconds", f"must be in (0, 3600] s, got {ev.match_seconds}")
     need(0 <= ev.penalty_fraction <= 1, "evaluation.penalty_fraction", f"must be in [0, 1], got {ev.penalty_fraction}")
@@ -146,6 +173,14 @@ def _check(cfg: Config, src: str) -> None:
     need(es.population >= 2 and es.population % 2 == 0, "es.population", f"must be even and >= 2, got {es.population}")
     need(es.sigma > 0, "es.sigma", f"must be > 0 metres, got {es.sigma}")
     need(es.learning_rate > 0, "es.learning_rate", f"must be > 0, got {es.learning_rate}")
+    need(bm.training_opponent in TEAMS, "benchmark.training_opponent", f"unknown team {bm.training_opponent!r}")
+    need(bm.matches >= 2, "benchmark.matches", f"must be >= 2 (a confidence interval needs two), got {bm.matches}")
+    need(bm.training_matches == 0 or bm.training_matches >= 2, "benchmark.training_matches",
+         f"must be 0 (same as matches) or >= 2, got {bm.training_matches}")
+    need(0 < bm.seconds <= 3600, "benchmark.seconds", f"must be in (0, 3600] s, got {bm.seconds}")
+    need(0 < bm.confidence < 1, "benchmark.confidence", f"must be in (0, 1), got {bm.confidence}")
+    need(0 < bm.alpha < 1, "benchmark.alpha", f"must be in (0, 1), got {bm.alpha}")
+    need(bm.batch_size >= 0, "benchmark.batch_size", f"must be >= 0, got {bm.batch_size}")
 
 
 def from_dict(data: dict, source: str = "<dict>", required=()) -> Config:
@@ -178,8 +213,16 @@ REQUIRED = ("ea.generations", "evaluation.opponents")
 """Keys an experiment file must state (the others default to Table 9's values)."""
 
 
-def load(path: str | Path) -> Config:
-    """Read and validate an experiment TOML file."""
+def replace(cfg: Config, table: str, source: str, **values) -> Config:
+    """``cfg`` with some values of one table replaced (command-line flags), validated again;
+    ``source`` names where the values came from in an error."""
+    new = dataclasses.replace(cfg, **{table: dataclasses.replace(getattr(cfg, table), **values)})
+    _check(new, source)
+    return new
+
+
+def load(path: str | Path, required=REQUIRED) -> Config:
+    """Read and validate an experiment TOML file that states the ``required`` keys."""
     path = Path(path)
     try:
         text = path.read_text()
@@ -191,4 +234,4 @@ def load(path: str | Path) -> Config:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ConfigError(f"{path}: not valid TOML: {e}") from None
-    return from_dict(data, str(path), REQUIRED)
+    return from_dict(data, str(path), required)

@@ -1,4 +1,5 @@
-"""Figures a person would rather look at than read: the formation (paper Fig. 3).
+"""Figures a person would rather look at than read: the formation (paper Fig. 3), a run's
+curves (Figs. 9, 10, 13) and the benchmark's bars (Tables 10-14).
 
 matplotlib is imported inside the functions with the non-interactive Agg backend, so the
 package imports without a display and a headless run can write PNG files.
@@ -131,6 +132,43 @@ def population_figure(population, fitness, generations, path):
         ax.tick_params(axis="x", rotation=30)
     axes[0][0].set_ylabel("metres")
     fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap="viridis"), ax=axes[0].tolist(), label="fitness")
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def benchmark_figure(tables, path):
+    """The benchmark (paper Tables 10-14) as bars: goals against, possession against and
+    fitness per opponent, one bar per home team, the confidence intervals as error bars, and
+    Welch's p of KKEvolved vs KKBase above the goals against."""
+    import math
+
+    from feaso_jax.benchmark import HOME_TEAMS
+
+    plt = _pyplot()
+    opponents = [t["opponent"] for t in tables]
+    x = np.arange(len(opponents))
+    width = 0.8 / len(HOME_TEAMS)
+    colours = {"KKRandom": "#999999", "KKBase": "#d1701f", "KKEvolved": "#1f4fd1"}
+    panels = (("goals_against", "goals against per match", 1.0), ("possession_against", "% possession against", 100.0),
+              ("fitness", "fitness f(x) per match", 1.0))
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.6 * len(panels), 3.8))
+    for ax, (m, label, scale) in zip(axes, panels):
+        for j, h in enumerate(HOME_TEAMS):
+            s = [t["teams"][h][m] for t in tables]
+            mean = np.array([scale * v["mean"] for v in s])
+            err = np.array([[scale * (v["mean"] - v["low"]), scale * (v["high"] - v["mean"])] for v in s]).T
+            ax.bar(x + (j - 1) * width, mean, width, yerr=np.nan_to_num(err), capsize=3, label=h, color=colours[h])
+        ax.set_xticks(x, opponents, rotation=20)
+        ax.set_title(label, fontsize=10)
+        ax.grid(axis="y", alpha=0.3)
+        if m == "goals_against":
+            for i, t in enumerate(tables):
+                c = next(c for c in t["comparisons"] if (c["a"], c["b"], c["measure"]) == ("KKEvolved", "KKBase", m))
+                top = max(scale * t["teams"][h][m]["high"] for h in HOME_TEAMS if math.isfinite(t["teams"][h][m]["high"]))
+                ax.annotate(f"p={c['welch']['p']:.2g}", (i, top), ha="center", va="bottom", fontsize=7)
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path

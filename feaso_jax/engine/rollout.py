@@ -382,3 +382,32 @@ def compile_matches(engine: Engine, home: Team, away: Team, home_params, away_pa
     fn = _batched(engine, home, away, engine.steps_for(seconds), False)
     compiled = fn.lower(home_params, away_params, keys).compile()
     return compiled, time.perf_counter() - t0
+
+
+def play_in_batches(engine: Engine, home: Team, away: Team, home_params, away_params, keys, seconds: float,
+                    batch_size: int = 0, on_batch=None):
+    """``play_matches`` over ``len(keys)`` matches in device calls of at most ``batch_size``
+    (0: all at once), compiled once: the last call is padded with copies of the last match.
+
+    ``on_batch(done, total)`` is called after each device call (a progress display). Returns
+    (``MatchStats`` on the host with a leading axis of ``len(keys)``, compile seconds, play
+    seconds after the compile).
+    """
+    import numpy as np
+
+    total = int(keys.shape[0])
+    batch = min(batch_size or total, total)
+    compiled, compile_s, parts = None, 0.0, []
+    t0 = time.perf_counter()
+    for start in range(0, total, batch):
+        idx = jnp.minimum(jnp.arange(start, start + batch), total - 1)
+        hp, ap = jax.tree.map(lambda a: a[idx], home_params), jax.tree.map(lambda a: a[idx], away_params)
+        if compiled is None:
+            compiled, compile_s = compile_matches(engine, home, away, hp, ap, keys[idx], seconds)
+            t0 = time.perf_counter()
+        n = min(batch, total - start)
+        parts.append(jax.tree.map(lambda a: np.asarray(a)[:n], jax.device_get(compiled(hp, ap, keys[idx]))))
+        if on_batch is not None:
+            on_batch(start + n, total)
+    stats = jax.tree.map(lambda *a: np.concatenate(a), *parts)
+    return stats, compile_s, time.perf_counter() - t0

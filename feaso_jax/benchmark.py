@@ -1,0 +1,143 @@
+"""The paper's benchmark protocol (section 5.3, Tables 10-14): does the evolved strategy defend better?
+
+Three variants of the home team, KKRandom (a new random strategy each match), KKBase (the seed
+X_seed) and KKEvolved (a strategy file), play the same matches against each opponent: match i
+against opponent o has the key ``match_keys(seed, BENCHMARK_STREAM, o, i)`` for all three
+(common random numbers: the same kick-off, kick errors and falls wherever the play is the same),
+so the difference between two home teams can be tested match by match (a paired t-test) as well
+as by Table 11's two-sample t-test. The keys are a stream of their own, so no benchmark match is
+one the EA saw: it is a re-evaluation on fresh matches, free of the winner's curse of the EA's
+best-so-far.
+
+The three teams' matches against one opponent are one batched rollout (``rollout.play_in_batches``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import jax.numpy as jnp
+import numpy as np
+
+from feaso_jax import significance
+from feaso_jax.config import BenchmarkConfig
+from feaso_jax.engine import rollout
+from feaso_jax.stats import FitnessParams, fitness_terms
+from feaso_jax.teams import TEAMS, get_team, home_side
+from feaso_jax.teams.home import HOME
+
+HOME_TEAMS = {"KKRandom": "random", "KKBase": "base", "KKEvolved": "file"}
+"""The paper's three home variants -> ``teams.home_side`` spec."""
+
+COMPARISONS = (("KKEvolved", "KKBase"), ("KKEvolved", "KKRandom"), ("KKBase", "KKRandom"))
+"""Table 11's two comparisons, and Base vs Random (does this opponent punish a bad strategy?)."""
+
+MEASURES = {
+    "goals_against": "goals against per match",
+    "first_goal_against_s": "time of the first goal against, s (matches with one)",
+    "possession_against": "possession against (nearest player is an opponent), fraction",
+    "out_of_danger": "out-of-danger ratio C_LR2 / (C_LR1 + C_LR2)",
+    "fitness": "fitness f(x) per match (Eq. 4)",
+    "goals_for": "goals for per match",
+}
+"""Per-match measures (design.md §6), each summarised by its mean and confidence interval."""
+
+TESTED = ("goals_against", "fitness")
+"""Measures compared between the home teams by t-tests (Table 11 tests the goals against)."""
+
+BENCHMARK_STREAM = 0xBE4C
+"""First index of every benchmark match key: the EA's keys start with a generation number and
+have five indices, so the two never meet."""
+
+
+def match_keys(seed: int, opponent: str, matches: int):
+    """The keys of the ``matches`` benchmark matches against ``opponent`` (the same whichever
+    other opponents are benchmarked: the index is the team's place in ``teams.TEAMS``)."""
+    return rollout.match_keys(seed, BENCHMARK_STREAM, list(TEAMS).index(opponent), jnp.arange(matches))
+
+
+def per_match(stats, params: FitnessParams) -> dict[str, np.ndarray]:
+    """Each measure of ``MEASURES`` per match (``nan`` first-goal time where none was scored)."""
+    terms = {k: np.asarray(v, np.float64) for k, v in fitness_terms(stats, params).items()}
+    first = np.asarray(stats.first_goal_against_s, np.float64)
+    return {
+        "goals_against": np.asarray(stats.goals[:, 1], np.float64),
+        "first_goal_against_s": np.where(first >= 0, first, np.nan),
+        "possession_against": 1.0 - terms["possession"],
+        "out_of_danger": terms["out_of_danger"],
+        "fitness": terms["goal_scored"] + terms["possession"] + terms["out_of_danger"] - terms["penalty"],
+        "goals_for": np.asarray(stats.goals[:, 0], np.float64),
+    }
+
+
+def play_opponent(engine, opponent: str, strategy, matches: int, seconds: float, seed: int,
+                  params: FitnessParams, batch_size: int = 0, on_batch=None):
+    """KKRandom, KKBase and KKEvolved (``strategy``, (9,)) against ``opponent`` on the same
+    ``matches`` keys, as one batched rollout. Returns ({team: {measure: (matches,)}}, play s)."""
+    keys = match_keys(seed, opponent, matches)
+    params_per_team = [home_side(spec, keys, strategy)[1] for spec in HOME_TEAMS.values()]
+    stats, _, play_s = rollout.play_in_batches(
+        engine, HOME, get_team(opponent), jnp.concatenate(params_per_team), (),
+        jnp.concatenate([keys] * len(HOME_TEAMS)), seconds, batch_size, on_batch,
+    )
+    values = per_match(stats, params)
+    samples = {
+        team: {m: v[i * matches:(i + 1) * matches] for m, v in values.items()} for i, team in enumerate(HOME_TEAMS)
+    }
+    return samples, play_s
+
+
+def summarise(samples: dict, confidence: float, alpha: float) -> dict:
+    """One opponent's table: per team, each measure's mean and CI (``significance.mean_ci``),
+    the total goals against and the matches with a goal against; the ``COMPARISONS`` with their
+    t-tests and effect sizes on the ``TESTED`` measures."""
+    teams = {}
+    for team, s in samples.items():
+        row = {m: significance.mean_ci(v[~np.isnan(v)], confidence) for m, v in s.items()}
+        row["goals_against_total"] = int(s["goals_against"].sum())
+        row["matches_with_goal_against"] = int(np.sum(~np.isnan(s["first_goal_against_s"])))
+        teams[team] = row
+    comparisons = []
+    for a, b in COMPARISONS:
+        for m in TESTED:
+            c = significance.compare(samples[a][m], samples[b][m], confidence)
+            comparisons.append({"a": a, "b": b, "measure": m, **c, "significant": bool(c["welch"]["p"] < alpha)})
+    return {"teams": teams, "comparisons": comparisons}
+
+
+def opponent_plan(cfg: BenchmarkConfig) -> list[tuple[str, int]]:
+    """(opponent, matches per home team), the training opponent first (Tables 10-11), the rest
+    in the config's order (Tables 12-14)."""
+    order = sorted(cfg.opponents, key=lambda o: o != cfg.training_opponent)
+    return [(o, (cfg.training_matches or cfg.matches) if o == cfg.training_opponent else cfg.matches) for o in order]
+
+
+def run(engine, strategy, cfg: BenchmarkConfig, params: FitnessParams, progress=None) -> dict:
+    """The whole protocol. ``progress(label)`` gives an ``on_batch`` callback per opponent.
+
+    Returns the result (``benchmark.json``'s content, with ``samples``: the per-match measures).
+    """
+    tables, samples, play_total = [], {}, 0.0
+    for opponent, matches in opponent_plan(cfg):
+        s, play_s = play_opponent(
+            engine, opponent, strategy, matches, cfg.seconds, cfg.seed, params, cfg.batch_size,
+            progress(opponent) if progress else None,
+        )
+        samples[opponent] = s
+        play_total += play_s
+        tables.append({"opponent": opponent, "training": opponent == cfg.training_opponent, "matches": matches,
+                       **summarise(s, cfg.confidence, cfg.alpha)})
+    return {"tables": tables, "samples": samples, "play_seconds": play_total}
+
+
+def finite(x):
+    """``x`` with every non-finite float as ``None`` (JSON has no nan or inf)."""
+    if isinstance(x, dict):
+        return {k: finite(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [finite(v) for v in x]
+    if isinstance(x, (float, np.floating)):
+        return float(x) if math.isfinite(x) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    return x

@@ -1,0 +1,135 @@
+"""The benchmark's files: ``benchmark.json``, ``benchmark.md`` (laid out like the paper's Tables
+10-14), ``benchmark.csv`` (one row per opponent and team), ``matches.csv`` (every match) and
+``benchmark.png`` (bars with confidence intervals).
+
+They are written into a temporary directory renamed into place at the end, so a benchmark
+directory is complete or absent (design.md §11).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import shutil
+from pathlib import Path
+
+from feaso_jax.benchmark import HOME_TEAMS, MEASURES, finite
+from feaso_jax.plots import benchmark_figure
+
+ROW_LABELS = {
+    "goals_against": "goals against per match",
+    "first_goal_against_s": "time of the first goal against (s)",
+    "possession_against": "% of ball possession against",
+    "out_of_danger": "out-of-danger ratio",
+    "fitness": "fitness f(x)",
+    "goals_for": "goals for per match",
+}
+PERCENT = {"possession_against"}
+
+
+def _num(x, digits=2):
+    return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.{digits}f}"
+
+
+def _p(p):
+    if p is None or not math.isfinite(p):
+        return "–"
+    return f"{p:.2g}" if p >= 1e-4 else f"{p:.1e}"
+
+
+def _cell(s: dict, scale=1.0, digits=2) -> str:
+    if s["n"] == 0:
+        return "–"
+    ci = "" if not math.isfinite(s["low"]) else f" [{_num(scale * s['low'], digits)}, {_num(scale * s['high'], digits)}]"
+    return f"{_num(scale * s['mean'], digits)}{ci}"
+
+
+def markdown(result: dict) -> str:
+    """Tables 10-14's layout: measures by rows and home teams by columns for each opponent,
+    then Table 11's tests of each comparison."""
+    cfg = result["config"]
+    conf = round(100 * cfg["confidence"])
+    out = [
+        f"# Benchmark of {result['strategy_path']}",
+        "",
+        f"{cfg['seconds']:g} s matches on {result['device']}; means per match with {conf} % confidence intervals; "
+        f"the three home teams play the same match seeds (seed {cfg['seed']}). "
+        f"Tests are two-sided; 'significant' is Welch's p < {cfg['alpha']:g}.",
+    ]
+    for t in result["tables"]:
+        role = "the training opponent (Tables 10-11)" if t["training"] else "another opponent (Tables 12-14)"
+        out += ["", f"## {t['opponent']}: {role}, {t['matches']} matches per team", ""]
+        out += ["| performance measure | " + " | ".join(HOME_TEAMS) + " |", "| --- |" + " --- |" * len(HOME_TEAMS)]
+        out.append("| goals against (total) | " + " | ".join(str(t["teams"][h]["goals_against_total"]) for h in HOME_TEAMS) + " |")
+        for m in MEASURES:
+            scale, digits = (100.0, 1) if m in PERCENT else (1.0, 1 if m == "first_goal_against_s" else 3)
+            cells = []
+            for h in HOME_TEAMS:
+                c = _cell(t["teams"][h][m], scale, digits)
+                if m == "first_goal_against_s":
+                    c += f" (in {t['teams'][h]['matches_with_goal_against']})"
+                cells.append(c)
+            out.append(f"| {ROW_LABELS[m]} | " + " | ".join(cells) + " |")
+        out += ["", "| comparison | measure | difference [CI] | Welch t-test | paired t-test | Cohen's d | paired d_z | significant |",
+                "|" + " --- |" * 8]
+        for c in t["comparisons"]:
+            diff = f"{_num(c['mean_difference'], 3)} [{_num(c['difference_low'], 3)}, {_num(c['difference_high'], 3)}]"
+            out.append(
+                f"| {c['a']} vs {c['b']} | {c['measure'].replace('_', ' ')} | {diff} | p = {_p(c['welch']['p'])} "
+                f"| p = {_p(c['paired']['p'])} | {_num(c['cohens_d'])} | {_num(c['paired_d'])} | {'yes' if c['significant'] else 'no'} |"
+            )
+    return "\n".join(out) + "\n"
+
+
+def summary_csv(result: dict) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["opponent", "training", "team", "matches", "goals_against_total", "matches_with_goal_against"]
+               + [f"{m}_{k}" for m in MEASURES for k in ("mean", "low", "high")])
+    for t in result["tables"]:
+        for h in HOME_TEAMS:
+            r = t["teams"][h]
+            w.writerow([t["opponent"], int(t["training"]), h, t["matches"], r["goals_against_total"], r["matches_with_goal_against"]]
+                       + [_csv(r[m][k]) for m in MEASURES for k in ("mean", "low", "high")])
+    return buf.getvalue()
+
+
+def matches_csv(samples: dict) -> str:
+    """Every match: opponent, match index (the same seed for the three teams), team, measures."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["opponent", "match", "team", *MEASURES])
+    for opponent, teams in samples.items():
+        for h in HOME_TEAMS:
+            s = teams[h]
+            for i in range(len(s["goals_against"])):
+                w.writerow([opponent, i, h, *(_csv(s[m][i]) for m in MEASURES)])
+    return buf.getvalue()
+
+
+def _csv(x) -> str:
+    x = float(x)
+    return "" if not math.isfinite(x) else f"{x:.9g}"
+
+
+def write(out: Path, result: dict) -> Path:
+    """Write the benchmark's files into ``out`` (which must not hold a benchmark) atomically."""
+    out = Path(out)
+    tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    samples = result.pop("samples")
+    (tmp / "benchmark.json").write_text(json.dumps(finite(result), indent=1) + "\n")
+    (tmp / "benchmark.md").write_text(markdown(result))
+    (tmp / "benchmark.csv").write_text(summary_csv(result))
+    (tmp / "matches.csv").write_text(matches_csv(samples))
+    benchmark_figure(result["tables"], tmp / "benchmark.png")
+    result["samples"] = samples
+    if out.exists():
+        out.rmdir()  # checked empty by the caller
+    os.replace(tmp, out)
+    return out
+

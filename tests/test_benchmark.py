@@ -1,0 +1,149 @@
+"""`feaso benchmark` (paper section 5.3): real processes, real matches, its files and its refusals."""
+
+import csv
+import json
+import os
+import subprocess
+import sys
+import time
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from feaso_jax import benchmark, config
+from feaso_jax.engine import rollout
+from feaso_jax.strategy import save_strategy
+from feaso_jax.teams.home import SEED
+
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
+
+
+def feaso_benchmark(*args):
+    return subprocess.run([sys.executable, "-m", "feaso_jax.cli", "benchmark", *args], capture_output=True, text=True, env=ENV, timeout=900)
+
+
+@pytest.fixture(scope="module")
+def base_as_evolved(tmp_path_factory):
+    """KKBase's own strategy passed as KKEvolved, benchmarked for real against the training
+    opponent: 4 matches of 30 s per home team."""
+    tmp = tmp_path_factory.mktemp("bench")
+    strategy = tmp / "seed.json"
+    save_strategy(strategy, np.asarray(SEED))
+    out = tmp / "out"
+    r = feaso_benchmark("--strategy", str(strategy), "--opponents", "direct", "--matches", "4", "--seconds", "30", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    return out, r
+
+
+def test_common_random_numbers_kkbase_against_itself_is_identical(base_as_evolved):
+    out, _ = base_as_evolved
+    with open(out / "matches.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 3 * 4
+    by_team = {t: [r for r in rows if r["team"] == t] for t in benchmark.HOME_TEAMS}
+    strip = lambda rs: [{k: v for k, v in r.items() if k != "team"} for r in rs]
+    assert strip(by_team["KKEvolved"]) == strip(by_team["KKBase"])  # the same seeds play the same matches
+    assert strip(by_team["KKRandom"]) != strip(by_team["KKBase"])   # a different strategy plays differently
+    result = json.loads((out / "benchmark.json").read_text())
+    (table,) = result["tables"]
+    c = next(c for c in table["comparisons"] if (c["a"], c["b"], c["measure"]) == ("KKEvolved", "KKBase", "fitness"))
+    assert c["mean_difference"] == 0 and c["paired"]["p"] == 1.0 and c["significant"] is False
+
+
+def test_benchmark_writes_its_tables_csv_and_plot(base_as_evolved):
+    out, r = base_as_evolved
+    assert sorted(p.name for p in out.iterdir()) == ["benchmark.csv", "benchmark.json", "benchmark.md", "benchmark.png", "matches.csv"]
+    assert (out / "benchmark.png").read_bytes()[:4] == b"\x89PNG"
+    md = (out / "benchmark.md").read_text()
+    assert md == r.stdout
+    assert "## direct: the training opponent (Tables 10-11), 4 matches per team" in md
+    assert "| KKEvolved vs KKBase | goals against |" in md and "| KKEvolved vs KKRandom | goals against |" in md
+    result = json.loads((out / "benchmark.json").read_text())
+    assert result["config"]["matches"] == 4 and result["config"]["seconds"] == 30.0
+    team = result["tables"][0]["teams"]["KKRandom"]
+    assert team["goals_against"]["n"] == 4 and team["goals_against"]["low"] <= team["goals_against"]["mean"] <= team["goals_against"]["high"]
+    with open(out / "benchmark.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["team"] for r in rows] == list(benchmark.HOME_TEAMS) and all(r["opponent"] == "direct" for r in rows)
+    # the summary is the matches' mean
+    with open(out / "matches.csv") as f:
+        fit = [float(m["fitness"]) for m in csv.DictReader(f) if m["team"] == "KKRandom"]
+    assert float(rows[0]["fitness_mean"]) == pytest.approx(np.mean(fit), rel=1e-6)
+
+
+def test_an_existing_benchmark_is_not_overwritten(base_as_evolved, tmp_path):
+    out, _ = base_as_evolved
+    before = (out / "benchmark.json").read_bytes()
+    r = feaso_benchmark("--strategy", str(out.parent / "seed.json"), "--out", str(out))
+    assert r.returncode == 2 and "is not empty" in r.stderr
+    assert (out / "benchmark.json").read_bytes() == before
+
+
+@pytest.mark.parametrize(
+    "content,message",
+    [
+        ('{"lm_x": 9}', "field 'rm_x': missing"),
+        ('{"lm_x": 99, "rm_x": 9, "ld_x": 4, "rd_x": 4, "ld_dy": 3, "rd_dy": 3, "cd_ball": 3, "ls_ball": 3, "rs_ball": 3}', "outside the bounds"),
+        ("not json", "not valid JSON"),
+    ],
+)
+def test_a_bad_strategy_is_refused_before_any_match(tmp_path, content, message):
+    bad = tmp_path / "bad.json"
+    bad.write_text(content)
+    out = tmp_path / "out"
+    t0 = time.perf_counter()
+    r = feaso_benchmark("--strategy", str(bad), "--out", str(out))
+    assert r.returncode == 2 and message in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert not out.exists() and r.stdout == ""
+    assert time.perf_counter() - t0 < 60  # no engine was built, no match compiled
+
+
+@pytest.mark.parametrize(
+    "args,message",
+    [
+        (["--opponents", "direct,nobody"], "unknown team 'nobody'"),
+        (["--opponents", "direct,direct"], "lists a team twice"),
+        (["--matches", "0"], "expected a positive integer"),
+    ],
+)
+def test_bad_flags_give_one_line(tmp_path, args, message):
+    good = tmp_path / "seed.json"
+    save_strategy(good, np.asarray(SEED))
+    r = feaso_benchmark("--strategy", str(good), "--out", str(tmp_path / "out"), *args)
+    assert r.returncode == 2 and message in r.stderr and not (tmp_path / "out").exists()
+
+
+def test_a_run_directory_without_best_json_is_refused(tmp_path):
+    r = feaso_benchmark("--strategy", str(tmp_path))
+    assert r.returncode == 2 and "best.json: no such strategy file" in r.stderr
+
+
+def test_benchmark_config_unknown_key_and_bad_value(tmp_path):
+    good = tmp_path / "seed.json"
+    save_strategy(good, np.asarray(SEED))
+    for text, message in (("[benchmark]\nmatchs = 10\n", "unknown key benchmark.matchs"),
+                          ("[benchmark]\nmatches = 1\n", "benchmark.matches: must be >= 2"),
+                          ('[benchmark]\ntraining_opponent = "x"\n', "benchmark.training_opponent")):
+        cfg = tmp_path / "b.toml"
+        cfg.write_text(text)
+        r = feaso_benchmark("--strategy", str(good), "--config", str(cfg), "--out", str(tmp_path / "out"))
+        assert r.returncode == 2 and message in r.stderr and str(cfg) in r.stderr
+
+
+def test_paper_protocol_config():
+    bm = config.load("experiments/paper_benchmark.toml", required=()).benchmark
+    assert benchmark.opponent_plan(bm) == [("direct", 40), ("swarm", 10), ("wings", 10), ("passing", 10), ("champion", 10)]
+    assert config.Config().benchmark.matches == 500
+
+
+def test_benchmark_keys_are_fresh_and_independent_of_the_other_opponents():
+    """No benchmark match replays an EA match (any generation, slot, replica, opponent), and the
+    matches against one opponent do not depend on which others are benchmarked."""
+    bench = {tuple(k) for o in ("direct", "champion") for k in np.asarray(benchmark.match_keys(0, o, 64)).tolist()}
+    assert len(bench) == 128
+    g, s, r = jnp.meshgrid(jnp.arange(30), jnp.arange(16), jnp.arange(8), indexing="ij")
+    ea = {tuple(k) for k in np.asarray(rollout.match_keys(0, g, s, r, 0).reshape(-1, 2)).tolist()}
+    assert not bench & ea
+    plan = benchmark.opponent_plan(config.BenchmarkConfig(opponents=("swarm", "direct"), matches=5, training_matches=7))
+    assert plan == [("direct", 7), ("swarm", 5)]
