@@ -224,12 +224,28 @@ def _default_config() -> str:
 def cmd_evolve(args) -> int:
     import warnings
 
+    from feaso_jax import distributed
+
+    def fail(message) -> int:
+        print(f"feaso evolve: error: {message}", file=sys.stderr)
+        return 2
+
+    if args.resume and (args.config or args.out or args.seed is not None):
+        return fail("--resume DIR continues that run with its own config, seed and directory; drop --config/--out/--seed")
+    try:  # before anything touches a device (importing the teams does)
+        distributed.initialize(args.coordinator, args.num_processes, args.process_id)
+    except distributed.DistributedError as e:
+        return fail(e)
+    import jax
+    import numpy as np
+
     from feaso_jax import config as config_mod
     from feaso_jax import run as run_mod
 
-    if args.resume and (args.config or args.out or args.seed is not None):
-        print("feaso evolve: error: --resume DIR continues that run with its own config, seed and directory; drop --config/--out/--seed", file=sys.stderr)
-        return 2
+    primary = distributed.is_primary()
+    if jax.process_count() > 1 and not (args.out or args.resume):
+        return fail("several processes need the same --out DIR (or --resume DIR) on a shared filesystem")
+    error = None
     try:
         if args.resume:
             out = args.resume
@@ -238,63 +254,81 @@ def cmd_evolve(args) -> int:
             cfg = config_mod.load(args.config or _default_config())
             seed = 0 if args.seed is None else args.seed
             out = args.out or os.path.join("runs", time.strftime("%Y%m%d-%H%M%S"))
-            run_mod.create(out, cfg, seed)
+            if primary:
+                run_mod.create(out, cfg, seed)
     except (config_mod.ConfigError, run_mod.RunError) as e:
-        print(f"feaso evolve: error: {e}", file=sys.stderr)
-        return 2
-
-    import jax
+        error = e
+    if not distributed.agree(error is None):  # every process stops if any refuses
+        return fail(error or "another process refused the run (see its message)")
 
     from feaso_jax import ea
     from feaso_jax.engine.model import load_engine
-    from feaso_jax.evaluate import make_evaluator
+    from feaso_jax.evaluate import make_evaluator, match_mesh
     from feaso_jax.plots import run_figures
 
     alg = ea.get(cfg.ea.algorithm)
-    ev = make_evaluator(load_engine(), cfg.evaluation, seed)
-    key = jax.random.PRNGKey(seed)
-    tty = sys.stderr.isatty()
+    mesh = match_mesh()
+    ev = make_evaluator(load_engine(), cfg.evaluation, seed, mesh)
+    key = distributed.replicate(jax.random.PRNGKey(seed), mesh)
+    tty = sys.stderr.isatty() and primary
     say = (lambda msg: print(msg, file=sys.stderr)) if tty else (lambda msg: None)
     per_gen = alg.candidates_per_generation(cfg) * ev.matches_per_candidate
-    say(f"{cfg.ea.algorithm} on {jax.devices()[0].device_kind}: {cfg.ea.generations} generations of {per_gen} matches of {cfg.evaluation.match_seconds:g} s, run dir {out}")
+    where = f"{jax.devices()[0].device_kind} x {ev.devices}" + (f" over {jax.process_count()} processes" if jax.process_count() > 1 else "")
+    say(f"{cfg.ea.algorithm} on {where}: {cfg.ea.generations} generations of {per_gen} matches of {cfg.evaluation.match_seconds:g} s, run dir {out}")
+
+    def checkpoint(state):
+        local = distributed.host_local(state)
+        if primary:
+            run_mod.save(out, local)
+            run_mod.write_progress(out, local)
+        return local
+
     if args.resume:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            try:
-                state = run_mod.restore(out, jax.eval_shape(lambda: alg.init(cfg, ev, key)))
-            except run_mod.RunError as e:
-                print(f"feaso evolve: error: {e}", file=sys.stderr)
-                return 2
-        for w in caught:
-            print(f"feaso evolve: warning: {w.message}", file=sys.stderr)
-        say(f"resumed at generation {int(state.generation)}")
+        template = jax.tree.map(lambda a: np.zeros(a.shape, a.dtype), jax.eval_shape(lambda: alg.init(cfg, ev, key)))
+        state, error = None, None
+        # the primary sets damaged checkpoints aside first; then the others read the good one
+        for turn in ("primary", "others"):
+            if (turn == "primary") == primary:
+                with warnings.catch_warnings(record=True) as caught:
+                    warnings.simplefilter("always")
+                    try:
+                        state = run_mod.restore(out, template)
+                    except run_mod.RunError as e:
+                        error = e
+                for w in caught:
+                    print(f"feaso evolve: warning: {w.message}", file=sys.stderr)
+            distributed.barrier(f"restore-{turn}")
+        if not distributed.agree(error is None):
+            return fail(error or "another process could not restore the run")
+        local, state = state, distributed.replicate(state, mesh)
+        say(f"resumed at generation {int(local.generation)}")
     else:
         say("compiling and playing the initial population ...")
         state = alg.init(cfg, ev, key)
-        run_mod.save(out, state)
-        run_mod.write_progress(out, state)
-        _report(args, run_mod.state_summary(state), cfg, None, say)
-    t0, g0 = time.perf_counter(), int(state.generation)
-    while int(state.generation) < cfg.ea.generations:
+        local = checkpoint(state)
+        _report(args, run_mod.state_summary(local), cfg, None, say, primary)
+    t0, g0 = time.perf_counter(), int(local.generation)
+    while int(local.generation) < cfg.ea.generations:
         state = jax.block_until_ready(alg.step(cfg, ev, state))
-        run_mod.save(out, state)
-        run_mod.write_progress(out, state)
-        g = int(state.generation)
+        local = checkpoint(state)
+        g = int(local.generation)
         now = time.perf_counter()
         if g == g0 + 1:  # the first step includes its compile: time the rate from its end
             t_first, rate = now, per_gen / (now - t0)
         else:
             rate = (g - g0 - 1) * per_gen / (now - t_first)
         eta = per_gen / rate * (cfg.ea.generations - g)
-        _report(args, run_mod.state_summary(state), cfg, (rate, eta), say)
-    plots = run_figures(state, Path(out) / "plots")
-    summary = run_mod.state_summary(state)
+        _report(args, run_mod.state_summary(local), cfg, (rate, eta), say, primary)
+    if not primary:
+        return 0
+    plots = run_figures(local, Path(out) / "plots")
+    summary = run_mod.state_summary(local)
     print(f"done: {out}  BSF {summary['bsf']:.3f} (KKBase {summary['kkbase']:.3f}) after {summary['matches']} matches; best strategy {out}/best.json; plots in {out}/plots ({len(plots)} files)")
     return 0
 
 
-def _report(args, summary, cfg, rate_eta, say):
-    if args.log_json:
+def _report(args, summary, cfg, rate_eta, say, primary=True):
+    if args.log_json and primary:
         row = dict(summary)
         if rate_eta:
             row["matches_per_s"], row["eta_s"] = round(rate_eta[0], 3), round(rate_eta[1], 1)
@@ -444,6 +478,9 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--seed", type=int, default=None, help="run seed (population, operators and every match key; default 0)")
     e.add_argument("--resume", metavar="DIR", default=None, help="continue the run in DIR from its last good checkpoint")
     e.add_argument("--log-json", action="store_true", help="print one JSON line per generation on stdout")
+    e.add_argument("--coordinator", default=None, help="HOST:PORT of process 0 to run as one of several processes (jax.distributed), or slurm; also $FEASO_COORDINATOR")
+    e.add_argument("--num-processes", type=_positive_int, default=None, help="how many processes take part (also $FEASO_NUM_PROCESSES)")
+    e.add_argument("--process-id", type=int, default=None, help="this process, 0 .. N-1 (also $FEASO_PROCESS_ID); 0 writes the run directory")
     e.set_defaults(func=cmd_evolve)
 
     b = sub.add_parser("benchmark", help="KKRandom, KKBase and an evolved strategy on the same fresh matches, with t-tests (paper Tables 10-14)")

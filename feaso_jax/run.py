@@ -103,7 +103,13 @@ def _digest(step_dir: Path) -> str:
 def _manager(path: Path):
     import orbax.checkpoint as ocp
 
-    options = ocp.CheckpointManagerOptions(max_to_keep=3, create=True, enable_async_checkpointing=False)
+    # Under jax.distributed every process reads checkpoints on its own and the primary alone
+    # writes them (a host-local copy of the replicated state), so orbax acts single-process.
+    me = jax.process_index()
+    options = ocp.CheckpointManagerOptions(
+        max_to_keep=3, create=True, enable_async_checkpointing=False,
+        multiprocessing_options=ocp.options.MultiprocessingOptions(primary_host=me, active_processes={me}),
+    )
     return ocp.CheckpointManager((Path(path) / "checkpoints").absolute(), options=options)
 
 

@@ -19,7 +19,7 @@ import optax
 
 from feaso_jax.config import Config
 from feaso_jax.ea.history import History
-from feaso_jax.evaluate import Evaluator, evaluate, evaluate_with_seed
+from feaso_jax.evaluate import Evaluator, evaluate, evaluate_with_seed, replicated
 from feaso_jax.teams.home import SEED, clip_strategy
 
 
@@ -63,7 +63,7 @@ def init(cfg: Config, ev: Evaluator, key) -> ESState:
     eps, cands = _sample(cfg, k, mean)
     seed_f, f, _ = evaluate_with_seed(ev, cands)
     history = History.start(cfg.ea.generations, cands, f, seed_f, (cands.shape[0] + 1) * ev.matches_per_candidate)
-    return ESState(mean, _optimizer(cfg).init(mean), cands, f, key, jnp.int32(0), history)
+    return replicated(ev, ESState(mean, _optimizer(cfg).init(mean), cands, f, key, jnp.int32(0), history))
 
 
 @functools.partial(jax.jit, static_argnums=(0, 1))
@@ -78,4 +78,4 @@ def step(cfg: Config, ev: Evaluator, s: ESState) -> ESState:
     generation = s.generation + 1
     f, _, _ = evaluate(ev, cands, generation, jnp.arange(cands.shape[0]))
     history = s.history.record(generation, cands, f, cands, f, cands.shape[0] * ev.matches_per_candidate)
-    return ESState(mean, opt_state, cands, f, key, generation, history)
+    return replicated(ev, ESState(mean, opt_state, cands, f, key, generation, history))

@@ -23,7 +23,7 @@ import jax.numpy as jnp
 from feaso_jax.config import Config
 from feaso_jax.ea import operators as op
 from feaso_jax.ea.history import History
-from feaso_jax.evaluate import Evaluator, evaluate, evaluate_with_seed
+from feaso_jax.evaluate import Evaluator, evaluate, evaluate_with_seed, replicated
 from feaso_jax.teams.home import SEED
 
 
@@ -48,14 +48,14 @@ def init(cfg: Config, ev: Evaluator, key) -> FeasoState:
     key, k_pop = jax.random.split(key)
     population = op.gaussian_around(k_pop, SEED, ea.population, ea.sigma)
     seed_f, f, fr = evaluate_with_seed(ev, population)
-    return FeasoState(
+    return replicated(ev, FeasoState(
         population=population,
         fitness=f,
         replica_fitness=fr,
         key=key,
         generation=jnp.int32(0),
         history=History.start(ea.generations, population, f, seed_f, (ea.population + 1) * ev.matches_per_candidate),
-    )
+    ))
 
 
 @functools.partial(jax.jit, static_argnums=(0, 1))
@@ -77,4 +77,4 @@ def step(cfg: Config, ev: Evaluator, s: FeasoState) -> FeasoState:
     fitness = jnp.concatenate([pool_f[order], f[ea.parents :]])
     replica_fitness = jnp.concatenate([pool_fr[order], fr[ea.parents :]])
     history = s.history.record(generation, population, fitness, cands, f, cands.shape[0] * ev.matches_per_candidate)
-    return FeasoState(population, fitness, replica_fitness, key, generation, history)
+    return replicated(ev, FeasoState(population, fitness, replica_fitness, key, generation, history))

@@ -10,6 +10,7 @@ import functools
 import os
 from pathlib import Path
 
+import jax
 import mujoco
 from mujoco import mjx
 
@@ -61,10 +62,11 @@ def _check_model(m: mujoco.MjModel, path: Path) -> None:
 
 @functools.lru_cache(maxsize=8)
 def load_engine(params: EngineParams = EngineParams(), path: str | os.PathLike = ASSET_PATH) -> Engine:
-    """Read the pitch model and put it on the default JAX device."""
+    """Read the pitch model and put it on this process's first device (under jax.distributed,
+    ``jax.devices()[0]`` may belong to another process)."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: pitch model not found (set FEASO_ASSET to its path)")
     m = mujoco.MjModel.from_xml_path(str(path))
     _check_model(m, path)
-    return Engine(mj_model=m, model=mjx.put_model(m), params=params, field=FIELD)
+    return Engine(mj_model=m, model=mjx.put_model(m, device=jax.local_devices()[0]), params=params, field=FIELD)

@@ -1,0 +1,88 @@
+"""Several processes, on one host or many, as one JAX runtime (``jax.distributed``): the paper's
+PFEM spread matches over workstations; here every process runs the same jitted EA step, the
+generation's matches are sharded over the devices of all processes (``evaluate.match_mesh``),
+and the EA state comes back replicated, so it is the same on every process.
+
+A process learns its place from flags or the environment:
+
+    --coordinator HOST:PORT   FEASO_COORDINATOR     process 0's address, the same for all
+    --num-processes N         FEASO_NUM_PROCESSES   how many processes take part
+    --process-id I            FEASO_PROCESS_ID      this process, 0 .. N-1
+
+On SLURM, ``--coordinator slurm`` lets JAX read the job's nodes and task ids. Process 0 (the
+primary) alone writes the run directory; the others only compute.
+"""
+
+from __future__ import annotations
+
+import os
+
+import jax
+import numpy as np
+
+
+class DistributedError(ValueError):
+    """Flags or environment that do not describe a valid set of processes."""
+
+
+def initialize(coordinator: str | None = None, num_processes: int | None = None, process_id: int | None = None) -> bool:
+    """Join the processes named by the arguments or ``FEASO_*`` variables; False when neither
+    names a coordinator (a single process). Call before anything touches a device."""
+    coordinator = coordinator or os.environ.get("FEASO_COORDINATOR")
+    if not coordinator:
+        return False
+    jax.config.update("jax_cpu_collectives_implementation", "gloo")  # CPU devices of several processes
+    if coordinator == "slurm":
+        jax.distributed.initialize(cluster_detection_method="slurm")
+        return True
+    try:
+        n = int(num_processes if num_processes is not None else os.environ["FEASO_NUM_PROCESSES"])
+        i = int(process_id if process_id is not None else os.environ["FEASO_PROCESS_ID"])
+    except KeyError as e:
+        raise DistributedError(f"--coordinator {coordinator} needs --num-processes and --process-id (or ${e.args[0]})") from None
+    except ValueError as e:
+        raise DistributedError(f"--num-processes and --process-id must be integers ({e})") from None
+    if not (n >= 1 and 0 <= i < n):
+        raise DistributedError(f"--process-id must be in [0, {n}), got {i}")
+    if ":" not in coordinator:
+        raise DistributedError(f"--coordinator must be HOST:PORT, got {coordinator!r}")
+    jax.distributed.initialize(coordinator_address=coordinator, num_processes=n, process_id=i)
+    return True
+
+
+def is_primary() -> bool:
+    return jax.process_index() == 0
+
+
+def barrier(name: str) -> None:
+    """Wait until every process gets here (a no-op for one process)."""
+    if jax.process_count() > 1:
+        from jax.experimental import multihost_utils
+
+        multihost_utils.sync_global_devices(name)
+
+
+def agree(ok: bool) -> bool:
+    """The primary's ``ok`` on every process (so all stop when the primary refuses a run)."""
+    if jax.process_count() == 1:
+        return ok
+    from jax.experimental import multihost_utils
+
+    return bool(multihost_utils.broadcast_one_to_all(np.int32(ok)))
+
+
+def host_local(tree):
+    """A replicated state as NumPy arrays of this process (a device's full copy of each leaf)."""
+    return jax.tree.map(lambda a: np.asarray(a.addressable_data(0)) if isinstance(a, jax.Array) else a, tree)
+
+
+def replicate(tree, mesh):
+    """NumPy or local arrays as arrays replicated on every device of ``mesh`` (all processes)."""
+    if mesh is None:
+        return tree
+    from jax.sharding import NamedSharding, PartitionSpec
+
+    # each process holds the whole (replicated) value; device_put would compare the processes'
+    # copies, and a state's nan placeholders (unplayed generations) never compare equal
+    sharding = NamedSharding(mesh, PartitionSpec())
+    return jax.tree.map(lambda a: jax.make_array_from_process_local_data(sharding, np.asarray(a)), tree)
