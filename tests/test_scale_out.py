@@ -1,0 +1,103 @@
+"""One generation's matches over several devices and several processes give the same evolution.
+
+Real `feaso evolve` processes on the CPU: emulated devices (XLA's host device count) and two
+processes joined by `jax.distributed` on localhost, each compared with one process on one device.
+"""
+
+import os
+import socket
+import subprocess
+import sys
+
+import pytest
+
+TINY = """
+[ea]
+generations = 2
+population = 4
+parents = 2
+random_injections = 1
+
+[evaluation]
+opponents = ["direct", "champion"]
+replicas = 3
+match_seconds = 20.0
+"""
+# (4 + KKBase) x 2 opponents x 3 replicas = 30 matches at generation 0, then 3 x 6 = 18 per
+# generation: on 4 devices both batches are padded (to 32 and 20).
+
+
+def _env(devices=1):
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
+    flags = [f for f in env.get("XLA_FLAGS", "").split() if "device_count" not in f]
+    env["XLA_FLAGS"] = " ".join(flags + [f"--xla_force_host_platform_device_count={devices}"])
+    return env
+
+
+def _evolve(args, env):
+    return subprocess.Popen([sys.executable, "-m", "feaso_jax.cli", "evolve", *args], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _finish(p):
+    out, err = p.communicate(timeout=900)
+    assert p.returncode == 0, err[-3000:]
+    return out
+
+
+def _results(run):
+    return (run / "history.csv").read_text(), (run / "best.json").read_text()
+
+
+@pytest.fixture(scope="module")
+def config(tmp_path_factory):
+    path = tmp_path_factory.mktemp("cfg") / "tiny.toml"
+    path.write_text(TINY)
+    return path
+
+
+@pytest.fixture(scope="module")
+def one_device(config, tmp_path_factory):
+    run = tmp_path_factory.mktemp("one") / "run"
+    _finish(_evolve(["--config", str(config), "--out", str(run), "--seed", "5"], _env(1)))
+    return _results(run)
+
+
+@pytest.mark.parametrize("devices", [2, 4])
+def test_emulated_devices_evolve_like_one(config, one_device, tmp_path, devices):
+    run = tmp_path / "run"
+    _finish(_evolve(["--config", str(config), "--out", str(run), "--seed", "5"], _env(devices)))
+    assert _results(run) == one_device
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(("localhost", 0))
+        return s.getsockname()[1]
+
+
+def test_two_processes_with_jax_distributed_evolve_like_one(config, one_device, tmp_path):
+    run, port = tmp_path / "run", _free_port()
+    procs = [
+        _evolve(["--config", str(config), "--out", str(run), "--seed", "5", "--coordinator", f"localhost:{port}",
+                 "--num-processes", "2", "--process-id", str(i)], _env(1))
+        for i in range(2)
+    ]
+    outs = [_finish(p) for p in procs]
+    assert _results(run) == one_device
+    assert "done:" in outs[0] and "done:" not in outs[1]  # process 0 alone reports and writes
+
+
+@pytest.mark.parametrize(
+    "args,message",
+    [
+        (["--coordinator", "localhost:1"], "needs --num-processes and --process-id"),
+        (["--coordinator", "localhost:1", "--num-processes", "2", "--process-id", "2"], "--process-id must be in [0, 2)"),
+        (["--coordinator", "nohost", "--num-processes", "2", "--process-id", "0"], "HOST:PORT"),
+    ],
+)
+def test_bad_distributed_flags_give_one_line(config, tmp_path, args, message):
+    env = {k: v for k, v in _env(1).items() if not k.startswith("FEASO_")}
+    p = _evolve(["--config", str(config), "--out", str(tmp_path / "run"), *args], env)
+    out, err = p.communicate(timeout=120)
+    assert p.returncode == 2 and message in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "run").exists()
