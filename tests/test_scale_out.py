@@ -19,12 +19,12 @@ parents = 2
 random_injections = 1
 
 [evaluation]
-opponents = ["direct", "champion"]
+opponents = ["direct"]
 replicas = 3
-match_seconds = 20.0
+match_seconds = 15.0
 """
-# (4 + KKBase) x 2 opponents x 3 replicas = 30 matches at generation 0, then 3 x 6 = 18 per
-# generation: on 4 devices both batches are padded (to 32 and 20).
+# (4 + KKBase) x 3 replicas = 15 matches at generation 0, then 3 x 3 = 9 per generation: on 2
+# and 4 devices both batches are padded (to 16 and 10, or 16 and 12).
 
 
 def _env(devices=1):
