@@ -422,6 +422,78 @@ def cmd_benchmark(args) -> int:
     return 0
 
 
+def cmd_score(args) -> int:
+    from feaso_jax import logs
+    from feaso_jax.logs import score
+
+    try:
+        info, frames = logs.read(args.path)
+        stats, dt = score.score_frames(frames, info, args.home, args.path)
+    except logs.LogFormatError as e:
+        print(f"feaso score: error: {e}", file=sys.stderr)
+        return 2
+    h = 0 if args.home == "left" else 1
+    out = {
+        "file": str(args.path),
+        "format": info.format,
+        "home_side": args.home,
+        "teams": {"home": info.teams[h], "opponent": info.teams[1 - h]},
+        "players": {"home": len(info.players[h]), "opponent": len(info.players[1 - h])},
+        "score": {"home": info.score[h], "opponent": info.score[1 - h]},
+        "play_modes": info.play_modes,
+        "frames": info.frames,
+        "seconds_per_frame": round(dt, 6),
+        **score.summary(stats, dt),
+    }
+    if args.json:
+        json.dump(out, sys.stdout, indent=1)
+        sys.stdout.write("\n")
+        return 0
+    t = out["teams"]
+    print(f"{args.path} ({info.format}, {info.frames} frames): {t['home'] or '?'} (home, {args.home}) {out['score']['home']} : {out['score']['opponent']} {t['opponent'] or '?'}")
+    print(f"  players: {out['players']['home']} home, {out['players']['opponent']} opponent")
+    print(f"  play modes: {' -> '.join(info.play_modes)}")
+    fg = out["first_goal_against_s"]
+    print(f"  home possession {100 * out['possession_home']:.1f} %, first goal against {'at %.1f s' % fg if fg is not None else 'none'}")
+    print("  ball seconds per region: " + ", ".join(f"{k} {v:.1f}" for k, v in out["ball_seconds_per_region"].items()))
+    print(f"  fitness f(x) {out['fitness']:.3f} = " + " ".join(f"{k} {v:.3f}" for k, v in out["fitness_terms"].items()))
+    return 0
+
+
+def cmd_replay(args) -> int:
+    import jax
+    import jax.numpy as jnp
+
+    from feaso_jax.engine import rollout
+    from feaso_jax.engine.model import load_engine
+    from feaso_jax.logs import simspark_writer
+    from feaso_jax.plots import replay_gif
+    from feaso_jax.teams import get_team, home_side
+
+    out = Path(args.out)
+    kind = "gif" if out.suffix == ".gif" else "log" if out.suffix == ".log" or out.name.endswith(".log.gz") else None
+    if kind is None:
+        print(f"feaso replay: error: --out {out}: expected a .log, .log.gz or .gif file", file=sys.stderr)
+        return 2
+    if not out.parent.is_dir():
+        print(f"feaso replay: error: --out {out}: no directory {out.parent}", file=sys.stderr)
+        return 2
+    engine = load_engine()
+    keys = rollout.match_keys(args.seed, jnp.arange(args.match, args.match + 1))  # match i of `feaso match --seed K`
+    side = "file" if args.home.strategy is not None else str(args.home)
+    home, hp = home_side(side, keys, args.home.strategy)
+    stats, frames = jax.device_get(rollout.play_matches(engine, home, get_team(args.opponent), hp, (), keys, args.seconds, record=True))
+    frames = jax.tree.map(lambda a: a[0], frames)
+    names = ("KKEvolved" if args.home.strategy is not None else f"KK{str(args.home).capitalize()}" if str(args.home) in ("base", "random") else str(args.home), args.opponent)
+    if kind == "gif":
+        replay_gif(frames, out, title=f"{names[0]} vs {names[1]}")
+    else:
+        simspark_writer.write(out, frames, names)
+    g = stats.goals[0]
+    print(f"wrote {out}: {names[0]} {int(g[0])} : {int(g[1])} {names[1]}, {args.seconds:g} s (seed {args.seed}, match {args.match})")
+    return 0
+
+
 def _ball_point(text):
     try:
         x, y = (float(v) for v in text.split(","))
@@ -494,6 +566,21 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--out", default=None, help="output directory (default RUN/benchmark for a run directory, else runs/benchmark-<time>)")
     b.add_argument("--json", action="store_true", help="print benchmark.json instead of the tables")
     b.set_defaults(func=cmd_benchmark)
+
+    sc = sub.add_parser("score", help="statistics and fitness of a real SimSpark (.log) or rcssserver 2D (.rcg) match log")
+    sc.add_argument("path", help="a SimSpark monitor log or an .rcg game log (plain or gzip)")
+    sc.add_argument("--home", choices=("left", "right"), default="left", help="which team the fitness is for")
+    sc.add_argument("--json", action="store_true", help="print the statistics as JSON")
+    sc.set_defaults(func=cmd_score)
+
+    r = sub.add_parser("replay", help="play one match and write it as a SimSpark log (RoboViz) or a GIF")
+    r.add_argument("--home", type=_home_spec, default="base", help="base (KKBase), random (KKRandom), a strategy .json file or a scripted team")
+    r.add_argument("--opponent", type=_team_name, default="direct", help="opponent (right) team")
+    r.add_argument("--seed", type=int, default=0, help="the match is match --match of `feaso match --seed K`")
+    r.add_argument("--match", type=int, default=0, help="index of the match under that seed")
+    r.add_argument("--seconds", type=_positive_float, default=300.0, help="game time, s")
+    r.add_argument("--out", required=True, help="FILE.log or FILE.log.gz (SimSpark monitor log) or FILE.gif")
+    r.set_defaults(func=cmd_replay)
 
     f = sub.add_parser("formation", help="plot the home team's role targets for some ball positions (paper Fig. 3)")
     f.add_argument("--home", type=_home_spec, default="base", help="base (KKBase) or a strategy .json file")

@@ -174,6 +174,41 @@ def benchmark_figure(tables, path):
     return path
 
 
+def replay_gif(frames, path, title="", seconds_per_image=0.5, fps=10):
+    """A match (a ``rollout.Frame`` history on the host) as an animated GIF drawn in 2-D: the
+    home team in blue, the opponent in red (fallen players hollow), the ball in white, with the
+    clock, score and play mode. One image per ``seconds_per_image`` of game time."""
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    from feaso_jax import playmodes as pm
+    from feaso_jax.engine.model import N_PER_TEAM
+
+    plt = _pyplot()
+    t = np.asarray(frames.time)
+    dt = float(t[1] - t[0]) if len(t) > 1 else 1.0
+    idx = np.arange(0, len(t), max(1, round(seconds_per_image / dt)))
+    pos, ball, fallen = np.asarray(frames.pos), np.asarray(frames.ball), np.asarray(frames.fallen)
+    mode, goals = np.asarray(frames.mode), np.asarray(frames.goals)
+    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    _pitch(ax)
+    colours = np.array(["#1f4fd1"] * N_PER_TEAM + ["#d12f1f"] * (pos.shape[1] - N_PER_TEAM))
+    players = ax.scatter(pos[0, :, 0], pos[0, :, 1], s=60, c=colours, edgecolors="white", zorder=3)
+    ball_dot = ax.scatter([ball[0, 0]], [ball[0, 1]], s=30, c="white", edgecolors="black", zorder=4)
+    label = ax.set_title("")
+
+    def draw(k):
+        i = idx[k]
+        players.set_offsets(pos[i])
+        players.set_facecolors([("none" if f else c) for c, f in zip(colours, fallen[i])])
+        ball_dot.set_offsets(ball[i, :2][None])
+        label.set_text(f"{title}  {t[i]:5.1f} s  {goals[i, 0]}:{goals[i, 1]}  {pm.PLAY_MODE_NAMES[int(mode[i])]}")
+        return players, ball_dot, label
+
+    FuncAnimation(fig, draw, frames=len(idx), blit=False).save(path, writer=PillowWriter(fps=fps), dpi=70)
+    plt.close(fig)
+    return path
+
+
 def run_figures(state, plot_dir):
     """All of a run's figures (called when `feaso evolve` ends). Returns the files written."""
     import jax

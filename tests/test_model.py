@@ -1,7 +1,6 @@
 """The pitch asset: what it holds and how the ball moves in it (real MJX steps)."""
 
 import jax
-import jax.numpy as jnp
 import mujoco
 import numpy as np
 import pytest

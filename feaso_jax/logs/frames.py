@@ -1,0 +1,77 @@
+"""What a log reader yields: one ``LogFrame`` per logged moment, and a ``LogInfo`` about the match.
+
+Coordinates are the simulator's: metres, x along the pitch towards the right team's goal, the
+centre spot at the origin; the left team defends x < 0 (as the engine's home team does).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import gzip
+import io
+import zlib
+from pathlib import Path
+
+import numpy as np
+
+from feaso_jax.logs.sexp import LogFormatError
+
+
+@dataclasses.dataclass
+class LogFrame:
+    line: int  # line of the log it was read from
+    time: float  # game time, s
+    play_mode: str  # as the simulator names it
+    stopped: bool  # ball dead (before kick-off, goal, game over): statistics are not counted
+    score: tuple[int, int]  # (left, right)
+    ball: tuple[float, float]  # x, y, m
+    left: np.ndarray  # (n, 2) positions of the left team's connected players, by uniform number
+    right: np.ndarray  # (m, 2)
+
+
+@dataclasses.dataclass
+class LogInfo:
+    format: str  # "simspark" (rcssserver3d monitor log) or "rcg" (rcssserver 2D game log)
+    field_length: float = 30.0
+    field_width: float = 20.0
+    teams: list = dataclasses.field(default_factory=lambda: [None, None])  # left, right names
+    players: list = dataclasses.field(default_factory=lambda: [set(), set()])  # uniform numbers seen
+    play_modes: list = dataclasses.field(default_factory=list)  # the sequence of modes, repeats merged
+    score: tuple = (0, 0)
+    frames: int = 0
+
+    def saw(self, frame: LogFrame) -> None:
+        self.frames += 1
+        self.score = frame.score
+        if not self.play_modes or self.play_modes[-1] != frame.play_mode:
+            self.play_modes.append(frame.play_mode)
+
+
+def open_text(path):
+    """A log as a text stream of lines, gzip or plain (by its first bytes)."""
+    path = Path(path)
+    try:
+        head = path.open("rb").read(2)
+    except FileNotFoundError:
+        raise LogFormatError(path, None, "no such file") from None
+    except OSError as e:
+        raise LogFormatError(path, None, f"cannot read: {e.strerror}") from None
+    raw = gzip.open(path, "rb") if head == b"\x1f\x8b" else path.open("rb")
+    return io.TextIOWrapper(raw, encoding="utf-8", errors="replace", newline=None)
+
+
+def positions(players: dict[int, tuple[float, float]]) -> np.ndarray:
+    """{uniform number: (x, y)} as an (n, 2) array in uniform-number order."""
+    return np.array([players[k] for k in sorted(players)], np.float64).reshape(-1, 2)
+
+
+def lines(path):
+    """(line number, text) of each line of a plain or gzip log; a damaged gzip stream is a
+    ``LogFormatError`` at the line it breaks off."""
+    with open_text(path) as f:
+        n = 0
+        try:
+            for n, text in enumerate(f, 1):
+                yield n, text
+        except (EOFError, OSError, zlib.error) as e:
+            raise LogFormatError(path, n + 1, f"cannot read: {e}") from None
