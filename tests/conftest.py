@@ -1,4 +1,7 @@
 import functools
+import os
+import subprocess
+import sys
 
 import jax
 import pytest
@@ -35,3 +38,38 @@ def play_statues(engine):
         return state, frames
 
     return run
+
+
+TINY = """
+[ea]
+generations = 3
+population = 4
+parents = 2
+random_injections = 1
+
+[evaluation]
+opponents = ["direct"]
+replicas = 2
+match_seconds = 30.0
+"""
+"""A `feaso evolve` config small enough for tests: (4 + KKBase) x 2 = 10 matches at generation
+0, then 3 x 2 = 6 per generation (batches that 4 devices must pad)."""
+
+
+@pytest.fixture(scope="session")
+def tiny(tmp_path_factory):
+    path = tmp_path_factory.mktemp("cfg") / "tiny.toml"
+    path.write_text(TINY)
+    return path
+
+
+@pytest.fixture(scope="session")
+def reference(tiny, tmp_path_factory):
+    """An uninterrupted `feaso evolve` of the tiny config, seed 3, on one CPU device (a real
+    process): (run directory, CompletedProcess)."""
+    out = tmp_path_factory.mktemp("runs") / "ref"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
+    r = subprocess.run([sys.executable, "-m", "feaso_jax.cli", "evolve", "--config", str(tiny), "--out", str(out), "--seed", "3", "--log-json"],
+                       capture_output=True, text=True, env=env, timeout=900)
+    assert r.returncode == 0, r.stderr
+    return out, r

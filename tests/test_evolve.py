@@ -13,42 +13,12 @@ import pytest
 from feaso_jax import config
 
 ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
-TINY = """
-[ea]
-generations = 3
-population = 4
-parents = 2
-random_injections = 1
-
-[evaluation]
-opponents = ["direct"]
-replicas = 2
-match_seconds = 30.0
-"""
-
-
 def cmd(*args):
     return [sys.executable, "-m", "feaso_jax.cli", "evolve", *args]
 
 
 def evolve(*args):
     return subprocess.run(cmd(*args), capture_output=True, text=True, env=ENV, timeout=900)
-
-
-@pytest.fixture(scope="module")
-def tiny(tmp_path_factory):
-    path = tmp_path_factory.mktemp("cfg") / "tiny.toml"
-    path.write_text(TINY)
-    return path
-
-
-@pytest.fixture(scope="module")
-def reference(tiny, tmp_path_factory):
-    """An uninterrupted run of the tiny config, seed 3."""
-    out = tmp_path_factory.mktemp("runs") / "ref"
-    r = evolve("--config", str(tiny), "--out", str(out), "--seed", "3", "--log-json")
-    assert r.returncode == 0, r.stderr
-    return out, r
 
 
 def test_run_directory_contents(reference):
@@ -172,5 +142,5 @@ def test_shipped_experiments_load():
     assert (paper.ea.generations, paper.ea.parents, paper.ea.mutation_rate, paper.ea.random_injections) == (25, 6, 0.3, 2)
     assert (paper.ea.population, paper.ea.sigma, paper.evaluation.replicas, paper.evaluation.match_seconds) == (10, 2.0, 3, 300.0)
     assert paper.evaluation.opponents == ("direct",)
-    for path in Path("experiments").glob("*.toml"):
-        config.load(path)
+    for path in Path("experiments").glob("*.toml"):  # benchmark configs hold only [benchmark]
+        config.load(path, required=() if path.stem.endswith("_benchmark") else config.REQUIRED)

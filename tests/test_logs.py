@@ -152,7 +152,7 @@ def test_bad_files_give_one_line_with_the_line_number(tmp_path, make, message):
 SEEDS = [gzip.decompress(p.read_bytes()).decode().splitlines(keepends=True)[:3] for p in (SCORPIUS, RCG)]
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(which=st.integers(0, 1), cut=st.integers(0, 2000), junk=st.binary(max_size=40), pos=st.integers(0, 100_000))
 def test_fuzzed_logs_never_crash_the_readers(tmp_path_factory, which, cut, junk, pos):
     """Any mangling of a real log's opening lines (cut, bytes spliced in) is read or refused

@@ -11,21 +11,6 @@ import sys
 
 import pytest
 
-TINY = """
-[ea]
-generations = 2
-population = 4
-parents = 2
-random_injections = 1
-
-[evaluation]
-opponents = ["direct"]
-replicas = 3
-match_seconds = 15.0
-"""
-# (4 + KKBase) x 3 replicas = 15 matches at generation 0, then 3 x 3 = 9 per generation: on 2
-# and 4 devices both batches are padded (to 16 and 10, or 16 and 12).
-
 
 def _env(devices=1):
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
@@ -49,23 +34,15 @@ def _results(run):
 
 
 @pytest.fixture(scope="module")
-def config(tmp_path_factory):
-    path = tmp_path_factory.mktemp("cfg") / "tiny.toml"
-    path.write_text(TINY)
-    return path
-
-
-@pytest.fixture(scope="module")
-def one_device(config, tmp_path_factory):
-    run = tmp_path_factory.mktemp("one") / "run"
-    _finish(_evolve(["--config", str(config), "--out", str(run), "--seed", "5"], _env(1)))
-    return _results(run)
+def one_device(reference):
+    """conftest's tiny run (seed 3), played on one device."""
+    return _results(reference[0])
 
 
 @pytest.mark.parametrize("devices", [2, 4])
-def test_emulated_devices_evolve_like_one(config, one_device, tmp_path, devices):
+def test_emulated_devices_evolve_like_one(tiny, one_device, tmp_path, devices):
     run = tmp_path / "run"
-    _finish(_evolve(["--config", str(config), "--out", str(run), "--seed", "5"], _env(devices)))
+    _finish(_evolve(["--config", str(tiny), "--out", str(run), "--seed", "3"], _env(devices)))
     assert _results(run) == one_device
 
 
@@ -75,10 +52,10 @@ def _free_port():
         return s.getsockname()[1]
 
 
-def test_two_processes_with_jax_distributed_evolve_like_one(config, one_device, tmp_path):
+def test_two_processes_with_jax_distributed_evolve_like_one(tiny, one_device, tmp_path):
     run, port = tmp_path / "run", _free_port()
     procs = [
-        _evolve(["--config", str(config), "--out", str(run), "--seed", "5", "--coordinator", f"localhost:{port}",
+        _evolve(["--config", str(tiny), "--out", str(run), "--seed", "3", "--coordinator", f"localhost:{port}",
                  "--num-processes", "2", "--process-id", str(i)], _env(1))
         for i in range(2)
     ]
@@ -95,9 +72,9 @@ def test_two_processes_with_jax_distributed_evolve_like_one(config, one_device, 
         (["--coordinator", "nohost", "--num-processes", "2", "--process-id", "0"], "HOST:PORT"),
     ],
 )
-def test_bad_distributed_flags_give_one_line(config, tmp_path, args, message):
+def test_bad_distributed_flags_give_one_line(tiny, tmp_path, args, message):
     env = {k: v for k, v in _env(1).items() if not k.startswith("FEASO_")}
-    p = _evolve(["--config", str(config), "--out", str(tmp_path / "run"), *args], env)
+    p = _evolve(["--config", str(tiny), "--out", str(tmp_path / "run"), *args], env)
     out, err = p.communicate(timeout=120)
     assert p.returncode == 2 and message in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "run").exists()
