@@ -111,13 +111,20 @@ def test_round_trip_engine_match_scores_the_same(engine, engine_match):
     assert "Goal_Right" in out["play_modes"] and out["seconds_per_frame"] == pytest.approx(engine.decision_dt)
 
 
-def test_replay_writes_a_gif_and_a_log(tmp_path):
-    r = feaso("replay", "--home", "base", "--opponent", "direct", "--seconds", "10", "--seed", "2", "--out", str(tmp_path / "m.gif"))
+def test_replay_writes_a_log_and_a_gif_of_the_same_match(engine, engine_match, tmp_path):
+    """`feaso replay` of the fixture's match (statue vs direct, seed 4, 60 s): its log scores
+    like the engine, and its GIF is written."""
+    stats, _ = engine_match
+    engine_row = summaries(stats, engine.decision_dt)[0]
+    args = ["replay", "--home", "statue", "--opponent", "direct", "--seconds", "60", "--seed", "4"]
+    r = feaso(*args, "--out", str(tmp_path / "m.log"))
+    assert r.returncode == 0, r.stderr
+    out = scored(tmp_path / "m.log")
+    assert out["frames"] == 600 and out["goals_against"] == engine_row["goals_against"]
+    assert out["possession_home"] == pytest.approx(engine_row["possession_home"], abs=1e-6)
+    r = feaso(*args, "--out", str(tmp_path / "m.gif"))
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "m.gif").read_bytes()[:6] == b"GIF89a"
-    r = feaso("replay", "--home", "base", "--opponent", "direct", "--seconds", "10", "--seed", "2", "--out", str(tmp_path / "m.log"))
-    assert r.returncode == 0, r.stderr
-    assert scored(tmp_path / "m.log")["frames"] == 100
     r = feaso("replay", "--out", str(tmp_path / "m.mp4"))
     assert r.returncode == 2 and "expected a .log, .log.gz or .gif" in r.stderr
 

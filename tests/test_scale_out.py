@@ -39,11 +39,20 @@ def one_device(reference):
     return _results(reference[0])
 
 
+@pytest.fixture(scope="module")
+def emulated_runs(tiny, tmp_path_factory):
+    """The tiny run on 2 and on 4 emulated devices, as two processes at once (their compiles
+    are single-threaded, so the two CPU cores take one each)."""
+    runs = {d: tmp_path_factory.mktemp(f"dev{d}") / "run" for d in (2, 4)}
+    procs = {d: _evolve(["--config", str(tiny), "--out", str(run), "--seed", "3"], _env(d)) for d, run in runs.items()}
+    for p in procs.values():
+        _finish(p)
+    return {d: _results(run) for d, run in runs.items()}
+
+
 @pytest.mark.parametrize("devices", [2, 4])
-def test_emulated_devices_evolve_like_one(tiny, one_device, tmp_path, devices):
-    run = tmp_path / "run"
-    _finish(_evolve(["--config", str(tiny), "--out", str(run), "--seed", "3"], _env(devices)))
-    assert _results(run) == one_device
+def test_emulated_devices_evolve_like_one(emulated_runs, one_device, devices):
+    assert emulated_runs[devices] == one_device
 
 
 def _free_port():
