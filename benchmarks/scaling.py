@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
 
 import jax
 import jax.numpy as jnp
@@ -31,6 +30,7 @@ from feaso_jax.engine.model import load_engine
 from feaso_jax.evaluate import match_mesh
 from feaso_jax.teams import get_team
 from feaso_jax.teams.home import HOME, SEED
+from throughput import _timed  # the sibling benchmark's best-of-N timer (benchmarks/ is on sys.path)
 
 
 def point(engine, away, batch: int, devices: int, seconds: float, repeats: int) -> dict:
@@ -42,12 +42,7 @@ def point(engine, away, batch: int, devices: int, seconds: float, repeats: int) 
     if mesh is not None:
         args = jax.device_put(args, NamedSharding(mesh, PartitionSpec("matches")))
     compiled, compile_s = rollout.compile_matches(engine, HOME, away, *args, seconds)
-    jax.block_until_ready(compiled(*args))  # warm-up
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        jax.block_until_ready(compiled(*args))
-        best = min(best, time.perf_counter() - t0)
+    _, best = _timed(compiled, compile_s, *args, repeats=repeats)
     mem = compiled.memory_analysis()
     total_bytes = None
     if mem is not None:
