@@ -50,6 +50,19 @@ class _HomeSpec(str):
 
     strategy = None
 
+    def home_side(self, keys):
+        """The home team and its per-match parameters (``teams.home_side``) for ``keys``."""
+        from feaso_jax.teams import home_side
+
+        return home_side("file" if self.strategy is not None else str(self), keys, self.strategy)
+
+    @property
+    def display_name(self) -> str:
+        """KKEvolved (a strategy file), KKBase, KKRandom, or the scripted team's name."""
+        if self.strategy is not None:
+            return "KKEvolved"
+        return {"base": "KKBase", "random": "KKRandom"}.get(str(self), str(self))
+
 
 def _home_spec(text):
     """base | random | PATH.json (a strategy file, loaded and validated now) | a scripted team."""
@@ -114,12 +127,11 @@ def cmd_match(args) -> int:
     from feaso_jax.engine import rollout
     from feaso_jax.engine.model import load_engine
     from feaso_jax.stats import summaries
-    from feaso_jax.teams import get_team, home_side
+    from feaso_jax.teams import get_team
 
     engine = load_engine()
     keys = rollout.match_keys(args.seed, jnp.arange(args.matches))
-    side = "file" if args.home.strategy is not None else str(args.home)
-    home, hp = home_side(side, keys, args.home.strategy)
+    home, hp = args.home.home_side(keys)
     stats, compile_s, wall = rollout.play_in_batches(
         engine, home, get_team(args.opponent), hp, (), keys, args.seconds, args.batch_size or 0,
         on_batch=_MatchProgress(args.matches).batches(),
@@ -468,7 +480,7 @@ def cmd_replay(args) -> int:
     from feaso_jax.engine.model import load_engine
     from feaso_jax.logs import simspark_writer
     from feaso_jax.plots import replay_gif
-    from feaso_jax.teams import get_team, home_side
+    from feaso_jax.teams import get_team
 
     out = Path(args.out)
     kind = "gif" if out.suffix == ".gif" else "log" if out.suffix == ".log" or out.name.endswith(".log.gz") else None
@@ -480,11 +492,10 @@ def cmd_replay(args) -> int:
         return 2
     engine = load_engine()
     keys = rollout.match_keys(args.seed, jnp.arange(args.match, args.match + 1))  # match i of `feaso match --seed K`
-    side = "file" if args.home.strategy is not None else str(args.home)
-    home, hp = home_side(side, keys, args.home.strategy)
+    home, hp = args.home.home_side(keys)
     stats, frames = jax.device_get(rollout.play_matches(engine, home, get_team(args.opponent), hp, (), keys, args.seconds, record=True))
     frames = jax.tree.map(lambda a: a[0], frames)
-    names = ("KKEvolved" if args.home.strategy is not None else f"KK{str(args.home).capitalize()}" if str(args.home) in ("base", "random") else str(args.home), args.opponent)
+    names = (args.home.display_name, args.opponent)
     if kind == "gif":
         replay_gif(frames, out, title=f"{names[0]} vs {names[1]}")
     else:

@@ -63,12 +63,13 @@ def barrier(name: str) -> None:
 
 
 def agree(ok: bool) -> bool:
-    """The primary's ``ok`` on every process (so all stop when the primary refuses a run)."""
+    """True on every process only when ``ok`` is true on all of them (so all stop when any one
+    refuses a run, e.g. the primary finding ``--out`` taken or another missing its config)."""
     if jax.process_count() == 1:
         return ok
     from jax.experimental import multihost_utils
 
-    return bool(multihost_utils.broadcast_one_to_all(np.int32(ok)))
+    return bool(np.all(multihost_utils.process_allgather(np.int32(ok))))
 
 
 def host_local(tree):

@@ -21,6 +21,7 @@ import time
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from mujoco import mjx
 
 from feaso_jax import playmodes as pm
@@ -393,8 +394,6 @@ def play_in_batches(engine: Engine, home: Team, away: Team, home_params, away_pa
     (``MatchStats`` on the host with a leading axis of ``len(keys)``, compile seconds, play
     seconds after the compile).
     """
-    import numpy as np
-
     total = int(keys.shape[0])
     batch = min(batch_size or total, total)
     compiled, compile_s, parts = None, 0.0, []

@@ -40,7 +40,10 @@ class LogInfo:
     score: tuple = (0, 0)
     frames: int = 0
 
-    def saw(self, frame: LogFrame) -> None:
+    def saw(self, frame: LogFrame, left: dict, right: dict) -> None:
+        """Count ``frame``, whose players by uniform number were ``left`` and ``right``."""
+        self.players[0].update(left)
+        self.players[1].update(right)
         self.frames += 1
         self.score = frame.score
         if not self.play_modes or self.play_modes[-1] != frame.play_mode:

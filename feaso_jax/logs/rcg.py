@@ -74,8 +74,6 @@ def _show(rest, path, n, step_s, mode, score, info) -> LogFrame:
         if state:
             unum = int(number(p[0][1], path, n, "a uniform number"))
             teams[p[0][0]][unum] = (number(p[3], path, n, "a player's x"), number(p[4], path, n, "a player's y"))
-    info.players[0].update(teams["l"])
-    info.players[1].update(teams["r"])
     frame = LogFrame(n, cycle * step_s, mode, mode in STOPPED, score, ball, positions(teams["l"]), positions(teams["r"]))
-    info.saw(frame)
+    info.saw(frame, teams["l"], teams["r"])
     return frame

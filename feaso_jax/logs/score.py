@@ -17,6 +17,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from feaso_jax.field import FIELD
+from feaso_jax.logs.sexp import LogFormatError
 from feaso_jax.stats import MatchStats, count_cycle, summaries
 
 BLOCK = 512  # frames per jitted call: memory stays flat on long logs
@@ -38,8 +39,6 @@ def _count_block(stats, ball, home, away, counted, edges):
 
 def _padded(xy: np.ndarray, path, line) -> np.ndarray:
     if len(xy) > MAX_PLAYERS:
-        from feaso_jax.logs.sexp import LogFormatError
-
         raise LogFormatError(path, line, f"{len(xy)} players in one team (at most {MAX_PLAYERS})")
     out = np.full((MAX_PLAYERS, 2), FAR)
     out[: len(xy)] = xy

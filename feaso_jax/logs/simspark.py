@@ -140,8 +140,6 @@ def read(path, info: LogInfo | None = None):
         if not 0 <= mode < len(modes):
             raise LogFormatError(path, n, f"play mode {mode} is not in the log's {len(modes)} play modes")
         left, right = scene.players("left"), scene.players("right")
-        info.players[0].update(left)
-        info.players[1].update(right)
         frame = LogFrame(n, time, modes[mode], modes[mode] in STOPPED, tuple(score), scene.ball_xy(), positions(left), positions(right))
-        info.saw(frame)
+        info.saw(frame, left, right)
         yield frame
