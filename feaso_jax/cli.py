@@ -37,6 +37,17 @@ def _positive_float(text):
     return v
 
 
+def _seed(text):
+    """A run seed: an integer that fits the int32 the jitted match keys take."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer seed, got {text!r}") from None
+    if not -2**31 <= v < 2**31:
+        raise argparse.ArgumentTypeError(f"seed must be in [-2^31, 2^31), got {v}")
+    return v
+
+
 def _team_name(text):
     from feaso_jax.teams import TEAMS
 
@@ -83,6 +94,25 @@ def _home_spec(text):
     )
 
 
+class _Rate:
+    """Matches per second and the ETA, timed from the first ``update`` (the end of the first
+    device call, which includes a compile) so the compile does not distort them."""
+
+    def __init__(self):
+        self._first = None  # (time, matches done)
+
+    def update(self, done: int, remaining: int):
+        """(matches/s, ETA s), or None until there is a rate to tell."""
+        now = time.perf_counter()
+        if self._first is None:
+            self._first = (now, done)
+            return None
+        if done <= self._first[1]:
+            return None
+        rate = (done - self._first[1]) / max(now - self._first[0], 1e-9)
+        return rate, remaining / rate
+
+
 class _MatchProgress:
     """``done/total matches, matches/s, ETA`` on stderr when it is a terminal.
 
@@ -92,7 +122,7 @@ class _MatchProgress:
 
     def __init__(self, total: int, stream=sys.stderr):
         self.total, self.done, self.stream = total, 0, stream
-        self._first = None  # (time, matches done) at the end of the first device call
+        self._rate = _Rate()
 
     def batches(self, label: str = ""):
         base = self.done
@@ -106,13 +136,10 @@ class _MatchProgress:
     def _show(self, label: str) -> None:
         if not self.stream.isatty():
             return
-        now = time.perf_counter()
         line = f"\r{label + ': ' if label else ''}{self.done}/{self.total} matches"
-        if self._first is None:
-            self._first = (now, self.done)
-        elif self.done > self._first[1]:
-            rate = (self.done - self._first[1]) / max(now - self._first[0], 1e-9)
-            line += f", {rate:.1f} matches/s, ETA {_fmt_seconds((self.total - self.done) / rate)}"
+        rate_eta = self._rate.update(self.done, self.total - self.done)
+        if rate_eta:
+            line += f", {rate_eta[0]:.1f} matches/s, ETA {_fmt_seconds(rate_eta[1])}"
         self.stream.write(line + "\033[K")
         if self.done == self.total:
             self.stream.write("\n")
@@ -273,19 +300,18 @@ def cmd_evolve(args) -> int:
     if not distributed.agree(error is None):  # every process stops if any refuses
         return fail(error or "another process refused the run (see its message)")
 
-    from feaso_jax import ea
+    from feaso_jax.ea.generation import Run, advance, state_shape
     from feaso_jax.engine.model import load_engine
-    from feaso_jax.evaluate import make_evaluator, match_mesh
+    from feaso_jax.evaluate import make_arena, match_mesh
     from feaso_jax.plots import run_figures
 
-    alg = ea.get(cfg.ea.algorithm)
     mesh = match_mesh()
-    ev = make_evaluator(load_engine(), cfg.evaluation, seed, mesh)
-    key = distributed.replicate(jax.random.PRNGKey(seed), mesh)
+    arena = make_arena(load_engine(), cfg.evaluation, mesh)
+    run = Run(cfg, seed, distributed.replicate(jax.random.PRNGKey(seed), mesh))
     tty = sys.stderr.isatty() and primary
     say = (lambda msg: print(msg, file=sys.stderr)) if tty else (lambda msg: None)
-    per_gen = alg.candidates_per_generation(cfg) * ev.matches_per_candidate
-    where = f"{jax.devices()[0].device_kind} x {ev.devices}" + (f" over {jax.process_count()} processes" if jax.process_count() > 1 else "")
+    per_gen = run.matches_per_generation
+    where = f"{jax.devices()[0].device_kind} x {arena.devices}" + (f" over {jax.process_count()} processes" if jax.process_count() > 1 else "")
     say(f"{cfg.ea.algorithm} on {where}: {cfg.ea.generations} generations of {per_gen} matches of {cfg.evaluation.match_seconds:g} s, run dir {out}")
 
     def checkpoint(state):
@@ -296,7 +322,7 @@ def cmd_evolve(args) -> int:
         return local
 
     if args.resume:
-        template = jax.tree.map(lambda a: np.zeros(a.shape, a.dtype), jax.eval_shape(lambda: alg.init(cfg, ev, key)))
+        template = jax.tree.map(lambda a: np.zeros(a.shape, a.dtype), state_shape(run, arena))
         state, error = None, None
         # the primary sets damaged checkpoints aside first; then the others read the good one
         for turn in ("primary", "others"):
@@ -312,25 +338,20 @@ def cmd_evolve(args) -> int:
             distributed.barrier(f"restore-{turn}")
         if not distributed.agree(error is None):
             return fail(error or "another process could not restore the run")
-        local, state = state, distributed.replicate(state, mesh)
+        local, run.state = state, distributed.replicate(state, mesh)
         say(f"resumed at generation {int(local.generation)}")
     else:
         say("compiling and playing the initial population ...")
-        state = alg.init(cfg, ev, key)
-        local = checkpoint(state)
+        advance([run], arena)
+        local = checkpoint(run.state)
         _report(args, run_mod.state_summary(local), cfg, None, say, primary)
-    t0, g0 = time.perf_counter(), int(local.generation)
+    rate = _Rate()  # from the end of the initial population (or the restore)
+    rate.update(int(local.generation) * per_gen, 0)
     while int(local.generation) < cfg.ea.generations:
-        state = jax.block_until_ready(alg.step(cfg, ev, state))
-        local = checkpoint(state)
+        advance([run], arena)
+        local = checkpoint(jax.block_until_ready(run.state))
         g = int(local.generation)
-        now = time.perf_counter()
-        if g == g0 + 1:  # the first step includes its compile: time the rate from its end
-            t_first, rate = now, per_gen / (now - t0)
-        else:
-            rate = (g - g0 - 1) * per_gen / (now - t_first)
-        eta = per_gen / rate * (cfg.ea.generations - g)
-        _report(args, run_mod.state_summary(local), cfg, (rate, eta), say, primary)
+        _report(args, run_mod.state_summary(local), cfg, rate.update(g * per_gen, (cfg.ea.generations - g) * per_gen), say, primary)
     if not primary:
         return 0
     plots = run_figures(local, Path(out) / "plots")
@@ -350,6 +371,79 @@ def _report(args, summary, cfg, rate_eta, say, primary=True):
         f"gen {summary['generation']:>3}/{cfg.ea.generations}  matches {summary['matches']:>6}"
         f"  BSF {summary['bsf']:.3f}  ASF {summary['asf']:.3f}  KKBase {summary['kkbase']:.3f}{speed}"
     )
+
+
+def cmd_sweep(args) -> int:
+    import warnings
+
+    from feaso_jax import sweep as sweep_mod
+
+    def fail(message) -> int:
+        print(f"feaso sweep: error: {message}", file=sys.stderr)
+        return 2
+
+    if args.resume and (args.config or args.out):
+        return fail("--resume DIR continues that sweep with its own sweep file; drop --config/--out")
+    if not (args.resume or args.config):
+        return fail("give --config FILE (a sweep file, e.g. experiments/sweep_quick.toml) or --resume DIR")
+    try:
+        if args.resume:
+            root = Path(args.resume)
+            sw = sweep_mod.open_existing(root)
+        else:
+            sw = sweep_mod.load(args.config)
+            root = Path(args.out or os.path.join("runs", "sweep-" + time.strftime("%Y%m%d-%H%M%S")))
+            sweep_mod.create(root, sw)
+    except sweep_mod.SweepError as e:
+        return fail(e)
+
+    import jax
+
+    from feaso_jax import sweep_report
+    from feaso_jax.engine.model import load_engine
+    from feaso_jax.evaluate import match_mesh
+
+    mesh = match_mesh()
+    say = (lambda msg: print(msg, file=sys.stderr)) if sys.stderr.isatty() else (lambda msg: None)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            cells, arenas = sweep_mod.open_cells(root, sw, load_engine(), mesh)
+        except sweep_mod.SweepError as e:
+            return fail(e)
+    for w in caught:
+        print(f"feaso sweep: warning: {w.message}", file=sys.stderr)
+    device = f"{jax.devices()[0].device_kind} x {len(jax.devices())}"
+    total = sum(sweep_mod.matches_total(c) for c in cells)
+    generations = max(c.run.cfg.ea.generations for c in cells)
+    say(f"sweep of {len(sw.settings)} settings x {len(sw.seeds)} seeds = {len(cells)} runs on {device}: "
+        f"{total} matches, dir {root}")
+    rate, t0 = _Rate(), time.perf_counter()
+    rate.update(sum(sweep_mod.matches_done(c) for c in cells), 0)
+    while not all(c.run.done for c in cells):
+        g, played = sweep_mod.play_generation(root, sw, cells, arenas)
+        done = sum(sweep_mod.matches_done(c) for c in cells)
+        rate_eta = rate.update(done, total - done)
+        best = max(float(c.run.state.history.best_fitness) for c in played)
+        row = {"generation": g, "runs": len(played), "runs_done": sum(c.run.done for c in cells), "matches": done,
+               "total_matches": total, "best_bsf": best}
+        if rate_eta:
+            row["matches_per_s"], row["eta_s"] = round(rate_eta[0], 3), round(rate_eta[1], 1)
+        if args.log_json:
+            print(json.dumps(row), flush=True)
+        speed = f"  {rate_eta[0]:.1f} matches/s  ETA {_fmt_seconds(rate_eta[1])}" if rate_eta else ""
+        say(f"gen {g:>3}/{generations}  runs played {len(played)}, finished {row['runs_done']}/{len(cells)}"
+            f"  matches {done}/{total}  best BSF {best:.3f}{speed}")
+    if sw.reevaluate_matches:
+        say(f"re-evaluating {len(cells)} best strategies and KKBase on {sw.reevaluate_matches} fresh matches per opponent ...")
+    fresh = sweep_mod.reevaluate(sw, cells, arenas)
+    sweep_report.write(root, sw, cells, fresh, time.perf_counter() - t0, device)
+    if args.log_json:
+        print(json.dumps({"done": True, "summary": str(root / "summary.json")}), flush=True)
+    else:
+        print((root / "summary.md").read_text(), end="")
+    print(f"wrote {root}: summary.md, summary.csv, summary.json, plots/ ({len(sw.axes)} files); each run in {root}/cells/", file=sys.stderr)
+    return 0
 
 
 def _strategy_source(text):
@@ -558,13 +652,20 @@ def build_parser() -> argparse.ArgumentParser:
     e = sub.add_parser("evolve", help="evolve the defensive strategy (FEASO or ES) into a run directory")
     e.add_argument("--config", default=None, help="experiment TOML (default experiments/quick.toml)")
     e.add_argument("--out", default=None, help="run directory (default runs/<timestamp>)")
-    e.add_argument("--seed", type=int, default=None, help="run seed (population, operators and every match key; default 0)")
+    e.add_argument("--seed", type=_seed, default=None, help="run seed (population, operators and every match key; default 0)")
     e.add_argument("--resume", metavar="DIR", default=None, help="continue the run in DIR from its last good checkpoint")
     e.add_argument("--log-json", action="store_true", help="print one JSON line per generation on stdout")
     e.add_argument("--coordinator", default=None, help="HOST:PORT of process 0 to run as one of several processes (jax.distributed), or slurm; also $FEASO_COORDINATOR")
     e.add_argument("--num-processes", type=_positive_int, default=None, help="how many processes take part (also $FEASO_NUM_PROCESSES)")
     e.add_argument("--process-id", type=int, default=None, help="this process, 0 .. N-1 (also $FEASO_PROCESS_ID); 0 writes the run directory")
     e.set_defaults(func=cmd_evolve)
+
+    w = sub.add_parser("sweep", help="run a grid of EA settings x seeds as one batch (paper section 5.1) and summarise it")
+    w.add_argument("--config", default=None, help="sweep file: an experiment config plus a [sweep] table (see experiments/sweep_quick.toml)")
+    w.add_argument("--out", default=None, help="sweep directory (default runs/sweep-<timestamp>)")
+    w.add_argument("--resume", metavar="DIR", default=None, help="continue the sweep in DIR from its cells' last good checkpoints")
+    w.add_argument("--log-json", action="store_true", help="print one JSON line per generation on stdout")
+    w.set_defaults(func=cmd_sweep)
 
     b = sub.add_parser("benchmark", help="KKRandom, KKBase and an evolved strategy on the same fresh matches, with t-tests (paper Tables 10-14)")
     b.add_argument("--strategy", type=_strategy_source, required=True, help="strategy .json file, or a run directory (its best.json)")

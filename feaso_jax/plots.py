@@ -174,6 +174,45 @@ def benchmark_figure(tables, path):
     return path
 
 
+def sweep_axis_figure(axis: str, lines: list[dict], path):
+    """One swept axis (``sweep_report.axis_lines``): the EA's final BSF against KKBase's score
+    in the same evaluation (left), and the gain of the run's best over KKBase on fresh matches
+    (right), each as mean ± sd over the seeds, with every seed's value as a dot."""
+    plt = _pyplot()
+    xs = [p["x"] for line in lines for p in line["points"]]
+    numeric = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in xs)
+    ticks = list(dict.fromkeys(xs)) if not numeric else None
+    pos = (lambda x: x) if numeric else (lambda x: ticks.index(x))
+    fresh = all(p["gain"] is not None for line in lines for p in line["points"])
+    panels = [("bsf", "final BSF (the EA's own estimate)")] + ([("gain", "gain over KKBase on fresh matches")] if fresh else [])
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 3.8), squeeze=False)
+    for ax, (m, title) in zip(axes[0], panels):
+        for line in lines:
+            pts = sorted(line["points"], key=lambda p: pos(p["x"]))
+            x = np.array([pos(p["x"]) for p in pts], float)
+            v = [np.asarray(p[m], float) for p in pts]
+            mean = np.array([a.mean() for a in v])
+            sd = np.array([a.std(ddof=1) if a.size > 1 else 0.0 for a in v])
+            drawn = ax.errorbar(x, mean, yerr=sd, fmt="o-", capsize=3, label=line["label"] or None)
+            for xi, a in zip(x, v):
+                ax.plot(np.full(a.size, xi), a, ".", color=drawn[0].get_color(), alpha=0.35)
+        if m == "bsf":
+            kk = np.concatenate([np.asarray(p["kkbase"], float) for line in lines for p in line["points"]])
+            ax.axhline(kk.mean(), color="grey", ls="--", label="KKBase (EA's evaluation)")
+        else:
+            ax.axhline(0.0, color="grey", ls="--", label="no gain")
+        ax.set_xlabel(axis)
+        ax.set_title(title, fontsize=10)
+        if ticks is not None:
+            ax.set_xticks(range(len(ticks)), [str(t) for t in ticks])
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
 def replay_gif(frames, path, title="", seconds_per_image=0.5, fps=10):
     """A match (a ``rollout.Frame`` history on the host) as an animated GIF drawn in 2-D: the
     home team in blue, the opponent in red (fallen players hollow), the ball in white, with the

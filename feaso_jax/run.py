@@ -39,7 +39,7 @@ class RunError(RuntimeError):
     """A run directory that cannot be used as asked (one line; `feaso` exits with 2)."""
 
 
-def _atomic_write(path: Path, text: str) -> None:
+def atomic_write(path: Path, text: str) -> None:
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
     with os.fdopen(fd, "w") as f:
         f.write(text)
@@ -67,9 +67,21 @@ def create(path: Path, cfg: config_mod.Config, seed: int) -> Path:
     if path.exists() and any(path.iterdir()):
         raise RunError(f"{path} is not empty and holds no run; choose another --out")
     (path / "checkpoints").mkdir(parents=True, exist_ok=True)
-    _atomic_write(path / "config.toml", cfg.to_toml())
-    _atomic_write(meta, json.dumps({**_identity(cfg, seed), "feaso_jax": VERSION, "source": cfg.source}, indent=1) + "\n")
+    atomic_write(path / "config.toml", cfg.to_toml())
+    atomic_write(meta, json.dumps({**_identity(cfg, seed), "feaso_jax": VERSION, "source": cfg.source}, indent=1) + "\n")
     return path
+
+
+def open_or_create(path: Path, cfg: config_mod.Config, seed: int) -> bool:
+    """A sweep cell's run directory: this same run already there (True when it has checkpoints
+    to resume from), else a fresh one (False); a different run there is a ``RunError``."""
+    try:
+        create(path, cfg, seed)
+        return False
+    except RunError as e:
+        if "already holds this run" not in str(e):
+            raise
+    return bool(checkpoint_steps(path))
 
 
 def open_existing(path: Path) -> tuple[config_mod.Config, int]:
@@ -131,7 +143,7 @@ def save(path: Path, state) -> None:
         mngr.wait_until_finished()
     finally:
         mngr.close()
-    _atomic_write(ckpt / f"{step}.sha256", _digest(ckpt / str(step)) + "\n")
+    atomic_write(ckpt / f"{step}.sha256", _digest(ckpt / str(step)) + "\n")
     kept = set(checkpoint_steps(path))
     for old in ckpt.glob("*.sha256"):
         if old.stem.isdigit() and int(old.stem) not in kept:
@@ -202,7 +214,7 @@ def write_progress(path: Path, state) -> None:
     w.writeheader()
     for r in rows:
         w.writerow({k: (f"{v:.9g}" if isinstance(v, float) else v) for k, v in r.items()})
-    _atomic_write(Path(path) / "history.csv", buf.getvalue())
+    atomic_write(Path(path) / "history.csv", buf.getvalue())
     save_strategy(Path(path) / "best.json", np.asarray(jax.device_get(state.history.best)))
 
 

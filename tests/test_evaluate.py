@@ -7,9 +7,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from feaso_jax import config
-from feaso_jax.ea import es, feaso
+from feaso_jax.ea.generation import Run, advance
 from feaso_jax.engine import rollout
-from feaso_jax.evaluate import evaluate, make_evaluator
+from feaso_jax.evaluate import make_arena, match_inputs, play, scores
 from feaso_jax.stats import pfem_aggregate
 from feaso_jax.teams.base import mixture
 from feaso_jax.teams.home import SEED
@@ -32,16 +32,17 @@ def test_a_mixture_plays_exactly_like_its_members(engine):
 
 
 def test_evaluation_is_pfem_over_replicas_averaged_over_opponents(engine):
-    ev = make_evaluator(engine, EVAL, seed=5)
+    arena = make_arena(engine, EVAL)
     x = jnp.stack([SEED, SEED.at[6].set(9.0), SEED.at[0].set(3.0)])
-    f, per_match, against = jax.device_get(jax.jit(lambda s: evaluate(ev, s, 2, jnp.arange(3)))(x))
+    inputs = match_inputs(EVAL, 5, 2, x)
+    f, per_match, against = jax.device_get(scores(EVAL, play(arena, *inputs), 3))
     assert per_match.shape == (3, 2, 2) and against.shape == (3, 2, 2)
     np.testing.assert_allclose(f, np.asarray(pfem_aggregate(per_match, axis=-1)).mean(axis=-1), rtol=1e-6)
-    # a candidate's matches depend on (seed, generation, slot, replica, opponent) only
-    f1, pm1, _ = jax.device_get(jax.jit(lambda s: evaluate(ev, s, 2, jnp.array([1])))(x[1:2]))
-    np.testing.assert_array_equal(pm1[0], per_match[1])
-    chunked = make_evaluator(engine, dataclasses.replace(EVAL, batch_size=5), seed=5)
-    fc, pmc, _ = jax.device_get(jax.jit(lambda s: evaluate(chunked, s, 2, jnp.arange(3)))(x))
+    # candidate-major layout: candidate i's matches are rows 4i .. 4i+3, opponents outer
+    np.testing.assert_array_equal(np.asarray(inputs[1]), [0, 0, 1, 1] * 3)
+    # device calls of 5 matches (the last padded) play the same 12 matches
+    chunked = make_arena(engine, dataclasses.replace(EVAL, batch_size=5))
+    _, pmc, _ = jax.device_get(scores(EVAL, play(chunked, *inputs), 3))
     np.testing.assert_array_equal(pmc, per_match)
 
 
@@ -51,10 +52,11 @@ def test_es_moves_the_mean_and_records_history(engine):
         evaluation=config.EvaluationConfig(replicas=1, match_seconds=10.0),
         es=config.ESConfig(population=4, sigma=1.0, learning_rate=0.5),
     )
-    ev = make_evaluator(engine, cfg.evaluation, seed=0)
-    s = es.init(cfg, ev, jax.random.PRNGKey(0))
-    for _ in range(2):
-        s = es.step(cfg, ev, s)
+    run = Run(cfg, seed=0)
+    arena = make_arena(engine, cfg.evaluation)
+    for _ in range(3):
+        advance([run], arena)
+    s = run.state
     h = jax.device_get(s.history)
     assert int(s.generation) == 2 and not np.array_equal(np.asarray(s.mean), np.asarray(SEED))
     assert np.all(np.diff(h.bsf) >= 0) and np.isfinite(h.asf).all()
@@ -66,9 +68,12 @@ def test_feaso_steady_state_keeps_the_population_size_and_best(engine):
         ea=config.EAConfig(generations=2, population=4, parents=2, random_injections=1),
         evaluation=config.EvaluationConfig(replicas=1, match_seconds=10.0),
     )
-    ev = make_evaluator(engine, cfg.evaluation, seed=0)
-    s0 = feaso.init(cfg, ev, jax.random.PRNGKey(1))
-    s1 = feaso.step(cfg, ev, s0)
+    run = Run(cfg, seed=1)
+    arena = make_arena(engine, cfg.evaluation)
+    advance([run], arena)
+    s0 = run.state
+    advance([run], arena)
+    s1 = run.state
     assert s1.population.shape == (4, 9)
     # the n_size - n_rand survivors are the best of population + offspring, best first
     survivors = np.asarray(s1.fitness[:3])

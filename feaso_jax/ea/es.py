@@ -1,6 +1,6 @@
 """An evolution strategy beside the paper's GA, on the same evaluation: OpenAI-ES (Salimans
 et al. 2017) with antithetic sampling, centred-rank fitness shaping and the mean updated by
-optax Adam.
+optax Adam, as the same ask/tell pair of jitted functions as ``feaso_jax.ea.feaso``.
 
 Each generation evaluates population/2 antithetic pairs mean +- sigma eps (clipped to the
 strategy bounds) in one batched rollout, and steps the mean along the estimated gradient
@@ -19,7 +19,7 @@ import optax
 
 from feaso_jax.config import Config
 from feaso_jax.ea.history import History
-from feaso_jax.evaluate import Evaluator, evaluate, evaluate_with_seed, replicated
+from feaso_jax.evaluate import matches_per_candidate, replicated, scores
 from feaso_jax.teams.home import SEED, clip_strategy
 
 
@@ -43,6 +43,11 @@ def candidates_per_generation(cfg: Config) -> int:
     return cfg.es.population
 
 
+def candidates_initial(cfg: Config) -> int:
+    """Generation 0: X_seed and the first samples."""
+    return cfg.es.population + 1
+
+
 def centred_ranks(f):
     """Fitness shaping: ranks mapped linearly onto [-0.5, 0.5] (robust to noisy outliers)."""
     n = f.shape[0]
@@ -53,29 +58,43 @@ def centred_ranks(f):
 def _sample(cfg: Config, key, mean):
     eps = jax.random.normal(key, (cfg.es.population // 2, mean.shape[0]))
     eps = jnp.concatenate([eps, -eps])
-    return eps, clip_strategy(mean + cfg.es.sigma * eps)
+    return clip_strategy(mean + cfg.es.sigma * eps)
+
+
+@functools.partial(jax.jit, static_argnums=0)
+def ask_initial(cfg: Config, key):
+    """Generation 0: X_seed in slot 0 (the reference line), then the first samples around it."""
+    return jnp.concatenate([SEED[None], _sample(cfg, jax.random.split(key)[1], SEED)])
 
 
 @functools.partial(jax.jit, static_argnums=(0, 1))
-def init(cfg: Config, ev: Evaluator, key) -> ESState:
-    key, k = jax.random.split(key)
-    mean = SEED
-    eps, cands = _sample(cfg, k, mean)
-    seed_f, f, _ = evaluate_with_seed(ev, cands)
-    history = History.start(cfg.ea.generations, cands, f, seed_f, (cands.shape[0] + 1) * ev.matches_per_candidate)
-    return replicated(ev, ESState(mean, _optimizer(cfg).init(mean), cands, f, key, jnp.int32(0), history))
+def tell_initial(cfg: Config, mesh, key, candidates, stats) -> ESState:
+    n = candidates.shape[0]
+    f, _, _ = scores(cfg.evaluation, stats, n)
+    cands = candidates[1:]
+    history = History.start(cfg.ea.generations, cands, f[1:], f[0], n * matches_per_candidate(cfg.evaluation))
+    return replicated(mesh, ESState(SEED, _optimizer(cfg).init(SEED), cands, f[1:], jax.random.split(key)[0], jnp.int32(0), history))
 
 
-@functools.partial(jax.jit, static_argnums=(0, 1))
-def step(cfg: Config, ev: Evaluator, s: ESState) -> ESState:
-    # the gradient of the last evaluated generation moves the mean, then a new one is drawn
+def _moved_mean(cfg: Config, s: ESState):
+    """The gradient of the last evaluated generation moves the mean (Adam)."""
     eps = (s.population - s.mean) / cfg.es.sigma  # clipped candidates: the step they really took
     grad = -jnp.sum(centred_ranks(s.fitness)[:, None] * eps, axis=0) / (eps.shape[0] * cfg.es.sigma)
     updates, opt_state = _optimizer(cfg).update(grad, s.opt_state, s.mean)
-    mean = clip_strategy(optax.apply_updates(s.mean, updates))
-    key, k = jax.random.split(s.key)
-    _, cands = _sample(cfg, k, mean)
+    return clip_strategy(optax.apply_updates(s.mean, updates)), opt_state
+
+
+@functools.partial(jax.jit, static_argnums=0)
+def ask(cfg: Config, s: ESState):
+    mean, _ = _moved_mean(cfg, s)
+    return _sample(cfg, jax.random.split(s.key)[1], mean)
+
+
+@functools.partial(jax.jit, static_argnums=(0, 1))
+def tell(cfg: Config, mesh, s: ESState, candidates, stats) -> ESState:
+    mean, opt_state = _moved_mean(cfg, s)
+    f, _, _ = scores(cfg.evaluation, stats, candidates.shape[0])
     generation = s.generation + 1
-    f, _, _ = evaluate(ev, cands, generation, jnp.arange(cands.shape[0]))
-    history = s.history.record(generation, cands, f, cands, f, cands.shape[0] * ev.matches_per_candidate)
-    return replicated(ev, ESState(mean, opt_state, cands, f, key, generation, history))
+    matches = candidates.shape[0] * matches_per_candidate(cfg.evaluation)
+    history = s.history.record(generation, candidates, f, candidates, f, matches)
+    return replicated(mesh, ESState(mean, opt_state, candidates, f, jax.random.split(s.key)[0], generation, history))

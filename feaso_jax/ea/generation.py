@@ -1,0 +1,95 @@
+"""One generation of one or many EA runs: ask each run's optimizer for its candidates, play all
+their matches as one batched rollout, tell each run its results.
+
+``feaso evolve`` advances one run at a time; ``feaso sweep`` advances the runs of a sweep that
+share an arena (opponents and match length) together, so fifty small runs fill a device as one
+large one does. A run's matches depend only on its seed, the generation and the candidate's
+slot (``evaluate.match_inputs``), never on where in the batch they are, so a run advanced in a
+pack has the history it has alone (``tests/test_sweep.py`` checks it against ``feaso evolve``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from feaso_jax.config import Config
+from feaso_jax.ea import get
+from feaso_jax.evaluate import Arena, match_inputs, matches_per_candidate, play
+
+
+@dataclasses.dataclass
+class Run:
+    """One EA run: its config, its seed (the operators' and every match key's), the PRNG key
+    generation 0 starts from (``PRNGKey(seed)``; under ``jax.distributed`` a replicated copy),
+    and its state after the last generation played (None before generation 0)."""
+
+    cfg: Config
+    seed: int
+    key: Any = None
+    state: Any = None
+
+    def __post_init__(self):
+        if self.key is None:
+            self.key = jax.random.PRNGKey(self.seed)
+
+    @property
+    def generation(self) -> int:
+        """Generations played: -1 before the initial population, 0 after it."""
+        return -1 if self.state is None else int(self.state.generation)
+
+    @property
+    def done(self) -> bool:
+        return self.generation >= self.cfg.ea.generations
+
+    @property
+    def matches_per_generation(self) -> int:
+        """Matches of each generation after the initial population."""
+        return get(self.cfg.ea.algorithm).candidates_per_generation(self.cfg) * matches_per_candidate(self.cfg.evaluation)
+
+    @property
+    def matches_initial(self) -> int:
+        """Matches of generation 0: the initial population and X_seed."""
+        return get(self.cfg.ea.algorithm).candidates_initial(self.cfg) * matches_per_candidate(self.cfg.evaluation)
+
+    def matches_next(self) -> int:
+        return self.matches_initial if self.state is None else self.matches_per_generation
+
+
+def advance(runs: list[Run], arena: Arena) -> None:
+    """Play the next generation of every run in ``runs`` (unfinished, all with ``arena``'s
+    opponents and match length) in one batch, and store each run's new state."""
+    asked = []
+    for r in runs:
+        alg = get(r.cfg.ea.algorithm)
+        if r.state is None:
+            asked.append((alg.ask_initial(r.cfg, r.key), 0))
+        else:
+            asked.append((alg.ask(r.cfg, r.state), r.state.generation + 1))
+    inputs = [match_inputs(r.cfg.evaluation, np.int32(r.seed), g, c) for r, (c, g) in zip(runs, asked)]
+    batch = inputs[0] if len(runs) == 1 else tuple(jnp.concatenate(part) for part in zip(*inputs))
+    stats = play(arena, *batch)
+    ends = np.cumsum([int(i[2].shape[0]) for i in inputs])
+    for r, (cands, _), a, b in zip(runs, asked, [0, *ends[:-1]], ends):
+        mine = stats if len(runs) == 1 else jax.tree.map(lambda x: x[a:b], stats)
+        alg = get(r.cfg.ea.algorithm)
+        if r.state is None:
+            r.state = alg.tell_initial(r.cfg, arena.mesh, r.key, cands, mine)
+        else:
+            r.state = alg.tell(r.cfg, arena.mesh, r.state, cands, mine)
+
+
+def state_shape(run: Run, arena: Arena):
+    """The shapes and dtypes of ``run``'s state (the template a checkpoint is restored into),
+    traced through generation 0 without playing it."""
+
+    def first(key):
+        r = Run(run.cfg, run.seed, key)
+        advance([r], arena)
+        return r.state
+
+    return jax.eval_shape(first, run.key)

@@ -1,0 +1,391 @@
+"""Sweeps over EA settings and seeds (the paper's section 5.1 study), played as one batch.
+
+A sweep file is an experiment config (its ``[ea]``, ``[evaluation]`` and ``[es]`` tables are the
+base setting every cell starts from) with a ``[sweep]`` table::
+
+    [sweep]
+    seeds = [0, 1, 2]                  # every setting runs once per seed
+    design = "one_at_a_time"           # or "grid": every combination of the axes
+    reevaluate_matches = 50            # fresh matches per opponent re-scoring each run's best
+    batch_size = 0                     # matches per device call, 0 for a whole generation
+
+    [sweep.axes.population]            # an axis: its name, then keys -> equal-length lists
+    "ea.population" = [5, 10, 15]      # several keys move together (setting i takes value i)
+    "ea.random_injections" = [1, 2, 3]
+    [sweep.axes.mutation_rate]
+    "ea.mutation_rate" = [0.1, 0.3, 0.5]
+
+``one_at_a_time`` varies each axis alone with the others at the base setting, as section 5.1
+did (population 5-15, then evaluations 1-5, then the mutation rate 0.1-0.5); a setting equal to
+the base is the base. ``grid`` plays every combination.
+
+Each (setting, seed) is a cell, and each cell is a ``feaso evolve`` run directory
+(``cells/<setting>/seed=<s>/``: resumable with ``feaso evolve --resume``, benchmarkable with
+``feaso benchmark --strategy``). All unfinished cells at the same generation that share
+opponents and match length play that generation as one batched rollout
+(``ea.generation.advance``); a cell's matches do not depend on the pack, so each cell's history
+equals ``feaso evolve --seed s`` of its setting. After the last generation every cell's best
+strategy and KKBase replay ``reevaluate_matches`` fresh matches per opponent on the benchmark's
+key stream (the same matches for all): the EA's own BSF is the maximum of noisy estimates and
+overstates the best (the winner's curse), the re-evaluation does not.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import itertools
+import json
+import time
+import tomllib
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from feaso_jax import config as config_mod
+from feaso_jax import run as run_mod
+from feaso_jax.ea.generation import Run, advance, state_shape
+from feaso_jax.evaluate import make_arena, play
+
+SWEPT_TABLES = ("ea", "evaluation", "es")
+"""Tables whose keys an axis may move (a run's whole config)."""
+
+DESIGNS = ("grid", "one_at_a_time")
+
+SWEEP_KEYS = {
+    "seeds": "every setting runs once per seed (a non-empty list of distinct integers)",
+    "design": '"grid" (every combination of the axes) or "one_at_a_time" (each axis alone around the base)',
+    "axes": "the swept axes: [sweep.axes.<name>] tables of dotted keys -> equal-length lists",
+    "reevaluate_matches": "fresh matches per opponent that re-score each run's best strategy (0: none)",
+    "reevaluate_seed": "seed of the re-evaluation's match keys (the benchmark's stream)",
+    "batch_size": "matches per device call, 0 for a whole generation of every cell at once",
+    "checkpoint_every": "generations between a cell's checkpoints (the last is always kept); a crash replays at most this many",
+}
+"""The ``[sweep]`` table's keys and what they mean."""
+
+
+class SweepError(ValueError):
+    """A sweep file or directory that cannot be used (one line; `feaso sweep` exits with 2)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Axis:
+    name: str
+    keys: tuple[str, ...]  # dotted "table.key"
+    values: tuple[tuple, ...]  # setting i sets keys[j] to values[i][j]
+
+    def label(self, cfg: config_mod.Config):
+        """This axis's value in ``cfg`` (its first key's): a summary column, a plot's x."""
+        table, key = self.keys[0].split(".")
+        return getattr(getattr(cfg, table), key)
+
+
+@dataclasses.dataclass(frozen=True)
+class Setting:
+    name: str  # the cell directory's name: "base" or "axis=value,axis=value"
+    cfg: config_mod.Config
+
+
+@dataclasses.dataclass(frozen=True)
+class Sweep:
+    source: str
+    text: str  # the sweep file's text (copied into the sweep directory)
+    base: config_mod.Config
+    axes: tuple[Axis, ...]
+    design: str
+    seeds: tuple[int, ...]
+    reevaluate_matches: int
+    reevaluate_seed: int
+    batch_size: int
+    checkpoint_every: int
+    settings: tuple[Setting, ...]
+
+    def cell_dir(self, root: Path, setting: Setting, seed: int) -> Path:
+        return Path(root) / "cells" / setting.name / f"seed={seed}"
+
+    def values(self, setting: Setting) -> dict:
+        """{axis name: its value in the setting}."""
+        return {a.name: a.label(setting.cfg) for a in self.axes}
+
+
+def _fail(source: str, what: str):
+    raise SweepError(f"{source}: {what}")
+
+
+def _int_list(source, key, v, allow_empty=False):
+    if not isinstance(v, list) or not all(isinstance(x, int) and not isinstance(x, bool) for x in v) or (not v and not allow_empty):
+        _fail(source, f"sweep.{key}: expected a non-empty list of integers, got {v!r}")
+    return tuple(v)
+
+
+def _axes(source: str, table) -> tuple[Axis, ...]:
+    if not isinstance(table, dict) or not table:
+        _fail(source, "empty grid: [sweep.axes] names no axis (add e.g. [sweep.axes.mutation_rate] with \"ea.mutation_rate\" = [0.1, 0.3, 0.5])")
+    known = {t: [f.name for f in dataclasses.fields(config_mod.TABLES[t])] for t in SWEPT_TABLES}
+    axes, seen = [], {}
+    for name, keys in table.items():
+        if not isinstance(keys, dict) or not keys:
+            _fail(source, f"empty grid: axis {name!r} moves no key (expected [sweep.axes.{name}] with \"table.key\" = [values])")
+        lists = []
+        for dotted, vals in keys.items():
+            table_name, _, key = dotted.partition(".")
+            if table_name not in known or key not in known[table_name]:
+                options = ", ".join(f"{t}.{k}" for t in SWEPT_TABLES for k in known[t])
+                _fail(source, f"axis {name!r}: unknown axis key {dotted!r} (known: {options})")
+            if dotted in seen:
+                _fail(source, f"axis {name!r}: {dotted} is already moved by axis {seen[dotted]!r}")
+            seen[dotted] = name
+            if not isinstance(vals, list):
+                _fail(source, f"axis {name!r}: {dotted}: expected a list of values, got {vals!r}")
+            if not vals:
+                _fail(source, f"empty grid: axis {name!r} has no values for {dotted}")
+            lists.append(vals)
+        if len({len(v) for v in lists}) != 1:
+            _fail(source, f"axis {name!r}: its keys' lists differ in length ({', '.join(f'{k}: {len(v)}' for k, v in zip(keys, lists))})")
+        values = tuple(zip(*lists))
+        if len(set(map(repr, values))) != len(values):
+            _fail(source, f"axis {name!r}: a value is listed twice")
+        axes.append(Axis(name, tuple(keys), values))
+    return tuple(axes)
+
+
+def _format(v) -> str:
+    if isinstance(v, float):
+        return f"{v:g}"
+    if isinstance(v, (list, tuple)):
+        return "+".join(map(str, v))
+    return str(v)
+
+
+def _settings(source: str, data: dict, axes: tuple[Axis, ...], design: str) -> tuple[config_mod.Config, tuple[Setting, ...]]:
+    """The base config and every distinct setting (validated like an experiment file)."""
+
+    def build(assignments: list[tuple[Axis, int]], name: str) -> config_mod.Config:
+        d = copy.deepcopy(data)
+        for axis, i in assignments:
+            for dotted, v in zip(axis.keys, axis.values[i]):
+                table, key = dotted.split(".")
+                d.setdefault(table, {})[key] = v
+        try:
+            return config_mod.from_dict(d, f"{source} [{name}]", config_mod.REQUIRED)
+        except config_mod.ConfigError as e:
+            raise SweepError(str(e)) from None
+
+    base = build([], "base")
+
+    def name_of(assignments):
+        return ",".join(f"{a.name}={_format(a.values[i][0])}" for a, i in assignments)
+
+    if design == "grid":
+        combos = [list(zip(axes, idx)) for idx in itertools.product(*(range(len(a.values)) for a in axes))]
+    else:
+        combos = [[]] + [[(a, i)] for a in axes for i in range(len(a.values))]
+    settings, by_cfg = [], {}
+    for assignments in combos:
+        name = name_of(assignments) or "base"
+        cfg = build(assignments, name)
+        key = dataclasses.replace(cfg, source="")
+        if key in by_cfg:  # one_at_a_time: an axis value equal to the base is the base
+            continue
+        by_cfg[key] = name
+        settings.append(Setting(name, dataclasses.replace(cfg, source=source)))
+    return base, tuple(settings)
+
+
+def parse(text: str, source: str) -> Sweep:
+    """A ``Sweep`` from a sweep file's text; every problem is a one-line ``SweepError``."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise SweepError(f"{source}: not valid TOML: {e}") from None
+    sweep = data.pop("sweep", None)
+    if not isinstance(sweep, dict):
+        _fail(source, "no [sweep] table (a sweep file is an experiment config plus [sweep]; see experiments/sweep_quick.toml)")
+    for key in sweep:
+        if key not in SWEEP_KEYS:
+            _fail(source, f"unknown key sweep.{key} (known: {', '.join(SWEEP_KEYS)})")
+    if "axes" not in sweep:
+        _fail(source, "empty grid: [sweep] has no axes (add [sweep.axes.<name>] tables)")
+    seeds = _int_list(source, "seeds", sweep.get("seeds", [0]))
+    if len(set(seeds)) != len(seeds):
+        _fail(source, f"sweep.seeds: lists a seed twice: {list(seeds)}")
+    if not all(-2**31 <= s < 2**31 for s in seeds):
+        _fail(source, "sweep.seeds: every seed must be in [-2^31, 2^31)")
+    design = sweep.get("design", "grid")
+    if design not in DESIGNS:
+        _fail(source, f'sweep.design: must be "grid" or "one_at_a_time", got {design!r}')
+    ints = {}
+    for key, default, low in (("reevaluate_matches", 50, 0), ("reevaluate_seed", 0, None), ("batch_size", 0, 0), ("checkpoint_every", 1, 1)):
+        v = sweep.get(key, default)
+        if not isinstance(v, int) or isinstance(v, bool) or (low is not None and v < low):
+            _fail(source, f"sweep.{key}: expected an integer{'' if low is None else f' >= {low}'}, got {v!r}")
+        ints[key] = v
+    if ints["reevaluate_matches"] == 1:
+        _fail(source, "sweep.reevaluate_matches: must be 0 (no re-evaluation) or >= 2 (a confidence interval needs two)")
+    axes = _axes(source, sweep["axes"])
+    base, settings = _settings(source, data, axes, design)
+    return Sweep(source, text, base, axes, design, seeds, settings=settings, **ints)
+
+
+def load(path: str | Path) -> Sweep:
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise SweepError(f"{path}: no such sweep file") from None
+    except OSError as e:
+        raise SweepError(f"{path}: cannot read: {e.strerror}") from None
+    return parse(text, str(path))
+
+
+# --- the sweep directory ---------------------------------------------------------------------
+
+
+def create(root: Path, sw: Sweep) -> None:
+    """A fresh sweep directory (refusing one that already holds a sweep or anything else)."""
+    root = Path(root)
+    meta = root / "sweep.json"
+    if meta.exists():
+        try:
+            same = (root / "sweep.toml").read_text() == sw.text
+        except OSError:
+            same = False
+        if same:
+            raise SweepError(f"{root} already holds this sweep; continue it with --resume {root}")
+        raise SweepError(f"{root} already holds a different sweep; choose another --out")
+    if root.exists() and any(root.iterdir()):
+        raise SweepError(f"{root} is not empty and holds no sweep; choose another --out")
+    root.mkdir(parents=True, exist_ok=True)
+    run_mod.atomic_write(root / "sweep.toml", sw.text)
+    info = {"source": sw.source, "design": sw.design, "seeds": list(sw.seeds), "axes": [a.name for a in sw.axes],
+            "settings": [s.name for s in sw.settings], "feaso_jax": run_mod.VERSION}
+    run_mod.atomic_write(meta, json.dumps(info, indent=1) + "\n")
+
+
+def open_existing(root: Path) -> Sweep:
+    """The sweep in ``root`` (for --resume), read from its own copy of the sweep file."""
+    root = Path(root)
+    if not (root / "sweep.json").exists():
+        raise SweepError(f"{root}: not a sweep directory (no sweep.json)")
+    return load(root / "sweep.toml")
+
+
+@dataclasses.dataclass
+class Cell:
+    setting: Setting
+    seed: int
+    path: Path
+    run: Run
+    seconds: float = 0.0  # device time charged to this cell (its share of each batch, by env-steps)
+
+
+def _arena_key(cfg: config_mod.Config):
+    return (tuple(cfg.evaluation.opponents), cfg.evaluation.match_seconds)
+
+
+def open_cells(root: Path, sw: Sweep, engine, mesh=None) -> tuple[list[Cell], dict]:
+    """Every cell, restored from its newest good checkpoint where it has one (a damaged one is
+    set aside with a warning, as ``feaso evolve --resume`` does), and the arenas by
+    (opponents, match length)."""
+    timing = _read_timing(root)
+    arenas, templates, cells = {}, {}, []
+    for setting in sw.settings:
+        k = _arena_key(setting.cfg)
+        if k not in arenas:
+            arenas[k] = make_arena(engine, setting.cfg.evaluation, mesh, sw.batch_size)
+        for seed in sw.seeds:
+            path = sw.cell_dir(root, setting, seed)
+            run = Run(setting.cfg, seed)
+            try:
+                resumable = run_mod.open_or_create(path, setting.cfg, seed)
+            except run_mod.RunError as e:
+                raise SweepError(str(e)) from None
+            if resumable:
+                if setting.cfg not in templates:
+                    templates[setting.cfg] = jax.tree.map(lambda a: np.zeros(a.shape, a.dtype), state_shape(run, arenas[k]))
+                try:
+                    run.state = run_mod.restore(path, templates[setting.cfg])
+                    run_mod.write_progress(path, run.state)  # in case the crash came between the two
+                except run_mod.RunError:  # every checkpoint damaged: the cell starts again
+                    run.state = None
+            cells.append(Cell(setting, seed, path, run, timing.get(str(path.relative_to(root)), 0.0)))
+    return cells, arenas
+
+
+def _read_timing(root: Path) -> dict:
+    try:
+        return json.loads((Path(root) / "timing.json").read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def _game_seconds(cell: Cell, matches: int) -> float:
+    """Game time of ``matches`` of the cell's (proportional to their env-steps)."""
+    return matches * cell.setting.cfg.evaluation.match_seconds
+
+
+def matches_total(cell: Cell) -> int:
+    r = cell.run
+    return r.matches_initial + r.cfg.ea.generations * r.matches_per_generation
+
+
+def matches_done(cell: Cell) -> int:
+    return 0 if cell.run.state is None else int(cell.run.state.history.matches[cell.run.generation])
+
+
+def play_generation(root: Path, sw: Sweep, cells: list[Cell], arenas: dict) -> tuple[int, list[Cell]]:
+    """The next generation of the unfinished cells furthest behind (all of them, after a clean
+    start), one batched rollout per arena; each cell's history and best strategy are written,
+    and its state checkpointed every ``checkpoint_every`` generations and at the last. Returns
+    (the generation played, the cells that played it)."""
+    pending = [c for c in cells if not c.run.done]
+    g = min(c.run.generation for c in pending)
+    now = [c for c in pending if c.run.generation == g]
+    for k in dict.fromkeys(_arena_key(c.setting.cfg) for c in now):
+        group = [c for c in now if _arena_key(c.setting.cfg) == k]
+        sizes = [c.run.matches_next() for c in group]
+        t0 = time.perf_counter()
+        advance([c.run for c in group], arenas[k])
+        jax.block_until_ready([c.run.state for c in group])
+        elapsed = time.perf_counter() - t0
+        total = sum(_game_seconds(c, n) for c, n in zip(group, sizes))
+        for c, n in zip(group, sizes):
+            c.seconds += elapsed * _game_seconds(c, n) / total
+    for c in now:
+        local = jax.device_get(c.run.state)
+        if c.run.done or (g + 1) % sw.checkpoint_every == 0:
+            run_mod.save(c.path, local)
+        run_mod.write_progress(c.path, local)
+    run_mod.atomic_write(Path(root) / "timing.json", json.dumps({str(c.path.relative_to(root)): c.seconds for c in cells}, indent=1) + "\n")
+    return g + 1, now
+
+
+# --- re-evaluation on fresh matches ----------------------------------------------------------
+
+
+def reevaluate(sw: Sweep, cells: list[Cell], arenas: dict) -> dict:
+    """KKBase and each cell's best strategy on ``reevaluate_matches`` fresh matches per opponent,
+    the same keys for all (common random numbers). Returns {cell path: {"best": measures,
+    "kkbase": measures}} with each measure per match (``benchmark.per_match``)."""
+    from feaso_jax.benchmark import match_keys, per_match
+    from feaso_jax.stats import FitnessParams
+    from feaso_jax.teams.home import SEED
+
+    out = {}
+    n = sw.reevaluate_matches
+    for k, arena in arenas.items():
+        group = [c for c in cells if _arena_key(c.setting.cfg) == k]
+        if not group or n == 0:
+            continue
+        keys = jnp.concatenate([match_keys(sw.reevaluate_seed, o, n) for o in arena.opponent_names])
+        away = jnp.repeat(jnp.arange(len(arena.opponent_names), dtype=jnp.int32), n)
+        strategies = jnp.stack([SEED] + [jnp.asarray(c.run.state.history.best) for c in group])
+        m = keys.shape[0]
+        stats = jax.device_get(play(arena, jnp.repeat(strategies, m, axis=0), jnp.tile(away, len(strategies)), jnp.tile(keys, (len(strategies), 1))))
+        for i, c in enumerate(group):
+            values = per_match(stats, FitnessParams(c.setting.cfg.evaluation.penalty_fraction))
+            out[str(c.path)] = {"kkbase": {q: v[:m] for q, v in values.items()},
+                                "best": {q: v[(i + 1) * m:(i + 2) * m] for q, v in values.items()}}
+    return out
