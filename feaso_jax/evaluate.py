@@ -13,7 +13,7 @@ against each opponent, averaged over the opponents.
 
 Over several devices (all of this process's, or all of several processes' after
 ``jax.distributed.initialize``) the match axis is sharded on a 1-D mesh ``"matches"``: the batch
-is padded with copies of its last match to a multiple of the device count, each device plays
+is padded with copies of its last match to a multiple of LANES per device, each device plays
 its slice, and the results come back replicated on every device. A match's result does not
 depend on the device that plays it, so the EA's history is the same on one device or many.
 """
@@ -80,6 +80,16 @@ def matches_per_candidate(cfg: EvaluationConfig) -> int:
     return len(cfg.opponents) * cfg.replicas
 
 
+LANES = 16
+"""Every device's share of a call is padded to a multiple of this many matches. XLA's CPU code
+runs an elementwise loop in SIMD vectors (up to 16 float32 lanes with AVX-512) and the last
+(size mod width) elements in scalar code, whose transcendental functions round differently in
+the last bit; a match in that scalar tail of a batch of 6 and in a vector of a batch of 24 can
+then end one possession count apart (seen in tests/test_sweep.py before this padding). With
+whole vectors only, a match's result is the same in any batch: alone, packed with other runs,
+or on any number of devices."""
+
+
 def _constrain(mesh: Mesh | None, tree, spec):
     if mesh is None:
         return tree
@@ -109,10 +119,10 @@ def play(arena: Arena, home_params, away_params, keys):
     keys), in device calls of ``arena.batch_size`` sharded over the mesh. Returns their
     ``MatchStats``, replicated."""
     total = keys.shape[0]
-    # device calls of `chunk` matches, a multiple of the device count; the last is padded with
-    # copies of the last match, whose results are dropped
+    # device calls of `chunk` matches, a multiple of LANES per device; the padding is copies of
+    # the last match, whose results are dropped
     chunk = min(arena.batch_size or total, total)
-    chunk += -chunk % arena.devices
+    chunk += -chunk % (arena.devices * LANES)
     n_chunks = -(-total // chunk)
     idx = jnp.minimum(jnp.arange(n_chunks * chunk), total - 1).reshape(n_chunks, chunk)
 

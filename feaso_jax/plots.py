@@ -213,6 +213,32 @@ def sweep_axis_figure(axis: str, lines: list[dict], path):
     return path
 
 
+def landscape_figure(panels: dict, xs, ys, x_name: str, y_name: str, marks: dict, path):
+    """Heatmaps of a 2-D strategy slice (``feaso_jax.landscape``): one panel per
+    {title: (len(ys), len(xs)) array}, with ``marks`` {label: (x, y)} (KKBase, an evolved
+    strategy) drawn on every panel."""
+    plt = _pyplot()
+    cols = min(len(panels), 2)
+    rows = -(-len(panels) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(5.0 * cols, 4.0 * rows), squeeze=False, layout="constrained")
+    dx, dy = (xs[1] - xs[0]) / 2 if len(xs) > 1 else 0.5, (ys[1] - ys[0]) / 2 if len(ys) > 1 else 0.5
+    extent = (xs[0] - dx, xs[-1] + dx, ys[0] - dy, ys[-1] + dy)
+    for ax, (title, z) in zip(axes.flat, panels.items()):
+        im = ax.imshow(np.asarray(z), origin="lower", extent=extent, aspect="auto", cmap="viridis")
+        fig.colorbar(im, ax=ax)
+        for (label, (x, y)), style in zip(marks.items(), ("w*", "r^", "cs")):
+            ax.plot([x], [y], style, ms=11, mec="k", label=label)
+        ax.set_title(title, fontsize=10)
+        ax.set_xlabel(f"{x_name} (m)")
+        ax.set_ylabel(f"{y_name} (m)")
+    for ax in list(axes.flat)[len(panels):]:
+        ax.axis("off")
+    axes[0][0].legend(fontsize=8, loc="upper right")
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
 def replay_gif(frames, path, title="", seconds_per_image=0.5, fps=10):
     """A match (a ``rollout.Frame`` history on the host) as an animated GIF drawn in 2-D: the
     home team in blue, the opponent in red (fallen players hollow), the ball in white, with the
