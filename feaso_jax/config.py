@@ -221,15 +221,20 @@ def replace(cfg: Config, table: str, source: str, **values) -> Config:
     return new
 
 
+def read_text(path: str | Path, what: str = "config file", error=ConfigError) -> str:
+    """The text of ``path``, or ``error`` with one line ("no such config file", "cannot read")."""
+    try:
+        return Path(path).read_text()
+    except FileNotFoundError:
+        raise error(f"{path}: no such {what}") from None
+    except OSError as e:
+        raise error(f"{path}: cannot read: {e.strerror}") from None
+
+
 def load(path: str | Path, required=REQUIRED) -> Config:
     """Read and validate an experiment TOML file that states the ``required`` keys."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such config file") from None
-    except OSError as e:
-        raise ConfigError(f"{path}: cannot read: {e.strerror}") from None
+    text = read_text(path)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:

@@ -205,6 +205,8 @@ def sweep_axis_figure(axis: str, lines: list[dict], path):
         ax.set_title(title, fontsize=10)
         if ticks is not None:
             ax.set_xticks(range(len(ticks)), [str(t) for t in ticks])
+        elif all(isinstance(x, int) for x in xs):
+            ax.set_xticks(sorted(set(xs)))
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     fig.tight_layout()

@@ -52,20 +52,28 @@ def _identity(cfg: config_mod.Config, seed: int) -> dict:
     return {"seed": seed, "algorithm": cfg.ea.algorithm, "config": cfg.to_toml().split("\n", 1)[1]}
 
 
+def claim(path: Path, marker: str, same, what: str, error=RunError) -> None:
+    """Refuse ``path`` for a fresh ``what`` (a run, a sweep) if it holds one already (its
+    ``marker`` file: "continue it with --resume" when ``same()`` says it is this one) or holds
+    anything else."""
+    if (path / marker).exists():
+        try:
+            this = same()
+        except (OSError, ValueError):
+            this = False
+        if this:
+            raise error(f"{path} already holds this {what}; continue it with --resume {path}")
+        raise error(f"{path} already holds a different {what}; choose another --out")
+    if path.exists() and any(path.iterdir()):
+        raise error(f"{path} is not empty and holds no {what}; choose another --out")
+
+
 def create(path: Path, cfg: config_mod.Config, seed: int) -> Path:
     """Make a fresh run directory (refusing one that already holds a run)."""
     path = Path(path)
     meta = path / "run.json"
-    if meta.exists():
-        try:
-            same = {k: v for k, v in json.loads(meta.read_text()).items() if k in ("seed", "algorithm", "config")} == _identity(cfg, seed)
-        except (OSError, ValueError):
-            same = False
-        if same:
-            raise RunError(f"{path} already holds this run; continue it with --resume {path}")
-        raise RunError(f"{path} already holds a different run; choose another --out")
-    if path.exists() and any(path.iterdir()):
-        raise RunError(f"{path} is not empty and holds no run; choose another --out")
+    claim(path, "run.json", lambda: {k: v for k, v in json.loads(meta.read_text()).items()
+                                     if k in ("seed", "algorithm", "config")} == _identity(cfg, seed), "run")
     (path / "checkpoints").mkdir(parents=True, exist_ok=True)
     atomic_write(path / "config.toml", cfg.to_toml())
     atomic_write(meta, json.dumps({**_identity(cfg, seed), "feaso_jax": VERSION, "source": cfg.source}, indent=1) + "\n")

@@ -230,14 +230,7 @@ def parse(text: str, source: str) -> Sweep:
 
 
 def load(path: str | Path) -> Sweep:
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise SweepError(f"{path}: no such sweep file") from None
-    except OSError as e:
-        raise SweepError(f"{path}: cannot read: {e.strerror}") from None
-    return parse(text, str(path))
+    return parse(config_mod.read_text(path, "sweep file", SweepError), str(path))
 
 
 # --- the sweep directory ---------------------------------------------------------------------
@@ -246,22 +239,12 @@ def load(path: str | Path) -> Sweep:
 def create(root: Path, sw: Sweep) -> None:
     """A fresh sweep directory (refusing one that already holds a sweep or anything else)."""
     root = Path(root)
-    meta = root / "sweep.json"
-    if meta.exists():
-        try:
-            same = (root / "sweep.toml").read_text() == sw.text
-        except OSError:
-            same = False
-        if same:
-            raise SweepError(f"{root} already holds this sweep; continue it with --resume {root}")
-        raise SweepError(f"{root} already holds a different sweep; choose another --out")
-    if root.exists() and any(root.iterdir()):
-        raise SweepError(f"{root} is not empty and holds no sweep; choose another --out")
+    run_mod.claim(root, "sweep.json", lambda: (root / "sweep.toml").read_text() == sw.text, "sweep", SweepError)
     root.mkdir(parents=True, exist_ok=True)
     run_mod.atomic_write(root / "sweep.toml", sw.text)
     info = {"source": sw.source, "design": sw.design, "seeds": list(sw.seeds), "axes": [a.name for a in sw.axes],
             "settings": [s.name for s in sw.settings], "feaso_jax": run_mod.VERSION}
-    run_mod.atomic_write(meta, json.dumps(info, indent=1) + "\n")
+    run_mod.atomic_write(root / "sweep.json", json.dumps(info, indent=1) + "\n")
 
 
 def open_existing(root: Path) -> Sweep:

@@ -85,7 +85,7 @@ def markdown(sw, settings: list[dict], wall_seconds: float, device: str) -> str:
         f"# Sweep {sw.source}",
         "",
         f"{len(sw.settings)} settings ({sw.design.replace('_', ' ')}) x {len(sw.seeds)} seeds, on {device}, "
-        f"{wall_seconds:.0f} s of wall time. Means ± sd over the seeds.",
+        f"{wall_seconds:.0f} s of wall time in the last `feaso sweep` call. Means ± sd over the seeds.",
     ]
     if fresh:
         lines.append(f"Fresh: each run's best and KKBase on the same {sw.reevaluate_matches} new matches per "
