@@ -418,8 +418,7 @@ def cmd_sweep(args) -> int:
     generations = max(c.run.cfg.ea.generations for c in cells)
     say(f"sweep of {len(sw.settings)} settings x {len(sw.seeds)} seeds = {len(cells)} runs on {device}: "
         f"{total} matches, dir {root}")
-    rate, t0 = _Rate(), time.perf_counter()
-    rate.update(sum(sweep_mod.matches_done(c) for c in cells), 0)
+    rate, t0 = _Rate(), time.perf_counter()  # timed from the end of the first batch (its compile)
     while not all(c.run.done for c in cells):
         g, played = sweep_mod.play_generation(root, sw, cells, arenas)
         done = sum(sweep_mod.matches_done(c) for c in cells)
