@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import sys
 import time
+import warnings
 from pathlib import Path
 
 
@@ -92,6 +94,16 @@ def _home_spec(text):
     raise argparse.ArgumentTypeError(
         f"unknown home {text!r} (base, random, a strategy .json file, or one of {', '.join(sorted(TEAMS))})"
     )
+
+
+@contextlib.contextmanager
+def _warnings_as_lines(prog: str):
+    """Warnings raised inside (a damaged checkpoint set aside) as ``prog: warning: ...`` lines."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        yield
+    for w in caught:
+        print(f"{prog}: warning: {w.message}", file=sys.stderr)
 
 
 class _Rate:
@@ -261,8 +273,6 @@ def _default_config() -> str:
 
 
 def cmd_evolve(args) -> int:
-    import warnings
-
     from feaso_jax import distributed
 
     def fail(message) -> int:
@@ -327,14 +337,11 @@ def cmd_evolve(args) -> int:
         # the primary sets damaged checkpoints aside first; then the others read the good one
         for turn in ("primary", "others"):
             if (turn == "primary") == primary:
-                with warnings.catch_warnings(record=True) as caught:
-                    warnings.simplefilter("always")
+                with _warnings_as_lines("feaso evolve"):
                     try:
                         state = run_mod.restore(out, template)
                     except run_mod.RunError as e:
                         error = e
-                for w in caught:
-                    print(f"feaso evolve: warning: {w.message}", file=sys.stderr)
             distributed.barrier(f"restore-{turn}")
         if not distributed.agree(error is None):
             return fail(error or "another process could not restore the run")
@@ -374,8 +381,6 @@ def _report(args, summary, cfg, rate_eta, say, primary=True):
 
 
 def cmd_sweep(args) -> int:
-    import warnings
-
     from feaso_jax import sweep as sweep_mod
 
     def fail(message) -> int:
@@ -405,14 +410,11 @@ def cmd_sweep(args) -> int:
 
     mesh = match_mesh()
     say = (lambda msg: print(msg, file=sys.stderr)) if sys.stderr.isatty() else (lambda msg: None)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
+    with _warnings_as_lines("feaso sweep"):
         try:
             cells, arenas = sweep_mod.open_cells(root, sw, load_engine(), mesh)
         except sweep_mod.SweepError as e:
             return fail(e)
-    for w in caught:
-        print(f"feaso sweep: warning: {w.message}", file=sys.stderr)
     device = f"{jax.devices()[0].device_kind} x {len(jax.devices())}"
     total = sum(sweep_mod.matches_total(c) for c in cells)
     generations = max(c.run.cfg.ea.generations for c in cells)

@@ -68,12 +68,17 @@ def claim(path: Path, marker: str, same, what: str, error=RunError) -> None:
         raise error(f"{path} is not empty and holds no {what}; choose another --out")
 
 
+def _holds(path: Path, cfg: config_mod.Config, seed: int) -> bool:
+    """Whether ``path``'s run.json is this run (seed, algorithm and resolved config)."""
+    info = json.loads((path / "run.json").read_text())
+    return {k: v for k, v in info.items() if k in ("seed", "algorithm", "config")} == _identity(cfg, seed)
+
+
 def create(path: Path, cfg: config_mod.Config, seed: int) -> Path:
     """Make a fresh run directory (refusing one that already holds a run)."""
     path = Path(path)
     meta = path / "run.json"
-    claim(path, "run.json", lambda: {k: v for k, v in json.loads(meta.read_text()).items()
-                                     if k in ("seed", "algorithm", "config")} == _identity(cfg, seed), "run")
+    claim(path, "run.json", lambda: _holds(path, cfg, seed), "run")
     (path / "checkpoints").mkdir(parents=True, exist_ok=True)
     atomic_write(path / "config.toml", cfg.to_toml())
     atomic_write(meta, json.dumps({**_identity(cfg, seed), "feaso_jax": VERSION, "source": cfg.source}, indent=1) + "\n")
@@ -83,13 +88,15 @@ def create(path: Path, cfg: config_mod.Config, seed: int) -> Path:
 def open_or_create(path: Path, cfg: config_mod.Config, seed: int) -> bool:
     """A sweep cell's run directory: this same run already there (True when it has checkpoints
     to resume from), else a fresh one (False); a different run there is a ``RunError``."""
+    path = Path(path)
     try:
-        create(path, cfg, seed)
-        return False
-    except RunError as e:
-        if "already holds this run" not in str(e):
-            raise
-    return bool(checkpoint_steps(path))
+        this = (path / "run.json").exists() and _holds(path, cfg, seed)
+    except (OSError, ValueError):
+        this = False
+    if this:
+        return bool(checkpoint_steps(path))
+    create(path, cfg, seed)  # refuses a different run, or a directory holding something else
+    return False
 
 
 def open_existing(path: Path) -> tuple[config_mod.Config, int]:

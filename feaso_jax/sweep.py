@@ -358,10 +358,10 @@ def reevaluate(sw: Sweep, cells: list[Cell], arenas: dict) -> dict:
 
     out = {}
     n = sw.reevaluate_matches
+    if n == 0:
+        return out
     for k, arena in arenas.items():
         group = [c for c in cells if _arena_key(c.setting.cfg) == k]
-        if not group or n == 0:
-            continue
         keys = jnp.concatenate([match_keys(sw.reevaluate_seed, o, n) for o in arena.opponent_names])
         away = jnp.repeat(jnp.arange(len(arena.opponent_names), dtype=jnp.int32), n)
         strategies = jnp.stack([SEED] + [jnp.asarray(c.run.state.history.best) for c in group])

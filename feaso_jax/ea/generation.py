@@ -63,9 +63,9 @@ class Run:
 def advance(runs: list[Run], arena: Arena) -> None:
     """Play the next generation of every run in ``runs`` (unfinished, all with ``arena``'s
     opponents and match length) in one batch, and store each run's new state."""
+    algs = [get(r.cfg.ea.algorithm) for r in runs]
     asked = []
-    for r in runs:
-        alg = get(r.cfg.ea.algorithm)
+    for r, alg in zip(runs, algs):
         if r.state is None:
             asked.append((alg.ask_initial(r.cfg, r.key), 0))
         else:
@@ -74,9 +74,8 @@ def advance(runs: list[Run], arena: Arena) -> None:
     batch = inputs[0] if len(runs) == 1 else tuple(jnp.concatenate(part) for part in zip(*inputs))
     stats = play(arena, *batch)
     ends = np.cumsum([int(i[2].shape[0]) for i in inputs])
-    for r, (cands, _), a, b in zip(runs, asked, [0, *ends[:-1]], ends):
+    for r, alg, (cands, _), a, b in zip(runs, algs, asked, [0, *ends[:-1]], ends):
         mine = stats if len(runs) == 1 else jax.tree.map(lambda x: x[a:b], stats)
-        alg = get(r.cfg.ea.algorithm)
         if r.state is None:
             r.state = alg.tell_initial(r.cfg, arena.mesh, r.key, cands, mine)
         else:
