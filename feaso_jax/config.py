@@ -1,9 +1,13 @@
 """Experiment configs: TOML files in ``experiments/`` with three tables, every value named,
 with a unit and a default (the paper's Table 9 where it gives one).
 
-    [ea]          the optimizer: the paper's GA ("feaso") or an evolution strategy ("es")
-    [evaluation]  how a candidate is scored: opponents, replicas p, match length (PFEM, Table 4)
+    [ea]          the optimizer: the paper's GA ("feaso"), an evolution strategy ("es") or
+                  CMA-ES ("cmaes"), and whether survivors are re-evaluated
+    [evaluation]  how a candidate is scored: opponents, replicas p, match length (PFEM, Table 4),
+                  common random numbers, the aggregate selection uses
     [es]          the evolution strategy's own settings (used when ea.algorithm = "es")
+    [cmaes]       CMA-ES's own settings (used when ea.algorithm = "cmaes")
+    [race]        the final race of a run's best candidates on fresh matches (its answer)
     [benchmark]   ``feaso benchmark``: the paper's section 5.3 protocol (opponents, matches)
 
 An unknown table or key, a missing required key, a value of the wrong type or out of range is a
@@ -26,7 +30,8 @@ class ConfigError(ValueError):
 @dataclasses.dataclass(frozen=True)
 class EAConfig:
     algorithm: str = "feaso"
-    """"feaso" (the paper's steady-state GA, Tables 2-3) or "es" (OpenAI-ES with optax Adam)."""
+    """"feaso" (the paper's steady-state GA, Tables 2-3), "es" (OpenAI-ES with optax Adam) or
+    "cmaes" (CMA-ES from evosax)."""
     generations: int = 25
     """n_gen: generations after the initial population (Table 9: 25)."""
     population: int = 10
@@ -39,6 +44,10 @@ class EAConfig:
     """n_rand: fresh mutations of the seed added each generation (Table 9: 2)."""
     sigma: float = 2.0
     """sigma, metres: standard deviation of every Gaussian mutation (Table 9: 2)."""
+    reevaluate: bool = False
+    """GA only: the survivors play the generation's matches too, and every individual's fitness
+    pools all the matches it has played, so a lucky first estimate regresses instead of
+    surviving forever (false: the paper's elitism on single estimates)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -53,6 +62,12 @@ class EvaluationConfig:
     """T_t / T_c of the fitness penalty (design.md §6; the paper gives no value)."""
     batch_size: int = 0
     """Matches per device call, 0 for all of a generation at once (split only to fit memory)."""
+    common_keys: bool = False
+    """Common random numbers: every candidate of a generation plays the same p matches per
+    opponent (false: each candidate slot has keys of its own, as the paper's separate runs)."""
+    aggregate: str = "pfem"
+    """What selection ranks: "pfem" (mean - variance over the replicas, Table 4) or "mean" (the
+    mean fitness per match, what a fresh benchmark measures)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -63,6 +78,30 @@ class ESConfig:
     """Exploration noise around the mean, metres."""
     learning_rate: float = 0.5
     """Adam step size on the mean, metres per generation."""
+
+
+@dataclasses.dataclass(frozen=True)
+class CMAESConfig:
+    population: int = 16
+    """Candidates per generation (lambda)."""
+    sigma: float = 0.25
+    """Initial step size, as a fraction of each gene's range (the search runs in the box scaled
+    to [0, 1]^d)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class RaceConfig:
+    candidates: int = 0
+    """The run's top candidates (by their pooled estimates) that race on fresh matches at the
+    end, KKBase among them; the winner is best.json. 0: no race, best.json is the best-so-far
+    (the paper)."""
+    matches: int = 16
+    """Fresh matches per candidate and opponent in the race's first round."""
+    eta: int = 3
+    """Successive halving: each round keeps the best 1/eta and plays eta times the matches."""
+    confirm_matches: int = 200
+    """Fresh matches per opponent on which the winner and KKBase are compared at the end
+    (matches the race did not select on)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -93,6 +132,8 @@ class Config:
     ea: EAConfig = EAConfig()
     evaluation: EvaluationConfig = EvaluationConfig()
     es: ESConfig = ESConfig()
+    cmaes: CMAESConfig = CMAESConfig()
+    race: RaceConfig = RaceConfig()
     benchmark: BenchmarkConfig = BenchmarkConfig()
     source: str = "<defaults>"
 
@@ -100,7 +141,7 @@ class Config:
         """The resolved evolution config as TOML (written into each run directory; the
         [benchmark] table is not part of a run, ``feaso benchmark`` records it in its output)."""
         lines = [f"# resolved from {self.source}"]
-        for table in ("ea", "evaluation", "es"):
+        for table in ("ea", "evaluation", "es", "cmaes", "race"):
             lines.append(f"\n[{table}]")
             for f in dataclasses.fields(getattr(self, table)):
                 lines.append(f"{f.name} = {_toml_value(getattr(getattr(self, table), f.name))}")
@@ -117,11 +158,16 @@ def _toml_value(v) -> str:
     return repr(v)
 
 
-TABLES = {"ea": EAConfig, "evaluation": EvaluationConfig, "es": ESConfig, "benchmark": BenchmarkConfig}
+TABLES = {"ea": EAConfig, "evaluation": EvaluationConfig, "es": ESConfig, "cmaes": CMAESConfig, "race": RaceConfig,
+          "benchmark": BenchmarkConfig}
 
 
 def _coerce(where: str, f: dataclasses.Field, value: Any):
     want = f.type
+    if want == "bool":
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where}: expected true or false, got {value!r}")
+        return value
     if want == "int":
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(f"{where}: expected an integer, got {value!r}")
@@ -144,15 +190,15 @@ def _coerce(where: str, f: dataclasses.Field, value: Any):
 def _check(cfg: Config, src: str) -> None:
     from feaso_jax.teams import TEAMS
 
-    ea, ev, es, bm = cfg.ea, cfg.evaluation, cfg.es, cfg.benchmark
+    ea, ev, es, cm, rc, bm = cfg.ea, cfg.evaluation, cfg.es, cfg.cmaes, cfg.race, cfg.benchmark
 
     def need(ok: bool, key: str, what: str):
         if not ok:
             raise ConfigError(f"{src}: {key}: {what}")
 
-    need(ea.algorithm in ("feaso", "es"), "ea.algorithm", f'must be "feaso" or "es", got {ea.algorithm!r}')
-    need(ea.generations >= 1, "ea.generations", f"must be >= 1, got {ea.generations}")
-    need(ea.population >= 2, "ea.population", f"must be >= 2, got {ea.population}")
+    need(ea.algorithm in ("feaso", "es", "cmaes"), "ea.algorithm", f'must be "feaso", "es" or "cmaes", got {ea.algorithm!r}')
+    need(1 <= ea.generations <= 100_000, "ea.generations", f"must be in [1, 100000], got {ea.generations}")
+    need(2 <= ea.population <= 100_000, "ea.population", f"must be in [2, 100000], got {ea.population}")
     need(2 <= ea.parents <= ea.population, "ea.parents", f"r must be in [2, population={ea.population}], got {ea.parents}")
     need(ea.parents % 2 == 0, "ea.parents", f"r must be even (parents are crossed in pairs), got {ea.parents}")
     need(0.0 <= ea.mutation_rate <= 1.0, "ea.mutation_rate", f"k must be in [0, 1], got {ea.mutation_rate}")
@@ -166,13 +212,20 @@ def _check(cfg: Config, src: str) -> None:
         for name in names:
             need(name in TEAMS, key, f"unknown team {name!r} (choose from {', '.join(TEAMS)})")
         need(len(set(names)) == len(names), key, "lists a team twice")
-    need(ev.replicas >= 1, "evaluation.replicas", f"p must be >= 1, got {ev.replicas}")
+    need(1 <= ev.replicas <= 10_000, "evaluation.replicas", f"p must be in [1, 10000], got {ev.replicas}")
+    need(ev.aggregate in ("pfem", "mean"), "evaluation.aggregate", f'must be "pfem" or "mean", got {ev.aggregate!r}')
     need(0 < ev.match_seconds <= 3600, "evaluation.match_seconds", f"must be in (0, 3600] s, got {ev.match_seconds}")
     need(0 <= ev.penalty_fraction <= 1, "evaluation.penalty_fraction", f"must be in [0, 1], got {ev.penalty_fraction}")
     need(ev.batch_size >= 0, "evaluation.batch_size", f"must be >= 0, got {ev.batch_size}")
     need(es.population >= 2 and es.population % 2 == 0, "es.population", f"must be even and >= 2, got {es.population}")
     need(es.sigma > 0, "es.sigma", f"must be > 0 metres, got {es.sigma}")
     need(es.learning_rate > 0, "es.learning_rate", f"must be > 0, got {es.learning_rate}")
+    need(4 <= cm.population <= 100_000, "cmaes.population", f"must be in [4, 100000], got {cm.population}")
+    need(0 < cm.sigma <= 1, "cmaes.sigma", f"must be in (0, 1] (a fraction of each gene's range), got {cm.sigma}")
+    need(0 <= rc.candidates <= 10_000, "race.candidates", f"must be in [0, 10000], got {rc.candidates}")
+    need(2 <= rc.matches <= 1_000_000, "race.matches", f"must be in [2, 1000000], got {rc.matches}")
+    need(2 <= rc.eta <= 100, "race.eta", f"must be in [2, 100], got {rc.eta}")
+    need(2 <= rc.confirm_matches <= 1_000_000, "race.confirm_matches", f"must be in [2, 1000000], got {rc.confirm_matches}")
     need(bm.training_opponent in TEAMS, "benchmark.training_opponent", f"unknown team {bm.training_opponent!r}")
     need(bm.matches >= 2, "benchmark.matches", f"must be >= 2 (a confidence interval needs two), got {bm.matches}")
     need(bm.training_matches == 0 or bm.training_matches >= 2, "benchmark.training_matches",

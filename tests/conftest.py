@@ -69,7 +69,7 @@ def reference(tiny, tmp_path_factory):
     process): (run directory, CompletedProcess)."""
     out = tmp_path_factory.mktemp("runs") / "ref"
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
-    r = subprocess.run([sys.executable, "-m", "feaso_jax.cli", "evolve", "--config", str(tiny), "--out", str(out), "--seed", "3", "--log-json"],
+    r = subprocess.run([sys.executable, "-m", "feaso_jax", "evolve", "--config", str(tiny), "--out", str(out), "--seed", "3", "--log-json"],
                        capture_output=True, text=True, env=env, timeout=900)
     assert r.returncode == 0, r.stderr
     return out, r

@@ -11,16 +11,17 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from feaso_jax import benchmark, config
+from feaso_jax import config
+from feaso_jax.studies import benchmark
 from feaso_jax.engine import rollout
-from feaso_jax.strategy import save_strategy
-from feaso_jax.teams.home import SEED
+from feaso_jax.teams.strategy import save_strategy
+from feaso_jax.teams.home import KKBASE
 
 ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
 
 
 def feaso_benchmark(*args):
-    return subprocess.run([sys.executable, "-m", "feaso_jax.cli", "benchmark", *args], capture_output=True, text=True, env=ENV, timeout=900)
+    return subprocess.run([sys.executable, "-m", "feaso_jax", "benchmark", *args], capture_output=True, text=True, env=ENV, timeout=900)
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +30,7 @@ def base_as_evolved(tmp_path_factory):
     opponent: 4 matches of 30 s per home team."""
     tmp = tmp_path_factory.mktemp("bench")
     strategy = tmp / "seed.json"
-    save_strategy(strategy, np.asarray(SEED))
+    save_strategy(strategy, np.asarray(KKBASE))
     out = tmp / "out"
     r = feaso_benchmark("--strategy", str(strategy), "--opponents", "direct", "--matches", "4", "--seconds", "30", "--out", str(out))
     assert r.returncode == 0, r.stderr
@@ -109,7 +110,7 @@ def test_a_bad_strategy_is_refused_before_any_match(tmp_path, content, message):
 )
 def test_bad_flags_give_one_line(tmp_path, args, message):
     good = tmp_path / "seed.json"
-    save_strategy(good, np.asarray(SEED))
+    save_strategy(good, np.asarray(KKBASE))
     r = feaso_benchmark("--strategy", str(good), "--out", str(tmp_path / "out"), *args)
     assert r.returncode == 2 and message in r.stderr and not (tmp_path / "out").exists()
 
@@ -121,7 +122,7 @@ def test_a_run_directory_without_best_json_is_refused(tmp_path):
 
 def test_benchmark_config_unknown_key_and_bad_value(tmp_path):
     good = tmp_path / "seed.json"
-    save_strategy(good, np.asarray(SEED))
+    save_strategy(good, np.asarray(KKBASE))
     for text, message in (("[benchmark]\nmatchs = 10\n", "unknown key benchmark.matchs"),
                           ("[benchmark]\nmatches = 1\n", "benchmark.matches: must be >= 2"),
                           ('[benchmark]\ntraining_opponent = "x"\n', "benchmark.training_opponent")):

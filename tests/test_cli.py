@@ -11,7 +11,7 @@ ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get(
 
 
 def feaso(*args):
-    return subprocess.run([sys.executable, "-m", "feaso_jax.cli", *args], capture_output=True, text=True, env=ENV, timeout=600)
+    return subprocess.run([sys.executable, "-m", "feaso_jax", *args], capture_output=True, text=True, env=ENV, timeout=600)
 
 
 def test_match_json_output():
@@ -59,11 +59,11 @@ def test_home_strategy_file_is_validated_before_any_match(tmp_path):
 
 
 def test_base_random_and_file_homes_play(tmp_path):
-    from feaso_jax.strategy import save_strategy
-    from feaso_jax.teams.home import SEED
+    from feaso_jax.teams.strategy import save_strategy
+    from feaso_jax.teams.home import KKBASE
 
     path = tmp_path / "seed.json"
-    save_strategy(path, SEED)
+    save_strategy(path, KKBASE)
     runs = {}
     for home in ("base", "random", str(path)):
         r = feaso("match", "--home", home, "--opponent", "chaser", "--matches", "2", "--seconds", "10", "--json")

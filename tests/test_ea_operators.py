@@ -6,7 +6,7 @@ import numpy as np
 from scipy import stats as sps
 
 from feaso_jax.ea import es, operators as op
-from feaso_jax.teams.home import LOWER, SEED, UPPER
+from feaso_jax.teams.home import LOWER, KKBASE, UPPER
 
 N_DRAWS = 20000
 
@@ -57,7 +57,7 @@ def test_mutation_rate_and_sigma():
 
 
 def test_gaussian_mutations_of_the_seed_are_clipped_to_bounds():
-    pop = np.asarray(op.gaussian_around(jax.random.PRNGKey(4), SEED, N_DRAWS, 2.0))
+    pop = np.asarray(op.gaussian_around(jax.random.PRNGKey(4), KKBASE, N_DRAWS, 2.0))
     assert np.all(pop >= np.asarray(LOWER)) and np.all(pop <= np.asarray(UPPER))
     inside = (pop > np.asarray(LOWER) + 1e-6) & (pop < np.asarray(UPPER) - 1e-6)
     # away from the bounds the spread is sigma; the first gene (9 in [2, 15]) is rarely clipped

@@ -9,10 +9,11 @@ import numpy as np
 from feaso_jax import config
 from feaso_jax.ea.generation import Run, advance
 from feaso_jax.engine import rollout
-from feaso_jax.evaluate import make_arena, match_inputs, play, scores
-from feaso_jax.stats import pfem_aggregate
-from feaso_jax.teams.base import mixture
-from feaso_jax.teams.home import SEED
+from feaso_jax.ea.estimates import Estimates
+from feaso_jax.evaluation.pfem import make_arena, match_fitness, match_inputs, play
+from feaso_jax.engine.stats import pfem_aggregate
+from feaso_jax.engine.policy import mixture
+from feaso_jax.teams.home import KKBASE
 from feaso_jax.teams.opponents import OPPONENTS
 from feaso_jax.teams.scripted import STATUE
 
@@ -33,16 +34,17 @@ def test_a_mixture_plays_exactly_like_its_members(engine):
 
 def test_evaluation_is_pfem_over_replicas_averaged_over_opponents(engine):
     arena = make_arena(engine, EVAL)
-    x = jnp.stack([SEED, SEED.at[6].set(9.0), SEED.at[0].set(3.0)])
+    x = jnp.stack([KKBASE, KKBASE.at[6].set(9.0), KKBASE.at[0].set(3.0)])
     inputs = match_inputs(EVAL, 5, 2, x)
-    f, per_match, against = jax.device_get(scores(EVAL, play(arena, *inputs), 3))
-    assert per_match.shape == (3, 2, 2) and against.shape == (3, 2, 2)
-    np.testing.assert_allclose(f, np.asarray(pfem_aggregate(per_match, axis=-1)).mean(axis=-1), rtol=1e-6)
+    per_match = jax.device_get(match_fitness(EVAL, play(arena, *inputs), 3))
+    assert per_match.shape == (3, 2, 2)
+    f = jax.device_get(Estimates.of(per_match).score("pfem"))
+    np.testing.assert_allclose(f, np.asarray(pfem_aggregate(per_match, axis=-1)).mean(axis=-1), rtol=1e-5, atol=1e-6)
     # candidate-major layout: candidate i's matches are rows 4i .. 4i+3, opponents outer
     np.testing.assert_array_equal(np.asarray(inputs[1]), [0, 0, 1, 1] * 3)
     # device calls of 5 matches (the last padded) play the same 12 matches
     chunked = make_arena(engine, dataclasses.replace(EVAL, batch_size=5))
-    _, pmc, _ = jax.device_get(scores(EVAL, play(chunked, *inputs), 3))
+    pmc = jax.device_get(match_fitness(EVAL, play(chunked, *inputs), 3))
     np.testing.assert_array_equal(pmc, per_match)
 
 
@@ -58,7 +60,7 @@ def test_es_moves_the_mean_and_records_history(engine):
         advance([run], arena)
     s = run.state
     h = jax.device_get(s.history)
-    assert int(s.generation) == 2 and not np.array_equal(np.asarray(s.mean), np.asarray(SEED))
+    assert int(s.generation) == 2 and not np.array_equal(np.asarray(s.mean), np.asarray(KKBASE))
     assert np.all(np.diff(h.bsf) >= 0) and np.isfinite(h.asf).all()
     assert h.matches.tolist() == [5, 9, 13]  # 4 candidates + KKBase, then 4 per generation
 

@@ -14,7 +14,7 @@ from feaso_jax import config
 
 ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
 def cmd(*args):
-    return [sys.executable, "-m", "feaso_jax.cli", "evolve", *args]
+    return [sys.executable, "-m", "feaso_jax", "evolve", *args]
 
 
 def evolve(*args):
@@ -30,7 +30,7 @@ def test_run_directory_contents(reference):
     header, *rows = (out / "history.csv").read_text().splitlines()
     assert header.split(",")[:5] == ["generation", "matches", "bsf", "asf", "kkbase"] and len(rows) == 4
     assert len(header.split(",")) == 5 + 4  # one fitness column per individual
-    from feaso_jax.strategy import load_strategy
+    from feaso_jax.teams.strategy import load_strategy
 
     assert load_strategy(out / "best.json").shape == (9,)
     assert sorted(p.name for p in (out / "plots").iterdir()) == ["best_vs_seed.png", "bsf_asf.png", "formation.png", "population.png"]
@@ -142,7 +142,7 @@ def test_shipped_experiments_load():
     assert (paper.ea.generations, paper.ea.parents, paper.ea.mutation_rate, paper.ea.random_injections) == (25, 6, 0.3, 2)
     assert (paper.ea.population, paper.ea.sigma, paper.evaluation.replicas, paper.evaluation.match_seconds) == (10, 2.0, 3, 300.0)
     assert paper.evaluation.opponents == ("direct",)
-    from feaso_jax import sweep
+    from feaso_jax.studies import sweep
 
     for path in Path("experiments").glob("*.toml"):  # benchmark configs hold only [benchmark]
         if path.stem.startswith("sweep_"):  # an experiment config plus [sweep]

@@ -6,7 +6,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from feaso_jax.stats import FitnessParams, MatchStats, count_cycle, fitness, fitness_terms, pfem_aggregate
+from feaso_jax.engine.stats import FitnessParams, MatchStats, count_cycle, fitness, fitness_terms, pfem_aggregate
 
 
 def stats(goals=(0, 0), possession=0, regions=(0, 0, 0, 0)):

@@ -7,10 +7,10 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from feaso_jax.field import FIELD
-from feaso_jax.strategy import StrategyFileError, load_strategy, save_strategy, strategy_dict
+from feaso_jax.engine.field import FIELD
+from feaso_jax.teams.strategy import StrategyFileError, load_strategy, save_strategy, strategy_dict
 from feaso_jax.teams import home
-from feaso_jax.teams.home import CD, LD, LM, LS, RD, RM, RS, SEED, role_targets
+from feaso_jax.teams.home import CD, LD, LM, LS, RD, RM, RS, KKBASE, role_targets
 
 BALLS = [(bx, by) for bx in np.linspace(-13, 13, 9) for by in np.linspace(-9, 9, 7)]
 GOAL = np.array([-15.0, 0.0])
@@ -74,19 +74,19 @@ def test_random_strategies_fill_the_bounds():
 
 def test_strategy_file_round_trip(tmp_path):
     p = tmp_path / "s.json"
-    save_strategy(p, SEED)
-    np.testing.assert_allclose(load_strategy(p), SEED)
-    assert json.loads(p.read_text()) == strategy_dict(SEED)
+    save_strategy(p, KKBASE)
+    np.testing.assert_allclose(load_strategy(p), KKBASE)
+    assert json.loads(p.read_text()) == strategy_dict(KKBASE)
 
 
 @pytest.mark.parametrize(
     "content, message",
     [
-        ({**strategy_dict(SEED), "cd_bal": 3.0}, "field 'cd_bal': unknown"),
-        ({k: v for k, v in strategy_dict(SEED).items() if k != "ld_dy"}, "field 'ld_dy': missing"),
-        ({**strategy_dict(SEED), "rm_x": "far"}, "field 'rm_x': expected a number"),
-        ({**strategy_dict(SEED), "rm_x": True}, "field 'rm_x': expected a number"),
-        ({**strategy_dict(SEED), "cd_ball": 40.0}, "field 'cd_ball': 40.0 is outside the bounds"),
+        ({**strategy_dict(KKBASE), "cd_bal": 3.0}, "field 'cd_bal': unknown"),
+        ({k: v for k, v in strategy_dict(KKBASE).items() if k != "ld_dy"}, "field 'ld_dy': missing"),
+        ({**strategy_dict(KKBASE), "rm_x": "far"}, "field 'rm_x': expected a number"),
+        ({**strategy_dict(KKBASE), "rm_x": True}, "field 'rm_x': expected a number"),
+        ({**strategy_dict(KKBASE), "cd_ball": 40.0}, "field 'cd_ball': 40.0 is outside the bounds"),
         ([1, 2, 3], "expected a JSON object"),
     ],
 )

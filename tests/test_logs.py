@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 from feaso_jax import logs
 from feaso_jax.engine import rollout
 from feaso_jax.logs import LogFormatError, score, simspark_writer
-from feaso_jax.stats import summaries
+from feaso_jax.engine.stats import summaries
 from feaso_jax.teams import get_team, home_side
 
 DATA = Path(__file__).parent / "data"
@@ -28,7 +28,7 @@ ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get(
 
 
 def feaso(*args):
-    return subprocess.run([sys.executable, "-m", "feaso_jax.cli", *args], capture_output=True, text=True, env=ENV, timeout=600)
+    return subprocess.run([sys.executable, "-m", "feaso_jax", *args], capture_output=True, text=True, env=ENV, timeout=600)
 
 
 def scored(path, home="left"):

@@ -4,9 +4,9 @@ import jax
 import numpy as np
 import pytest
 
-from feaso_jax import playmodes as pm
+from feaso_jax.engine import playmodes as pm
 from feaso_jax.engine import rollout
-from feaso_jax.teams.base import KICKOFF_FORMATION
+from feaso_jax.engine.policy import KICKOFF_FORMATION
 from feaso_jax.teams.scripted import CHASER, STATUE
 
 

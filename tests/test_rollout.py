@@ -5,7 +5,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from feaso_jax import playmodes as pm
+from feaso_jax.engine import playmodes as pm
 from feaso_jax.engine import rollout
 from feaso_jax.teams.scripted import CHASER, STATUE
 

@@ -20,7 +20,7 @@ def _env(devices=1):
 
 
 def _evolve(args, env):
-    return subprocess.Popen([sys.executable, "-m", "feaso_jax.cli", "evolve", *args], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen([sys.executable, "-m", "feaso_jax", "evolve", *args], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
 def _finish(p):

@@ -1,4 +1,4 @@
-"""The benchmark's statistics (feaso_jax.significance) against scipy.stats on hand-made samples."""
+"""The benchmark's statistics (feaso_jax.studies.significance) against scipy.stats on hand-made samples."""
 
 import math
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import special, stats
 
-from feaso_jax import significance as sig
+from feaso_jax.studies import significance as sig
 
 GOALS_A = [0, 1, 0, 2, 0, 0, 1, 3, 0, 1, 0, 0, 2, 1, 0]  # goals against per match, one home team
 GOALS_B = [1, 2, 0, 3, 1, 2, 1, 4, 0, 2, 1, 3, 2, 1, 2]  # the same 15 match seeds, another team

@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from conftest import TINY
-from feaso_jax import cli, sweep
+from feaso_jax.cli import main as cli
+from feaso_jax.studies import sweep
 
 SWEEP = TINY + """
 [sweep]
@@ -33,7 +34,7 @@ def _env():
 
 
 def _feaso(*args, **kw):
-    return subprocess.run([sys.executable, "-m", "feaso_jax.cli", *args], capture_output=True, text=True, env=_env(), timeout=1200, **kw)
+    return subprocess.run([sys.executable, "-m", "feaso_jax", *args], capture_output=True, text=True, env=_env(), timeout=1200, **kw)
 
 
 def _json_lines(stdout):
@@ -70,7 +71,7 @@ def test_every_cell_is_the_run_feaso_evolve_makes_alone(swept, reference, tmp_pa
         out = tmp_path / f"{setting}-{seed}"
         alone[(setting, seed)] = out
         procs[(setting, seed)] = subprocess.Popen(
-            [sys.executable, "-m", "feaso_jax.cli", "evolve", "--config", str(_cell(root, setting, seed) / "config.toml"),
+            [sys.executable, "-m", "feaso_jax", "evolve", "--config", str(_cell(root, setting, seed) / "config.toml"),
              "--seed", str(seed), "--out", str(out)], env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     for key, p in procs.items():
         _, err = p.communicate(timeout=1200)

@@ -1,19 +1,23 @@
-"""Optimizers over the nine-distance strategy vector: the paper's GA (``feaso``) and an
-optax evolution strategy (``es``), sharing one PFEM evaluation (``feaso_jax.evaluate``).
+"""Optimizers over the home team's strategy vector: the paper's GA (``ga``, config name
+"feaso"), an optax evolution strategy (``es``) and CMA-ES from evosax (``cmaes``), sharing one
+PFEM evaluation (``feaso_jax.evaluation``).
 
-Both are ask/tell pairs of functions jitted with the config static (evosax's shape):
+Each is an ask/tell pair of functions jitted with the config static (evosax's shape):
 
     ask_initial(cfg, key) -> candidates          generation 0: X_seed, then the first candidates
-    tell_initial(cfg, mesh, key, candidates, stats) -> state
+    tell_initial(cfg, key, candidates, match_fitness) -> state
     ask(cfg, state) -> candidates                the next generation's candidates
-    tell(cfg, mesh, state, candidates, stats) -> state
+    tell(cfg, state, candidates, match_fitness) -> state
 
-``stats`` are the candidates' matches as laid out by ``evaluate.match_inputs``; a state is a
-pytree (checkpointed by orbax). ``feaso_jax.ea.generation`` plays the matches in between."""
+``match_fitness`` is the fitness of every match of the candidates (candidates x opponents x
+replicas, ``evaluation.pfem.match_fitness``): an optimizer never sees match statistics, devices
+or meshes. A state is a pytree (checkpointed by orbax). The ES and CMA-ES also give
+``centre(cfg, state)``, the mean of their search distribution, which races at the end of a run
+(``studies.race``). ``feaso_jax.ea.generation`` plays the matches in between."""
 
-from feaso_jax.ea import es, feaso
+from feaso_jax.ea import cmaes, es, ga
 
-ALGORITHMS = {"feaso": feaso, "es": es}
+ALGORITHMS = {"feaso": ga, "es": es, "cmaes": cmaes}
 
 
 def get(name: str):

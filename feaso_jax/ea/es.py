@@ -1,6 +1,6 @@
 """An evolution strategy beside the paper's GA, on the same evaluation: OpenAI-ES (Salimans
 et al. 2017) with antithetic sampling, centred-rank fitness shaping and the mean updated by
-optax Adam, as the same ask/tell pair of jitted functions as ``feaso_jax.ea.feaso``.
+optax Adam, as the same ask/tell pair of jitted functions as ``feaso_jax.ea.ga``.
 
 Each generation evaluates population/2 antithetic pairs mean +- sigma eps (clipped to the
 strategy bounds) in one batched rollout, and steps the mean along the estimated gradient
@@ -19,8 +19,9 @@ import optax
 
 from feaso_jax.config import Config
 from feaso_jax.ea.history import History
-from feaso_jax.evaluate import matches_per_candidate, replicated, scores
-from feaso_jax.teams.home import SEED, clip_strategy
+from feaso_jax.ea.estimates import Estimates
+from feaso_jax.evaluation.pfem import matches_per_candidate
+from feaso_jax.teams.home import KKBASE, clip_strategy
 
 
 @jax.tree_util.register_dataclass
@@ -64,16 +65,16 @@ def _sample(cfg: Config, key, mean):
 @functools.partial(jax.jit, static_argnums=0)
 def ask_initial(cfg: Config, key):
     """Generation 0: X_seed in slot 0 (the reference line), then the first samples around it."""
-    return jnp.concatenate([SEED[None], _sample(cfg, jax.random.split(key)[1], SEED)])
+    return jnp.concatenate([KKBASE[None], _sample(cfg, jax.random.split(key)[1], KKBASE)])
 
 
-@functools.partial(jax.jit, static_argnums=(0, 1))
-def tell_initial(cfg: Config, mesh, key, candidates, stats) -> ESState:
+@functools.partial(jax.jit, static_argnums=0)
+def tell_initial(cfg: Config, key, candidates, match_fitness) -> ESState:
     n = candidates.shape[0]
-    f, _, _ = scores(cfg.evaluation, stats, n)
+    f = Estimates.of(match_fitness).score(cfg.evaluation.aggregate)
     cands = candidates[1:]
     history = History.start(cfg.ea.generations, cands, f[1:], f[0], n * matches_per_candidate(cfg.evaluation))
-    return replicated(mesh, ESState(SEED, _optimizer(cfg).init(SEED), cands, f[1:], jax.random.split(key)[0], jnp.int32(0), history))
+    return ESState(KKBASE, _optimizer(cfg).init(KKBASE), cands, f[1:], jax.random.split(key)[0], jnp.int32(0), history)
 
 
 def _moved_mean(cfg: Config, s: ESState):
@@ -90,11 +91,17 @@ def ask(cfg: Config, s: ESState):
     return _sample(cfg, jax.random.split(s.key)[1], mean)
 
 
-@functools.partial(jax.jit, static_argnums=(0, 1))
-def tell(cfg: Config, mesh, s: ESState, candidates, stats) -> ESState:
+@functools.partial(jax.jit, static_argnums=0)
+def tell(cfg: Config, s: ESState, candidates, match_fitness) -> ESState:
     mean, opt_state = _moved_mean(cfg, s)
-    f, _, _ = scores(cfg.evaluation, stats, candidates.shape[0])
+    f = Estimates.of(match_fitness).score(cfg.evaluation.aggregate)
     generation = s.generation + 1
     matches = candidates.shape[0] * matches_per_candidate(cfg.evaluation)
     history = s.history.record(generation, candidates, f, candidates, f, matches)
-    return replicated(mesh, ESState(mean, opt_state, candidates, f, jax.random.split(s.key)[0], generation, history))
+    return ESState(mean, opt_state, candidates, f, jax.random.split(s.key)[0], generation, history)
+
+
+def centre(cfg: Config, s: ESState):
+    """The search distribution's mean after the last generation: the ES's own answer, a
+    contestant of the final race."""
+    return _moved_mean(cfg, s)[0]

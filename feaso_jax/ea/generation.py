@@ -11,6 +11,7 @@ pack has the history it has alone (``tests/test_sweep.py`` checks it against ``f
 from __future__ import annotations
 
 import dataclasses
+import functools
 from typing import Any
 
 import jax
@@ -19,7 +20,8 @@ import numpy as np
 
 from feaso_jax.config import Config
 from feaso_jax.ea import get
-from feaso_jax.evaluate import Arena, match_inputs, matches_per_candidate, play
+from feaso_jax.evaluation import pfem
+from feaso_jax.evaluation.pfem import Arena, match_inputs, matches_per_candidate, play
 
 
 @dataclasses.dataclass
@@ -77,9 +79,18 @@ def advance(runs: list[Run], arena: Arena) -> None:
     for r, alg, (cands, _), a, b in zip(runs, algs, asked, [0, *ends[:-1]], ends):
         mine = stats if len(runs) == 1 else jax.tree.map(lambda x: x[a:b], stats)
         if r.state is None:
-            r.state = alg.tell_initial(r.cfg, arena.mesh, r.key, cands, mine)
+            r.state = _tell(r.cfg, arena.mesh, alg.tell_initial, r.key, cands, mine)
         else:
-            r.state = alg.tell(r.cfg, arena.mesh, r.state, cands, mine)
+            r.state = _tell(r.cfg, arena.mesh, alg.tell, r.state, cands, mine)
+
+
+@functools.partial(jax.jit, static_argnums=(0, 1, 2))
+def _tell(cfg: Config, mesh, tell, first, candidates, stats):
+    """``tell(cfg, first, candidates, match_fitness)`` with the candidates' per-match fitness
+    computed from their ``stats``, and the new state replicated on every device of ``mesh`` (every
+    process then holds all of it): the optimizer sees neither statistics nor devices."""
+    match_fitness = pfem.match_fitness(cfg.evaluation, stats, candidates.shape[0])
+    return pfem.replicated(mesh, tell(cfg, first, candidates, match_fitness))
 
 
 def state_shape(run: Run, arena: Arena):

@@ -15,7 +15,7 @@ import mujoco
 from mujoco import mjx
 
 from feaso_jax.engine.params import EngineParams
-from feaso_jax.field import FIELD, Field
+from feaso_jax.engine.field import FIELD, Field
 
 ASSET_PATH = Path(os.environ.get("FEASO_ASSET", Path(__file__).resolve().parents[2] / "assets" / "soccer_field.xml"))
 N_PER_TEAM = 11

@@ -16,7 +16,7 @@ class EngineParams:
     # --- timing -------------------------------------------------------------------------------
     decision_steps: int = 5
     """Physics steps (0.02 s each) per decision step: 5 gives 0.1 s, rcssserver's cycle. Chosen by
-    benchmarks/throughput.py (see README): k=1 costs far more per physics step, k=5 keeps the
+    perf/throughput.py (see README): k=1 costs far more per physics step, k=5 keeps the
     policy and referee under the physics cost, k=10 makes players react late."""
 
     # --- players (NAO, soccer-models.md §3.3) -----------------------------------------------

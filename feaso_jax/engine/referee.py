@@ -19,8 +19,8 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from feaso_jax import playmodes as pm
-from feaso_jax.field import Field
+from feaso_jax.engine import playmodes as pm
+from feaso_jax.engine.field import Field
 
 NO_EVENT = 0
 BALL_IN_LEFT_GOAL = 1  # right team scores

@@ -24,12 +24,12 @@ import jax.numpy as jnp
 import numpy as np
 from mujoco import mjx
 
-from feaso_jax import playmodes as pm
+from feaso_jax.engine import playmodes as pm
 from feaso_jax.engine import kicks, players, referee
 from feaso_jax.engine.model import N_PER_TEAM, N_PLAYERS, Engine
-from feaso_jax.field import clip_to_field
-from feaso_jax.stats import PASS_METRES, MatchStats, count_cycle
-from feaso_jax.teams.base import KICKOFF_FORMATION, PLAY_ON, OUR_RESTART, Team, TeamObservation, situation_for
+from feaso_jax.engine.field import clip_to_field
+from feaso_jax.engine.stats import PASS_METRES, MatchStats, count_cycle
+from feaso_jax.engine.policy import KICKOFF_FORMATION, LIVE_BALL, OUR_RESTART, Team, TeamObservation, situation_for
 
 TEAM_OF = jnp.arange(N_PLAYERS) >= N_PER_TEAM  # False: left (home), True: right
 
@@ -44,7 +44,7 @@ class MatchState:
     fallen_timer: jax.Array  # (22,) s until a fallen player stands again (0 = standing)
     kick_timer: jax.Array  # (22,) s of kick wind-up left (0 = not kicking)
     kick_aim: jax.Array  # (22, 2) aim of the kick being wound up
-    mode: jax.Array  # int, SimSpark play mode (feaso_jax.playmodes)
+    mode: jax.Array  # int, SimSpark play mode (feaso_jax.engine.playmodes)
     mode_time: jax.Array  # s spent in the current mode
     restart_pos: jax.Array  # (2,) ball spot of the current restart
     last_touch: jax.Array  # int: 0 left team, 1 right team, -1 nobody yet
@@ -168,7 +168,7 @@ def step(engine: Engine, home: Team, away: Team, home_params, away_params, s: Ma
 
     # 2. kicks: start a wind-up, count it down, release the first that finishes
     situation = jnp.where(TEAM_OF, situation_for(s.mode, False), situation_for(s.mode, True))
-    may_touch = (situation == PLAY_ON) | (situation == OUR_RESTART)
+    may_touch = (situation == LIVE_BALL) | (situation == OUR_RESTART)
     standing = s.fallen_timer <= 0
     start = (
         want_kick

@@ -16,7 +16,7 @@ import re
 
 import numpy as np
 
-from feaso_jax import playmodes as pm
+from feaso_jax.engine import playmodes as pm
 from feaso_jax.logs.frames import LogFrame, LogInfo, lines, positions
 from feaso_jax.logs.sexp import LogFormatError, number, parse
 

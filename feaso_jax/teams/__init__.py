@@ -1,6 +1,6 @@
 """Team policies: the FEASO home team, the five opponents and two scripted test teams."""
 
-from feaso_jax.teams.base import Team
+from feaso_jax.engine.policy import Team
 from feaso_jax.teams.opponents import OPPONENTS
 from feaso_jax.teams.scripted import CHASER, STATUE
 
@@ -31,7 +31,7 @@ def home_side(spec: str, keys, strategy=None):
     if spec == "random":
         return home.HOME, jax.vmap(lambda k: home.random_strategies(jax.random.fold_in(k, 1), 1)[0])(keys)
     if spec == "base":
-        x = home.SEED
+        x = home.KKBASE
     elif spec == "file" and strategy is not None:
         x = jnp.asarray(strategy)
     else:

@@ -27,12 +27,12 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from feaso_jax.field import FIELD, clip_to_field, in_penalty_area
-from feaso_jax.teams.base import OUR_RESTART, PLAY_ON, Team, TeamAction, behind_ball, nearest_player
+from feaso_jax.engine.field import FIELD, clip_to_field, in_penalty_area
+from feaso_jax.engine.policy import OUR_RESTART, LIVE_BALL, Team, TeamAction, behind_ball, nearest_player
 from feaso_jax.teams.scripted import SHOT_AIM
 
 STRATEGY_NAMES = ("lm_x", "rm_x", "ld_x", "rd_x", "ld_dy", "rd_dy", "cd_ball", "ls_ball", "rs_ball")
-SEED = jnp.array([9.0, 9.0, 4.0, 4.0, 3.0, 3.0, 3.0, 3.0, 3.0])
+KKBASE = jnp.array([9.0, 9.0, 4.0, 4.0, 3.0, 3.0, 3.0, 3.0, 3.0])
 """KKBase: the hand-coded strategy that seeds the EA (design.md §4), metres."""
 LOWER = jnp.array([2.0, 2.0, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5])
 UPPER = jnp.array([15.0, 15.0, 10.0, 10.0, 6.0, 6.0, 10.0, 8.0, 8.0])
@@ -104,7 +104,7 @@ def home_act(x, obs, key):
     available = ~obs.own_fallen & ((jnp.arange(11) != G) | keeper_may)
     taker = nearest_player(obs.own_pos, obs.ball_pos, available)
     aim = clearance_aim(obs.ball_pos)
-    takes = (obs.situation == PLAY_ON) | (obs.situation == OUR_RESTART)
+    takes = (obs.situation == LIVE_BALL) | (obs.situation == OUR_RESTART)
     target = jnp.where(takes, target.at[taker].set(behind_ball(obs.ball_pos, aim, 0.3)), target)
     kick = (jnp.arange(11) == taker) & takes
     return TeamAction(target=target, kick=kick, aim=jnp.broadcast_to(aim, (11, 2)))
@@ -114,5 +114,5 @@ HOME = Team(
     "feaso",
     "Karachi Koalas-style defence of the nine Table 1 distances (KKBase by default)",
     home_act,
-    SEED,
+    KKBASE,
 )

@@ -22,10 +22,10 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from feaso_jax.field import FIELD, clip_to_field, in_penalty_area
-from feaso_jax.teams.base import (
+from feaso_jax.engine.field import FIELD, clip_to_field, in_penalty_area
+from feaso_jax.engine.policy import (
     OUR_RESTART,
-    PLAY_ON,
+    LIVE_BALL,
     THEIR_RESTART,
     Team,
     TeamAction,
@@ -102,7 +102,7 @@ def _act(obs, target, aim, runners=None):
     """The common ball-taking rule: when the team may play the ball, the taker walks behind it
     (on the far side from ``aim``) and kicks; ``runners`` (player, point) pairs override targets."""
     i = taker(obs)
-    takes = (obs.situation == PLAY_ON) | (obs.situation == OUR_RESTART)
+    takes = (obs.situation == LIVE_BALL) | (obs.situation == OUR_RESTART)
     for j, point in runners or ():
         target = target.at[j].set(point)
     target = jnp.where(takes, target.at[i].set(behind_ball(obs.ball_pos, aim, 0.3)), target)

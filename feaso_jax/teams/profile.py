@@ -14,7 +14,7 @@ import numpy as np
 
 from feaso_jax.engine import rollout
 from feaso_jax.teams import home_side
-from feaso_jax.teams.base import Team
+from feaso_jax.engine.policy import Team
 
 HOME_SIDES = {"statue": "statue", "KKBase": "base", "KKRandom": "random"}
 """The home sides of a profile: display name -> ``teams.home_side`` spec."""

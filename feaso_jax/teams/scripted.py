@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from feaso_jax.field import FIELD, clip_to_field
-from feaso_jax.teams.base import (
+from feaso_jax.engine.field import FIELD, clip_to_field
+from feaso_jax.engine.policy import (
     KICKOFF_FORMATION,
     THEIR_RESTART,
     Team,

@@ -18,10 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-from feaso_jax import significance
-from feaso_jax.benchmark import finite
-from feaso_jax.run import atomic_write, state_summary
-from feaso_jax.strategy import strategy_dict
+from feaso_jax.studies import significance
+from feaso_jax.studies.benchmark import finite
+from feaso_jax.studies.run_dir import atomic_write, state_summary
+from feaso_jax.teams.strategy import strategy_dict
 
 CELL_FIELDS = ("setting", "seed", "generations", "matches", "bsf", "asf", "kkbase", "device_seconds",
                "fresh_matches", "fresh_fitness", "fresh_kkbase_fitness", "gain", "gain_low", "gain_high",
@@ -127,7 +127,7 @@ def axis_lines(sw, axis, rows: list[dict]) -> list[dict]:
 
 def write(root: Path, sw, cells, fresh: dict, wall_seconds: float, device: str) -> list[Path]:
     """summary.csv, summary.md, summary.json and plots/<axis>.png into the sweep directory."""
-    from feaso_jax.plots import sweep_axis_figure
+    from feaso_jax.studies.plots import sweep_axis_figure
 
     root = Path(root)
     rows = [cell_row(sw, c, fresh.get(str(c.path))) for c in cells]

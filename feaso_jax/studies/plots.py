@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from feaso_jax.field import FIELD
+from feaso_jax.engine.field import FIELD
 
 
 def _pitch(ax):
@@ -45,7 +45,7 @@ def formation_figure(strategy, balls, path, title="KKBase"):
     """
     import jax.numpy as jnp
 
-    from feaso_jax.teams.base import ROLE_NAMES
+    from feaso_jax.engine.policy import ROLE_NAMES
     from feaso_jax.teams.home import role_targets
 
     plt = _pyplot()
@@ -77,14 +77,22 @@ def _pyplot():
     return plt
 
 
-def bsf_asf_figure(rows, path):
-    """Paper Fig. 9: best-so-far and average-so-far fitness per generation, with KKBase's."""
+def bsf_asf_figure(rows, path, race=None):
+    """Paper Fig. 9: best-so-far and average-so-far fitness per generation, with KKBase's; after
+    a race (``studies.race``), the winner's and KKBase's mean fitness on the fresh confirmation
+    matches, with the winner's confidence interval, at the right end."""
     plt = _pyplot()
     g = [r["generation"] for r in rows]
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     ax.plot(g, [r["bsf"] for r in rows], "o-", label="best so far (BSF)")
     ax.plot(g, [r["asf"] for r in rows], "s-", label="population average (ASF)")
     ax.axhline(rows[0]["kkbase"], color="grey", ls="--", label="KKBase (seed)")
+    if race is not None:
+        f = race["confirmation"]["fitness"]
+        w, kk, x = f["winner"], f["kkbase"], g[-1] + 0.6
+        ax.errorbar([x], [w["mean"]], yerr=[[w["mean"] - w["low"]], [w["high"] - w["mean"]]], fmt="D", color="C3", capsize=4,
+                    label=f"race winner, {w['n']} fresh matches (mean, 95 % CI)")
+        ax.plot([x], [kk["mean"]], "x", color="black", ms=8, label="KKBase on the same fresh matches")
     ax.set_xlabel("generation")
     ax.set_ylabel("fitness f(x) (PFEM aggregate)")
     ax.legend()
@@ -143,7 +151,7 @@ def benchmark_figure(tables, path):
     Welch's p of KKEvolved vs KKBase above the goals against."""
     import math
 
-    from feaso_jax.benchmark import HOME_TEAMS
+    from feaso_jax.studies.benchmark import HOME_TEAMS
 
     plt = _pyplot()
     opponents = [t["opponent"] for t in tables]
@@ -216,7 +224,7 @@ def sweep_axis_figure(axis: str, lines: list[dict], path):
 
 
 def landscape_figure(panels: dict, xs, ys, x_name: str, y_name: str, marks: dict, path):
-    """Heatmaps of a 2-D strategy slice (``feaso_jax.landscape``): one panel per
+    """Heatmaps of a 2-D strategy slice (``feaso_jax.studies.landscape``): one panel per
     {title: (len(ys), len(xs)) array}, with ``marks`` {label: (x, y)} (KKBase, an evolved
     strategy) drawn on every panel."""
     plt = _pyplot()
@@ -247,7 +255,7 @@ def replay_gif(frames, path, title="", seconds_per_image=0.5, fps=10):
     clock, score and play mode. One image per ``seconds_per_image`` of game time."""
     from matplotlib.animation import FuncAnimation, PillowWriter
 
-    from feaso_jax import playmodes as pm
+    from feaso_jax.engine import playmodes as pm
     from feaso_jax.engine.model import N_PER_TEAM
 
     plt = _pyplot()
@@ -276,19 +284,21 @@ def replay_gif(frames, path, title="", seconds_per_image=0.5, fps=10):
     return path
 
 
-def run_figures(state, plot_dir):
-    """All of a run's figures (called when `feaso evolve` ends). Returns the files written."""
+def run_figures(state, plot_dir, race=None):
+    """All of a run's figures (called when `feaso evolve` ends), the answer being the race's
+    winner when there was a race, else the best-so-far. Returns the files written."""
     import jax
 
-    from feaso_jax.run import history_rows
-    from feaso_jax.teams.home import SEED
+    from feaso_jax.studies.run_dir import history_rows
+    from feaso_jax.teams.home import KKBASE
 
     plot_dir.mkdir(parents=True, exist_ok=True)
     h = jax.device_get(state.history)
     g = int(state.generation)
+    best = h.best if race is None else race["winner"]["strategy"]
     return [
-        bsf_asf_figure(history_rows(state), plot_dir / "bsf_asf.png"),
-        strategy_bars_figure(h.best, SEED, plot_dir / "best_vs_seed.png"),
+        bsf_asf_figure(history_rows(state), plot_dir / "bsf_asf.png", race),
+        strategy_bars_figure(best, KKBASE, plot_dir / "best_vs_seed.png"),
         population_figure(h.population, h.fitness, sorted({0, g}), plot_dir / "population.png"),
-        formation_figure(h.best, [(-10.0, 5.0), (-3.0, -4.0), (6.0, 0.0)], plot_dir / "formation.png", title="evolved"),
+        formation_figure(best, [(-10.0, 5.0), (-3.0, -4.0), (6.0, 0.0)], plot_dir / "formation.png", title="evolved"),
     ]

@@ -3,10 +3,13 @@
     run.json          seed, algorithm, package version, the resolved config's text
     config.toml       the resolved config (every value, defaults included)
     history.csv       one row per generation: matches, BSF, ASF, KKBase, each individual's fitness
-    best.json         the best strategy so far (a strategy file for `feaso match --home`)
+    best.json         the run's answer, a strategy file for `feaso match --home`: the winner of
+                      the final race when the config has one, else the best strategy so far
+    race.json, .md    the final race (``studies.race``): rounds, winner, and its confirmation
+                      against KKBase on fresh matches
     checkpoints/<g>/  the optimizer state after generation g, written by orbax-checkpoint, plus
     checkpoints/<g>.sha256, a digest of the state checked on restore
-    plots/            written when the run ends (``feaso_jax.plots``)
+    plots/            written when the run ends (``feaso_jax.studies.plots``)
 
 A generation is one jitted step, so a crash loses at most the generation in progress. Resuming
 restores the newest checkpoint whose digest matches (warning about any newer one that does
@@ -30,7 +33,7 @@ import jax
 import numpy as np
 
 from feaso_jax import config as config_mod
-from feaso_jax.strategy import save_strategy
+from feaso_jax.teams.strategy import save_strategy
 
 VERSION = "0.1.0"
 
@@ -231,6 +234,17 @@ def write_progress(path: Path, state) -> None:
         w.writerow({k: (f"{v:.9g}" if isinstance(v, float) else v) for k, v in r.items()})
     atomic_write(Path(path) / "history.csv", buf.getvalue())
     save_strategy(Path(path) / "best.json", np.asarray(jax.device_get(state.history.best)))
+
+
+def write_race(path: Path, result: dict) -> None:
+    """race.json and race.md, then best.json as the race's winner (in that order: a crash between
+    leaves the race recorded and --resume plays it again)."""
+    from feaso_jax.studies import race
+    from feaso_jax.studies.benchmark import finite
+
+    atomic_write(Path(path) / "race.json", json.dumps(finite(result), indent=1) + "\n")
+    atomic_write(Path(path) / "race.md", race.markdown(result))
+    save_strategy(Path(path) / "best.json", np.asarray(result["winner"]["strategy"], np.float32))
 
 
 def state_summary(state) -> dict:

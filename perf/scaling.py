@@ -10,9 +10,9 @@ against the first point of the same run (batch ``--batch[0]`` on one device), an
 ``efficiency`` the rate per device against one device at the same batch; both are ratios
 measured in one process, so a noisy machine shifts them less than the raw rates.
 
-    python benchmarks/scaling.py --batch 1 4 16 64 256 --seconds 20             # 2-core CPU
-    XLA_FLAGS=--xla_force_host_platform_device_count=2 python benchmarks/scaling.py --devices 1 2
-    python benchmarks/scaling.py --batch 64 1024 8192 32768 131072 --seconds 10  # a GPU
+    python perf/scaling.py --batch 1 4 16 64 256 --seconds 20             # 2-core CPU
+    XLA_FLAGS=--xla_force_host_platform_device_count=2 python perf/scaling.py --devices 1 2
+    python perf/scaling.py --batch 64 1024 8192 32768 131072 --seconds 10  # a GPU
 """
 
 from __future__ import annotations
@@ -27,16 +27,16 @@ from jax.sharding import NamedSharding, PartitionSpec
 from feaso_jax import compile_cache
 from feaso_jax.engine import rollout
 from feaso_jax.engine.model import load_engine
-from feaso_jax.evaluate import match_mesh
+from feaso_jax.evaluation.pfem import match_mesh
 from feaso_jax.teams import get_team
-from feaso_jax.teams.home import HOME, SEED
-from throughput import _timed  # the sibling benchmark's best-of-N timer (benchmarks/ is on sys.path)
+from feaso_jax.teams.home import HOME, KKBASE
+from throughput import _timed  # the sibling benchmark's best-of-N timer (perf/ is on sys.path)
 
 
 def point(engine, away, batch: int, devices: int, seconds: float, repeats: int) -> dict:
     padded = batch + (-batch % devices)
     keys = rollout.match_keys(0, jnp.arange(padded))
-    hp = jnp.broadcast_to(SEED, (padded, SEED.shape[0]))
+    hp = jnp.broadcast_to(KKBASE, (padded, KKBASE.shape[0]))
     args = (hp, (), keys)
     mesh = match_mesh(jax.devices()[:devices])
     if mesh is not None:

@@ -17,13 +17,13 @@ from typing import Any, Callable
 import jax
 import jax.numpy as jnp
 
-from feaso_jax import playmodes as pm
+from feaso_jax.engine import playmodes as pm
 
 # The restart situation from the team's point of view.
-PLAY_ON = 0
+LIVE_BALL = 0
 OUR_RESTART = 1  # our kick-off, kick-in, corner or goal kick: we must take it
 THEIR_RESTART = 2  # theirs: the referee keeps us 2 m from the ball
-STOPPED = 3  # before kick-off, after a goal, game over: nobody may touch the ball
+DEAD_BALL = 3  # before kick-off, after a goal, game over: nobody may touch the ball
 
 KICKOFF_FORMATION = jnp.array(
     [
@@ -55,7 +55,7 @@ class TeamObservation:
     opp_fallen: jax.Array  # (11,) bool
     ball_pos: jax.Array  # (2,) m
     ball_vel: jax.Array  # (2,) m/s
-    situation: jax.Array  # int: PLAY_ON, OUR_RESTART, THEIR_RESTART or STOPPED
+    situation: jax.Array  # int: LIVE_BALL, OUR_RESTART, THEIR_RESTART or DEAD_BALL
     time: jax.Array  # s since kick-off of the match
 
 
@@ -124,11 +124,11 @@ def mixture(teams) -> Mixture:
 
 
 def situation_for(mode, left: bool):
-    """Map a SimSpark play mode to PLAY_ON / OUR_RESTART / THEIR_RESTART / STOPPED."""
+    """Map a SimSpark play mode to LIVE_BALL / OUR_RESTART / THEIR_RESTART / DEAD_BALL."""
     ours, theirs = (pm.RESTARTS_LEFT, pm.RESTARTS_RIGHT) if left else (pm.RESTARTS_RIGHT, pm.RESTARTS_LEFT)
     is_in = lambda modes: jnp.any(mode == jnp.array(modes))
     return jnp.where(
-        mode == pm.PLAY_ON, PLAY_ON, jnp.where(is_in(ours), OUR_RESTART, jnp.where(is_in(theirs), THEIR_RESTART, STOPPED))
+        mode == pm.PLAY_ON, LIVE_BALL, jnp.where(is_in(ours), OUR_RESTART, jnp.where(is_in(theirs), THEIR_RESTART, DEAD_BALL))
     )
 
 

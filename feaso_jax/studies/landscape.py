@@ -15,11 +15,11 @@ from __future__ import annotations
 import jax.numpy as jnp
 import numpy as np
 
-from feaso_jax.benchmark import per_match
+from feaso_jax.studies.benchmark import per_match
 from feaso_jax.engine import rollout
-from feaso_jax.stats import FitnessParams, pfem_aggregate
+from feaso_jax.engine.stats import FitnessParams, pfem_aggregate
 from feaso_jax.teams import get_team
-from feaso_jax.teams.home import HOME, LOWER, SEED, STRATEGY_NAMES, UPPER
+from feaso_jax.teams.home import HOME, LOWER, KKBASE, STRATEGY_NAMES, UPPER
 
 LANDSCAPE_STREAM = 0x1A4D
 """First index of every landscape match key (the EA's first index is a generation number, the
@@ -32,7 +32,7 @@ def gene(name: str) -> int:
     return STRATEGY_NAMES.index(name)
 
 
-def slice_grid(x_gene: str, y_gene: str, n: int, base=SEED):
+def slice_grid(x_gene: str, y_gene: str, n: int, base=KKBASE):
     """``n`` x ``n`` strategies: ``x_gene`` and ``y_gene`` each over their bounds in ``n`` steps,
     the other genes at ``base``. Returns (strategies (n * n, 9), x values (n,), y values (n,)),
     row-major with y the slow axis (row i of a heatmap is y[i])."""

@@ -12,7 +12,7 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
-from feaso_jax.field import FIELD, REGION_NAMES, region_index
+from feaso_jax.engine.field import FIELD, REGION_NAMES, region_index
 
 
 @jax.tree_util.register_dataclass

@@ -45,9 +45,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from feaso_jax import config as config_mod
-from feaso_jax import run as run_mod
+from feaso_jax.studies import run_dir as run_mod
 from feaso_jax.ea.generation import Run, advance, state_shape
-from feaso_jax.evaluate import make_arena, play
+from feaso_jax.evaluation.pfem import make_arena, play
 
 SWEPT_TABLES = ("ea", "evaluation", "es")
 """Tables whose keys an axis may move (a run's whole config)."""
@@ -352,9 +352,9 @@ def reevaluate(sw: Sweep, cells: list[Cell], arenas: dict) -> dict:
     """KKBase and each cell's best strategy on ``reevaluate_matches`` fresh matches per opponent,
     the same keys for all (common random numbers). Returns {cell path: {"best": measures,
     "kkbase": measures}} with each measure per match (``benchmark.per_match``)."""
-    from feaso_jax.benchmark import match_keys, per_match
-    from feaso_jax.stats import FitnessParams
-    from feaso_jax.teams.home import SEED
+    from feaso_jax.studies.benchmark import match_keys, per_match
+    from feaso_jax.engine.stats import FitnessParams
+    from feaso_jax.teams.home import KKBASE
 
     out = {}
     n = sw.reevaluate_matches
@@ -364,7 +364,7 @@ def reevaluate(sw: Sweep, cells: list[Cell], arenas: dict) -> dict:
         group = [c for c in cells if _arena_key(c.setting.cfg) == k]
         keys = jnp.concatenate([match_keys(sw.reevaluate_seed, o, n) for o in arena.opponent_names])
         away = jnp.repeat(jnp.arange(len(arena.opponent_names), dtype=jnp.int32), n)
-        strategies = jnp.stack([SEED] + [jnp.asarray(c.run.state.history.best) for c in group])
+        strategies = jnp.stack([KKBASE] + [jnp.asarray(c.run.state.history.best) for c in group])
         m = keys.shape[0]
         stats = jax.device_get(play(arena, jnp.repeat(strategies, m, axis=0), jnp.tile(away, len(strategies)), jnp.tile(keys, (len(strategies), 1))))
         for i, c in enumerate(group):

@@ -4,8 +4,8 @@ Both are measured in the same process at the same batch, each as one jitted ``la
 vmapped over the batch, so their ratio is meaningful on a noisy machine. An env-step is one
 physics step (0.02 s) of one match. Prints one JSON document.
 
-    python benchmarks/throughput.py --batch 256 1024 --seconds 20
-    python benchmarks/throughput.py --batch 32768 --decision-steps 1 5 10   # on a GPU
+    python perf/throughput.py --batch 256 1024 --seconds 20
+    python perf/throughput.py --batch 32768 --decision-steps 1 5 10   # on a GPU
 """
 
 from __future__ import annotations

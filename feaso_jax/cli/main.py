@@ -79,7 +79,7 @@ class _HomeSpec(str):
 
 def _home_spec(text):
     """base | random | PATH.json (a strategy file, loaded and validated now) | a scripted team."""
-    from feaso_jax.strategy import StrategyFileError, load_strategy
+    from feaso_jax.teams.strategy import StrategyFileError, load_strategy
     from feaso_jax.teams import TEAMS
 
     spec = _HomeSpec(text)
@@ -165,7 +165,7 @@ def cmd_match(args) -> int:
 
     from feaso_jax.engine import rollout
     from feaso_jax.engine.model import load_engine
-    from feaso_jax.stats import summaries
+    from feaso_jax.engine.stats import summaries
     from feaso_jax.teams import get_team
 
     engine = load_engine()
@@ -269,11 +269,11 @@ def _default_config() -> str:
     here = os.path.join("experiments", "quick.toml")
     if os.path.exists(here):
         return here
-    return str(Path(__file__).resolve().parents[1] / "experiments" / "quick.toml")
+    return str(Path(__file__).resolve().parents[2] / "experiments" / "quick.toml")
 
 
 def cmd_evolve(args) -> int:
-    from feaso_jax import distributed
+    from feaso_jax.evaluation import distributed
 
     def fail(message) -> int:
         print(f"feaso evolve: error: {message}", file=sys.stderr)
@@ -289,7 +289,7 @@ def cmd_evolve(args) -> int:
     import numpy as np
 
     from feaso_jax import config as config_mod
-    from feaso_jax import run as run_mod
+    from feaso_jax.studies import run_dir as run_mod
 
     primary = distributed.is_primary()
     if jax.process_count() > 1 and not (args.out or args.resume):
@@ -312,8 +312,8 @@ def cmd_evolve(args) -> int:
 
     from feaso_jax.ea.generation import Run, advance, state_shape
     from feaso_jax.engine.model import load_engine
-    from feaso_jax.evaluate import make_arena, match_mesh
-    from feaso_jax.plots import run_figures
+    from feaso_jax.evaluation.pfem import make_arena, match_mesh
+    from feaso_jax.studies.plots import run_figures
 
     mesh = match_mesh()
     arena = make_arena(load_engine(), cfg.evaluation, mesh)
@@ -359,12 +359,44 @@ def cmd_evolve(args) -> int:
         local = checkpoint(jax.block_until_ready(run.state))
         g = int(local.generation)
         _report(args, run_mod.state_summary(local), cfg, rate.update(g * per_gen, (cfg.ea.generations - g) * per_gen), say, primary)
+    race = _final_race(cfg, local, arena, seed, say) if cfg.race.candidates else None
     if not primary:
         return 0
-    plots = run_figures(local, Path(out) / "plots")
+    if race is not None:
+        run_mod.write_race(out, race)
+        if args.log_json:
+            print(json.dumps({"race": _race_line(race)}), flush=True)
+    plots = run_figures(local, Path(out) / "plots", race)
     summary = run_mod.state_summary(local)
     print(f"done: {out}  BSF {summary['bsf']:.3f} (KKBase {summary['kkbase']:.3f}) after {summary['matches']} matches; best strategy {out}/best.json; plots in {out}/plots ({len(plots)} files)")
+    if race is not None:
+        line = _race_line(race)
+        print(f"race: winner {line['winner']}; on {line['matches']} fresh matches fitness {line['fitness']:.3f} vs KKBase "
+              f"{line['kkbase_fitness']:.3f}, difference {line['difference']:+.3f} [{line['low']:+.3f}, {line['high']:+.3f}], "
+              f"paired p = {line['p']:.3g}; goals against {line['goals_against']:.3f} vs {line['kkbase_goals_against']:.3f} "
+              f"(race.md)")
     return 0
+
+
+def _final_race(cfg, state, arena, seed, say):
+    """The run's answer: its best candidates and KKBase raced on fresh matches (``studies.race``)."""
+    from feaso_jax.ea import get
+    from feaso_jax.engine.stats import FitnessParams
+    from feaso_jax.studies import race
+
+    strategies, names = race.run_contestants(get(cfg.ea.algorithm), cfg, state, cfg.race.candidates)
+    say(f"race of {len(names)} candidates (KKBase among them) on fresh matches ...")
+    return race.race(arena, strategies, names, cfg.race, seed, FitnessParams(cfg.evaluation.penalty_fraction),
+                     on_round=lambda r, n, m: say(f"  round {r}: {n} contestants" + (f" x {m} matches per opponent" if n > 1 else "")))
+
+
+def _race_line(race) -> dict:
+    """The race's result in one flat record (the last line of `feaso evolve`)."""
+    f, g = race["confirmation"]["fitness"], race["confirmation"]["goals_against"]
+    return {"winner": race["winner"]["name"], "matches": f["winner"]["n"], "fitness": f["winner"]["mean"],
+            "kkbase_fitness": f["kkbase"]["mean"], "difference": f["mean_difference"], "low": f["difference_low"],
+            "high": f["difference_high"], "p": f["paired"]["p"], "goals_against": g["winner"]["mean"],
+            "kkbase_goals_against": g["kkbase"]["mean"]}
 
 
 def _report(args, summary, cfg, rate_eta, say, primary=True):
@@ -381,7 +413,7 @@ def _report(args, summary, cfg, rate_eta, say, primary=True):
 
 
 def cmd_sweep(args) -> int:
-    from feaso_jax import sweep as sweep_mod
+    from feaso_jax.studies import sweep as sweep_mod
 
     def fail(message) -> int:
         print(f"feaso sweep: error: {message}", file=sys.stderr)
@@ -404,9 +436,9 @@ def cmd_sweep(args) -> int:
 
     import jax
 
-    from feaso_jax import sweep_report
+    from feaso_jax.studies import sweep_report
     from feaso_jax.engine.model import load_engine
-    from feaso_jax.evaluate import match_mesh
+    from feaso_jax.evaluation.pfem import match_mesh
 
     mesh = match_mesh()
     say = (lambda msg: print(msg, file=sys.stderr)) if sys.stderr.isatty() else (lambda msg: None)
@@ -450,7 +482,7 @@ def cmd_sweep(args) -> int:
 def _strategy_source(text):
     """--strategy: a strategy .json file, or a run directory (its best.json), loaded and
     validated while the arguments are parsed, before any match is played."""
-    from feaso_jax.strategy import StrategyFileError, load_strategy
+    from feaso_jax.teams.strategy import StrategyFileError, load_strategy
 
     path = Path(text)
     run_dir = path if path.is_dir() else None
@@ -499,10 +531,11 @@ def cmd_benchmark(args) -> int:
 
     import jax
 
-    from feaso_jax import benchmark, benchmark_report
+    from feaso_jax.studies import benchmark
+    from feaso_jax.studies import benchmark_report
     from feaso_jax.engine.model import load_engine
-    from feaso_jax.stats import FitnessParams
-    from feaso_jax.strategy import strategy_dict
+    from feaso_jax.engine.stats import FitnessParams
+    from feaso_jax.teams.strategy import strategy_dict
 
     plan = benchmark.opponent_plan(bm)
     device = jax.devices()[0].device_kind
@@ -526,6 +559,43 @@ def cmd_benchmark(args) -> int:
     else:
         print(benchmark_report.markdown(result), end="")
     print(f"wrote {out}: benchmark.md, benchmark.json, benchmark.csv, matches.csv, benchmark.png", file=sys.stderr)
+    return 0
+
+
+def cmd_search(args) -> int:
+    from feaso_jax import config as config_mod
+
+    out = Path(args.out or os.path.join("runs", "search-" + time.strftime("%Y%m%d-%H%M%S")))
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        print(f"feaso search: error: {out} exists and is not empty; choose another --out", file=sys.stderr)
+        return 2
+    try:
+        rc = config_mod.RaceConfig(matches=args.matches, eta=args.eta, confirm_matches=args.confirm)
+        config_mod.replace(config_mod.Config(race=rc), "race", "command line")
+    except config_mod.ConfigError as e:
+        print(f"feaso search: error: {e}", file=sys.stderr)
+        return 2
+    out.mkdir(parents=True, exist_ok=True)
+
+    import jax
+
+    from feaso_jax.engine.model import load_engine
+    from feaso_jax.evaluation.pfem import match_mesh
+    from feaso_jax.studies import run_dir, search
+    from feaso_jax.studies.benchmark import finite
+
+    say = (lambda msg: print(msg, file=sys.stderr)) if sys.stderr.isatty() else (lambda msg: None)
+    device = jax.devices()[0].device_kind
+    say(f"search of {args.points} Sobol points and KKBase against {', '.join(args.opponents)} on {device}")
+    t0 = time.perf_counter()
+    result = search.search(load_engine(), args.opponents, args.points, rc, args.seconds, args.seed, batch_size=args.batch_size or 0,
+                           mesh=match_mesh(), on_round=lambda o, r, n, m: say(f"  {o}: round {r}, {n} contestants"
+                                                                             + (f" x {m} matches" if n > 1 else "")))
+    result["device"], result["wall_seconds"] = device, round(time.perf_counter() - t0, 1)
+    run_dir.atomic_write(out / "search.json", json.dumps(finite(result), indent=1) + "\n")
+    run_dir.atomic_write(out / "search.md", search.markdown(result))
+    print((out / "search.md").read_text().split("\n## ")[0], end="")
+    print(f"wrote {out}: search.md, search.json ({result['wall_seconds']:.0f} s on {device})", file=sys.stderr)
     return 0
 
 
@@ -574,7 +644,7 @@ def cmd_replay(args) -> int:
     from feaso_jax.engine import rollout
     from feaso_jax.engine.model import load_engine
     from feaso_jax.logs import simspark_writer
-    from feaso_jax.plots import replay_gif
+    from feaso_jax.studies.plots import replay_gif
     from feaso_jax.teams import get_team
 
     out = Path(args.out)
@@ -605,7 +675,7 @@ def _ball_point(text):
         x, y = (float(v) for v in text.split(","))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a ball position X,Y in metres, got {text!r}") from None
-    from feaso_jax.field import FIELD
+    from feaso_jax.engine.field import FIELD
 
     if abs(x) > FIELD.half_length or abs(y) > FIELD.half_width:
         raise argparse.ArgumentTypeError(f"ball position {text!r} is off the 30 x 20 m field")
@@ -613,13 +683,13 @@ def _ball_point(text):
 
 
 def cmd_formation(args) -> int:
-    from feaso_jax.plots import formation_figure
+    from feaso_jax.studies.plots import formation_figure
     from feaso_jax.teams import home
 
     if args.home not in ("base",) and args.home.strategy is None:
         print(f"feaso formation: error: --home must be base or a strategy .json file, got {args.home!r}", file=sys.stderr)
         return 2
-    x = home.SEED if args.home == "base" else args.home.strategy
+    x = home.KKBASE if args.home == "base" else args.home.strategy
     title = "KKBase" if args.home == "base" else os.path.basename(args.home)
     formation_figure(x, args.ball or [(-10.0, 5.0), (-3.0, -4.0), (6.0, 0.0)], args.out, title=title)
     print(f"wrote {args.out}")
@@ -679,6 +749,18 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--out", default=None, help="output directory (default RUN/benchmark for a run directory, else runs/benchmark-<time>)")
     b.add_argument("--json", action="store_true", help="print benchmark.json instead of the tables")
     b.set_defaults(func=cmd_benchmark)
+
+    se = sub.add_parser("search", help="race Sobol points of the strategy box and KKBase on fresh matches: is there a better defence?")
+    se.add_argument("--points", type=_positive_int, default=64, help="Sobol points in the nine-distance box (KKBase is added)")
+    se.add_argument("--opponents", type=_opponent_list, default=("direct",), help="comma-separated teams, or all; each gets its own race")
+    se.add_argument("--matches", type=_positive_int, default=8, help="matches per point and opponent in the first round")
+    se.add_argument("--eta", type=_positive_int, default=4, help="each round keeps the best 1/eta and plays eta times the matches")
+    se.add_argument("--confirm", type=_positive_int, default=200, help="fresh matches for the winner and KKBase at the end")
+    se.add_argument("--seconds", type=_positive_float, default=300.0, help="game time per match, s")
+    se.add_argument("--seed", type=_seed, default=0, help="seed of the Sobol scramble and of every match key")
+    se.add_argument("--batch-size", type=_positive_int, default=None, help="matches per device call (default: a round at once)")
+    se.add_argument("--out", default=None, help="output directory (default runs/search-<time>)")
+    se.set_defaults(func=cmd_search)
 
     sc = sub.add_parser("score", help="statistics and fitness of a real SimSpark (.log) or rcssserver 2D (.rcg) match log")
     sc.add_argument("path", help="a SimSpark monitor log or an .rcg game log (plain or gzip)")

@@ -8,8 +8,10 @@ slot, replica, opponent)`` (design.md §3), so a candidate's matches do not depe
 not on its size, not on the other candidates, not on other runs packed into it (``feaso
 sweep`` plays many EA runs' generations as one batch).
 
-A candidate's fitness (``scores``) is the PFEM aggregate (mean - variance) of its p replicas
-against each opponent, averaged over the opponents.
+The optimizers receive each match's fitness (``match_fitness``, candidates x opponents x
+replicas), never the match statistics; ``feaso_jax.ea.estimates`` turns them into the PFEM
+aggregate (mean - variance of the p replicas against each opponent, averaged over the
+opponents) or the plain mean.
 
 Over several devices (all of this process's, or all of several processes' after
 ``jax.distributed.initialize``) the match axis is sharded on a 1-D mesh ``"matches"``: the batch
@@ -31,9 +33,9 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from feaso_jax.config import EvaluationConfig
 from feaso_jax.engine import rollout
 from feaso_jax.engine.model import Engine
-from feaso_jax.stats import FitnessParams, fitness, pfem_aggregate
+from feaso_jax.engine.stats import FitnessParams, fitness
 from feaso_jax.teams import get_team
-from feaso_jax.teams.base import Team, mixture
+from feaso_jax.engine.policy import Team, mixture
 from feaso_jax.teams.home import HOME
 
 
@@ -102,14 +104,21 @@ def replicated(mesh: Mesh | None, tree):
     return _constrain(mesh, tree, PartitionSpec())
 
 
+COMMON_SLOT = 0xC0DE
+"""The candidate index of every match key under ``evaluation.common_keys``: all candidates of a
+generation play the keys of this one slot (a number no generation has that many candidates)."""
+
+
 @functools.partial(jax.jit, static_argnums=0)
 def match_inputs(cfg: EvaluationConfig, seed, generation, candidates):
-    """The matches that score ``candidates`` (n, 9) in ``generation`` of the run ``seed``,
-    candidate-major: (home strategies (M, 9), opponent indices (M,), keys (M, 2)) with
-    M = n x opponents x replicas. The candidate in row i is slot i of the generation."""
+    """The matches that score ``candidates`` (n, d) in ``generation`` of the run ``seed``,
+    candidate-major: (home strategies (M, d), opponent indices (M,), keys (M, 2)) with
+    M = n x opponents x replicas. The candidate in row i is slot i of the generation; under
+    ``common_keys`` every slot plays the same keys (common random numbers)."""
     n, n_opp, p = candidates.shape[0], len(cfg.opponents), cfg.replicas
     cand, opp, rep = jnp.meshgrid(jnp.arange(n), jnp.arange(n_opp), jnp.arange(p), indexing="ij")
-    keys = rollout.match_keys(seed, generation, cand, rep, opp).reshape(-1, 2)
+    slot = jnp.full_like(cand, COMMON_SLOT) if cfg.common_keys else cand
+    keys = rollout.match_keys(seed, generation, slot, rep, opp).reshape(-1, 2)
     return candidates[cand.reshape(-1)], opp.reshape(-1).astype(jnp.int32), keys
 
 
@@ -135,11 +144,7 @@ def play(arena: Arena, home_params, away_params, keys):
     return replicated(arena.mesh, stats)  # every device (and process) gets every result
 
 
-def scores(cfg: EvaluationConfig, stats, n: int):
-    """PFEM scores of n candidates from their matches' ``stats`` (laid out by ``match_inputs``):
-    (fitness (n,), per-match fitness (n, opponents, replicas), goals against (n, opponents,
-    replicas)). Traceable: the EA's jitted ``tell`` calls it."""
-    shape = (n, len(cfg.opponents), cfg.replicas)
-    f = fitness(stats, FitnessParams(cfg.penalty_fraction)).reshape(shape)
-    against = stats.goals[:, 1].reshape(shape)
-    return jnp.mean(pfem_aggregate(f, axis=-1), axis=-1), f, against
+def match_fitness(cfg: EvaluationConfig, stats, n: int):
+    """The fitness of every match (Eq. 4) of n candidates laid out by ``match_inputs``, shaped
+    (n, opponents, replicas): what the optimizers receive (``ea.estimates`` pools them)."""
+    return fitness(stats, FitnessParams(cfg.penalty_fraction)).reshape(n, len(cfg.opponents), cfg.replicas)

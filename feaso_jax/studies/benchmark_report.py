@@ -16,8 +16,8 @@ import os
 import shutil
 from pathlib import Path
 
-from feaso_jax.benchmark import HOME_TEAMS, MEASURES, finite
-from feaso_jax.plots import benchmark_figure
+from feaso_jax.studies.benchmark import HOME_TEAMS, MEASURES, finite
+from feaso_jax.studies.plots import benchmark_figure
 
 ROW_LABELS = {
     "goals_against": "goals against per match",

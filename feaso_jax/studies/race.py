@@ -1,0 +1,176 @@
+"""Racing candidate strategies on fresh matches: successive halving, then a confirmation that
+the race did not select on (the answer of a robust ``feaso evolve`` run and of ``feaso search``).
+
+An EA's best-so-far is the maximum of noisy estimates, so it is mostly the luckiest draw. A race
+plays its contestants (KKBase always among them) on fresh common matches: every contestant of a
+round plays the same keys ``match_keys(seed, RACE_STREAM, round, opponent, i)``, so they are
+compared on equal matches. Each round keeps the best 1/eta by the mean fitness of all the
+matches a contestant has played in the race and gives the survivors eta times more matches, so
+every round costs about the same and the last ones have hundreds of matches per contestant.
+
+The winner and KKBase then play ``confirm_matches`` new common matches per opponent
+(``CONFIRM_STREAM``): the winner's fitness and goals against next to KKBase's, with the paired
+difference, its confidence interval and t-test (``studies.significance.compare``). These
+matches decided nothing, so the difference is free of the winner's curse. A winner that is
+KKBase itself says that no contestant beat the seed.
+"""
+
+from __future__ import annotations
+
+import math
+
+import jax.numpy as jnp
+import numpy as np
+
+from feaso_jax.config import RaceConfig
+from feaso_jax.engine import rollout
+from feaso_jax.engine.stats import FitnessParams
+from feaso_jax.evaluation.pfem import Arena, play
+from feaso_jax.studies import significance
+from feaso_jax.studies.benchmark import per_match
+from feaso_jax.teams.home import KKBASE
+
+RACE_STREAM = 0x5ACE
+"""First index of every race match key (the EA's first index is a generation number, the
+benchmark's 0xBE4C, the landscape's 0x1A4D)."""
+CONFIRM_STREAM = 0xC0F1
+"""First index of the confirmation matches' keys."""
+
+
+def play_common(arena: Arena, strategies, matches: int, stream: int, index: int, seed: int,
+                params: FitnessParams) -> dict[str, np.ndarray]:
+    """Every strategy (k, d) on the same ``matches`` keys per opponent of ``arena``, as one batch.
+    Returns per-match "fitness" and "goals_against" shaped (k, opponents, matches)."""
+    k, n_opp = strategies.shape[0], len(arena.opponent_names)
+    cand, opp, i = np.meshgrid(np.arange(k), np.arange(n_opp), np.arange(matches), indexing="ij")
+    keys = rollout.match_keys(seed, stream, index, opp.reshape(-1), i.reshape(-1))
+    stats = play(arena, jnp.asarray(strategies)[cand.reshape(-1)], jnp.asarray(opp.reshape(-1), jnp.int32), keys)
+    measures = per_match(stats, params)
+    return {m: measures[m].reshape(k, n_opp, matches) for m in ("fitness", "goals_against")}
+
+
+def run_contestants(alg, cfg, state, k: int) -> tuple[np.ndarray, list[str]]:
+    """The contestants of a run's final race: KKBase, the optimizer's own answer (the ES's and
+    CMA-ES's mean, ``centre``), then the best distinct strategies of the whole run by their
+    latest recorded estimate (for a re-evaluating GA, the estimate pooled over every match the
+    individual played), ``k`` in all."""
+    import jax
+
+    h = jax.device_get(state.history)
+    g = int(state.generation)
+    strategies, names, seen = [np.asarray(KKBASE, np.float32)], ["KKBase"], {np.asarray(KKBASE, np.float32).tobytes()}
+    if hasattr(alg, "centre"):
+        x = np.asarray(jax.device_get(alg.centre(cfg, state)), np.float32)
+        strategies.append(x)
+        names.append(f"mean after generation {g}")
+        seen.add(x.tobytes())
+    ranked = []  # (estimate, generation, slot, strategy), the latest estimate of each strategy
+    for gen in range(g, -1, -1):
+        for slot, (x, f) in enumerate(zip(np.asarray(h.population[gen], np.float32), np.asarray(h.fitness[gen]))):
+            if x.tobytes() not in seen and np.isfinite(f):
+                seen.add(x.tobytes())
+                ranked.append((float(f), gen, slot, x))
+    ranked.sort(key=lambda r: -r[0])
+    for f, gen, slot, x in ranked[: max(k - len(strategies), 0)]:
+        strategies.append(x)
+        names.append(f"generation {gen} #{slot} ({f:.3f} in the run)")
+    return np.stack(strategies), names
+
+
+def rounds_of(contestants: int, rc: RaceConfig) -> list[tuple[int, int]]:
+    """(contestants, new matches per contestant and opponent) of each round until one is left."""
+    out, n, m = [], contestants, rc.matches
+    while True:
+        out.append((n, m))
+        if n == 1:
+            return out
+        n, m = math.ceil(n / rc.eta), m * rc.eta
+
+
+def race(arena: Arena, strategies, names: list[str], rc: RaceConfig, seed: int, params: FitnessParams,
+         on_round=None) -> dict:
+    """Race ``strategies`` (k, d; row 0 must be KKBase) named ``names``. Returns a JSON-able record:
+    every round's contestants with their race means so far, the winner, and the confirmation of
+    winner against KKBase. ``on_round(round, contestants, matches)`` is called before each round."""
+    strategies = np.asarray(strategies, np.float32)
+    if not np.array_equal(strategies[0], np.asarray(KKBASE, np.float32)):
+        raise ValueError("row 0 of a race must be KKBase, the reference")
+    k = strategies.shape[0]
+    total = {m: np.zeros((k, len(arena.opponent_names))) for m in ("fitness", "goals_against")}
+    played = np.zeros(k, np.int64)  # matches per opponent
+    alive = np.arange(k)
+    rounds = []
+    for r, (n, m) in enumerate(rounds_of(k, rc)):
+        if on_round is not None:
+            on_round(r, n, m)
+        if n > 1:
+            got = play_common(arena, strategies[alive], m, RACE_STREAM, r, seed, params)
+            for key in total:
+                total[key][alive] += got[key].sum(-1)
+            played[alive] += m
+        mean = total["fitness"][alive].mean(-1) / played[alive]
+        against = total["goals_against"][alive].mean(-1) / played[alive]
+        order = np.argsort(-mean, kind="stable")
+        rounds.append({
+            "round": r, "matches_per_opponent": int(m) if n > 1 else 0,
+            "contestants": [{"name": names[alive[j]], "fitness": float(mean[j]), "goals_against": float(against[j]),
+                             "matches_per_opponent": int(played[alive[j]])} for j in order],
+        })
+        alive = alive[order[: math.ceil(n / rc.eta)]] if n > 1 else alive
+    winner = int(alive[0])
+    pair = np.stack([strategies[winner], strategies[0]])
+    conf = play_common(arena, pair, rc.confirm_matches, CONFIRM_STREAM, 0, seed, params)
+    confirmation = {}
+    for key in ("fitness", "goals_against"):
+        a, b = conf[key][0].reshape(-1), conf[key][1].reshape(-1)
+        confirmation[key] = {
+            "winner": significance.mean_ci(a), "kkbase": significance.mean_ci(b),
+            **significance.compare(a, b), "difference_sd": float(np.std(a - b, ddof=1)),
+        }
+    return {
+        "opponents": list(arena.opponent_names),
+        "seconds": arena.seconds,
+        "seed": seed,
+        "config": {"candidates": k, "matches": rc.matches, "eta": rc.eta, "confirm_matches": rc.confirm_matches},
+        "matches_played": int(played.sum() * len(arena.opponent_names) + 2 * rc.confirm_matches * len(arena.opponent_names)),
+        "rounds": rounds,
+        "winner": {"name": names[winner], "index": winner, "strategy": strategies[winner].tolist(),
+                   "is_kkbase": winner == 0},
+        "confirmation": confirmation,
+    }
+
+
+def markdown(result: dict) -> str:
+    """The race as Markdown: the confirmation first, then each round's standings."""
+    c, w = result["confirmation"], result["winner"]
+    f, g = c["fitness"], c["goals_against"]
+    n = f["winner"]["n"]
+    lines = [
+        f"# Race of {result['config']['candidates']} candidates against {', '.join(result['opponents'])}",
+        "",
+        f"Winner: **{w['name']}**" + (" (KKBase itself: no candidate beat the seed)" if w["is_kkbase"] else ""),
+        "",
+        f"Confirmation on {n} fresh matches of {result['seconds']:g} s (the race did not select on them):",
+        "",
+        "| | winner | KKBase | difference [95 % CI] | paired p |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for label, x in (("fitness per match", f), ("goals against per match", g)):
+        lines.append(f"| {label} | {x['winner']['mean']:.3f} | {x['kkbase']['mean']:.3f} | "
+                     f"{x['mean_difference']:+.3f} [{x['difference_low']:+.3f}, {x['difference_high']:+.3f}] | "
+                     f"{format_p(x['paired']['p'])} |")
+    lines += ["", f"{result['matches_played']} matches in all.", ""]
+    for rd in result["rounds"]:
+        head = rd["contestants"][: 8]
+        lines.append(f"Round {rd['round']}: {len(rd['contestants'])} contestants"
+                     + (f", {rd['matches_per_opponent']} new matches each per opponent" if rd["matches_per_opponent"] else ""))
+        lines += ["", "| contestant | fitness | goals against | matches |", "| --- | --- | --- | --- |"]
+        lines += [f"| {x['name']} | {x['fitness']:.3f} | {x['goals_against']:.3f} | {x['matches_per_opponent']} |" for x in head]
+        if len(rd["contestants"]) > len(head):
+            lines.append(f"| ... {len(rd['contestants']) - len(head)} more | | | |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def format_p(p) -> str:
+    return "nan" if p is None or (isinstance(p, float) and math.isnan(p)) else (f"{p:.2g}" if p >= 1e-4 else f"{p:.1e}")
