@@ -22,8 +22,11 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
+from feaso_jax import userfiles
+from feaso_jax.errors import UserError
 
-class ConfigError(ValueError):
+
+class ConfigError(UserError):
     """A config file that cannot be used; the message names the file and the key."""
 
 
@@ -216,8 +219,8 @@ def _check(cfg: Config, src: str) -> None:
     need(ev.aggregate in ("pfem", "mean"), "evaluation.aggregate", f'must be "pfem" or "mean", got {ev.aggregate!r}')
     need(0 < ev.match_seconds <= 3600, "evaluation.match_seconds", f"must be in (0, 3600] s, got {ev.match_seconds}")
     need(0 <= ev.penalty_fraction <= 1, "evaluation.penalty_fraction", f"must be in [0, 1], got {ev.penalty_fraction}")
-    need(ev.batch_size >= 0, "evaluation.batch_size", f"must be >= 0, got {ev.batch_size}")
-    need(es.population >= 2 and es.population % 2 == 0, "es.population", f"must be even and >= 2, got {es.population}")
+    need(0 <= ev.batch_size <= 10_000_000, "evaluation.batch_size", f"must be in [0, 10000000], got {ev.batch_size}")
+    need(2 <= es.population <= 100_000 and es.population % 2 == 0, "es.population", f"must be even and in [2, 100000], got {es.population}")
     need(es.sigma > 0, "es.sigma", f"must be > 0 metres, got {es.sigma}")
     need(es.learning_rate > 0, "es.learning_rate", f"must be > 0, got {es.learning_rate}")
     need(4 <= cm.population <= 100_000, "cmaes.population", f"must be in [4, 100000], got {cm.population}")
@@ -233,7 +236,9 @@ def _check(cfg: Config, src: str) -> None:
     need(0 < bm.seconds <= 3600, "benchmark.seconds", f"must be in (0, 3600] s, got {bm.seconds}")
     need(0 < bm.confidence < 1, "benchmark.confidence", f"must be in (0, 1), got {bm.confidence}")
     need(0 < bm.alpha < 1, "benchmark.alpha", f"must be in (0, 1), got {bm.alpha}")
-    need(bm.batch_size >= 0, "benchmark.batch_size", f"must be >= 0, got {bm.batch_size}")
+    need(0 <= bm.batch_size <= 10_000_000, "benchmark.batch_size", f"must be in [0, 10000000], got {bm.batch_size}")
+    need(bm.matches <= 1_000_000 and bm.training_matches <= 1_000_000, "benchmark.matches", "must be <= 1000000")
+    need(-2**31 <= bm.seed < 2**31, "benchmark.seed", f"must be in [-2^31, 2^31), got {bm.seed}")
 
 
 def from_dict(data: dict, source: str = "<dict>", required=()) -> Config:
@@ -275,13 +280,9 @@ def replace(cfg: Config, table: str, source: str, **values) -> Config:
 
 
 def read_text(path: str | Path, what: str = "config file", error=ConfigError) -> str:
-    """The text of ``path``, or ``error`` with one line ("no such config file", "cannot read")."""
-    try:
-        return Path(path).read_text()
-    except FileNotFoundError:
-        raise error(f"{path}: no such {what}") from None
-    except OSError as e:
-        raise error(f"{path}: cannot read: {e.strerror}") from None
+    """The text of ``path`` (``userfiles.read_text``: a regular UTF-8 file of at most 1 MiB), or
+    ``error`` with one line."""
+    return userfiles.read_text(path, what, error)
 
 
 def load(path: str | Path, required=REQUIRED) -> Config:
@@ -292,4 +293,6 @@ def load(path: str | Path, required=REQUIRED) -> Config:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ConfigError(f"{path}: not valid TOML: {e}") from None
+    except RecursionError:
+        raise ConfigError(f"{path}: nested too deeply to be a config") from None
     return from_dict(data, str(path), required)

@@ -23,6 +23,7 @@ import json
 import jax
 import jax.numpy as jnp
 from jax.sharding import NamedSharding, PartitionSpec
+from throughput import _timed  # the sibling benchmark's best-of-N timer (perf/ is on sys.path)
 
 from feaso_jax import compile_cache
 from feaso_jax.engine import rollout
@@ -30,7 +31,6 @@ from feaso_jax.engine.model import load_engine
 from feaso_jax.evaluation.pfem import match_mesh
 from feaso_jax.teams import get_team
 from feaso_jax.teams.home import HOME, KKBASE
-from throughput import _timed  # the sibling benchmark's best-of-N timer (perf/ is on sys.path)
 
 
 def point(engine, away, batch: int, devices: int, seconds: float, repeats: int) -> dict:

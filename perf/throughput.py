@@ -20,13 +20,13 @@ import time
 import jax
 import jax.numpy as jnp
 import mujoco
+from mujoco import mjx
 
 from feaso_jax import compile_cache
 from feaso_jax.engine import rollout
 from feaso_jax.engine.model import load_engine
 from feaso_jax.engine.params import EngineParams
 from feaso_jax.teams import get_team
-from mujoco import mjx
 
 
 def _compile(fn, *args):

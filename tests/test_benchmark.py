@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 from feaso_jax import config
-from feaso_jax.studies import benchmark
 from feaso_jax.engine import rollout
-from feaso_jax.teams.strategy import save_strategy
+from feaso_jax.studies import benchmark
 from feaso_jax.teams.home import KKBASE
+from feaso_jax.teams.strategy import save_strategy
 
 ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
 

@@ -59,8 +59,8 @@ def test_home_strategy_file_is_validated_before_any_match(tmp_path):
 
 
 def test_base_random_and_file_homes_play(tmp_path):
-    from feaso_jax.teams.strategy import save_strategy
     from feaso_jax.teams.home import KKBASE
+    from feaso_jax.teams.strategy import save_strategy
 
     path = tmp_path / "seed.json"
     save_strategy(path, KKBASE)

@@ -5,8 +5,9 @@ import jax.numpy as jnp
 import numpy as np
 from scipy import stats as sps
 
-from feaso_jax.ea import es, operators as op
-from feaso_jax.teams.home import LOWER, KKBASE, UPPER
+from feaso_jax.ea import es
+from feaso_jax.ea import operators as op
+from feaso_jax.teams.home import KKBASE, LOWER, UPPER
 
 N_DRAWS = 20000
 

@@ -7,12 +7,12 @@ import jax.numpy as jnp
 import numpy as np
 
 from feaso_jax import config
+from feaso_jax.ea.estimates import Estimates
 from feaso_jax.ea.generation import Run, advance
 from feaso_jax.engine import rollout
-from feaso_jax.ea.estimates import Estimates
-from feaso_jax.evaluation.pfem import make_arena, match_fitness, match_inputs, play
-from feaso_jax.engine.stats import pfem_aggregate
 from feaso_jax.engine.policy import mixture
+from feaso_jax.engine.stats import pfem_aggregate
+from feaso_jax.evaluation.pfem import make_arena, match_fitness, match_inputs, play
 from feaso_jax.teams.home import KKBASE
 from feaso_jax.teams.opponents import OPPONENTS
 from feaso_jax.teams.scripted import STATUE

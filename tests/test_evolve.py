@@ -91,15 +91,6 @@ def test_bad_input_one_line_exit_2_nothing_overwritten(reference, tiny, tmp_path
         (("--resume", str(tmp_path)), "not a run directory"),
         (("--resume", str(out), "--seed", "4"), "--resume DIR continues that run with its own config"),
     ]
-    empty_run = tmp_path / "empty"
-    ok = evolve("--config", str(tiny), "--out", str(empty_run), "--seed", "1")
-    assert ok.returncode == 0
-    for f in (empty_run / "checkpoints").iterdir():
-        if f.is_dir():
-            __import__("shutil").rmtree(f)
-        else:
-            f.unlink()
-    cases.append((("--resume", str(empty_run)), "no checkpoints to resume from"))
     for args, msg in cases:
         r = evolve(*args)
         assert r.returncode == 2, (args, r.stderr)

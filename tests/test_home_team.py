@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from feaso_jax.engine.field import FIELD
-from feaso_jax.teams.strategy import StrategyFileError, load_strategy, save_strategy, strategy_dict
 from feaso_jax.teams import home
-from feaso_jax.teams.home import CD, LD, LM, LS, RD, RM, RS, KKBASE, role_targets
+from feaso_jax.teams.home import CD, KKBASE, LD, LM, LS, RD, RM, RS, role_targets
+from feaso_jax.teams.strategy import StrategyFileError, load_strategy, save_strategy, strategy_dict
 
 BALLS = [(bx, by) for bx in np.linspace(-13, 13, 9) for by in np.linspace(-9, 9, 7)]
 GOAL = np.array([-15.0, 0.0])

@@ -18,8 +18,8 @@ from hypothesis import strategies as st
 
 from feaso_jax import logs
 from feaso_jax.engine import rollout
-from feaso_jax.logs import LogFormatError, score, simspark_writer
 from feaso_jax.engine.stats import summaries
+from feaso_jax.logs import LogFormatError, score, simspark_writer
 from feaso_jax.teams import get_team, home_side
 
 DATA = Path(__file__).parent / "data"

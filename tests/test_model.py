@@ -19,7 +19,7 @@ def test_asset_has_field_goals_ball_and_22_players(engine):
     for side, x in (("left", -15.0), ("right", 15.0)):
         for post, y in (("left", 1.1), ("right", -1.1)):
             g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"post_{side}_{post}")
-            assert g >= 0
+            assert g >= 0 and m.geom_pos[g][0] == pytest.approx(x) and m.geom_pos[g][1] == pytest.approx(y)
             # inner edge of the posts 1.05 m from the centre: goal 2.1 m wide
             assert abs(y) - m.geom_size[g][0] == pytest.approx(1.05)
 

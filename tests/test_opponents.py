@@ -7,9 +7,9 @@ import pytest
 from scipy import stats as sps
 
 from feaso_jax.engine import rollout
-from feaso_jax.teams import get_team
 from feaso_jax.engine.policy import mixture
-from feaso_jax.teams.home import HOME, LOWER, KKBASE, UPPER, random_strategies
+from feaso_jax.teams import get_team
+from feaso_jax.teams.home import HOME, KKBASE, LOWER, UPPER, random_strategies
 from feaso_jax.teams.opponents import OPPONENTS, TRAINING_OPPONENT
 from feaso_jax.teams.scripted import STATUE
 

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from conftest import TINY
+
 from feaso_jax.cli import main as cli
 from feaso_jax.studies import sweep
 

@@ -11,6 +11,8 @@ import time
 import warnings
 from pathlib import Path
 
+from feaso_jax.errors import UserError
+
 
 class _Parser(argparse.ArgumentParser):
     """argparse with bad input reported as one line and exit code 2 (design.md §11)."""
@@ -19,13 +21,30 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+MAX_COUNT = 10_000_000
+"""The most of anything countable a flag may ask for (matches, points): more cannot be held."""
+MAX_SECONDS = 3600.0
+"""The longest match a flag may ask for, s (as the configs' match_seconds)."""
+
+
 def _positive_int(text):
     try:
         v = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {v}")
+    if not 1 <= v <= MAX_COUNT:
+        raise argparse.ArgumentTypeError(f"expected a positive integer up to {MAX_COUNT}, got {v}")
+    return v
+
+
+def _index(text):
+    """A match index: 0 .. 2^31 - 1 (the jitted keys take an int32)."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a match index, got {text!r}") from None
+    if not 0 <= v < 2**31:
+        raise argparse.ArgumentTypeError(f"match index must be in [0, 2^31), got {v}")
     return v
 
 
@@ -34,8 +53,8 @@ def _positive_float(text):
         v = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not v > 0 or v == float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text}")
+    if not 0 < v <= MAX_SECONDS:
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds up to {MAX_SECONDS:g}, got {text}")
     return v
 
 
@@ -79,8 +98,8 @@ class _HomeSpec(str):
 
 def _home_spec(text):
     """base | random | PATH.json (a strategy file, loaded and validated now) | a scripted team."""
-    from feaso_jax.teams.strategy import StrategyFileError, load_strategy
     from feaso_jax.teams import TEAMS
+    from feaso_jax.teams.strategy import StrategyFileError, load_strategy
 
     spec = _HomeSpec(text)
     if text in ("base", "random") or text in TEAMS:
@@ -275,16 +294,10 @@ def _default_config() -> str:
 def cmd_evolve(args) -> int:
     from feaso_jax.evaluation import distributed
 
-    def fail(message) -> int:
-        print(f"feaso evolve: error: {message}", file=sys.stderr)
-        return 2
-
     if args.resume and (args.config or args.out or args.seed is not None):
-        return fail("--resume DIR continues that run with its own config, seed and directory; drop --config/--out/--seed")
-    try:  # before anything touches a device (importing the teams does)
-        distributed.initialize(args.coordinator, args.num_processes, args.process_id)
-    except distributed.DistributedError as e:
-        return fail(e)
+        raise UserError("--resume DIR continues that run with its own config, seed and directory; drop --config/--out/--seed")
+    # before anything touches a device (importing the teams does)
+    distributed.initialize(args.coordinator, args.num_processes, args.process_id)
     import jax
     import numpy as np
 
@@ -293,22 +306,25 @@ def cmd_evolve(args) -> int:
 
     primary = distributed.is_primary()
     if jax.process_count() > 1 and not (args.out or args.resume):
-        return fail("several processes need the same --out DIR (or --resume DIR) on a shared filesystem")
+        raise UserError("several processes need the same --out DIR (or --resume DIR) on a shared filesystem")
     error = None
     try:
         if args.resume:
             out = args.resume
             cfg, seed = run_mod.open_existing(out)
+            if primary:
+                args.lock = run_mod.lock(out)
         else:
             cfg = config_mod.load(args.config or _default_config())
             seed = 0 if args.seed is None else args.seed
             out = args.out or os.path.join("runs", time.strftime("%Y%m%d-%H%M%S"))
             if primary:
-                run_mod.create(out, cfg, seed)
+                args.lock = run_mod.create(out, cfg, seed)  # the lock, held until the process ends
+        args.run_dir = out
     except (config_mod.ConfigError, run_mod.RunError) as e:
         error = e
     if not distributed.agree(error is None):  # every process stops if any refuses
-        return fail(error or "another process refused the run (see its message)")
+        raise UserError(error or "another process refused the run (see its message)")
 
     from feaso_jax.ea.generation import Run, advance, state_shape
     from feaso_jax.engine.model import load_engine
@@ -331,7 +347,7 @@ def cmd_evolve(args) -> int:
             run_mod.write_progress(out, local)
         return local
 
-    if args.resume:
+    if args.resume and run_mod.checkpoint_steps(out):
         template = jax.tree.map(lambda a: np.zeros(a.shape, a.dtype), state_shape(run, arena))
         state, error = None, None
         # the primary sets damaged checkpoints aside first; then the others read the good one
@@ -344,8 +360,10 @@ def cmd_evolve(args) -> int:
                         error = e
             distributed.barrier(f"restore-{turn}")
         if not distributed.agree(error is None):
-            return fail(error or "another process could not restore the run")
+            raise UserError(error or "another process could not restore the run")
         local, run.state = state, distributed.replicate(state, mesh)
+        if primary:
+            run_mod.write_progress(out, local)  # the outputs of the state resumed from, whatever a crash left
         say(f"resumed at generation {int(local.generation)}")
     else:
         say("compiling and playing the initial population ...")
@@ -415,38 +433,29 @@ def _report(args, summary, cfg, rate_eta, say, primary=True):
 def cmd_sweep(args) -> int:
     from feaso_jax.studies import sweep as sweep_mod
 
-    def fail(message) -> int:
-        print(f"feaso sweep: error: {message}", file=sys.stderr)
-        return 2
-
     if args.resume and (args.config or args.out):
-        return fail("--resume DIR continues that sweep with its own sweep file; drop --config/--out")
+        raise UserError("--resume DIR continues that sweep with its own sweep file; drop --config/--out")
     if not (args.resume or args.config):
-        return fail("give --config FILE (a sweep file, e.g. experiments/sweep_quick.toml) or --resume DIR")
-    try:
-        if args.resume:
-            root = Path(args.resume)
-            sw = sweep_mod.open_existing(root)
-        else:
-            sw = sweep_mod.load(args.config)
-            root = Path(args.out or os.path.join("runs", "sweep-" + time.strftime("%Y%m%d-%H%M%S")))
-            sweep_mod.create(root, sw)
-    except sweep_mod.SweepError as e:
-        return fail(e)
+        raise UserError("give --config FILE (a sweep file, e.g. experiments/sweep_quick.toml) or --resume DIR")
+    if args.resume:
+        root = Path(args.resume)
+        sw = sweep_mod.open_existing(root)
+    else:
+        sw = sweep_mod.load(args.config)
+        root = Path(args.out or os.path.join("runs", "sweep-" + time.strftime("%Y%m%d-%H%M%S")))
+        sweep_mod.create(root, sw)
+    args.run_dir = root
 
     import jax
 
-    from feaso_jax.studies import sweep_report
     from feaso_jax.engine.model import load_engine
     from feaso_jax.evaluation.pfem import match_mesh
+    from feaso_jax.studies import sweep_report
 
     mesh = match_mesh()
     say = (lambda msg: print(msg, file=sys.stderr)) if sys.stderr.isatty() else (lambda msg: None)
     with _warnings_as_lines("feaso sweep"):
-        try:
-            cells, arenas = sweep_mod.open_cells(root, sw, load_engine(), mesh)
-        except sweep_mod.SweepError as e:
-            return fail(e)
+        cells, arenas = sweep_mod.open_cells(root, sw, load_engine(), mesh)
     device = f"{jax.devices()[0].device_kind} x {len(jax.devices())}"
     total = sum(sweep_mod.matches_total(c) for c in cells)
     generations = max(c.run.cfg.ea.generations for c in cells)
@@ -515,26 +524,21 @@ def cmd_benchmark(args) -> int:
                                ("seed", args.seed), ("batch_size", args.batch_size)) if v is not None}
     if args.matches is not None:
         flags["training_matches"] = 0  # --matches N: N against every opponent
-    try:
-        cfg = config_mod.load(args.config, required=()) if args.config else config_mod.Config()
-        cfg = config_mod.replace(cfg, "benchmark", "command line", **flags)
-    except config_mod.ConfigError as e:
-        print(f"feaso benchmark: error: {e}", file=sys.stderr)
-        return 2
+    cfg = config_mod.load(args.config, required=()) if args.config else config_mod.Config()
+    cfg = config_mod.replace(cfg, "benchmark", "command line", **flags)
     bm = cfg.benchmark
     out = Path(args.out or (run_dir / "benchmark" if run_dir else os.path.join("runs", "benchmark-" + time.strftime("%Y%m%d-%H%M%S"))))
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
-        print(f"feaso benchmark: error: {out} exists and is not empty; choose another --out", file=sys.stderr)
-        return 2
+    from feaso_jax.studies.run_dir import writable_output
+
+    writable_output(out)
 
     import dataclasses
 
     import jax
 
-    from feaso_jax.studies import benchmark
-    from feaso_jax.studies import benchmark_report
     from feaso_jax.engine.model import load_engine
     from feaso_jax.engine.stats import FitnessParams
+    from feaso_jax.studies import benchmark, benchmark_report
     from feaso_jax.teams.strategy import strategy_dict
 
     plan = benchmark.opponent_plan(bm)
@@ -566,15 +570,11 @@ def cmd_search(args) -> int:
     from feaso_jax import config as config_mod
 
     out = Path(args.out or os.path.join("runs", "search-" + time.strftime("%Y%m%d-%H%M%S")))
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
-        print(f"feaso search: error: {out} exists and is not empty; choose another --out", file=sys.stderr)
-        return 2
-    try:
-        rc = config_mod.RaceConfig(matches=args.matches, eta=args.eta, confirm_matches=args.confirm)
-        config_mod.replace(config_mod.Config(race=rc), "race", "command line")
-    except config_mod.ConfigError as e:
-        print(f"feaso search: error: {e}", file=sys.stderr)
-        return 2
+    from feaso_jax.studies.run_dir import writable_output
+
+    writable_output(out)
+    rc = config_mod.RaceConfig(matches=args.matches, eta=args.eta, confirm_matches=args.confirm)
+    config_mod.replace(config_mod.Config(race=rc), "race", "command line")
     out.mkdir(parents=True, exist_ok=True)
 
     import jax
@@ -603,12 +603,8 @@ def cmd_score(args) -> int:
     from feaso_jax import logs
     from feaso_jax.logs import score
 
-    try:
-        info, frames = logs.read(args.path)
-        stats, dt = score.score_frames(frames, info, args.home, args.path)
-    except logs.LogFormatError as e:
-        print(f"feaso score: error: {e}", file=sys.stderr)
-        return 2
+    info, frames = logs.read(args.path)
+    stats, dt = score.score_frames(frames, info, args.home, args.path)
     h = 0 if args.home == "left" else 1
     out = {
         "file": str(args.path),
@@ -650,11 +646,10 @@ def cmd_replay(args) -> int:
     out = Path(args.out)
     kind = "gif" if out.suffix == ".gif" else "log" if out.suffix == ".log" or out.name.endswith(".log.gz") else None
     if kind is None:
-        print(f"feaso replay: error: --out {out}: expected a .log, .log.gz or .gif file", file=sys.stderr)
-        return 2
-    if not out.parent.is_dir():
-        print(f"feaso replay: error: --out {out}: no directory {out.parent}", file=sys.stderr)
-        return 2
+        raise UserError(f"--out {out}: expected a .log, .log.gz or .gif file")
+    from feaso_jax.studies.run_dir import writable_output
+
+    writable_output(out, empty_dir=False)
     engine = load_engine()
     keys = rollout.match_keys(args.seed, jnp.arange(args.match, args.match + 1))  # match i of `feaso match --seed K`
     home, hp = args.home.home_side(keys)
@@ -687,8 +682,10 @@ def cmd_formation(args) -> int:
     from feaso_jax.teams import home
 
     if args.home not in ("base",) and args.home.strategy is None:
-        print(f"feaso formation: error: --home must be base or a strategy .json file, got {args.home!r}", file=sys.stderr)
-        return 2
+        raise UserError(f"--home must be base or a strategy .json file, got {args.home!r}")
+    from feaso_jax.studies.run_dir import writable_output
+
+    writable_output(Path(args.out), empty_dir=False)
     x = home.KKBASE if args.home == "base" else args.home.strategy
     title = "KKBase" if args.home == "base" else os.path.basename(args.home)
     formation_figure(x, args.ball or [(-10.0, 5.0), (-3.0, -4.0), (6.0, 0.0)], args.out, title=title)
@@ -706,7 +703,7 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--opponent", type=_team_name, default="direct", help="opponent (right) team (see feaso opponents)")
     m.add_argument("--matches", type=_positive_int, default=8, help="number of matches")
     m.add_argument("--seconds", type=_positive_float, default=300.0, help="game time per match, s")
-    m.add_argument("--seed", type=int, default=0, help="run seed; match i uses key fold_in(seed, i)")
+    m.add_argument("--seed", type=_seed, default=0, help="run seed; match i uses key fold_in(seed, i)")
     m.add_argument("--batch-size", type=_positive_int, default=None, help="matches per device call (default: all)")
     m.add_argument("--json", action="store_true", help="print the statistics as JSON (format in README)")
     m.set_defaults(func=cmd_match)
@@ -716,7 +713,7 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--profile", action="store_true", help="play each opponent against statue, KKBase and KKRandom and tabulate how it attacks")
     o.add_argument("--matches", type=_positive_int, default=64, help="matches per row of the profile")
     o.add_argument("--seconds", type=_positive_float, default=120.0, help="game time per profile match, s")
-    o.add_argument("--seed", type=int, default=0, help="seed of the profile's matches")
+    o.add_argument("--seed", type=_seed, default=0, help="seed of the profile's matches")
     o.add_argument("--opponent", type=_team_name, action="append", help="profile only this team (repeat; default: the five opponents)")
     o.set_defaults(func=cmd_opponents)
 
@@ -744,7 +741,7 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--opponents", type=_opponent_list, default=None, help="comma-separated teams, or all (the five opponents)")
     b.add_argument("--matches", type=_positive_int, default=None, help="matches per home team against every opponent")
     b.add_argument("--seconds", type=_positive_float, default=None, help="game time per match, s")
-    b.add_argument("--seed", type=int, default=None, help="seed of the benchmark's match keys")
+    b.add_argument("--seed", type=_seed, default=None, help="seed of the benchmark's match keys")
     b.add_argument("--batch-size", type=_positive_int, default=None, help="matches per device call (default: an opponent's all)")
     b.add_argument("--out", default=None, help="output directory (default RUN/benchmark for a run directory, else runs/benchmark-<time>)")
     b.add_argument("--json", action="store_true", help="print benchmark.json instead of the tables")
@@ -771,8 +768,8 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("replay", help="play one match and write it as a SimSpark log (RoboViz) or a GIF")
     r.add_argument("--home", type=_home_spec, default="base", help="base (KKBase), random (KKRandom), a strategy .json file or a scripted team")
     r.add_argument("--opponent", type=_team_name, default="direct", help="opponent (right) team")
-    r.add_argument("--seed", type=int, default=0, help="the match is match --match of `feaso match --seed K`")
-    r.add_argument("--match", type=int, default=0, help="index of the match under that seed")
+    r.add_argument("--seed", type=_seed, default=0, help="the match is match --match of `feaso match --seed K`")
+    r.add_argument("--match", type=_index, default=0, help="index of the match under that seed")
     r.add_argument("--seconds", type=_positive_float, default=300.0, help="game time, s")
     r.add_argument("--out", required=True, help="FILE.log or FILE.log.gz (SimSpark monitor log) or FILE.gif")
     r.set_defaults(func=cmd_replay)
@@ -786,11 +783,31 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    """Run one subcommand. A user's mistake (``errors.UserError``) is one line and exit code 2;
+    Ctrl-C ends with a line saying how to continue (exit 130); a closed stdout (``| head``)
+    ends quietly."""
     args = build_parser().parse_args(argv)
     from feaso_jax import compile_cache
 
-    compile_cache.enable()
-    return args.func(args)
+    prog = f"feaso {args.command}"
+    try:
+        with _warnings_as_lines(prog):
+            compile_cache.enable()
+        code = args.func(args)
+        sys.stdout.flush()  # here, where a closed pipe is caught, not at the interpreter's exit
+        return code
+    except UserError as e:
+        print(f"{prog}: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        where = getattr(args, "run_dir", None)
+        hint = f"; continue with feaso {args.command} --resume {where}" if where else ""
+        print(f"{prog}: interrupted{hint}", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        # the reader went away: point stdout at nothing so the interpreter's final flush is quiet
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
 
 
 if __name__ == "__main__":

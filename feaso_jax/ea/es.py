@@ -18,8 +18,8 @@ import jax.numpy as jnp
 import optax
 
 from feaso_jax.config import Config
-from feaso_jax.ea.history import History
 from feaso_jax.ea.estimates import Estimates
+from feaso_jax.ea.history import History
 from feaso_jax.evaluation.pfem import matches_per_candidate
 from feaso_jax.teams.home import KKBASE, clip_strategy
 

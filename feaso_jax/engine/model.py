@@ -14,8 +14,8 @@ import jax
 import mujoco
 from mujoco import mjx
 
-from feaso_jax.engine.params import EngineParams
 from feaso_jax.engine.field import FIELD, Field
+from feaso_jax.engine.params import EngineParams
 
 ASSET_PATH = Path(os.environ.get("FEASO_ASSET", Path(__file__).resolve().parents[2] / "assets" / "soccer_field.xml"))
 N_PER_TEAM = 11

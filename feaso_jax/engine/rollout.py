@@ -24,12 +24,12 @@ import jax.numpy as jnp
 import numpy as np
 from mujoco import mjx
 
-from feaso_jax.engine import playmodes as pm
 from feaso_jax.engine import kicks, players, referee
-from feaso_jax.engine.model import N_PER_TEAM, N_PLAYERS, Engine
+from feaso_jax.engine import playmodes as pm
 from feaso_jax.engine.field import clip_to_field
-from feaso_jax.engine.stats import PASS_METRES, MatchStats, count_cycle
+from feaso_jax.engine.model import N_PER_TEAM, N_PLAYERS, Engine
 from feaso_jax.engine.policy import KICKOFF_FORMATION, LIVE_BALL, OUR_RESTART, Team, TeamObservation, situation_for
+from feaso_jax.engine.stats import PASS_METRES, MatchStats, count_cycle
 
 TEAM_OF = jnp.arange(N_PLAYERS) >= N_PER_TEAM  # False: left (home), True: right
 
@@ -385,17 +385,35 @@ def compile_matches(engine: Engine, home: Team, away: Team, home_params, away_pa
     return compiled, time.perf_counter() - t0
 
 
+CPU_CALL_LIMIT = 1024
+"""The most matches one device call plays on a CPU. With jax 0.10.2's XLA on the 2-core CPU a
+single call of ~3 000 short matches never returns (every Eigen worker idle, the host waiting in
+``block_until_ready``), while 2 600 finish; throughput is already at its best near 1 024 (the
+throughput table), so every CPU call is cut to this size, which costs nothing."""
+
+
+def call_size(batch_size: int, total: int, devices=None) -> int:
+    """The matches per device call for ``total`` matches asked in calls of ``batch_size`` (0: all
+    at once), at most ``CPU_CALL_LIMIT`` per CPU device."""
+    size = min(batch_size or total, total)
+    devices = jax.devices() if devices is None else devices
+    if devices[0].platform == "cpu":
+        size = min(size, CPU_CALL_LIMIT * len(devices))
+    return max(size, 1)
+
+
 def play_in_batches(engine: Engine, home: Team, away: Team, home_params, away_params, keys, seconds: float,
                     batch_size: int = 0, on_batch=None):
     """``play_matches`` over ``len(keys)`` matches in device calls of at most ``batch_size``
-    (0: all at once), compiled once: the last call is padded with copies of the last match.
+    (0: all at once; on a CPU at most ``CPU_CALL_LIMIT``), compiled once: the last call is padded
+    with copies of the last match.
 
     ``on_batch(done, total)`` is called after each device call (a progress display). Returns
     (``MatchStats`` on the host with a leading axis of ``len(keys)``, compile seconds, play
     seconds after the compile).
     """
     total = int(keys.shape[0])
-    batch = min(batch_size or total, total)
+    batch = call_size(batch_size, total, jax.devices()[:1])
     compiled, compile_s, parts = None, 0.0, []
     t0 = time.perf_counter()
     for start in range(0, total, batch):

@@ -20,8 +20,10 @@ import os
 import jax
 import numpy as np
 
+from feaso_jax.errors import UserError
 
-class DistributedError(ValueError):
+
+class DistributedError(UserError):
     """Flags or environment that do not describe a valid set of processes."""
 
 

@@ -33,9 +33,9 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from feaso_jax.config import EvaluationConfig
 from feaso_jax.engine import rollout
 from feaso_jax.engine.model import Engine
+from feaso_jax.engine.policy import Team, mixture
 from feaso_jax.engine.stats import FitnessParams, fitness
 from feaso_jax.teams import get_team
-from feaso_jax.engine.policy import Team, mixture
 from feaso_jax.teams.home import HOME
 
 
@@ -130,7 +130,7 @@ def play(arena: Arena, home_params, away_params, keys):
     total = keys.shape[0]
     # device calls of `chunk` matches, a multiple of LANES per device; the padding is copies of
     # the last match, whose results are dropped
-    chunk = min(arena.batch_size or total, total)
+    chunk = rollout.call_size(arena.batch_size, total, list(arena.mesh.devices.flat) if arena.mesh is not None else jax.devices()[:1])
     chunk += -chunk % (arena.devices * LANES)
     n_chunks = -(-total // chunk)
     idx = jnp.minimum(jnp.arange(n_chunks * chunk), total - 1).reshape(n_chunks, chunk)

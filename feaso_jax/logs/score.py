@@ -17,8 +17,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from feaso_jax.engine.field import FIELD
-from feaso_jax.logs.sexp import LogFormatError
 from feaso_jax.engine.stats import MatchStats, count_cycle, summaries
+from feaso_jax.logs.sexp import LogFormatError
 
 BLOCK = 512  # frames per jitted call: memory stays flat on long logs
 MAX_PLAYERS = 11

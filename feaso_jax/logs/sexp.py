@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import re
 
+from feaso_jax.errors import UserError
+
 _TOKEN = re.compile(r'"(?:[^"\\]|\\.)*"|\(|\)|[^\s()"]+|"')
 
 
-class LogFormatError(ValueError):
+class LogFormatError(UserError):
     """A file that is not a readable match log; the message is one line: file, line, what."""
 
     def __init__(self, path, line: int | None, what: str):

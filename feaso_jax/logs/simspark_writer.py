@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from feaso_jax.engine import playmodes as pm
-from feaso_jax.engine.model import N_PER_TEAM
 from feaso_jax.engine.field import FIELD
+from feaso_jax.engine.model import N_PER_TEAM
 
 TORSO_Z = 0.35  # m, a standing NAO's torso
 FALLEN_Z = 0.1

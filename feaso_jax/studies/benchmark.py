@@ -19,10 +19,10 @@ import math
 import jax.numpy as jnp
 import numpy as np
 
-from feaso_jax.studies import significance
 from feaso_jax.config import BenchmarkConfig
 from feaso_jax.engine import rollout
 from feaso_jax.engine.stats import FitnessParams, fitness_terms
+from feaso_jax.studies import significance
 from feaso_jax.teams import TEAMS, get_team, home_side
 from feaso_jax.teams.home import HOME
 

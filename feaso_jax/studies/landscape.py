@@ -15,11 +15,11 @@ from __future__ import annotations
 import jax.numpy as jnp
 import numpy as np
 
-from feaso_jax.studies.benchmark import per_match
 from feaso_jax.engine import rollout
 from feaso_jax.engine.stats import FitnessParams, pfem_aggregate
+from feaso_jax.studies.benchmark import per_match
 from feaso_jax.teams import get_team
-from feaso_jax.teams.home import HOME, LOWER, KKBASE, STRATEGY_NAMES, UPPER
+from feaso_jax.teams.home import HOME, KKBASE, LOWER, STRATEGY_NAMES, UPPER
 
 LANDSCAPE_STREAM = 0x1A4D
 """First index of every landscape match key (the EA's first index is a generation number, the

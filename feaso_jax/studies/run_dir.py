@@ -33,12 +33,13 @@ import jax
 import numpy as np
 
 from feaso_jax import config as config_mod
+from feaso_jax.errors import UserError
 from feaso_jax.teams.strategy import save_strategy
 
 VERSION = "0.1.0"
 
 
-class RunError(RuntimeError):
+class RunError(UserError):
     """A run directory that cannot be used as asked (one line; `feaso` exits with 2)."""
 
 
@@ -55,6 +56,65 @@ def _identity(cfg: config_mod.Config, seed: int) -> dict:
     return {"seed": seed, "algorithm": cfg.ea.algorithm, "config": cfg.to_toml().split("\n", 1)[1]}
 
 
+LOCK = ".lock"
+"""The file a live process holds an exclusive lock on (fcntl.flock) for as long as it writes the
+directory; the kernel drops the lock when the process dies, however it dies."""
+
+
+def lock(path: Path, what: str = "run", error=RunError):
+    """Take ``path``'s exclusive lock (making the directory if need be) and return its open file,
+    to be kept for the process's life; a second process gets ``error``, before it writes
+    anything."""
+    import fcntl
+
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        f = open(path / LOCK, "a+")
+    except OSError as e:
+        raise error(f"{path}: cannot write there: {e.strerror or e}") from None
+    try:
+        fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        f.seek(0)
+        holder = f.read().strip() or "?"
+        f.close()
+        raise error(f"{path} is in use by another feaso process (pid {holder}); wait for it or choose another --out") from None
+    f.seek(0)
+    f.truncate()
+    f.write(f"{os.getpid()}\n")
+    f.flush()
+    return f
+
+
+def writable_output(path: Path, what: str = "--out", error=RunError, empty_dir: bool = True) -> Path:
+    """Check, before any match is played, that results can be written at ``path``: an empty (or
+    new) directory whose parent accepts files (``empty_dir``), or a file in a writable
+    directory. Nothing is left behind."""
+    path = Path(path)
+    parent = path if empty_dir else path.parent
+    if empty_dir and path.exists() and (not path.is_dir() or any(path.iterdir())):
+        raise error(f"{what} {path} exists and is not an empty directory; choose another {what}")
+    if not empty_dir and path.is_dir():
+        raise error(f"{what} {path} is a directory; give a file name")
+    if not empty_dir and not parent.is_dir():
+        raise error(f"{what} {path}: no directory {parent}")
+    probe_dir = parent
+    while not probe_dir.exists() and probe_dir != probe_dir.parent:
+        probe_dir = probe_dir.parent
+    try:
+        fd, probe = tempfile.mkstemp(dir=probe_dir, prefix=".feaso-probe-")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as e:
+        raise error(f"{what} {path}: cannot write there: {e.strerror or e}") from None
+    return path
+
+
+def _contents(path: Path) -> list[Path]:
+    return [p for p in path.iterdir() if p.name != LOCK] if path.is_dir() else []
+
+
 def claim(path: Path, marker: str, same, what: str, error=RunError) -> None:
     """Refuse ``path`` for a fresh ``what`` (a run, a sweep) if it holds one already (its
     ``marker`` file: "continue it with --resume" when ``same()`` says it is this one) or holds
@@ -67,7 +127,9 @@ def claim(path: Path, marker: str, same, what: str, error=RunError) -> None:
         if this:
             raise error(f"{path} already holds this {what}; continue it with --resume {path}")
         raise error(f"{path} already holds a different {what}; choose another --out")
-    if path.exists() and any(path.iterdir()):
+    if path.exists() and not path.is_dir():
+        raise error(f"{path} is a file, not a directory; choose another --out")
+    if _contents(path):
         raise error(f"{path} is not empty and holds no {what}; choose another --out")
 
 
@@ -77,15 +139,23 @@ def _holds(path: Path, cfg: config_mod.Config, seed: int) -> bool:
     return {k: v for k, v in info.items() if k in ("seed", "algorithm", "config")} == _identity(cfg, seed)
 
 
-def create(path: Path, cfg: config_mod.Config, seed: int) -> Path:
-    """Make a fresh run directory (refusing one that already holds a run)."""
+def create(path: Path, cfg: config_mod.Config, seed: int):
+    """Make a fresh run directory (refusing one that already holds a run or anything else) and
+    return its lock (``lock``), to be held while the run writes it. The claim is checked again
+    under the lock, so of two processes started on one directory at once exactly one gets it."""
     path = Path(path)
     meta = path / "run.json"
-    claim(path, "run.json", lambda: _holds(path, cfg, seed), "run")
+    claim(path, "run.json", lambda: _holds(path, cfg, seed), "run")  # before the lock file is made
+    held = lock(path)
+    try:
+        claim(path, "run.json", lambda: _holds(path, cfg, seed), "run")
+    except RunError:
+        held.close()
+        raise
     (path / "checkpoints").mkdir(parents=True, exist_ok=True)
     atomic_write(path / "config.toml", cfg.to_toml())
     atomic_write(meta, json.dumps({**_identity(cfg, seed), "feaso_jax": VERSION, "source": cfg.source}, indent=1) + "\n")
-    return path
+    return held
 
 
 def open_or_create(path: Path, cfg: config_mod.Config, seed: int) -> bool:
@@ -103,19 +173,40 @@ def open_or_create(path: Path, cfg: config_mod.Config, seed: int) -> bool:
 
 
 def open_existing(path: Path) -> tuple[config_mod.Config, int]:
-    """The config and seed of the run in ``path`` (for --resume)."""
+    """The config and seed of the run in ``path`` (for --resume). A run with no checkpoint yet
+    (it died before its first generation ended) resumes from the start; a ``config.toml``
+    edited since the run began is refused (the run's config is run.json's, and silently ignoring
+    the edit would mislead)."""
     path = Path(path)
     meta = path / "run.json"
-    if not meta.exists():
+    if not meta.is_file():
         raise RunError(f"{path}: not a run directory (no run.json)")
     try:
-        info = json.loads(meta.read_text())
+        info = json.loads(meta.read_text(encoding="utf-8"))
         cfg = config_mod.from_dict(tomllib.loads(info["config"]), str(path / "config.toml"))
-    except (ValueError, KeyError, tomllib.TOMLDecodeError) as e:
-        raise RunError(f"{path}/run.json is unreadable: {e}") from None
-    if not checkpoint_steps(path):
-        raise RunError(f"{path}: no checkpoints to resume from")
-    return cfg, int(info["seed"])
+        seed = int(info["seed"])
+    except (ValueError, KeyError, TypeError, tomllib.TOMLDecodeError, UnicodeDecodeError, OSError) as e:
+        raise RunError(f"{path}/run.json is unreadable: {str(e).splitlines()[0][:200] if str(e) else type(e).__name__}") from None
+    if not isinstance(info, dict) or not -2**31 <= seed < 2**31:
+        raise RunError(f"{path}/run.json is unreadable: bad seed")
+    try:
+        written = (path / "config.toml").read_text(encoding="utf-8").split("\n", 1)[1]
+    except (OSError, UnicodeDecodeError, IndexError):
+        written = None
+    if written != cfg.to_toml().split("\n", 1)[1]:
+        raise RunError(f"{path}/config.toml differs from the config the run began with (run.json); "
+                       "a run cannot change its config: start a new run with --config")
+    return cfg, seed
+
+
+def check_restored(path: Path, state, template) -> None:
+    """Refuse a restored state whose arrays do not have the shapes the run's config gives (a
+    run.json edited by hand): before anything is saved over the good checkpoints."""
+    got = jax.tree.map(lambda a: tuple(a.shape), state)
+    want = jax.tree.map(lambda a: tuple(a.shape), template)
+    if got != want:
+        raise RunError(f"{path}: the checkpoints do not fit the run's config in run.json (was it edited?); "
+                       "nothing was changed")
 
 
 # --- checkpoints -----------------------------------------------------------------------------
@@ -181,8 +272,9 @@ def _set_aside(path: Path, step: int, why: str) -> None:
 
 
 def restore(path: Path, abstract_state):
-    """The newest checkpoint whose files match their digest and restore; a damaged newer one is
-    set aside with a warning."""
+    """The newest checkpoint whose files match their digest; a damaged newer one (no digest, or
+    files that differ from it) is set aside with a warning. An intact checkpoint that does not
+    fit ``abstract_state`` is a ``RunError`` and stays where it is."""
     import orbax.checkpoint as ocp
 
     ckpt = Path(path) / "checkpoints"
@@ -196,11 +288,15 @@ def restore(path: Path, abstract_state):
             continue
         mngr = _manager(path)
         try:
-            return mngr.restore(step, args=ocp.args.StandardRestore(abstract_state))
-        except Exception as e:  # orbax raises many kinds for a damaged checkpoint
-            _set_aside(path, step, f"{type(e).__name__}: {str(e).splitlines()[0][:160] if str(e) else ''}")
+            state = mngr.restore(step, args=ocp.args.StandardRestore(abstract_state))
+        except Exception as e:  # orbax raises many kinds; the files are intact (their digest matched)
+            why = f"{type(e).__name__}: {str(e).splitlines()[0][:160] if str(e) else ''}"
+            raise RunError(f"{path}: checkpoint {step} does not fit the run's config in run.json (was it edited?); "
+                           f"nothing was changed ({why})") from None
         finally:
             mngr.close()
+        check_restored(path, state, abstract_state)
+        return state
     raise RunError(f"{path}: no usable checkpoint (all damaged)")
 
 

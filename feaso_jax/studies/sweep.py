@@ -45,9 +45,10 @@ import jax.numpy as jnp
 import numpy as np
 
 from feaso_jax import config as config_mod
-from feaso_jax.studies import run_dir as run_mod
 from feaso_jax.ea.generation import Run, advance, state_shape
+from feaso_jax.errors import UserError
 from feaso_jax.evaluation.pfem import make_arena, play
+from feaso_jax.studies import run_dir as run_mod
 
 SWEPT_TABLES = ("ea", "evaluation", "es")
 """Tables whose keys an axis may move (a run's whole config)."""
@@ -66,7 +67,7 @@ SWEEP_KEYS = {
 """The ``[sweep]`` table's keys and what they mean."""
 
 
-class SweepError(ValueError):
+class SweepError(UserError):
     """A sweep file or directory that cannot be used (one line; `feaso sweep` exits with 2)."""
 
 
@@ -352,8 +353,8 @@ def reevaluate(sw: Sweep, cells: list[Cell], arenas: dict) -> dict:
     """KKBase and each cell's best strategy on ``reevaluate_matches`` fresh matches per opponent,
     the same keys for all (common random numbers). Returns {cell path: {"best": measures,
     "kkbase": measures}} with each measure per match (``benchmark.per_match``)."""
-    from feaso_jax.studies.benchmark import match_keys, per_match
     from feaso_jax.engine.stats import FitnessParams
+    from feaso_jax.studies.benchmark import match_keys, per_match
     from feaso_jax.teams.home import KKBASE
 
     out = {}

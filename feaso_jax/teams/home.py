@@ -28,7 +28,7 @@ import jax
 import jax.numpy as jnp
 
 from feaso_jax.engine.field import FIELD, clip_to_field, in_penalty_area
-from feaso_jax.engine.policy import OUR_RESTART, LIVE_BALL, Team, TeamAction, behind_ball, nearest_player
+from feaso_jax.engine.policy import LIVE_BALL, OUR_RESTART, Team, TeamAction, behind_ball, nearest_player
 from feaso_jax.teams.scripted import SHOT_AIM
 
 STRATEGY_NAMES = ("lm_x", "rm_x", "ld_x", "rd_x", "ld_dy", "rd_dy", "cd_ball", "ls_ball", "rs_ball")

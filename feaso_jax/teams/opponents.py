@@ -24,8 +24,8 @@ import jax.numpy as jnp
 
 from feaso_jax.engine.field import FIELD, clip_to_field, in_penalty_area
 from feaso_jax.engine.policy import (
-    OUR_RESTART,
     LIVE_BALL,
+    OUR_RESTART,
     THEIR_RESTART,
     Team,
     TeamAction,

@@ -13,8 +13,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from feaso_jax.engine import rollout
-from feaso_jax.teams import home_side
 from feaso_jax.engine.policy import Team
+from feaso_jax.teams import home_side
 
 HOME_SIDES = {"statue": "statue", "KKBase": "base", "KKRandom": "random"}
 """The home sides of a profile: display name -> ``teams.home_side`` spec."""

@@ -15,23 +15,24 @@ from pathlib import Path
 
 import numpy as np
 
+from feaso_jax import userfiles
+from feaso_jax.errors import UserError
 from feaso_jax.teams.home import LOWER, STRATEGY_NAMES, UPPER
 
 
-class StrategyFileError(ValueError):
+class StrategyFileError(UserError):
     """A strategy file that cannot be used; the message is one line for the user."""
 
 
 def load_strategy(path: str | os.PathLike) -> np.ndarray:
     path = Path(path)
+    text = userfiles.read_text(path, "strategy file", StrategyFileError)
     try:
-        data = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise StrategyFileError(f"{path}: no such strategy file") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise StrategyFileError(f"{path}: cannot read: {e}") from None
+        data = json.loads(text, object_pairs_hook=_unique_keys(path))
     except json.JSONDecodeError as e:
         raise StrategyFileError(f"{path}: line {e.lineno}: not valid JSON ({e.msg})") from None
+    except RecursionError:
+        raise StrategyFileError(f"{path}: nested too deeply to be a strategy file") from None
     if not isinstance(data, dict):
         raise StrategyFileError(f"{path}: expected a JSON object with the fields {', '.join(STRATEGY_NAMES)}")
     unknown = sorted(set(data) - set(STRATEGY_NAMES))
@@ -48,6 +49,20 @@ def load_strategy(path: str | os.PathLike) -> np.ndarray:
             raise StrategyFileError(f"{path}: field {name!r}: {v} is outside the bounds [{lo:g}, {hi:g}] m")
         x.append(float(v))
     return np.array(x, np.float32)
+
+
+def _unique_keys(path):
+    """A JSON object hook that refuses a field given twice (JSON would silently keep the last)."""
+
+    def hook(pairs):
+        seen = set()
+        for k, _ in pairs:
+            if k in seen:
+                raise StrategyFileError(f"{path}: field {k!r}: given twice")
+            seen.add(k)
+        return dict(pairs)
+
+    return hook
 
 
 def strategy_dict(x) -> dict:

@@ -1,0 +1,301 @@
+"""Issue 18 as a hostile or careless user would find it: no batch size hangs, a run directory
+that cannot be corrupted, every output path checked before any work, one line for bad input,
+Ctrl-C and a closed pipe ending quietly. Real processes, real files."""
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from feaso_jax import config
+from feaso_jax.engine import rollout
+from feaso_jax.studies import run_dir
+
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
+
+
+def feaso(*args, env=None, timeout=900):
+    return subprocess.run([sys.executable, "-m", "feaso_jax", *args], capture_output=True, text=True, env=env or ENV, timeout=timeout)
+
+
+def one_line(stderr: str) -> str:
+    lines = [l for l in stderr.strip().splitlines() if "warp" not in l]
+    assert len(lines) == 1 and "Traceback" not in stderr, stderr
+    return lines[0]
+
+
+def test_cpu_calls_are_bounded():
+    import jax
+
+    assert rollout.call_size(0, 5000, jax.devices()[:1]) == rollout.CPU_CALL_LIMIT
+    assert rollout.call_size(100, 5000, jax.devices()[:1]) == 100
+    assert rollout.call_size(0, 10, jax.devices()[:1]) == 10
+
+
+def test_4096_matches_in_one_command():
+    """The batch that wedged XLA's CPU pool (3 088 matches in one call) now plays in bounded calls."""
+    r = feaso("match", "--home", "base", "--opponent", "direct", "--matches", "4096", "--seconds", "2", timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert "4096 matches of 2 s" in r.stdout
+
+
+def test_one_writer_per_run_directory_and_ctrl_c_is_resumable(tiny, tmp_path):
+    """Two `feaso evolve --out D` at once: one runs, the other is refused before writing; a
+    --resume of the live run is refused; Ctrl-C ends it with one line naming --resume; --resume
+    then finishes it."""
+    out = tmp_path / "run"
+    args = [sys.executable, "-m", "feaso_jax", "evolve", "--config", str(tiny), "--out", str(out)]
+    procs = [subprocess.Popen(args, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    deadline = time.time() + 300
+    while all(p.poll() is None for p in procs) and time.time() < deadline:
+        time.sleep(0.1)
+    loser = next(p for p in procs if p.poll() is not None)
+    a = next(p for p in procs if p is not loser)  # the one that got the directory
+    _, b_err = loser.communicate(timeout=60)
+    assert loser.returncode == 2, b_err
+    assert any(s in one_line(b_err) for s in ("is in use by another feaso process", "already holds this run")), b_err
+    assert a.poll() is None
+    live = feaso("evolve", "--resume", str(out))
+    assert live.returncode == 2 and "is in use by another feaso process" in one_line(live.stderr)
+    while not run_dir.checkpoint_steps(out) and time.time() < deadline:
+        time.sleep(0.2)
+    a.send_signal(signal.SIGINT)
+    _, a_err = a.communicate(timeout=300)
+    assert a.returncode == 130, a_err
+    assert one_line(a_err) == f"feaso evolve: interrupted; continue with feaso evolve --resume {out}"
+    done = feaso("evolve", "--resume", str(out))
+    assert done.returncode == 0, done.stderr
+    assert len((out / "history.csv").read_text().splitlines()) == 1 + 4
+
+
+def test_a_run_that_died_before_its_first_checkpoint_resumes_from_the_start(tiny, tmp_path, reference):
+    out = tmp_path / "fresh"
+    run_dir.create(out, config.load(tiny), 3).close()  # what a crash during generation 0 leaves
+    r = feaso("evolve", "--resume", str(out))
+    assert r.returncode == 0, r.stderr
+    assert (out / "history.csv").read_text() == (reference[0] / "history.csv").read_text()  # seed 3, as the reference
+
+
+def _digests(path: Path) -> dict:
+    return {p.name: p.read_bytes() for p in sorted((path / "checkpoints").glob("*.sha256"))}
+
+
+def test_edited_run_files_are_refused_and_nothing_changes(reference, tmp_path):
+    src, _ = reference
+    cases = {
+        "generations": (("run.json", "config.toml"), lambda t: t.replace("generations = 3", "generations = 5"), "fit the run's config"),
+        "config.toml": ("config.toml", lambda t: t.replace("replicas = 2", "replicas = 9"), "config.toml differs from the config the run began with"),
+        "garbage": ("run.json", lambda t: "{not json", "run.json is unreadable"),
+        "not utf-8": ("run.json", None, "run.json is unreadable"),
+    }
+    for name, (file, edit, message) in cases.items():
+        d = tmp_path / name.replace(" ", "_").replace(".", "_")
+        shutil.copytree(src, d)
+        for f in (file,) if isinstance(file, str) else file:
+            if edit is None:
+                (d / f).write_bytes(b"\xff\xfe\x00garbage")
+            else:
+                (d / f).write_text(edit((d / f).read_text()))
+        before = _digests(d), sorted(p.name for p in (d / "checkpoints").iterdir())
+        r = feaso("evolve", "--resume", str(d))
+        assert r.returncode == 2, (name, r.stderr)
+        assert message in one_line(r.stderr), (name, r.stderr)
+        assert (_digests(d), sorted(p.name for p in (d / "checkpoints").iterdir())) == before, name
+
+
+@pytest.mark.parametrize("cmd", [
+    ["benchmark", "--strategy", "docs/results/robust-cpu/best.json", "--matches", "2", "--seconds", "5", "--out", "/proc/feaso-x"],
+    ["search", "--points", "2", "--matches", "2", "--confirm", "2", "--seconds", "5", "--out", "/proc/feaso-x"],
+    ["evolve", "--out", "/proc/feaso-x"],
+    ["replay", "--seconds", "5", "--out", "/proc/feaso-x.gif"],
+    ["formation", "--out", "/proc/feaso-x.png"],
+    ["benchmark", "--strategy", "docs/results/robust-cpu/best.json", "--out", "pyproject.toml"],
+    ["evolve", "--out", "pyproject.toml"],
+])
+def test_unwritable_outputs_are_refused_before_any_match(cmd):
+    t0 = time.perf_counter()
+    r = feaso(*cmd, timeout=120)
+    assert r.returncode == 2, r.stderr
+    line = one_line(r.stderr)
+    assert line.startswith(f"feaso {cmd[0]}: error:") and ("cannot write" in line or "not an empty directory" in line or "is a file" in line or "File exists" in line), line
+    assert time.perf_counter() - t0 < 60  # refused at once, not after playing
+
+
+def test_a_closed_pipe_ends_quietly():
+    r = subprocess.run(f"{sys.executable} -m feaso_jax match --home statue --opponent statue --matches 400 --seconds 1 --json | head -c 100",
+                       shell=True, capture_output=True, text=True, env=ENV, timeout=300)
+    assert len(r.stdout) == 100 and r.stderr == "", r.stderr
+
+
+def test_an_unusable_cache_directory_is_a_warning(tmp_path):
+    r = feaso("opponents", env={**ENV, "FEASO_CACHE_DIR": "/proc/feaso-cache"})
+    assert r.returncode == 0 and "direct" in r.stdout
+    assert one_line(r.stderr).startswith("feaso opponents: warning: compile cache off: cannot use /proc/feaso-cache")
+
+
+def test_special_files_and_bad_text_are_one_line(tmp_path):
+    fifo = tmp_path / "cfg.fifo"
+    os.mkfifo(fifo)
+    dup = tmp_path / "dup.json"
+    dup.write_text('{"lm_x": 9, "lm_x": 3, "rm_x": 9, "ld_x": 4, "rd_x": 4, "ld_dy": 3, "rd_dy": 3, "cd_ball": 3, "ls_ball": 3, "rs_ball": 3}')
+    latin = tmp_path / "latin.toml"
+    latin.write_bytes("[ea]\n# caf\xe9\ngenerations = 2\n".encode("latin-1"))
+    deep = tmp_path / "deep.json"
+    deep.write_text("[" * 100_000)
+    cases = [
+        (["evolve", "--config", str(fifo)], "not a regular file"),
+        (["evolve", "--config", "/dev/zero"], "not a regular file"),
+        (["evolve", "--config", str(latin)], "not UTF-8 text"),
+        (["formation", "--home", str(dup)], "field 'lm_x': given twice"),
+        (["formation", "--home", str(deep)], "nested too deeply"),
+        (["match", "--seed", str(2**32)], "seed must be in [-2^31, 2^31)"),
+        (["replay", "--match", "-1", "--out", "x.gif"], "match index must be in [0, 2^31)"),
+        (["match", "--seconds", "1e12"], "up to 3600"),
+        (["match", "--matches", str(10**12)], "up to 10000000"),
+    ]
+    for args, message in cases:
+        r = feaso(*args, timeout=120)
+        assert r.returncode == 2, (args, r.stderr)
+        assert message in one_line(r.stderr), (args, r.stderr)
+
+
+# --- generated bad input: exit 2, one line, nothing written -----------------------------------
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+VALID = {"ea": {"generations": 2, "population": 4, "parents": 2, "random_injections": 1},
+         "evaluation": {"opponents": ["direct"], "replicas": 1, "match_seconds": 5.0}}
+FIELDS = {table: {f.name: f.type for f in __import__("dataclasses").fields(cls)} for table, cls in config.TABLES.items()}
+WRONG = {"int": "'many'", "float": "'far'", "str": "3", "bool": "'yes'", "tuple[str, ...]": "7"}
+
+
+def _toml(data: dict) -> str:
+    def value(v):
+        if isinstance(v, str) and v.startswith("RAW:"):
+            return v[4:]
+        return json.dumps(v)
+
+    return "".join(f"[{t}]\n" + "".join(f"{k} = {value(v)}\n" for k, v in kv.items()) for t, kv in data.items())
+
+
+@st.composite
+def bad_configs(draw):
+    """A valid tiny config with one change that must make it invalid; returns file bytes."""
+    data = json.loads(json.dumps(VALID))
+    kind = draw(st.sampled_from(["unknown key", "unknown table", "wrong type", "huge", "negative", "non-finite", "not utf-8", "truncated", "deep"]))
+    table = draw(st.sampled_from(sorted(FIELDS)))
+    fields = FIELDS[table]
+    ints = [k for k, ty in fields.items() if ty == "int"]
+    floats = [k for k, ty in fields.items() if ty == "float"]
+    if kind == "unknown key":
+        key = draw(st.from_regex(r"[a-z]{2,8}", fullmatch=True).filter(lambda k: k not in fields))
+        data.setdefault(table, {})[key] = 1
+    elif kind == "unknown table":
+        data[draw(st.from_regex(r"[a-z]{2,8}", fullmatch=True).filter(lambda k: k not in FIELDS))] = {"x": 1}
+    elif kind == "wrong type":
+        key = draw(st.sampled_from(sorted(fields)))
+        data.setdefault(table, {})[key] = "RAW:" + WRONG[fields[key]]
+    elif kind == "huge" and ints:
+        data.setdefault(table, {})[draw(st.sampled_from(ints))] = draw(st.integers(10**12, 2**62))
+    elif kind == "negative" and ints:
+        key = draw(st.sampled_from([k for k in ints if k != "seed"] or ints))
+        if key == "seed":
+            data.setdefault(table, {})[key] = -(2**40)
+        else:
+            data.setdefault(table, {})[key] = draw(st.integers(-(2**40), -1))
+    elif kind == "non-finite" and floats:
+        data.setdefault(table, {})[draw(st.sampled_from(floats))] = "RAW:" + draw(st.sampled_from(["nan", "inf", "-inf"]))
+    elif kind == "not utf-8":
+        return _toml(data).encode() + b"# \xff\xfe\n"
+    elif kind == "truncated":
+        text = _toml(data)
+        return (text + "[ea").encode()
+    elif kind == "deep":
+        return ("x = " + "[" * 5000 + "]" * 5000 + "\n").encode()
+    else:  # a table without ints or floats: an unknown key instead
+        data.setdefault(table, {})["zz_unknown"] = 1
+    return _toml(data).encode()
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(text=bad_configs())
+def test_generated_bad_configs_are_one_line_and_write_nothing(tmp_path, capsys, text):
+    from feaso_jax.cli import main
+
+    path = tmp_path / "bad.toml"
+    path.write_bytes(text)
+    out = tmp_path / "run-out"
+    assert main(["evolve", "--config", str(path), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert one_line(err).startswith("feaso evolve: error: "), err
+    assert not out.exists()
+
+
+STRATEGY = {"lm_x": 9.0, "rm_x": 9.0, "ld_x": 4.0, "rd_x": 4.0, "ld_dy": 3.0, "rd_dy": 3.0, "cd_ball": 3.0, "ls_ball": 3.0, "rs_ball": 3.0}
+
+
+@st.composite
+def bad_strategies(draw):
+    data = dict(STRATEGY)
+    key = draw(st.sampled_from(sorted(STRATEGY)))
+    kind = draw(st.sampled_from(["missing", "unknown", "out of bounds", "wrong type", "nan", "duplicate", "not an object", "not json"]))
+    if kind == "missing":
+        del data[key]
+    elif kind == "unknown":
+        data[key + "_x"] = 1.0
+    elif kind == "out of bounds":
+        data[key] = draw(st.one_of(st.floats(16.0, 1e300), st.floats(-1e300, 0.49)))
+    elif kind == "wrong type":
+        data[key] = draw(st.one_of(st.text(max_size=3), st.booleans(), st.lists(st.integers(), max_size=2), st.none()))
+    elif kind == "nan":
+        return json.dumps({**data, key: float(draw(st.sampled_from(["nan", "inf", "-inf"])))})
+    elif kind == "duplicate":
+        return json.dumps(data)[:-1] + f', "{key}": 3.0}}'
+    elif kind == "not an object":
+        return json.dumps(list(data.values()))
+    else:
+        return json.dumps(data)[: draw(st.integers(1, 20))]
+    return json.dumps(data)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(text=bad_strategies())
+def test_generated_bad_strategy_files_are_one_line_and_write_nothing(tmp_path, capsys, text):
+    from feaso_jax.cli import main
+
+    path = tmp_path / "bad.json"
+    path.write_text(text)
+    png = tmp_path / "f.png"
+    with pytest.raises(SystemExit) as e:
+        main(["formation", "--home", str(path), "--out", str(png)])
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert one_line(err).startswith("feaso formation: error: argument --home: "), err
+    assert not png.exists()
+
+
+@settings(max_examples=40, deadline=None)
+@given(args=st.one_of(
+    st.tuples(st.just("--seed"), st.one_of(st.integers(2**31, 2**70), st.integers(-(2**70), -(2**31) - 1)).map(str)),
+    st.tuples(st.just("--matches"), st.one_of(st.integers(max_value=0), st.integers(10**7 + 1, 10**30)).map(str)),
+    st.tuples(st.just("--seconds"), st.one_of(st.floats(max_value=0.0), st.floats(min_value=3600.5), st.just("nan"), st.just("inf")).map(str)),
+    st.tuples(st.just("--opponent"), st.from_regex(r"[a-z]{1,6}", fullmatch=True).filter(lambda s: s not in ("direct", "swarm", "wings", "passing", "champion", "statue", "chaser"))),
+))
+def test_generated_bad_arguments_are_one_line(args):
+    import contextlib
+    import io
+
+    from feaso_jax.cli import main
+
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), pytest.raises(SystemExit) as e:
+        main(["match", *args])
+    assert e.value.code == 2
+    assert one_line(err.getvalue()).startswith("feaso match: error: argument ")
