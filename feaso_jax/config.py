@@ -191,7 +191,14 @@ def _coerce(where: str, f: dataclasses.Field, value: Any):
 
 
 def _check(cfg: Config, src: str) -> None:
-    from feaso_jax.teams import TEAMS
+    from feaso_jax.teams import get_team
+
+    def team_error(name):
+        try:
+            get_team(name)
+        except UserError as e:
+            return str(e)
+        return None
 
     ea, ev, es, cm, rc, bm = cfg.ea, cfg.evaluation, cfg.es, cfg.cmaes, cfg.race, cfg.benchmark
 
@@ -213,7 +220,8 @@ def _check(cfg: Config, src: str) -> None:
     need(ea.sigma > 0, "ea.sigma", f"must be > 0 metres, got {ea.sigma}")
     for key, names in (("evaluation.opponents", ev.opponents), ("benchmark.opponents", bm.opponents)):
         for name in names:
-            need(name in TEAMS, key, f"unknown team {name!r} (choose from {', '.join(TEAMS)})")
+            problem = team_error(name)
+            need(problem is None, key, problem)
         need(len(set(names)) == len(names), key, "lists a team twice")
     need(1 <= ev.replicas <= 10_000, "evaluation.replicas", f"p must be in [1, 10000], got {ev.replicas}")
     need(ev.aggregate in ("pfem", "mean"), "evaluation.aggregate", f'must be "pfem" or "mean", got {ev.aggregate!r}')
@@ -229,7 +237,7 @@ def _check(cfg: Config, src: str) -> None:
     need(2 <= rc.matches <= 1_000_000, "race.matches", f"must be in [2, 1000000], got {rc.matches}")
     need(2 <= rc.eta <= 100, "race.eta", f"must be in [2, 100], got {rc.eta}")
     need(2 <= rc.confirm_matches <= 1_000_000, "race.confirm_matches", f"must be in [2, 1000000], got {rc.confirm_matches}")
-    need(bm.training_opponent in TEAMS, "benchmark.training_opponent", f"unknown team {bm.training_opponent!r}")
+    need(team_error(bm.training_opponent) is None, "benchmark.training_opponent", str(team_error(bm.training_opponent)))
     need(bm.matches >= 2, "benchmark.matches", f"must be >= 2 (a confidence interval needs two), got {bm.matches}")
     need(bm.training_matches == 0 or bm.training_matches >= 2, "benchmark.training_matches",
          f"must be 0 (same as matches) or >= 2, got {bm.training_matches}")

@@ -70,10 +70,13 @@ def _seed(text):
 
 
 def _team_name(text):
-    from feaso_jax.teams import TEAMS
+    """A built-in team or PATH.py:NAME, a team from a file (loaded and traced now)."""
+    from feaso_jax.teams import get_team
 
-    if text not in TEAMS:
-        raise argparse.ArgumentTypeError(f"unknown team {text!r} (choose from {', '.join(sorted(TEAMS))})")
+    try:
+        get_team(text)
+    except UserError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
     return text
 
 
@@ -97,12 +100,16 @@ class _HomeSpec(str):
 
 
 def _home_spec(text):
-    """base | random | PATH.json (a strategy file, loaded and validated now) | a scripted team."""
-    from feaso_jax.teams import TEAMS
+    """base | random | PATH.json (a strategy file, loaded and validated now) | a scripted team |
+    PATH.py:NAME (a team from a file, loaded and traced now)."""
+    from feaso_jax.teams import TEAMS, is_file_spec
     from feaso_jax.teams.strategy import StrategyFileError, load_strategy
 
     spec = _HomeSpec(text)
     if text in ("base", "random") or text in TEAMS:
+        return spec
+    if is_file_spec(text):
+        _team_name(text)
         return spec
     if text.endswith(".json") or os.path.exists(text):
         try:
@@ -111,7 +118,7 @@ def _home_spec(text):
             raise argparse.ArgumentTypeError(str(e)) from None
         return spec
     raise argparse.ArgumentTypeError(
-        f"unknown home {text!r} (base, random, a strategy .json file, or one of {', '.join(sorted(TEAMS))})"
+        f"unknown home {text!r} (base, random, a strategy .json file, PATH.py:NAME for a team file, or one of {', '.join(sorted(TEAMS))})"
     )
 
 
@@ -234,11 +241,11 @@ def cmd_match(args) -> int:
 
 
 def cmd_opponents(args) -> int:
-    from feaso_jax.teams import TEAMS
+    from feaso_jax.teams import TEAMS, get_team
     from feaso_jax.teams.opponents import OPPONENTS, TRAINING_OPPONENT
 
     if args.profile:
-        return _profile_opponents(args, [TEAMS[n] for n in args.opponent] if args.opponent else OPPONENTS)
+        return _profile_opponents(args, [get_team(n) for n in args.opponent] if args.opponent else OPPONENTS)
 
     rows = [
         {

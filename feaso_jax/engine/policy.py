@@ -58,6 +58,16 @@ class TeamObservation:
     situation: jax.Array  # int: LIVE_BALL, OUR_RESTART, THEIR_RESTART or DEAD_BALL
     time: jax.Array  # s since kick-off of the match
 
+    @staticmethod
+    def example() -> "TeamObservation":
+        """An observation with the engine's shapes and dtypes (the kick-off, ball at the centre):
+        what a policy is traced with to check it before any match."""
+        return TeamObservation(
+            own_pos=KICKOFF_FORMATION, own_heading=jnp.zeros(11), own_fallen=jnp.zeros(11, bool),
+            opp_pos=KICKOFF_FORMATION * jnp.array([-1.0, -1.0]), opp_fallen=jnp.zeros(11, bool),
+            ball_pos=jnp.zeros(2), ball_vel=jnp.zeros(2), situation=jnp.int32(DEAD_BALL), time=jnp.float32(0.0),
+        )
+
 
 @jax.tree_util.register_dataclass
 @dataclasses.dataclass

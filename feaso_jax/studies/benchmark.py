@@ -23,7 +23,7 @@ from feaso_jax.config import BenchmarkConfig
 from feaso_jax.engine import rollout
 from feaso_jax.engine.stats import FitnessParams, fitness_terms
 from feaso_jax.studies import significance
-from feaso_jax.teams import TEAMS, get_team, home_side
+from feaso_jax.teams import get_team, home_side, team_index
 from feaso_jax.teams.home import HOME
 
 HOME_TEAMS = {"KKRandom": "random", "KKBase": "base", "KKEvolved": "file"}
@@ -52,8 +52,8 @@ have five indices, so the two never meet."""
 
 def match_keys(seed: int, opponent: str, matches: int):
     """The keys of the ``matches`` benchmark matches against ``opponent`` (the same whichever
-    other opponents are benchmarked: the index is the team's place in ``teams.TEAMS``)."""
-    return rollout.match_keys(seed, BENCHMARK_STREAM, list(TEAMS).index(opponent), jnp.arange(matches))
+    other opponents are benchmarked: the index is ``teams.team_index``)."""
+    return rollout.match_keys(seed, BENCHMARK_STREAM, team_index(opponent), jnp.arange(matches))
 
 
 def per_match(stats, params: FitnessParams) -> dict[str, np.ndarray]:

@@ -1,6 +1,8 @@
 """Team policies: the FEASO home team, the five opponents and two scripted test teams."""
 
 from feaso_jax.engine.policy import Team
+from feaso_jax.errors import UserError
+from feaso_jax.teams.from_file import is_file_spec, key_index, load_team
 from feaso_jax.teams.opponents import OPPONENTS
 from feaso_jax.teams.scripted import CHASER, STATUE
 
@@ -9,10 +11,23 @@ TEAMS: dict[str, Team] = {t.name: t for t in (*OPPONENTS, CHASER, STATUE)}
 
 
 def get_team(name: str) -> Team:
-    try:
+    """A built-in team by name, or a team from a user's file (``path/to/file.py:NAME``,
+    ``teams.from_file``); anything else is a ``UnknownTeamError``."""
+    if name in TEAMS:
         return TEAMS[name]
-    except KeyError:
-        raise KeyError(f"unknown team {name!r}; choose from {', '.join(TEAMS)}") from None
+    if is_file_spec(name):
+        return load_team(name)
+    raise UnknownTeamError(f"unknown team {name!r} (choose from {', '.join(TEAMS)}, or PATH.py:NAME for a team file)")
+
+
+def team_index(name: str) -> int:
+    """A number that identifies the team in match keys: its place in ``TEAMS``, or a stable
+    number for a team file."""
+    return list(TEAMS).index(name) if name in TEAMS else key_index(name)
+
+
+class UnknownTeamError(UserError):
+    """A team name that is neither built in nor a team file."""
 
 
 def home_side(spec: str, keys, strategy=None):
@@ -26,8 +41,8 @@ def home_side(spec: str, keys, strategy=None):
 
     from feaso_jax.teams import home
 
-    if spec in TEAMS:
-        return TEAMS[spec], ()
+    if spec in TEAMS or is_file_spec(spec):
+        return get_team(spec), ()
     if spec == "random":
         return home.HOME, jax.vmap(lambda k: home.random_strategies(jax.random.fold_in(k, 1), 1)[0])(keys)
     if spec == "base":

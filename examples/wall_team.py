@@ -1,0 +1,56 @@
+"""An example team from a file: play it with ``--opponent examples/wall_team.py:WALL`` or
+``--home examples/wall_team.py:WALL`` (docs/teams.md documents the API).
+
+"Wall" defends deep and counter-attacks: four players hold a line 4 m in front of their goal
+that slides with the ball, three midfielders shadow it from 8 m, and the nearest standing
+player goes to the ball and shoots at the far post (or, from its own half, clears it to the
+wing). Everything is in the team's own frame: its goal is at x = -15, it attacks toward +x.
+"""
+
+import jax.numpy as jnp
+
+from feaso_jax.engine.policy import (
+    KICKOFF_FORMATION,
+    LIVE_BALL,
+    OUR_RESTART,
+    Team,
+    TeamAction,
+    behind_ball,
+    nearest_player,
+)
+
+HALF_LENGTH, HALF_WIDTH = 15.0, 10.0
+FAR_POST = jnp.array([HALF_LENGTH + 2.0, 0.8])
+LINE_X = -HALF_LENGTH + 4.0
+LINE_Y = jnp.array([-4.5, -1.5, 1.5, 4.5])
+
+
+def wall_act(params, obs, key):
+    """One decision: targets for the 11 players, who kicks, and where the kick goes."""
+    del key
+    line_shift = params["line_shift"]
+    ball = obs.ball_pos
+    target = KICKOFF_FORMATION
+    # the back four (roles LS, RS, LD, RD: indices 4, 5, 8, 9) on a line that slides with the ball
+    line = jnp.stack([jnp.full(4, LINE_X + line_shift), jnp.clip(LINE_Y + 0.4 * ball[1], -HALF_WIDTH + 1, HALF_WIDTH - 1)], axis=-1)
+    target = target.at[jnp.array([4, 5, 8, 9])].set(line)
+    # three midfielders (LM, RM, CD: 6, 7, 10) 8 m goal-side of the ball
+    shadow = jnp.stack([jnp.full(3, jnp.maximum(ball[0] - 8.0, LINE_X + 2.0)), ball[1] + jnp.array([-3.0, 3.0, 0.0])], axis=-1)
+    target = target.at[jnp.array([6, 7, 10])].set(shadow)
+    # the nearest standing player takes the ball when it may
+    may_take = (obs.situation == LIVE_BALL) | (obs.situation == OUR_RESTART)
+    i = nearest_player(obs.own_pos, ball, ~obs.own_fallen)
+    aim = jnp.where(ball[0] < 0.0, jnp.array([ball[0] + 10.0, jnp.sign(ball[1] + 1e-3) * (HALF_WIDTH - 1.0)]), FAR_POST)
+    target = jnp.where(may_take, target.at[i].set(behind_ball(ball, aim, 0.3)), target)
+    kick = (jnp.arange(11) == i) & may_take
+    return TeamAction(target=target, kick=kick, aim=jnp.broadcast_to(aim, (11, 2)))
+
+
+WALL = Team(
+    name="wall",
+    description="a deep back four and a shadowing midfield; the nearest player clears or shoots",
+    act=wall_act,
+    default_params={"line_shift": jnp.float32(0.0)},
+    speed=1.0,
+    kick_noise=1.0,
+)

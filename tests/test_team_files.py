@@ -1,0 +1,90 @@
+"""Teams from the user's own files (issue 17): ``PATH.py:NAME`` as home, as away, as the EA's
+opponent, and one line for each kind of bad team file."""
+
+import contextlib
+import io
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import jax
+import numpy as np
+import pytest
+
+from feaso_jax import config
+from feaso_jax.ea.generation import Run, advance
+from feaso_jax.engine import rollout
+from feaso_jax.engine.policy import TeamObservation
+from feaso_jax.evaluation.pfem import make_arena
+
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
+EXAMPLE = Path(__file__).parents[1] / "examples" / "wall_team.py"
+
+
+@pytest.fixture(scope="module")
+def wall(tmp_path_factory):
+    """The example team copied outside the repository."""
+    path = tmp_path_factory.mktemp("user") / "my_team.py"
+    shutil.copy(EXAMPLE, path)
+    return f"{path}:WALL"
+
+
+def test_the_example_observation_has_the_engines_shapes(engine):
+    real = rollout._observe(rollout.init(engine, jax.random.PRNGKey(0)), True)
+    shape = lambda o: jax.tree.map(lambda a: (a.shape, a.dtype), o)
+    assert shape(TeamObservation.example()) == shape(real)
+
+
+def test_a_team_file_plays_home_and_away(wall):
+    r = subprocess.run([sys.executable, "-m", "feaso_jax", "match", "--home", wall, "--opponent", wall, "--matches", "2",
+                        "--seconds", "20", "--json"], capture_output=True, text=True, env=ENV, timeout=600)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["home"] == wall and out["opponent"] == wall and len(out["per_match"]) == 2
+    assert 0.2 < out["mean"]["possession_home"] < 0.8  # the same team on both sides
+
+
+def test_the_ea_evolves_against_a_team_file(engine, wall):
+    cfg = config.from_dict({"ea": {"generations": 1, "population": 4, "parents": 2, "random_injections": 1},
+                            "evaluation": {"opponents": [wall, "direct"], "replicas": 1, "match_seconds": 10.0}}, "x.toml")
+    run = Run(cfg, seed=0)
+    arena = make_arena(engine, cfg.evaluation)
+    advance([run], arena)
+    advance([run], arena)
+    assert int(run.state.generation) == 1 and np.isfinite(np.asarray(run.state.fitness)).all()
+
+
+BAD = {
+    "raises": ("raise RuntimeError('broken on purpose')\n", "WALL", "does not import: RuntimeError: broken on purpose"),
+    "syntax": ("def (:\n", "WALL", "does not import: SyntaxError"),
+    "missing name": ("from feaso_jax.teams.scripted import STATUE\n", "WALL", "defines no 'WALL' (its teams: STATUE)"),
+    "not a team": ("WALL = 3\n", "WALL", "WALL is a int, not a feaso_jax Team"),
+    "fails to trace": ("from feaso_jax.engine.policy import Team\nWALL = Team('w', 'd', lambda p, o, k: o.nothing)\n", "WALL",
+                       "its policy fails to trace with the engine's shapes: AttributeError"),
+    "wrong shapes": ("import jax.numpy as jnp\nfrom feaso_jax.engine.policy import Team, TeamAction\n"
+                     "WALL = Team('w', 'd', lambda p, o, k: TeamAction(jnp.zeros((10, 2)), jnp.zeros(11, bool), jnp.zeros((11, 2))))\n",
+                     "WALL", "its policy must return TeamAction(target float32[11, 2]"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_team_files_are_one_line(case, tmp_path):
+    from feaso_jax.cli import main
+
+    source, name, message = BAD[case]
+    path = tmp_path / "team.py"
+    path.write_text(source)
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), pytest.raises(SystemExit) as e:
+        main(["match", "--opponent", f"{path}:{name}", "--matches", "2"])
+    assert e.value.code == 2
+    lines = err.getvalue().strip().splitlines()
+    assert len(lines) == 1 and message in lines[0] and str(path) in lines[0], err.getvalue()
+
+
+def test_a_missing_team_file_in_a_config_is_a_config_error(tmp_path):
+    with pytest.raises(config.ConfigError, match="nowhere.py: no such team file"):
+        config.from_dict({"ea": {"generations": 1}, "evaluation": {"opponents": [f"{tmp_path}/nowhere.py:T"]}}, "x.toml")
