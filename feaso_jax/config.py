@@ -1,4 +1,4 @@
-"""Experiment configs: TOML files in ``experiments/`` with three tables, every value named,
+"""Experiment configs: TOML files in ``experiments/`` with these tables, every value named,
 with a unit and a default (the paper's Table 9 where it gives one).
 
     [ea]          the optimizer: the paper's GA ("feaso"), an evolution strategy ("es") or
@@ -62,7 +62,7 @@ class EvaluationConfig:
     match_seconds: float = 300.0
     """Game time of each evaluation match, s (one SimSpark half is 300 s)."""
     penalty_fraction: float = 0.5
-    """T_t / T_c of the fitness penalty (design.md §6; the paper gives no value)."""
+    """T_t / T_c of the fitness penalty (docs/design.md §6; the paper gives no value)."""
     batch_size: int = 0
     """Matches per device call, 0 for all of a generation at once (split only to fit memory)."""
     common_keys: bool = False
@@ -304,3 +304,37 @@ def load(path: str | Path, required=REQUIRED) -> Config:
     except RecursionError:
         raise ConfigError(f"{path}: nested too deeply to be a config") from None
     return from_dict(data, str(path), required)
+
+
+def field_docs() -> dict[str, list[tuple[str, str, Any, str]]]:
+    """Every table's fields as (name, type, default, docstring), read from this module's source
+    (a field's docstring is the string literal under it): the source of docs/config.md."""
+    import ast
+    import inspect
+
+    tree = ast.parse(inspect.getsource(__import__(__name__, fromlist=["_"])))
+    classes = {node.name: node for node in tree.body if isinstance(node, ast.ClassDef)}
+    out = {}
+    for table, cls in TABLES.items():
+        body = classes[cls.__name__].body
+        docs = {}
+        for a, b in zip(body, body[1:]):
+            if isinstance(a, ast.AnnAssign) and isinstance(b, ast.Expr) and isinstance(b.value, ast.Constant):
+                docs[a.target.id] = " ".join(b.value.value.split())
+        out[table] = [(f.name, f.type, f.default, docs.get(f.name, "")) for f in dataclasses.fields(cls)]
+    return out
+
+
+def reference_markdown() -> str:
+    """The config reference table of docs/config.md, generated from the dataclasses."""
+    lines = []
+    for table, fields in field_docs().items():
+        lines += [f"### [{table}]", "", "| key | type | default | meaning |", "| --- | --- | --- | --- |"]
+        for name, typ, default, doc in fields:
+            lines.append(f"| `{name}` | {typ} | `{_toml_value(default)}` | {doc.replace('|', '/')} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":  # python -m feaso_jax.config > the table of docs/config.md
+    print(reference_markdown(), end="")

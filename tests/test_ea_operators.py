@@ -1,4 +1,4 @@
-"""The GA's operators (design.md §7) with statistical assertions over many draws."""
+"""The GA's operators (docs/design.md §7) with statistical assertions over many draws."""
 
 import jax
 import jax.numpy as jnp

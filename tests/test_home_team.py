@@ -1,4 +1,4 @@
-"""The home team's role targets follow design.md §4 for a grid of ball positions."""
+"""The home team's role targets follow docs/design.md §4 for a grid of ball positions."""
 
 import json
 

@@ -25,7 +25,7 @@ def test_asset_has_field_goals_ball_and_22_players(engine):
 
 
 def test_only_ball_contacts_are_built(engine):
-    """Player-player and player-ground pairs cost time and are filtered out (design.md §3)."""
+    """Player-player and player-ground pairs cost time and are filtered out (docs/design.md §3)."""
     d = jax.jit(mjx.forward)(engine.model, mjx.make_data(engine.model))
     ball = mujoco.mj_name2id(engine.mj_model, mujoco.mjtObj.mjOBJ_GEOM, "ball")
     geoms = np.asarray(d._impl.contact.geom)
@@ -34,7 +34,7 @@ def test_only_ball_contacts_are_built(engine):
 
 
 def test_ball_rolls_about_its_speed_in_metres(engine):
-    """Linear drag of 1/s: a ball rolled at v stops after ~v metres (soccer-models.md §3.2)."""
+    """Linear drag of 1/s: a ball rolled at v stops after ~v metres (docs/engine-parameters.md §3.2)."""
     s = rollout.init(engine, jax.random.PRNGKey(0), ball_xy=(0.0, -6.0), ball_vel=(4.0, 0.0))
 
     def roll(d, _):

@@ -1,6 +1,6 @@
 """Both notebooks run top to bottom in a real Jupyter kernel (nbclient), small: the landscape
 notebook on a 3 x 3 slice of 10 s matches (FEASO_NOTEBOOK_SMALL=1), the run-directory notebook on
-the committed docs/paper-cpu run and its benchmark."""
+the committed docs/results/paper-cpu run and its benchmark."""
 
 import os
 from pathlib import Path
@@ -36,7 +36,7 @@ def test_fitness_landscape_notebook_runs(tmp_path, monkeypatch):
 def test_run_directory_notebook_shows_curves_strategy_and_benchmark(tmp_path, monkeypatch):
     nb = _execute("run_directory.ipynb", tmp_path, monkeypatch)
     text = _text(nb)
-    assert "docs/paper-cpu: feaso seed 0, 25 of 25 generations" in text
+    assert "docs/results/paper-cpu: feaso seed 0, 25 of 25 generations" in text
     assert "direct: KKEvolved - KKBase goals against" in text
     images = sum("image/png" in o.get("data", {}) for c in nb.cells if c.cell_type == "code" for o in c.outputs)
     assert images >= 5  # BSF/ASF, population, strategy bars, formation, benchmark bars

@@ -1,4 +1,4 @@
-"""The opponents (design.md §5) and the "strategy matters" check of issue 3, on real matches."""
+"""The opponents (docs/design.md §5) and the "strategy matters" check of issue 3, on real matches."""
 
 import jax
 import jax.numpy as jnp

@@ -33,7 +33,8 @@ def one_line(stderr: str) -> str:
 def test_cpu_calls_are_bounded():
     import jax
 
-    assert rollout.call_size(0, 5000, jax.devices()[:1]) == rollout.CPU_CALL_LIMIT
+    assert rollout.call_size(0, 4096, jax.devices()[:1]) == rollout.CPU_CALL_LIMIT
+    assert rollout.call_size(0, 3088, jax.devices()[:1]) == 772  # 4 equal calls (784 with the LANES padding)
     assert rollout.call_size(100, 5000, jax.devices()[:1]) == 100
     assert rollout.call_size(0, 10, jax.devices()[:1]) == 10
 
@@ -123,7 +124,7 @@ def test_unwritable_outputs_are_refused_before_any_match(cmd):
     r = feaso(*cmd, timeout=120)
     assert r.returncode == 2, r.stderr
     line = one_line(r.stderr)
-    assert line.startswith(f"feaso {cmd[0]}: error:") and ("cannot write" in line or "not an empty directory" in line or "is a file" in line or "File exists" in line), line
+    assert line.startswith(f"feaso {cmd[0]}: error:") and ("cannot write" in line or "is not empty" in line or "is a file" in line or "File exists" in line), line
     assert time.perf_counter() - t0 < 60  # refused at once, not after playing
 
 

@@ -15,7 +15,7 @@ from feaso_jax.errors import UserError
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with bad input reported as one line and exit code 2 (design.md §11)."""
+    """argparse with bad input reported as one line and exit code 2 (docs/design.md §11)."""
 
     def error(self, message):
         self.exit(2, f"{self.prog}: error: {message}\n")
@@ -438,6 +438,7 @@ def _report(args, summary, cfg, rate_eta, say, primary=True):
 
 
 def cmd_sweep(args) -> int:
+    from feaso_jax.studies import run_dir
     from feaso_jax.studies import sweep as sweep_mod
 
     if args.resume and (args.config or args.out):
@@ -447,10 +448,11 @@ def cmd_sweep(args) -> int:
     if args.resume:
         root = Path(args.resume)
         sw = sweep_mod.open_existing(root)
+        args.lock = run_dir.lock(root, "sweep", sweep_mod.SweepError)  # one process per sweep
     else:
         sw = sweep_mod.load(args.config)
         root = Path(args.out or os.path.join("runs", "sweep-" + time.strftime("%Y%m%d-%H%M%S")))
-        sweep_mod.create(root, sw)
+        args.lock = sweep_mod.create(root, sw)
     args.run_dir = root
 
     import jax
@@ -658,7 +660,9 @@ def cmd_replay(args) -> int:
 
     writable_output(out, empty_dir=False)
     engine = load_engine()
-    keys = rollout.match_keys(args.seed, jnp.arange(args.match, args.match + 1))  # match i of `feaso match --seed K`
+    # match i of `feaso match --seed K`, played in a whole SIMD vector of copies (rollout.LANES) as
+    # every match of `feaso match` is, so that it is the very same match on the CPU too
+    keys = jnp.repeat(rollout.match_keys(args.seed, jnp.arange(args.match, args.match + 1)), rollout.LANES, axis=0)
     home, hp = args.home.home_side(keys)
     stats, frames = jax.device_get(rollout.play_matches(engine, home, get_team(args.opponent), hp, (), keys, args.seconds, record=True))
     frames = jax.tree.map(lambda a: a[0], frames)
@@ -724,7 +728,7 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--opponent", type=_team_name, action="append", help="profile only this team (repeat; default: the five opponents)")
     o.set_defaults(func=cmd_opponents)
 
-    e = sub.add_parser("evolve", help="evolve the defensive strategy (FEASO or ES) into a run directory")
+    e = sub.add_parser("evolve", help="evolve the defensive strategy (the paper's GA, ES or CMA-ES) into a run directory")
     e.add_argument("--config", default=None, help="experiment TOML (default experiments/quick.toml)")
     e.add_argument("--out", default=None, help="run directory (default runs/<timestamp>)")
     e.add_argument("--seed", type=_seed, default=None, help="run seed (population, operators and every match key; default 0)")

@@ -4,7 +4,7 @@ their matches as one batched rollout, tell each run its results.
 ``feaso evolve`` advances one run at a time; ``feaso sweep`` advances the runs of a sweep that
 share an arena (opponents and match length) together, so fifty small runs fill a device as one
 large one does. A run's matches depend only on its seed, the generation and the candidate's
-slot (``evaluate.match_inputs``), never on where in the batch they are, so a run advanced in a
+slot (``evaluation.pfem.match_inputs``), never on where in the batch they are, so a run advanced in a
 pack has the history it has alone (``tests/test_sweep.py`` checks it against ``feaso evolve``).
 """
 

@@ -1,7 +1,9 @@
 """What both optimizers record per generation (row 0 is the initial population).
 
-BSF is the best aggregated fitness of any candidate evaluated so far and ASF the mean fitness
-of the population after the generation (paper Fig. 9); ``seed_fitness`` is X_seed (KKBase)
+BSF is the best aggregated fitness of any new candidate evaluated so far (a generation's
+offspring and random individuals; with ``ea.reevaluate`` the survivors' pooled re-estimates are
+in the population's ``fitness``, not in BSF), and ASF the mean fitness of the population after
+the generation (paper Fig. 9); ``seed_fitness`` is X_seed (KKBase)
 scored by the same evaluation at generation 0, the line the evolved strategy must beat.
 """
 

@@ -1,4 +1,4 @@
-"""The GA's operators (paper Tables 2, 3 and 8; design.md §7) as small pure functions.
+"""The GA's operators (paper Tables 2, 3 and 8; docs/design.md §7) as small pure functions.
 
 Genomes are strategy vectors (..., 9) in metres; every operator that moves a genome clips it
 to the strategy bounds (``teams.home.clip_strategy``).

@@ -1,8 +1,8 @@
-"""Pitch geometry and the four ball regions (design.md §2 and §6, paper Fig. 8).
+"""Pitch geometry and the four ball regions (docs/design.md §2 and §6, paper Fig. 8).
 
 SimSpark conventions: x runs toward the right goal, y to the left of the home team, origin at
 the centre spot. The home team plays on the left and defends the goal at x = -15. Every figure
-is SimSpark's default from ``naosoccersim.rb`` (reference/simspark-formats.md §2.1).
+is SimSpark's default from ``naosoccersim.rb`` (docs/formats.md §2.1).
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ class Field:
     free_kick_move_dist: float = 2.2  # FreeKickMoveDist: where the referee puts intruders
     goal_kick_dist: float = 1.0  # GoalKickDist: goal-kick spot in front of the goal line
     ball_radius: float = 0.042
-    region_edges: tuple[float, float, float] = (-7.5, 0.0, 7.5)  # design.md §6, configurable
+    region_edges: tuple[float, float, float] = (-7.5, 0.0, 7.5)  # docs/design.md §6, configurable
 
     @property
     def half_length(self) -> float:
@@ -52,7 +52,7 @@ FIELD = Field()
 def region_index(x, edges=FIELD.region_edges):
     """Index into ``REGION_NAMES`` of the strip that holds the ball's x (0 = danger zone).
 
-    Works on scalars and arrays; the left edge of a strip belongs to it (design.md §6:
+    Works on scalars and arrays; the left edge of a strip belongs to it (docs/design.md §6:
     LeftRegion2 is -7.5 <= x < 0).
     """
     x = jnp.asarray(x)

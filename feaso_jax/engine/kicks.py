@@ -1,8 +1,10 @@
-"""Kicks after the magmaFatProxy model (design.md §3, soccer-models.md §3.4).
+"""Kicks after the magmaFatProxy model (docs/design.md §3, docs/engine-parameters.md §3.4).
 
 A standing player whose policy asks to kick may start one when the ball is within
-``kick_margin`` of its body and within ``kick_cone`` of its heading. It then stands for
-``kick_windup`` seconds; if the ball is still in reach, it leaves toward the aim with speed
+``kick_margin`` of its body and within ``kick_cone`` of its heading. It then stands while
+``kick_windup`` counts down by one decision step at a time (the ball leaves on the step in which
+it runs out: 0.2 s after the start with 0.3 s and 0.1 s steps); if the ball is still in reach,
+it leaves toward the aim with speed
 ``1.5 x distance`` (capped at 15 m/s), reduced by 25 % per 180 deg between heading and aim and
 by up to 25 % for a ball at the edge of the margin, times ``kick_efficiency``, with Gaussian
 direction and power noise. Kicks are ground kicks: the ball's vertical speed is zero.

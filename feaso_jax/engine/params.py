@@ -1,6 +1,6 @@
 """Engine parameters: one frozen dataclass, SI units, each default with its source.
 
-Sources are the figures collected in ``reference/soccer-models.md`` §3 (NAO walk, fat-proxy
+Sources are the figures collected in ``docs/engine-parameters.md`` §3 (NAO walk, fat-proxy
 kicks, falls) and SimSpark's ``naosoccersim.rb`` (rules). "estimate" marks a value that the
 reference itself flags as an estimate; change it freely, the tests do not depend on it.
 """
@@ -19,30 +19,31 @@ class EngineParams:
     perf/throughput.py (see README): k=1 costs far more per physics step, k=5 keeps the
     policy and referee under the physics cost, k=10 makes players react late."""
 
-    # --- players (NAO, soccer-models.md §3.3) -----------------------------------------------
+    # --- players (NAO, docs/engine-parameters.md §3.3) -----------------------------------------------
     max_forward_speed: float = 0.7  # m/s, UT Austin Villa 2011 sprint 0.64 -> 0.71 m/s
     max_side_speed: float = 0.4  # m/s, estimate 0.3-0.5
     max_back_speed: float = 0.5  # m/s, estimate 0.4-0.5
     max_turn_rate: float = math.pi / 2  # rad/s (90 deg/s), estimate consistent with FCP cap
     max_accel: float = 1.5  # m/s^2: 0 -> 0.7 m/s in ~0.5 s (speed time constant 0.3-0.5 s)
     arrive_time: float = 0.6  # s: a player slows down when it is this close (in time) to its target
-    body_radius: float = 0.2  # m, collision radius between players (design.md §3)
+    body_radius: float = 0.2  # m, collision radius between players (docs/design.md §3)
     face_target_within: float = 1.0  # m: closer than this to its target a player turns to the ball
 
-    # --- kicks (magmaFatProxy, soccer-models.md §3.4) ----------------------------------------
+    # --- kicks (magmaFatProxy, docs/engine-parameters.md §3.4) ----------------------------------------
     kick_margin: float = 0.25  # m between the body's edge and the ball's edge to be kickable
     kick_cone: float = math.pi / 4  # rad, the ball must be within +-45 deg of the heading
     kick_speed_per_metre: float = 1.5  # fat proxy: initial speed = 1.5 x wanted distance
     kick_max_speed: float = 15.0  # m/s, fat proxy cap
-    kick_efficiency: float = 0.7  # rolling speed / kick speed (soccer-models.md §3.2, inference)
+    kick_efficiency: float = 0.7  # rolling speed / kick speed (docs/engine-parameters.md §3.2, inference)
     kick_dir_noise: float = math.radians(6.0)  # rad, sigma of the direction error (estimate 5-10 deg)
     kick_power_noise: float = 0.12  # relative sigma of the speed error (estimate 10-20 %)
     kick_angle_loss: float = 0.25  # fat proxy: -25 % power per 180 deg between heading and aim
     kick_distance_loss: float = 0.25  # fat proxy: -25 % power at the edge of the kickable margin
-    kick_windup: float = 0.3  # s standing still before the ball leaves (FCP kick motion 0.34 s)
+    kick_windup: float = 0.3  # s of wind-up, counted down per decision step: the ball leaves on the step
+    # in which it runs out, two 0.1 s steps after the start (FCP kick motion 0.34 s)
     touch_distance: float = 0.3  # m centre to centre: closer counts as touching (last-touch rule)
 
-    # --- falls (soccer-models.md §3.5, estimates) ----------------------------------------------
+    # --- falls (docs/engine-parameters.md §3.5, estimates) ----------------------------------------------
     fall_rate_moving: float = 0.2 / 60  # 1/s while walking at full speed (0.1-0.3 per minute)
     fall_rate_contact: float = 0.5  # 1/s while an opponent is within contact_distance
     contact_distance: float = 0.45  # m centre to centre (bodies touching, 2 x 0.2 m + slack)
@@ -52,7 +53,7 @@ class EngineParams:
     # --- referee (naosoccersim.rb) -------------------------------------------------------------
     goal_pause: float = 3.0  # s, RuleGoalPauseTime
     set_piece_timeout: float = 15.0  # s, RuleDropBallTime: a restart nobody takes becomes PlayOn
-    kickoff_left: bool = False  # design.md §3: the opponent (right) kicks off by default
+    kickoff_left: bool = False  # docs/design.md §3: the opponent (right) kicks off by default
 
     def __post_init__(self) -> None:
         if self.decision_steps < 1:

@@ -1,4 +1,4 @@
-"""SimSpark play modes (reference/simspark-formats.md §1.4, ``TPlayMode`` in soccertypes.h).
+"""SimSpark play modes (docs/formats.md §1.4, ``TPlayMode`` in soccertypes.h).
 
 The integer of each mode is its index in the ``play_modes`` list of a monitor log, so the engine,
 the log reader and the log writer share one table. ``_LEFT`` modes belong to the left (home)

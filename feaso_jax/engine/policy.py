@@ -5,7 +5,7 @@ the world by 180 deg for the right-hand team. A policy is a pure function
 
     act(params, obs: TeamObservation, key) -> TeamAction
 
-of a parameter pytree (e.g. the home team's strategy vector, design.md §4), so a batch of
+of a parameter pytree (e.g. the home team's strategy vector, docs/design.md §4), so a batch of
 matches with different parameters is one ``vmap``.
 """
 
@@ -40,7 +40,7 @@ KICKOFF_FORMATION = jnp.array(
         [-11.5, 0.0],  # CD
     ]
 )
-"""Where a team stands at kick-off, in its own frame (roles in the order of design.md §4)."""
+"""Where a team stands at kick-off, in its own frame (roles in the order of docs/design.md §4)."""
 
 ROLE_NAMES = ("G", "MA", "LF", "RF", "LS", "RS", "LM", "RM", "LD", "RD", "CD")
 
@@ -83,7 +83,7 @@ class Team:
 
     ``speed`` scales the engine's walking limits (speed and acceleration) and ``kick_noise``
     the direction and power errors of its kicks: a "champion" is a policy with better motor
-    skills, not only better decisions (design.md §5). Compared and hashed by identity: it keys
+    skills, not only better decisions (docs/design.md §5). Compared and hashed by identity: it keys
     the cache of compiled match kernels."""
 
     name: str

@@ -1,4 +1,4 @@
-"""The referee: SimSpark's play modes, goals, restarts (design.md §3, simspark-formats.md §2.3).
+"""The referee: SimSpark's play modes, goals, restarts (docs/design.md §3, simspark-formats.md §2.3).
 
 ``detect`` runs after every physics step (0.02 s) so that a fast ball cannot enter and leave a
 goal between two decision steps; ``judge`` runs once per decision step and turns the first

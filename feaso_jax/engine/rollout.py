@@ -3,13 +3,14 @@
 One decision step (``EngineParams.decision_steps`` physics steps of 0.02 s) is:
 
 1. both policies act on their view (the right team's view is rotated by 180 deg);
-2. kicks start, wind up, and the first one to finish sets the ball's velocity;
+2. kicks start and wind up; of the kicks released this step, the kicker nearest the ball sets
+   the ball's velocity;
 3. players walk (speed, turn, acceleration limits), and MJX steps the ball against the goals,
    nets and players' bodies, with the referee's event check after every physics step;
 4. overlaps are pushed apart, falls are drawn, the referee judges, statistics are counted.
 
 ``play_matches`` vmaps a whole match over a batch of (home params, opponent params, key) and
-runs it in one ``lax.scan`` under ``jit`` (design.md §10: dispatching single steps from Python
+runs it in one ``lax.scan`` under ``jit`` (docs/design.md §10: dispatching single steps from Python
 was seen to hang MJX on the CPU).
 """
 
@@ -336,7 +337,7 @@ def finish(state: MatchState) -> MatchState:
 
 
 def match_keys(seed: int, *index_arrays) -> jax.Array:
-    """One PRNG key per match from the run seed and integer indices (design.md §3), e.g.
+    """One PRNG key per match from the run seed and integer indices (docs/design.md §3), e.g.
     ``match_keys(seed, generation, candidate, replica, opponent)`` with broadcastable arrays.
     The key depends only on these numbers, so any batch layout gives the same matches."""
     arrays = jnp.broadcast_arrays(*[jnp.asarray(a, jnp.uint32) for a in index_arrays]) if index_arrays else []
@@ -385,6 +386,16 @@ def compile_matches(engine: Engine, home: Team, away: Team, home_params, away_pa
     return compiled, time.perf_counter() - t0
 
 
+LANES = 16
+"""Every device's share of a call is padded to a multiple of this many matches. XLA's CPU code
+runs an elementwise loop in SIMD vectors (up to 16 float32 lanes with AVX-512) and the last
+(size mod width) elements in scalar code, whose transcendental functions round differently in
+the last bit; a match in that scalar tail of a batch of 6 and in a vector of a batch of 24 can
+then end one possession count apart (seen in tests/test_sweep.py before this padding). With
+whole vectors only, a match's result is the same in any batch: alone, packed with other runs,
+or on any number of devices."""
+
+
 CPU_CALL_LIMIT = 1024
 """The most matches one device call plays on a CPU. With jax 0.10.2's XLA on the 2-core CPU a
 single call of ~3 000 short matches never returns (every Eigen worker idle, the host waiting in
@@ -397,23 +408,31 @@ def call_size(batch_size: int, total: int, devices=None) -> int:
     at once), at most ``CPU_CALL_LIMIT`` per CPU device."""
     size = min(batch_size or total, total)
     devices = jax.devices() if devices is None else devices
-    if devices[0].platform == "cpu":
-        size = min(size, CPU_CALL_LIMIT * len(devices))
+    limit = CPU_CALL_LIMIT * len(devices)
+    if devices[0].platform == "cpu" and size > limit:
+        calls = -(-total // limit)  # as few calls as the limit allows, of equal size (little padding)
+        size = -(-total // calls)
     return max(size, 1)
+
+
+def padded(n: int) -> int:
+    """``n`` matches rounded up to whole SIMD vectors (``LANES``)."""
+    return n + -n % LANES
 
 
 def play_in_batches(engine: Engine, home: Team, away: Team, home_params, away_params, keys, seconds: float,
                     batch_size: int = 0, on_batch=None):
     """``play_matches`` over ``len(keys)`` matches in device calls of at most ``batch_size``
-    (0: all at once; on a CPU at most ``CPU_CALL_LIMIT``), compiled once: the last call is padded
-    with copies of the last match.
+    (0: all at once; on a CPU at most ``CPU_CALL_LIMIT``), compiled once: every call is padded to
+    whole ``LANES`` and the last to the call size with copies of the last match, so a match's
+    result does not depend on how many were asked for.
 
     ``on_batch(done, total)`` is called after each device call (a progress display). Returns
     (``MatchStats`` on the host with a leading axis of ``len(keys)``, compile seconds, play
     seconds after the compile).
     """
     total = int(keys.shape[0])
-    batch = call_size(batch_size, total, jax.devices()[:1])
+    batch = padded(call_size(batch_size, total, jax.devices()[:1]))
     compiled, compile_s, parts = None, 0.0, []
     t0 = time.perf_counter()
     for start in range(0, total, batch):

@@ -2,7 +2,7 @@
 
 One implementation serves the MJX engine (one ``count_cycle`` per decision step, inside the
 jitted rollout) and the readers of real SimSpark / rcssserver logs (one per log frame), so a
-strategy is scored by the same formulas on both. "Home" is the left team (design.md §2).
+strategy is scored by the same formulas on both. "Home" is the left team (docs/design.md §2).
 """
 
 from __future__ import annotations
@@ -127,7 +127,7 @@ class FitnessParams:
 
 
 def fitness_terms(stats: MatchStats, params: FitnessParams = FitnessParams()) -> dict:
-    """The four terms of f(x) (paper Eqs. 1-4, design.md §6), batched over leading axes.
+    """The four terms of f(x) (paper Eqs. 1-4, docs/design.md §6), batched over leading axes.
 
     ``out_of_danger`` is C_LR2 / (C_LR1 + C_LR2), and 1 when the ball never entered the home
     half. The penalty is 1 when C_RR1 + C_RR2 > T_t: the text's penalty, not Table 6's

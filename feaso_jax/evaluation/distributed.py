@@ -1,6 +1,6 @@
 """Several processes, on one host or many, as one JAX runtime (``jax.distributed``): the paper's
 PFEM spread matches over workstations; here every process runs the same jitted EA step, the
-generation's matches are sharded over the devices of all processes (``evaluate.match_mesh``),
+generation's matches are sharded over the devices of all processes (``evaluation.pfem.match_mesh``),
 and the EA state comes back replicated, so it is the same on every process.
 
 A process learns its place from flags or the environment:

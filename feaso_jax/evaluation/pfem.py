@@ -4,7 +4,7 @@ A generation's candidates are laid out as one batch of candidates x opponents x 
 matches (``match_inputs``) and played by one jitted, vmapped rollout (``play``): the home team
 is the FEASO defence with each candidate's strategy, the opponent is a ``Mixture`` of the
 configured teams (each match plays its own). Match keys are ``match_keys(seed, generation,
-slot, replica, opponent)`` (design.md §3), so a candidate's matches do not depend on the batch:
+slot, replica, opponent)`` (docs/design.md §3), so a candidate's matches do not depend on the batch:
 not on its size, not on the other candidates, not on other runs packed into it (``feaso
 sweep`` plays many EA runs' generations as one batch).
 
@@ -15,7 +15,7 @@ opponents) or the plain mean.
 
 Over several devices (all of this process's, or all of several processes' after
 ``jax.distributed.initialize``) the match axis is sharded on a 1-D mesh ``"matches"``: the batch
-is padded with copies of its last match to a multiple of LANES per device, each device plays
+is padded with copies of its last match to a multiple of ``rollout.LANES`` per device, each device plays
 its slice, and the results come back replicated on every device. A match's result does not
 depend on the device that plays it, so the EA's history is the same on one device or many.
 """
@@ -82,16 +82,6 @@ def matches_per_candidate(cfg: EvaluationConfig) -> int:
     return len(cfg.opponents) * cfg.replicas
 
 
-LANES = 16
-"""Every device's share of a call is padded to a multiple of this many matches. XLA's CPU code
-runs an elementwise loop in SIMD vectors (up to 16 float32 lanes with AVX-512) and the last
-(size mod width) elements in scalar code, whose transcendental functions round differently in
-the last bit; a match in that scalar tail of a batch of 6 and in a vector of a batch of 24 can
-then end one possession count apart (seen in tests/test_sweep.py before this padding). With
-whole vectors only, a match's result is the same in any batch: alone, packed with other runs,
-or on any number of devices."""
-
-
 def _constrain(mesh: Mesh | None, tree, spec):
     if mesh is None:
         return tree
@@ -104,9 +94,9 @@ def replicated(mesh: Mesh | None, tree):
     return _constrain(mesh, tree, PartitionSpec())
 
 
-COMMON_SLOT = 0xC0DE
+COMMON_SLOT = 0xC0DE_0000
 """The candidate index of every match key under ``evaluation.common_keys``: all candidates of a
-generation play the keys of this one slot (a number no generation has that many candidates)."""
+generation play the keys of this one slot (above any slot a generation can have)."""
 
 
 @functools.partial(jax.jit, static_argnums=0)
@@ -128,10 +118,10 @@ def play(arena: Arena, home_params, away_params, keys):
     keys), in device calls of ``arena.batch_size`` sharded over the mesh. Returns their
     ``MatchStats``, replicated."""
     total = keys.shape[0]
-    # device calls of `chunk` matches, a multiple of LANES per device; the padding is copies of
+    # device calls of `chunk` matches, a multiple of rollout.LANES per device; the padding is copies of
     # the last match, whose results are dropped
     chunk = rollout.call_size(arena.batch_size, total, list(arena.mesh.devices.flat) if arena.mesh is not None else jax.devices()[:1])
-    chunk += -chunk % (arena.devices * LANES)
+    chunk += -chunk % (arena.devices * rollout.LANES)
     n_chunks = -(-total // chunk)
     idx = jnp.minimum(jnp.arange(n_chunks * chunk), total - 1).reshape(n_chunks, chunk)
 

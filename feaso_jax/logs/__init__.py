@@ -1,5 +1,5 @@
 """Real-simulator match logs: rcssserver3d (SimSpark) monitor logs and rcssserver 2D ``.rcg``
-game logs, read into ``LogFrame``s and scored with the engine's statistics (design.md §9)."""
+game logs, read into ``LogFrame``s and scored with the engine's statistics (docs/design.md §9)."""
 
 from __future__ import annotations
 

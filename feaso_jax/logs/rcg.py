@@ -1,4 +1,4 @@
-"""rcssserver 2D game logs (``.rcg``, text, version 5 and later; reference/simspark-formats.md §5).
+"""rcssserver 2D game logs (``.rcg``, text, version 5 and later; docs/formats.md §5).
 
 Line by line: ``ULG<v>``, then ``(server_param ...)``, ``(player_param ...)``, ``(player_type
 ...)``, and during the game ``(playmode <cycle> <name>)``, ``(team <cycle> <l> <r> <sl> <sr>

@@ -1,4 +1,4 @@
-"""A real match log scored by the engine's own statistics and fitness (design.md §6, Table 6).
+"""A real match log scored by the engine's own statistics and fitness (docs/design.md §6, Table 6).
 
 Frames stream through ``stats.count_cycle`` (the function the engine calls every decision
 step) in jitted blocks, so the formulas exist once. The home team is the log's left team, or

@@ -1,5 +1,5 @@
 """rcssserver3d (SimSpark) monitor logs: one message per line, ``(<game state>)(RSG|RDS 0 1)(<scene>)``
-(reference/simspark-formats.md §1).
+(docs/formats.md §1).
 
 The reader keeps the game state (every predicate optional, the last value kept; the play mode
 is an index into the log's own ``play_modes`` list) and, of the scene graph, only what it needs:

@@ -1,4 +1,4 @@
-"""A built-in match written as a SimSpark monitor log (reference/simspark-formats.md §1), which
+"""A built-in match written as a SimSpark monitor log (docs/formats.md §1), which
 ``feaso score`` reads back and RoboViz can replay.
 
 Line 1 is a full state: the environment (pitch, rules, the ``play_modes`` list, teams, time,

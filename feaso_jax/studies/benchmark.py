@@ -40,14 +40,15 @@ MEASURES = {
     "fitness": "fitness f(x) per match (Eq. 4)",
     "goals_for": "goals for per match",
 }
-"""Per-match measures (design.md §6), each summarised by its mean and confidence interval."""
+"""Per-match measures (docs/design.md §6), each summarised by its mean and confidence interval."""
 
 TESTED = ("goals_against", "fitness")
 """Measures compared between the home teams by t-tests (Table 11 tests the goals against)."""
 
 BENCHMARK_STREAM = 0xBE4C
-"""First index of every benchmark match key: the EA's keys start with a generation number and
-have five indices, so the two never meet."""
+"""First index of every benchmark match key: (seed, BENCHMARK_STREAM, team, i), three indices
+after the seed, while the EA's keys have four (generation, slot, replica, opponent), so the two
+never meet."""
 
 
 def match_keys(seed: int, opponent: str, matches: int):

@@ -3,7 +3,7 @@
 ``benchmark.png`` (bars with confidence intervals).
 
 They are written into a temporary directory renamed into place at the end, so a benchmark
-directory is complete or absent (design.md §11).
+directory is complete or absent (docs/design.md §11).
 """
 
 from __future__ import annotations

@@ -13,7 +13,7 @@ from feaso_jax.engine.field import FIELD
 
 
 def _pitch(ax):
-    """Draw the 30 x 20 m pitch (design.md §2): lines, penalty areas, goals."""
+    """Draw the 30 x 20 m pitch (docs/design.md §2): lines, penalty areas, goals."""
     from matplotlib.patches import Circle
 
     hl, hw = FIELD.half_length, FIELD.half_width
@@ -38,7 +38,7 @@ def _pitch(ax):
 
 
 def formation_figure(strategy, balls, path, title="KKBase"):
-    """Save a figure of the home team's role targets (design.md §4) for each ball position.
+    """Save a figure of the home team's role targets (docs/design.md §4) for each ball position.
 
     ``strategy``: (9,) strategy vector; ``balls``: list of (x, y) ball positions, one panel each;
     ``path``: the PNG to write. Returns the path.

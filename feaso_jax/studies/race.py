@@ -30,10 +30,11 @@ from feaso_jax.studies import significance
 from feaso_jax.studies.benchmark import per_match
 from feaso_jax.teams.home import KKBASE
 
-RACE_STREAM = 0x5ACE
-"""First index of every race match key (the EA's first index is a generation number, the
-benchmark's 0xBE4C, the landscape's 0x1A4D)."""
-CONFIRM_STREAM = 0xC0F1
+RACE_STREAM = 0x5ACE_0000
+"""First index of every race match key, (seed, RACE_STREAM, round, opponent, i): four indices
+like the EA's (generation, slot, replica, opponent), but above any generation number (at most
+100 000), so the two never meet."""
+CONFIRM_STREAM = 0xC0F1_0000
 """First index of the confirmation matches' keys."""
 
 

@@ -93,8 +93,10 @@ def writable_output(path: Path, what: str = "--out", error=RunError, empty_dir: 
     directory. Nothing is left behind."""
     path = Path(path)
     parent = path if empty_dir else path.parent
-    if empty_dir and path.exists() and (not path.is_dir() or any(path.iterdir())):
-        raise error(f"{what} {path} exists and is not an empty directory; choose another {what}")
+    if empty_dir and path.exists() and not path.is_dir():
+        raise error(f"{what} {path} is a file, not a directory; choose another {what}")
+    if empty_dir and path.exists() and any(path.iterdir()):
+        raise error(f"{what} {path} exists and is not empty; choose another {what}")
     if not empty_dir and path.is_dir():
         raise error(f"{what} {path} is a directory; give a file name")
     if not empty_dir and not parent.is_dir():
@@ -168,7 +170,7 @@ def open_or_create(path: Path, cfg: config_mod.Config, seed: int) -> bool:
         this = False
     if this:
         return bool(checkpoint_steps(path))
-    create(path, cfg, seed)  # refuses a different run, or a directory holding something else
+    create(path, cfg, seed).close()  # refuses a different run or other contents; the sweep's own lock covers its cells
     return False
 
 

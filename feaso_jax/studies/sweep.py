@@ -1,6 +1,6 @@
 """Sweeps over EA settings and seeds (the paper's section 5.1 study), played as one batch.
 
-A sweep file is an experiment config (its ``[ea]``, ``[evaluation]`` and ``[es]`` tables are the
+A sweep file is an experiment config (its ``[ea]``, ``[evaluation]``, ``[es]`` and ``[cmaes]`` tables are the
 base setting every cell starts from) with a ``[sweep]`` table::
 
     [sweep]
@@ -50,7 +50,7 @@ from feaso_jax.errors import UserError
 from feaso_jax.evaluation.pfem import make_arena, play
 from feaso_jax.studies import run_dir as run_mod
 
-SWEPT_TABLES = ("ea", "evaluation", "es")
+SWEPT_TABLES = ("ea", "evaluation", "es", "cmaes")
 """Tables whose keys an axis may move (a run's whole config)."""
 
 DESIGNS = ("grid", "one_at_a_time")
@@ -225,6 +225,8 @@ def parse(text: str, source: str) -> Sweep:
         ints[key] = v
     if ints["reevaluate_matches"] == 1:
         _fail(source, "sweep.reevaluate_matches: must be 0 (no re-evaluation) or >= 2 (a confidence interval needs two)")
+    if "race" in data:
+        _fail(source, "a sweep re-evaluates each cell's best itself (sweep.reevaluate_matches); drop the [race] table")
     axes = _axes(source, sweep["axes"])
     base, settings = _settings(source, data, axes, design)
     return Sweep(source, text, base, axes, design, seeds, settings=settings, **ints)
@@ -237,15 +239,23 @@ def load(path: str | Path) -> Sweep:
 # --- the sweep directory ---------------------------------------------------------------------
 
 
-def create(root: Path, sw: Sweep) -> None:
-    """A fresh sweep directory (refusing one that already holds a sweep or anything else)."""
+def create(root: Path, sw: Sweep):
+    """A fresh sweep directory (refusing one that already holds a sweep or anything else); returns
+    its lock (``run_dir.lock``), to be held while the sweep writes it and its cells."""
     root = Path(root)
-    run_mod.claim(root, "sweep.json", lambda: (root / "sweep.toml").read_text() == sw.text, "sweep", SweepError)
-    root.mkdir(parents=True, exist_ok=True)
+    same = lambda: (root / "sweep.toml").read_text() == sw.text
+    run_mod.claim(root, "sweep.json", same, "sweep", SweepError)
+    held = run_mod.lock(root, "sweep", SweepError)
+    try:
+        run_mod.claim(root, "sweep.json", same, "sweep", SweepError)
+    except SweepError:
+        held.close()
+        raise
     run_mod.atomic_write(root / "sweep.toml", sw.text)
     info = {"source": sw.source, "design": sw.design, "seeds": list(sw.seeds), "axes": [a.name for a in sw.axes],
             "settings": [s.name for s in sw.settings], "feaso_jax": run_mod.VERSION}
     run_mod.atomic_write(root / "sweep.json", json.dumps(info, indent=1) + "\n")
+    return held
 
 
 def open_existing(root: Path) -> Sweep:

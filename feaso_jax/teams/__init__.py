@@ -7,7 +7,7 @@ from feaso_jax.teams.opponents import OPPONENTS
 from feaso_jax.teams.scripted import CHASER, STATUE
 
 TEAMS: dict[str, Team] = {t.name: t for t in (*OPPONENTS, CHASER, STATUE)}
-"""Every team `feaso match --opponent` can play, by name (opponents first, in design.md §5 order)."""
+"""Every team `feaso match --opponent` can play, by name (opponents first, in docs/design.md §5 order)."""
 
 
 def get_team(name: str) -> Team:

@@ -1,6 +1,6 @@
 """The FEASO home team (Karachi Koalas' defence, paper section 4.1, Fig. 3, Table 1).
 
-The strategy vector holds the nine distances of Table 1 (design.md §4), in metres, with
+The strategy vector holds the nine distances of Table 1 (docs/design.md §4), in metres, with
 G = (-15, 0) the own goal centre and B the ball, in the team's own frame:
 
 ======== ===== ==============================================================================
@@ -33,7 +33,7 @@ from feaso_jax.teams.scripted import SHOT_AIM
 
 STRATEGY_NAMES = ("lm_x", "rm_x", "ld_x", "rd_x", "ld_dy", "rd_dy", "cd_ball", "ls_ball", "rs_ball")
 KKBASE = jnp.array([9.0, 9.0, 4.0, 4.0, 3.0, 3.0, 3.0, 3.0, 3.0])
-"""KKBase: the hand-coded strategy that seeds the EA (design.md §4), metres."""
+"""KKBase: the hand-coded strategy that seeds the EA (docs/design.md §4), metres."""
 LOWER = jnp.array([2.0, 2.0, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5])
 UPPER = jnp.array([15.0, 15.0, 10.0, 10.0, 6.0, 6.0, 10.0, 8.0, 8.0])
 """Bounds of each distance: midfielders up to the halfway line, defenders within 10 m of

@@ -1,4 +1,4 @@
-"""The opponent teams (design.md §5): five styles of attack, each a pure JAX policy.
+"""The opponent teams (docs/design.md §5): five styles of attack, each a pure JAX policy.
 
 Every team is written in its own frame, attacking the goal at x = +15. They share a goalkeeper
 that tracks the ball on its goal line and a ball taker (the nearest standing outfield player,
@@ -138,7 +138,7 @@ def _cover_point(ball, distance):
 def shoot_or_dribble(ball, opp_pos, shoot_from):
     """Shoot through the widest lane when within ``shoot_from`` metres and the lane is open (or
     from point-blank range); otherwise play into space toward the goal: a 10 m ball out of our
-    own half, a 3.5 m dribble in theirs."""
+    own half; in theirs a 6 m ball, or a 3.5 m dribble when an opponent is within 2 m."""
     aim, clear = best_shot(ball, opp_pos)
     shoot = (distance_to_goal(ball) < shoot_from) & ((clear > 0.3) | (distance_to_goal(ball) < 4.0))
     pressed = jnp.min(jnp.linalg.norm(opp_pos - ball, axis=-1)) < 2.0

@@ -1,5 +1,5 @@
 """How the opponents attack: each plays a batch of matches against fixed home sides, and the
-per-match statistics (design.md §6) are reduced to one row per (opponent, home) pair.
+per-match statistics (docs/design.md §6) are reduced to one row per (opponent, home) pair.
 
 The columns say how a team attacks, not only how well: passes (the ball moving between two
 teammates at least ``stats.PASS_METRES`` apart), kicks, and the distance to goal of the kicks

@@ -1,4 +1,4 @@
-"""Strategy files: JSON objects with the nine names of Table 1 (design.md §4), in metres.
+"""Strategy files: JSON objects with the nine names of Table 1 (docs/design.md §4), in metres.
 
     {"lm_x": 9.0, "rm_x": 9.0, "ld_x": 4.0, "rd_x": 4.0, "ld_dy": 3.0, "rd_dy": 3.0,
      "cd_ball": 3.0, "ls_ball": 3.0, "rs_ball": 3.0}
