@@ -8,7 +8,7 @@ from scipy import stats as sps
 
 from feaso_jax.engine import rollout
 from feaso_jax.engine.policy import mixture
-from feaso_jax.teams import get_team
+from feaso_jax.teams import UnknownTeamError, get_team
 from feaso_jax.teams.home import HOME, KKBASE, LOWER, UPPER, random_strategies
 from feaso_jax.teams.opponents import OPPONENTS, TRAINING_OPPONENT
 from feaso_jax.teams.scripted import STATUE
@@ -23,7 +23,7 @@ def test_five_distinct_named_opponents():
     assert TRAINING_OPPONENT.name == "direct"
     assert len({t.name for t in OPPONENTS}) == len(OPPONENTS)
     assert all(get_team(t.name) is t and t.description for t in OPPONENTS)
-    with pytest.raises(KeyError, match="unknown team 'rcss'"):
+    with pytest.raises(UnknownTeamError, match="unknown team 'rcss'"):
         get_team("rcss")
 
 

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from conftest import TINY
 
-from feaso_jax.cli import main as cli
+from feaso_jax import cli
 from feaso_jax.studies import sweep
 
 SWEEP = TINY + """
