@@ -293,8 +293,29 @@ def read_text(path: str | Path, what: str = "config file", error=ConfigError) ->
     return userfiles.read_text(path, what, error)
 
 
-def load(path: str | Path, required=REQUIRED) -> Config:
-    """Read and validate an experiment TOML file that states the ``required`` keys."""
+def apply_overrides(data: dict, overrides, source: str = "--set") -> dict:
+    """``data`` (parsed TOML) with each ``TABLE.KEY=VALUE`` of ``overrides`` set (``--set``): the
+    value is read as TOML (``50``, ``0.3``, ``true``, ``"direct"``, ``["direct", "champion"]``), a
+    bare word as a string. Validated afterwards like the file itself."""
+    data = {t: dict(v) if isinstance(v, dict) else v for t, v in data.items()}
+    for item in overrides:
+        key, eq, value = item.partition("=")
+        table, dot, name = key.strip().partition(".")
+        if not eq or not dot or not table or not name or "." in name:
+            raise ConfigError(f"{source} {item!r}: expected TABLE.KEY=VALUE, e.g. ea.population=50")
+        try:
+            parsed = tomllib.loads(f"v = {value.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            parsed = value.strip()
+        if not isinstance(data.setdefault(table, {}), dict):
+            raise ConfigError(f"{source} {item!r}: {table} is not a table")
+        data[table][name] = parsed
+    return data
+
+
+def load(path: str | Path, required=REQUIRED, overrides=()) -> Config:
+    """Read and validate an experiment TOML file that states the ``required`` keys, with the
+    ``--set`` ``overrides`` applied (the config's ``source`` names them)."""
     path = Path(path)
     text = read_text(path)
     try:
@@ -303,7 +324,8 @@ def load(path: str | Path, required=REQUIRED) -> Config:
         raise ConfigError(f"{path}: not valid TOML: {e}") from None
     except RecursionError:
         raise ConfigError(f"{path}: nested too deeply to be a config") from None
-    return from_dict(data, str(path), required)
+    source = str(path) + "".join(f" --set {o}" for o in overrides)
+    return from_dict(apply_overrides(data, overrides), source, required)
 
 
 def field_docs() -> dict[str, list[tuple[str, str, Any, str]]]:

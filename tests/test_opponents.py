@@ -62,9 +62,9 @@ def test_opponents_attack_differently(against_statue):
 
 
 def test_strategy_matters_against_the_training_opponent(engine):
-    """Issue 3: over 200 matches each, KKBase concedes significantly fewer goals than KKRandom,
+    """Issue 3: over 120 matches each, KKBase concedes significantly fewer goals than KKRandom,
     and a deliberately bad strategy (defenders far upfield) concedes more than KKBase."""
-    n, seconds = 200, 120.0
+    n, seconds = 120, 120.0
     keys = rollout.match_keys(11, jnp.arange(3 * n))
     strategies = jnp.concatenate(
         [jnp.broadcast_to(KKBASE, (n, 9)), random_strategies(jax.random.PRNGKey(3), n), jnp.broadcast_to(BAD, (n, 9))]

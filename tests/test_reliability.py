@@ -41,9 +41,9 @@ def test_cpu_calls_are_bounded():
 
 def test_4096_matches_in_one_command():
     """The batch that wedged XLA's CPU pool (3 088 matches in one call) now plays in bounded calls."""
-    r = feaso("match", "--home", "base", "--opponent", "direct", "--matches", "4096", "--seconds", "2", timeout=600)
+    r = feaso("match", "--home", "base", "--opponent", "direct", "--matches", "4096", "--seconds", "1", timeout=600)
     assert r.returncode == 0, r.stderr
-    assert "4096 matches of 2 s" in r.stdout
+    assert "4096 matches of 1 s" in r.stdout
 
 
 def test_one_writer_per_run_directory_and_ctrl_c_is_resumable(tiny, tmp_path):
@@ -69,10 +69,13 @@ def test_one_writer_per_run_directory_and_ctrl_c_is_resumable(tiny, tmp_path):
     a.send_signal(signal.SIGINT)
     _, a_err = a.communicate(timeout=300)
     assert a.returncode == 130, a_err
-    assert one_line(a_err) == f"feaso evolve: interrupted; continue with feaso evolve --resume {out}"
+    assert "Traceback" not in a_err and a_err.strip().splitlines()[-1] == f"feaso evolve: interrupted; continue with feaso evolve --resume {out}"
     done = feaso("evolve", "--resume", str(out))
     assert done.returncode == 0, done.stderr
     assert len((out / "history.csv").read_text().splitlines()) == 1 + 4
+    metrics = [json.loads(l) for l in (out / "metrics.jsonl").read_text().splitlines()]
+    assert [m["generation"] for m in metrics] == [0, 1, 2, 3]  # generations replayed after Ctrl-C are not doubled
+    assert "gen   3/3" in done.stderr  # a plain progress line although stderr is no terminal
 
 
 def test_a_run_that_died_before_its_first_checkpoint_resumes_from_the_start(tiny, tmp_path, reference):

@@ -285,6 +285,11 @@ def _profile_opponents(args, opponents) -> int:
     return 0
 
 
+def _progress(msg: str) -> None:
+    """A progress line on stderr, on a terminal or not (a generation's line, a race's round)."""
+    print(msg, file=sys.stderr, flush=True)
+
+
 def _fmt_seconds(s: float) -> str:
     s = int(round(s))
     return f"{s // 3600}h{s % 3600 // 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
@@ -301,8 +306,8 @@ def _default_config() -> str:
 def cmd_evolve(args) -> int:
     from feaso_jax.evaluation import distributed
 
-    if args.resume and (args.config or args.out or args.seed is not None):
-        raise UserError("--resume DIR continues that run with its own config, seed and directory; drop --config/--out/--seed")
+    if args.resume and (args.config or args.out or args.seed is not None or args.set):
+        raise UserError("--resume DIR continues that run with its own config, seed and directory; drop --config/--out/--seed/--set")
     # before anything touches a device (importing the teams does)
     distributed.initialize(args.coordinator, args.num_processes, args.process_id)
     import jax
@@ -321,8 +326,13 @@ def cmd_evolve(args) -> int:
             cfg, seed = run_mod.open_existing(out)
             if primary:
                 args.lock = run_mod.lock(out)
+                changed = run_mod.check_setup(out)
+                if changed:
+                    print("feaso evolve: warning: resuming on another setup than the run began on ("
+                          + "; ".join(changed) + "): the rest of the run plays other matches than an uninterrupted run would",
+                          file=sys.stderr)
         else:
-            cfg = config_mod.load(args.config or _default_config())
+            cfg = config_mod.load(args.config or _default_config(), overrides=args.set)
             seed = 0 if args.seed is None else args.seed
             out = args.out or os.path.join("runs", time.strftime("%Y%m%d-%H%M%S"))
             if primary:
@@ -371,19 +381,20 @@ def cmd_evolve(args) -> int:
         local, run.state = state, distributed.replicate(state, mesh)
         if primary:
             run_mod.write_progress(out, local)  # the outputs of the state resumed from, whatever a crash left
+            run_mod.resume_metrics(out, local)
         say(f"resumed at generation {int(local.generation)}")
     else:
         say("compiling and playing the initial population ...")
         advance([run], arena)
         local = checkpoint(run.state)
-        _report(args, run_mod.state_summary(local), cfg, None, say, primary)
+        _report(args, run_mod.state_summary(local), cfg, None, primary, out)
     rate = _Rate()  # from the end of the initial population (or the restore)
     rate.update(int(local.generation) * per_gen, 0)
     while int(local.generation) < cfg.ea.generations:
         advance([run], arena)
         local = checkpoint(jax.block_until_ready(run.state))
         g = int(local.generation)
-        _report(args, run_mod.state_summary(local), cfg, rate.update(g * per_gen, (cfg.ea.generations - g) * per_gen), say, primary)
+        _report(args, run_mod.state_summary(local), cfg, rate.update(g * per_gen, (cfg.ea.generations - g) * per_gen), primary, out)
     race = _final_race(cfg, local, arena, seed, say) if cfg.race.candidates else None
     if not primary:
         return 0
@@ -412,7 +423,7 @@ def _final_race(cfg, state, arena, seed, say):
     strategies, names = race.run_contestants(get(cfg.ea.algorithm), cfg, state, cfg.race.candidates)
     say(f"race of {len(names)} candidates (KKBase among them) on fresh matches ...")
     return race.race(arena, strategies, names, cfg.race, seed, FitnessParams(cfg.evaluation.penalty_fraction),
-                     on_round=lambda r, n, m: say(f"  round {r}: {n} contestants" + (f" x {m} matches per opponent" if n > 1 else "")))
+                     on_round=lambda r, n, m: _progress(f"race round {r}: {n} contestants" + (f" x {m} matches per opponent" if n > 1 else "")))
 
 
 def _race_line(race) -> dict:
@@ -424,14 +435,23 @@ def _race_line(race) -> dict:
             "kkbase_goals_against": g["kkbase"]["mean"]}
 
 
-def _report(args, summary, cfg, rate_eta, say, primary=True):
-    if args.log_json and primary:
-        row = dict(summary)
-        if rate_eta:
-            row["matches_per_s"], row["eta_s"] = round(rate_eta[0], 3), round(rate_eta[1], 1)
-        print(json.dumps(row), flush=True)
+def _report(args, summary, cfg, rate_eta, primary=True, out=None):
+    """A generation's line: on stderr always (a plain line when it is no terminal, for nohup,
+    SLURM and CI logs), as JSON on stdout with --log-json, and appended to the run's
+    metrics.jsonl."""
+    if not primary:
+        return
+    row = {**summary, "time": round(time.time(), 3)}
+    if rate_eta:
+        row["matches_per_s"], row["eta_s"] = round(rate_eta[0], 3), round(rate_eta[1], 1)
+    if args.log_json:
+        print(json.dumps({k: v for k, v in row.items() if k != "time"}), flush=True)
+    if out is not None:
+        from feaso_jax.studies import run_dir
+
+        run_dir.append_metrics(out, row)
     speed = f"  {rate_eta[0]:.1f} matches/s  ETA {_fmt_seconds(rate_eta[1])}" if rate_eta else ""
-    say(
+    _progress(
         f"gen {summary['generation']:>3}/{cfg.ea.generations}  matches {summary['matches']:>6}"
         f"  BSF {summary['bsf']:.3f}  ASF {summary['asf']:.3f}  KKBase {summary['kkbase']:.3f}{speed}"
     )
@@ -483,7 +503,7 @@ def cmd_sweep(args) -> int:
         if args.log_json:
             print(json.dumps(row), flush=True)
         speed = f"  {rate_eta[0]:.1f} matches/s  ETA {_fmt_seconds(rate_eta[1])}" if rate_eta else ""
-        say(f"gen {g:>3}/{generations}  runs played {len(played)}, finished {row['runs_done']}/{len(cells)}"
+        _progress(f"gen {g:>3}/{generations}  runs played {len(played)}, finished {row['runs_done']}/{len(cells)}"
             f"  matches {done}/{total}  best BSF {best:.3f}{speed}")
     if sw.reevaluate_matches:
         say(f"re-evaluating {len(cells)} best strategies and KKBase on {sw.reevaluate_matches} fresh matches per opponent ...")
@@ -533,7 +553,8 @@ def cmd_benchmark(args) -> int:
                                ("seed", args.seed), ("batch_size", args.batch_size)) if v is not None}
     if args.matches is not None:
         flags["training_matches"] = 0  # --matches N: N against every opponent
-    cfg = config_mod.load(args.config, required=()) if args.config else config_mod.Config()
+    cfg = (config_mod.load(args.config, required=(), overrides=args.set) if args.config
+           else config_mod.from_dict(config_mod.apply_overrides({}, args.set), "--set" if args.set else "<defaults>"))
     cfg = config_mod.replace(cfg, "benchmark", "command line", **flags)
     bm = cfg.benchmark
     out = Path(args.out or (run_dir / "benchmark" if run_dir else os.path.join("runs", "benchmark-" + time.strftime("%Y%m%d-%H%M%S"))))
@@ -706,6 +727,9 @@ def cmd_formation(args) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="feaso", description="FEASO on a batched MuJoCo MJX soccer engine")
+    from feaso_jax.studies.provenance import version
+
+    parser.add_argument("--version", action="version", version=f"feaso {version() or 'unknown'}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     m = sub.add_parser("match", help="play N matches in one batch and report their statistics")
     m.add_argument(
@@ -734,6 +758,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--seed", type=_seed, default=None, help="run seed (population, operators and every match key; default 0)")
     e.add_argument("--resume", metavar="DIR", default=None, help="continue the run in DIR from its last good checkpoint")
     e.add_argument("--log-json", action="store_true", help="print one JSON line per generation on stdout")
+    e.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE",
+                   help="override one config value, e.g. --set ea.population=50 (repeatable; recorded in config.toml)")
     e.add_argument("--coordinator", default=None, help="HOST:PORT of process 0 to run as one of several processes (jax.distributed), or slurm; also $FEASO_COORDINATOR")
     e.add_argument("--num-processes", type=_positive_int, default=None, help="how many processes take part (also $FEASO_NUM_PROCESSES)")
     e.add_argument("--process-id", type=int, default=None, help="this process, 0 .. N-1 (also $FEASO_PROCESS_ID); 0 writes the run directory")
@@ -756,6 +782,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--batch-size", type=_positive_int, default=None, help="matches per device call (default: an opponent's all)")
     b.add_argument("--out", default=None, help="output directory (default RUN/benchmark for a run directory, else runs/benchmark-<time>)")
     b.add_argument("--json", action="store_true", help="print benchmark.json instead of the tables")
+    b.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE",
+                   help="override one config value, e.g. --set benchmark.matches=1000 (repeatable)")
     b.set_defaults(func=cmd_benchmark)
 
     se = sub.add_parser("search", help="race Sobol points of the strategy box and KKBase on fresh matches: is there a better defence?")

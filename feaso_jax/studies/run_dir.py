@@ -3,6 +3,7 @@
     run.json          seed, algorithm, package version, the resolved config's text
     config.toml       the resolved config (every value, defaults included)
     history.csv       one row per generation: matches, BSF, ASF, KKBase, each individual's fitness
+    metrics.jsonl     one JSON line per generation as it ended: those figures, the time, the rate
     best.json         the run's answer, a strategy file for `feaso match --home`: the winner of
                       the final race when the config has one, else the best strategy so far
     race.json, .md    the final race (``studies.race``): rounds, winner, and its confirmation
@@ -34,9 +35,11 @@ import numpy as np
 
 from feaso_jax import config as config_mod
 from feaso_jax.errors import UserError
+from feaso_jax.studies import provenance
 from feaso_jax.teams.strategy import save_strategy
 
-VERSION = "0.1.0"
+VERSION = provenance.version() or "unknown"
+"""The installed feaso_jax's version (package metadata)."""
 
 
 class RunError(UserError):
@@ -156,8 +159,22 @@ def create(path: Path, cfg: config_mod.Config, seed: int):
         raise
     (path / "checkpoints").mkdir(parents=True, exist_ok=True)
     atomic_write(path / "config.toml", cfg.to_toml())
-    atomic_write(meta, json.dumps({**_identity(cfg, seed), "feaso_jax": VERSION, "source": cfg.source}, indent=1) + "\n")
+    info = {**_identity(cfg, seed), "feaso_jax": VERSION, "source": cfg.source, "provenance": provenance.record()}
+    atomic_write(meta, json.dumps(info, indent=1) + "\n")
     return held
+
+
+def check_setup(path: Path) -> list[str]:
+    """Record this resume's provenance in run.json (``resumes``) and return how its setup differs
+    from the run's start (versions, backend, devices, XLA_FLAGS), for a warning: a run resumed
+    on another setup no longer replays the matches an uninterrupted run would have played."""
+    meta = Path(path) / "run.json"
+    info = json.loads(meta.read_text(encoding="utf-8"))
+    now = provenance.record()
+    diff = provenance.differences(info.get("provenance", {}), now) if "provenance" in info else []
+    info["resumes"] = [*info.get("resumes", []), now]
+    atomic_write(meta, json.dumps(info, indent=1) + "\n")
+    return diff
 
 
 def open_or_create(path: Path, cfg: config_mod.Config, seed: int) -> bool:
@@ -332,6 +349,32 @@ def write_progress(path: Path, state) -> None:
         w.writerow({k: (f"{v:.9g}" if isinstance(v, float) else v) for k, v in r.items()})
     atomic_write(Path(path) / "history.csv", buf.getvalue())
     save_strategy(Path(path) / "best.json", np.asarray(jax.device_get(state.history.best)))
+
+
+def append_metrics(path: Path, row: dict) -> None:
+    """One generation's line (generation, matches, BSF, ASF, KKBase, time, rate) appended to
+    metrics.jsonl."""
+    with open(Path(path) / "metrics.jsonl", "a") as f:
+        f.write(json.dumps(row) + "\n")
+
+
+def resume_metrics(path: Path, state) -> None:
+    """metrics.jsonl as a resume from ``state`` needs it: the lines of generations after it (played
+    before a crash, to be played again) dropped, and its own line added if the crash came
+    between its checkpoint and its line."""
+    f = Path(path) / "metrics.jsonl"
+    g = int(state.generation)
+    rows = []
+    if f.exists():
+        for line in f.read_text().splitlines():
+            try:
+                rows.append(json.loads(line))
+            except ValueError:
+                continue  # a line cut short by the crash
+    rows = [r for r in rows if isinstance(r, dict) and r.get("generation", -1) <= g]
+    if not any(r.get("generation") == g for r in rows):
+        rows.append(state_summary(state))
+    atomic_write(f, "".join(json.dumps(r) + "\n" for r in rows))
 
 
 def write_race(path: Path, result: dict) -> None:

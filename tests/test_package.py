@@ -1,0 +1,55 @@
+"""A self-describing package (issue 19): --version, provenance in run.json with a warning when a
+run resumes on another setup, --set overrides validated like the file and recorded."""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from feaso_jax import config
+
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
+
+
+def feaso(*args, env=None):
+    return subprocess.run([sys.executable, "-m", "feaso_jax", *args], capture_output=True, text=True, env=env or ENV, timeout=600)
+
+
+def test_version_comes_from_the_package_metadata():
+    from importlib.metadata import version
+
+    r = feaso("--version")
+    assert r.returncode == 0 and r.stdout.strip() == f"feaso {version('feaso_jax')}"
+
+
+def test_run_json_records_provenance_and_resume_warns_on_another_setup(reference, tmp_path):
+    src, _ = reference
+    run = tmp_path / "run"
+    shutil.copytree(src, run)
+    info = json.loads((run / "run.json").read_text())
+    p = info["provenance"]
+    assert p["versions"]["jax"] and p["versions"]["mujoco-mjx"] and p["backend"] == "cpu" and p["device_count"] >= 1
+    assert {"xla_flags", "argv", "started", "git", "device_kind"} <= set(p)
+    same = feaso("evolve", "--resume", str(run))
+    assert same.returncode == 0 and "warning" not in same.stderr, same.stderr
+    other = feaso("evolve", "--resume", str(run), env={**ENV, "XLA_FLAGS": "--xla_cpu_multi_thread_eigen=false"})
+    assert other.returncode == 0, other.stderr
+    assert "feaso evolve: warning: resuming on another setup than the run began on (xla_flags" in other.stderr
+    assert len(json.loads((run / "run.json").read_text())["resumes"]) == 2
+
+
+def test_set_overrides_are_validated_and_recorded(tiny):
+    cfg = config.load(tiny, overrides=["ea.generations=1", 'evaluation.opponents=["direct", "champion"]', "race.candidates=4",
+                                       "evaluation.aggregate=mean"])
+    assert cfg.ea.generations == 1 and cfg.evaluation.opponents == ("direct", "champion") and cfg.race.candidates == 4
+    assert cfg.evaluation.aggregate == "mean"
+    assert "--set ea.generations=1" in cfg.source and 'opponents = ["direct", "champion"]' in cfg.to_toml()
+    for bad, message in (("ea.popsize=3", "unknown key ea.popsize"), ("ea.population=0", "ea.population"),
+                         ("population=3", "expected TABLE.KEY=VALUE"), ("ea.generations=many", "expected an integer")):
+        with pytest.raises(config.ConfigError, match=message):
+            config.load(tiny, overrides=[bad])
+    r = feaso("evolve", "--config", str(tiny), "--set", "ea.parents=3", "--out", "/tmp/never-written")
+    assert r.returncode == 2 and "--set ea.parents=3: ea.parents: r must be even" in r.stderr
