@@ -6,6 +6,7 @@ import argparse
 import contextlib
 import json
 import os
+import signal
 import sys
 import time
 import warnings
@@ -290,6 +291,34 @@ def _progress(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
+class _StopAtGeneration:
+    """Ctrl-C during a run: the first asks it to stop once the generation in progress is
+    checkpointed (nothing is lost, and no exception lands inside JAX's own callbacks, where
+    Python would only print it and carry on); a second stops at once."""
+
+    def __init__(self, prog: str):
+        self.prog, self.asked = prog, False
+
+    def __enter__(self):
+        self._before = signal.signal(signal.SIGINT, self._on_sigint)
+        return self
+
+    def _on_sigint(self, signum, frame):
+        if self.asked:
+            raise KeyboardInterrupt
+        self.asked = True
+        print(f"{self.prog}: stopping after this generation (Ctrl-C again to stop now)", file=sys.stderr, flush=True)
+
+    def check(self) -> None:
+        """Called between generations: stop here if asked."""
+        if self.asked:
+            raise KeyboardInterrupt
+
+    def __exit__(self, *exc):
+        signal.signal(signal.SIGINT, self._before)
+        return False
+
+
 def _fmt_seconds(s: float) -> str:
     s = int(round(s))
     return f"{s // 3600}h{s % 3600 // 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
@@ -390,11 +419,14 @@ def cmd_evolve(args) -> int:
         _report(args, run_mod.state_summary(local), cfg, None, primary, out)
     rate = _Rate()  # from the end of the initial population (or the restore)
     rate.update(int(local.generation) * per_gen, 0)
-    while int(local.generation) < cfg.ea.generations:
-        advance([run], arena)
-        local = checkpoint(jax.block_until_ready(run.state))
-        g = int(local.generation)
-        _report(args, run_mod.state_summary(local), cfg, rate.update(g * per_gen, (cfg.ea.generations - g) * per_gen), primary, out)
+    with _StopAtGeneration("feaso evolve") as stop:
+        while int(local.generation) < cfg.ea.generations:
+            stop.check()
+            advance([run], arena)
+            local = checkpoint(jax.block_until_ready(run.state))
+            g = int(local.generation)
+            _report(args, run_mod.state_summary(local), cfg, rate.update(g * per_gen, (cfg.ea.generations - g) * per_gen), primary, out)
+        stop.check()  # before the race: a resume plays it
     race = _final_race(cfg, local, arena, seed, say) if cfg.race.candidates else None
     if not primary:
         return 0
@@ -491,20 +523,22 @@ def cmd_sweep(args) -> int:
     say(f"sweep of {len(sw.settings)} settings x {len(sw.seeds)} seeds = {len(cells)} runs on {device}: "
         f"{total} matches, dir {root}")
     rate, t0 = _Rate(), time.perf_counter()  # timed from the end of the first batch (its compile)
-    while not all(c.run.done for c in cells):
-        g, played = sweep_mod.play_generation(root, sw, cells, arenas)
-        done = sum(sweep_mod.matches_done(c) for c in cells)
-        rate_eta = rate.update(done, total - done)
-        best = max(float(c.run.state.history.best_fitness) for c in played)
-        row = {"generation": g, "runs": len(played), "runs_done": sum(c.run.done for c in cells), "matches": done,
-               "total_matches": total, "best_bsf": best}
-        if rate_eta:
-            row["matches_per_s"], row["eta_s"] = round(rate_eta[0], 3), round(rate_eta[1], 1)
-        if args.log_json:
-            print(json.dumps(row), flush=True)
-        speed = f"  {rate_eta[0]:.1f} matches/s  ETA {_fmt_seconds(rate_eta[1])}" if rate_eta else ""
-        _progress(f"gen {g:>3}/{generations}  runs played {len(played)}, finished {row['runs_done']}/{len(cells)}"
-            f"  matches {done}/{total}  best BSF {best:.3f}{speed}")
+    with _StopAtGeneration("feaso sweep") as stop:
+        while not all(c.run.done for c in cells):
+            stop.check()
+            g, played = sweep_mod.play_generation(root, sw, cells, arenas)
+            done = sum(sweep_mod.matches_done(c) for c in cells)
+            rate_eta = rate.update(done, total - done)
+            best = max(float(c.run.state.history.best_fitness) for c in played)
+            row = {"generation": g, "runs": len(played), "runs_done": sum(c.run.done for c in cells), "matches": done,
+                   "total_matches": total, "best_bsf": best}
+            if rate_eta:
+                row["matches_per_s"], row["eta_s"] = round(rate_eta[0], 3), round(rate_eta[1], 1)
+            if args.log_json:
+                print(json.dumps(row), flush=True)
+            speed = f"  {rate_eta[0]:.1f} matches/s  ETA {_fmt_seconds(rate_eta[1])}" if rate_eta else ""
+            _progress(f"gen {g:>3}/{generations}  runs played {len(played)}, finished {row['runs_done']}/{len(cells)}"
+                f"  matches {done}/{total}  best BSF {best:.3f}{speed}")
     if sw.reevaluate_matches:
         say(f"re-evaluating {len(cells)} best strategies and KKBase on {sw.reevaluate_matches} fresh matches per opponent ...")
     fresh = sweep_mod.reevaluate(sw, cells, arenas)

@@ -116,6 +116,21 @@ def writable_output(path: Path, what: str = "--out", error=RunError, empty_dir: 
     return path
 
 
+def claim_locked(path: Path, marker: str, same, what: str, error=RunError):
+    """``claim`` under ``path``'s lock, returned held. A directory that has a lock file is locked
+    first (a live writer is "in use", whatever it has written so far); any other is claimed
+    before the lock file is made, so a refused directory of the user's gets no stray file."""
+    if not (Path(path) / LOCK).exists():
+        claim(path, marker, same, what, error)
+    held = lock(path, what, error)
+    try:
+        claim(path, marker, same, what, error)
+    except error:
+        held.close()
+        raise
+    return held
+
+
 def _contents(path: Path) -> list[Path]:
     return [p for p in path.iterdir() if p.name != LOCK] if path.is_dir() else []
 
@@ -150,13 +165,7 @@ def create(path: Path, cfg: config_mod.Config, seed: int):
     under the lock, so of two processes started on one directory at once exactly one gets it."""
     path = Path(path)
     meta = path / "run.json"
-    claim(path, "run.json", lambda: _holds(path, cfg, seed), "run")  # before the lock file is made
-    held = lock(path)
-    try:
-        claim(path, "run.json", lambda: _holds(path, cfg, seed), "run")
-    except RunError:
-        held.close()
-        raise
+    held = claim_locked(path, "run.json", lambda: _holds(path, cfg, seed), "run")
     (path / "checkpoints").mkdir(parents=True, exist_ok=True)
     atomic_write(path / "config.toml", cfg.to_toml())
     info = {**_identity(cfg, seed), "feaso_jax": VERSION, "source": cfg.source, "provenance": provenance.record()}

@@ -243,14 +243,7 @@ def create(root: Path, sw: Sweep):
     """A fresh sweep directory (refusing one that already holds a sweep or anything else); returns
     its lock (``run_dir.lock``), to be held while the sweep writes it and its cells."""
     root = Path(root)
-    same = lambda: (root / "sweep.toml").read_text() == sw.text
-    run_mod.claim(root, "sweep.json", same, "sweep", SweepError)
-    held = run_mod.lock(root, "sweep", SweepError)
-    try:
-        run_mod.claim(root, "sweep.json", same, "sweep", SweepError)
-    except SweepError:
-        held.close()
-        raise
+    held = run_mod.claim_locked(root, "sweep.json", lambda: (root / "sweep.toml").read_text() == sw.text, "sweep", SweepError)
     run_mod.atomic_write(root / "sweep.toml", sw.text)
     info = {"source": sw.source, "design": sw.design, "seeds": list(sw.seeds), "axes": [a.name for a in sw.axes],
             "settings": [s.name for s in sw.settings], "feaso_jax": run_mod.VERSION}
