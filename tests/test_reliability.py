@@ -303,3 +303,48 @@ def test_generated_bad_arguments_are_one_line(args):
         main(["match", *args])
     assert e.value.code == 2
     assert one_line(err.getvalue()).startswith("feaso match: error: argument ")
+
+
+# --- real logs: RoboViz blocks, headers alone, unbounded lines, special files, nan --------------
+
+DATA = Path(__file__).parent / "data"
+
+
+def _gz_lines(name, n):
+    import gzip
+
+    with gzip.open(DATA / name, "rt") as f:
+        return [next(f) for _ in range(n)]
+
+
+def test_roboviz_lines_with_several_draw_blocks_score_like_plain_ones(tmp_path):
+    from feaso_jax import logs
+    from feaso_jax.logs import score
+
+    plain = _gz_lines("sparkmonitor.log.gz", 60)
+    drawn = plain[:1] + [f"[draw {i}][(circle 1 2)] [x]{line}" for i, line in enumerate(plain[1:])]
+    results = []
+    for name, text in (("plain.log", plain), ("drawn.log", drawn)):
+        (tmp_path / name).write_text("".join(text))
+        info, frames = logs.read(tmp_path / name)
+        stats, dt = score.score_frames(frames, info, "left", tmp_path / name)
+        results.append(score.summary(stats, dt))
+    assert results[0] == results[1] and results[0]["counted_seconds"] > 0
+
+
+def test_bad_logs_are_one_line(tmp_path):
+    header = tmp_path / "header.rcg"
+    header.write_text("".join(l for l in _gz_lines("20210401162330-teamA_4-vs-goalieTeam_0.rcg.gz", 40) if not l.startswith("(show")))
+    long_line = tmp_path / "long.log"
+    long_line.write_text("((" * (9 << 20))
+    fifo = tmp_path / "log.fifo"
+    os.mkfifo(fifo)
+    nan_score = tmp_path / "nan.log"
+    lines = _gz_lines("sparkmonitor.log.gz", 3)
+    nan_score.write_text(lines[0] + lines[1].replace("(score_left 0)", "(score_left nan)"))
+    cases = [(header, "no game frames"), (long_line, "a line longer than 16 MiB"), (fifo, "not a regular file"),
+             (nan_score, "expected a score, got 'nan'"), (tmp_path, "not a regular file")]
+    for path, message in cases:
+        r = feaso("score", str(path), timeout=120)
+        assert r.returncode == 2, (path, r.stderr)
+        assert message in one_line(r.stderr), (path, r.stderr)

@@ -28,46 +28,30 @@ MAX_SECONDS = 3600.0
 """The longest match a flag may ask for, s (as the configs' match_seconds)."""
 
 
-def _positive_int(text):
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if not 1 <= v <= MAX_COUNT:
-        raise argparse.ArgumentTypeError(f"expected a positive integer up to {MAX_COUNT}, got {v}")
-    return v
+def _bounded(convert, ok, wrong: str, out_of_range: str):
+    """An argparse type: ``convert(text)`` (``wrong`` when it fails) that ``ok`` must accept
+    (``out_of_range`` otherwise, formatted with the value)."""
+
+    def parse(text):
+        try:
+            v = convert(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{wrong}, got {text!r}") from None
+        if not ok(v):
+            raise argparse.ArgumentTypeError(out_of_range.format(v=text))
+        return v
+
+    return parse
 
 
-def _index(text):
-    """A match index: 0 .. 2^31 - 1 (the jitted keys take an int32)."""
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a match index, got {text!r}") from None
-    if not 0 <= v < 2**31:
-        raise argparse.ArgumentTypeError(f"match index must be in [0, 2^31), got {v}")
-    return v
-
-
-def _positive_float(text):
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not 0 < v <= MAX_SECONDS:
-        raise argparse.ArgumentTypeError(f"expected a positive number of seconds up to {MAX_SECONDS:g}, got {text}")
-    return v
-
-
-def _seed(text):
-    """A run seed: an integer that fits the int32 the jitted match keys take."""
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer seed, got {text!r}") from None
-    if not -2**31 <= v < 2**31:
-        raise argparse.ArgumentTypeError(f"seed must be in [-2^31, 2^31), got {v}")
-    return v
+_positive_int = _bounded(int, lambda v: 1 <= v <= MAX_COUNT, "expected a positive integer",
+                         f"expected a positive integer up to {MAX_COUNT}, got {{v}}")
+_index = _bounded(int, lambda v: 0 <= v < 2**31, "expected a match index", "match index must be in [0, 2^31), got {v}")
+"""A match index: 0 .. 2^31 - 1 (the jitted keys take an int32)."""
+_positive_float = _bounded(float, lambda v: 0 < v <= MAX_SECONDS, "expected a positive number",
+                           f"expected a positive number of seconds up to {MAX_SECONDS:g}, got {{v}}")
+_seed = _bounded(int, lambda v: -2**31 <= v < 2**31, "expected an integer seed", "seed must be in [-2^31, 2^31), got {v}")
+"""A run seed: an integer that fits the int32 the jitted match keys take."""
 
 
 def _team_name(text):

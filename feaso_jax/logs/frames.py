@@ -9,6 +9,8 @@ from __future__ import annotations
 import dataclasses
 import gzip
 import io
+import os
+import stat
 import zlib
 from pathlib import Path
 
@@ -50,13 +52,26 @@ class LogInfo:
             self.play_modes.append(frame.play_mode)
 
 
+MAX_LINE = 16 << 20
+"""16 MiB: the longest log line read (a full SimSpark scene is ~100 kB); a longer one is an error,
+not a read without bound."""
+
+
 def open_text(path):
-    """A log as a text stream of lines, gzip or plain (by its first bytes)."""
+    """A log as a text stream of lines, gzip or plain (by its first bytes); a regular file only."""
     path = Path(path)
     try:
-        head = path.open("rb").read(2)
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)  # a FIFO would block forever
+        try:
+            if not stat.S_ISREG(os.fstat(fd).st_mode):
+                raise LogFormatError(path, None, "not a regular file (a log must be one)")
+            head = os.read(fd, 2)
+        finally:
+            os.close(fd)
     except FileNotFoundError:
         raise LogFormatError(path, None, "no such file") from None
+    except IsADirectoryError:
+        raise LogFormatError(path, None, "is a directory, not a log") from None
     except OSError as e:
         raise LogFormatError(path, None, f"cannot read: {e.strerror}") from None
     raw = gzip.open(path, "rb") if head == b"\x1f\x8b" else path.open("rb")
@@ -74,7 +89,13 @@ def lines(path):
     with open_text(path) as f:
         n = 0
         try:
-            for n, text in enumerate(f, 1):
+            while True:
+                text = f.readline(MAX_LINE + 1)
+                if not text:
+                    return
+                n += 1
+                if len(text) > MAX_LINE:
+                    raise LogFormatError(path, n, f"a line longer than {MAX_LINE >> 20} MiB: not a match log")
                 yield n, text
         except (EOFError, OSError, zlib.error) as e:
             raise LogFormatError(path, n + 1, f"cannot read: {e}") from None

@@ -10,7 +10,7 @@ may share a cycle (the clock stops in a goal pause). Memory stays flat: one line
 from __future__ import annotations
 
 from feaso_jax.logs.frames import LogFrame, LogInfo, lines, positions
-from feaso_jax.logs.sexp import LogFormatError, number, parse
+from feaso_jax.logs.sexp import LogFormatError, integer, number, parse
 
 STOPPED = {"", "before_kick_off", "time_over", "goal_l", "goal_r", "first_half_over", "pause", "human_judge"}
 """2D play modes in which the ball is dead (statistics are not counted)."""
@@ -53,7 +53,7 @@ def read(path, info: LogInfo | None = None):
             if len(rest) < 5:
                 raise LogFormatError(path, n, "expected (team <cycle> <left> <right> <score> <score>)")
             info.teams = [None if t == "null" else t for t in rest[1:3]]
-            score = (int(number(rest[3], path, n, "a score")), int(number(rest[4], path, n, "a score")))
+            score = (integer(rest[3], path, n, "a score"), integer(rest[4], path, n, "a score"))
         elif head == "show":
             yield _show(rest, path, n, step_s, mode, score, info)
 
@@ -72,7 +72,7 @@ def _show(rest, path, n, step_s, mode, score, info) -> LogFrame:
         except (ValueError, AttributeError):
             raise LogFormatError(path, n, f"bad player state {p[2]!r}") from None
         if state:
-            unum = int(number(p[0][1], path, n, "a uniform number"))
+            unum = integer(p[0][1], path, n, "a uniform number")
             teams[p[0][0]][unum] = (number(p[3], path, n, "a player's x"), number(p[4], path, n, "a player's y"))
     frame = LogFrame(n, cycle * step_s, mode, mode in STOPPED, score, ball, positions(teams["l"]), positions(teams["r"]))
     info.saw(frame, teams["l"], teams["r"])

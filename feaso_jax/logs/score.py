@@ -74,6 +74,8 @@ def score_frames(frames, info, home: str = "left", path="<log>") -> tuple[MatchS
         if len(block) == BLOCK:
             flush()
     flush()
+    if not times:
+        raise LogFormatError(path, None, "no game frames (a header alone?): nothing to score")
     goals = (info.score[h], info.score[1 - h])
     stats = dataclasses.replace(stats, goals=jnp.array(goals, jnp.int32), first_goal_against_s=jnp.float32(first_against))
     steps = np.diff(np.array(times)) if len(times) > 1 else np.array([])

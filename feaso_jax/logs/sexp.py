@@ -6,6 +6,7 @@ parentheses. A malformed line is a ``LogFormatError`` naming the file and the li
 
 from __future__ import annotations
 
+import math
 import re
 
 from feaso_jax.errors import UserError
@@ -39,6 +40,15 @@ def parse(text: str, path="<log>", line: int | None = None) -> list:
     if len(stack) != 1:
         raise LogFormatError(path, line, f"{len(stack) - 1} unclosed '(' (truncated line?)")
     return stack[0]
+
+
+def integer(atom, path="<log>", line: int | None = None, what="an integer") -> int:
+    """``atom`` as an int (a score, a play mode, a uniform number): nan, inf or a fraction is a
+    ``LogFormatError``."""
+    v = number(atom, path, line, what)
+    if not math.isfinite(v) or v != int(v) or abs(v) > 2**31:
+        raise LogFormatError(path, line, f"expected {what}, got {atom!r}")
+    return int(v)
 
 
 def number(atom, path="<log>", line: int | None = None, what="a number") -> float:

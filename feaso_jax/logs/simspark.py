@@ -18,7 +18,7 @@ import numpy as np
 
 from feaso_jax.engine import playmodes as pm
 from feaso_jax.logs.frames import LogFrame, LogInfo, lines, positions
-from feaso_jax.logs.sexp import LogFormatError, number, parse
+from feaso_jax.logs.sexp import LogFormatError, integer, number, parse
 
 STOPPED = {"BeforeKickOff", "GameOver", "Goal_Left", "Goal_Right"}
 _NUM = re.compile(r"matNum(\d+)$")
@@ -108,8 +108,11 @@ def read(path, info: LogInfo | None = None):
         text = text.strip()
         if not text:
             continue
-        if text.startswith("["):  # RoboViz draw commands in front of the server message
-            text = text[text.find("]") + 1:]
+        while text.startswith("["):  # RoboViz draw-command blocks (one per draw packet) before the message
+            end = text.find("]")
+            if end < 0:
+                raise LogFormatError(path, n, "unterminated '[' draw-command block")
+            text = text[end + 1:].lstrip()
         exprs = parse(text, path, n)
         if len(exprs) != 3 or not isinstance(exprs[0], list) or not isinstance(exprs[1], list) or exprs[1][:1] not in (["RSG"], ["RDS"]):
             raise LogFormatError(path, n, "expected (<game state>)(RSG|RDS 0 1)(<scene>): not a SimSpark monitor log line")
@@ -122,9 +125,9 @@ def read(path, info: LogInfo | None = None):
             elif key == "time" and vals:
                 time = number(vals[0], path, n, "a time")
             elif key == "play_mode" and vals:
-                mode = int(number(vals[0], path, n, "a play mode index"))
+                mode = integer(vals[0], path, n, "a play mode index")
             elif key in ("score_left", "score_right") and vals:
-                score[key == "score_right"] = int(number(vals[0], path, n, "a score"))
+                score[key == "score_right"] = integer(vals[0], path, n, "a score")
             elif key in ("team_left", "team_right") and vals:
                 info.teams[key == "team_right"] = vals[0]
             elif key == "FieldLength" and vals:
