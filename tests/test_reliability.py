@@ -117,6 +117,7 @@ def test_edited_run_files_are_refused_and_nothing_changes(reference, tmp_path):
     ["benchmark", "--strategy", "docs/results/robust-cpu/best.json", "--matches", "2", "--seconds", "5", "--out", "/proc/feaso-x"],
     ["search", "--points", "2", "--matches", "2", "--confirm", "2", "--seconds", "5", "--out", "/proc/feaso-x"],
     ["evolve", "--out", "/proc/feaso-x"],
+    ["sweep", "--config", "experiments/sweep_quick.toml", "--out", "/proc/feaso-x"],
     ["replay", "--seconds", "5", "--out", "/proc/feaso-x.gif"],
     ["formation", "--out", "/proc/feaso-x.png"],
     ["benchmark", "--strategy", "docs/results/robust-cpu/best.json", "--out", "pyproject.toml"],
@@ -150,6 +151,8 @@ def test_special_files_and_bad_text_are_one_line(tmp_path):
     dup.write_text('{"lm_x": 9, "lm_x": 3, "rm_x": 9, "ld_x": 4, "rd_x": 4, "ld_dy": 3, "rd_dy": 3, "cd_ball": 3, "ls_ball": 3, "rs_ball": 3}')
     latin = tmp_path / "latin.toml"
     latin.write_bytes("[ea]\n# caf\xe9\ngenerations = 2\n".encode("latin-1"))
+    latin_json = tmp_path / "latin.json"
+    latin_json.write_bytes('{"lm_x": 9, "caf\xe9": 1}'.encode("latin-1"))
     deep = tmp_path / "deep.json"
     deep.write_text("[" * 100_000)
     cases = [
@@ -158,6 +161,7 @@ def test_special_files_and_bad_text_are_one_line(tmp_path):
         (["evolve", "--config", str(latin)], "not UTF-8 text"),
         (["formation", "--home", str(dup)], "field 'lm_x': given twice"),
         (["formation", "--home", str(deep)], "nested too deeply"),
+        (["formation", "--home", str(latin_json)], "not UTF-8 text"),
         (["match", "--seed", str(2**32)], "seed must be in [-2^31, 2^31)"),
         (["replay", "--match", "-1", "--out", "x.gif"], "match index must be in [0, 2^31)"),
         (["match", "--seconds", "1e12"], "up to 3600"),
