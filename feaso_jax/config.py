@@ -237,7 +237,8 @@ def _check(cfg: Config, src: str) -> None:
     need(2 <= rc.matches <= 1_000_000, "race.matches", f"must be in [2, 1000000], got {rc.matches}")
     need(2 <= rc.eta <= 100, "race.eta", f"must be in [2, 100], got {rc.eta}")
     need(2 <= rc.confirm_matches <= 1_000_000, "race.confirm_matches", f"must be in [2, 1000000], got {rc.confirm_matches}")
-    need(team_error(bm.training_opponent) is None, "benchmark.training_opponent", str(team_error(bm.training_opponent)))
+    problem = team_error(bm.training_opponent)
+    need(problem is None, "benchmark.training_opponent", problem)
     need(bm.matches >= 2, "benchmark.matches", f"must be >= 2 (a confidence interval needs two), got {bm.matches}")
     need(bm.training_matches == 0 or bm.training_matches >= 2, "benchmark.training_matches",
          f"must be 0 (same as matches) or >= 2, got {bm.training_matches}")

@@ -13,22 +13,29 @@ MAX_BYTES = 1 << 20
 """1 MiB: a config or strategy file is a few hundred bytes; anything larger is a mistake."""
 
 
-def read_text(path: str | os.PathLike, what: str, error: type[UserError] = UserError, max_bytes: int = MAX_BYTES) -> str:
-    """The text of ``path``, or ``error`` naming the file and the problem."""
+def read_regular(path: str | os.PathLike, limit: int, what: str, fail, missing: str | None = None) -> bytes:
+    """Up to ``limit`` bytes of ``path``, a regular file (opened without blocking: a FIFO would
+    wait for a writer forever); each failure is ``fail(message)``, an exception to raise, with
+    ``missing`` (default "no such {what}") for a path that does not exist."""
     path = Path(path)
     try:
-        # opened without blocking: a FIFO would otherwise wait for a writer forever
         fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
-        with open(fd, "rb", buffering=0) as f:
+        try:
             if not stat.S_ISREG(os.fstat(fd).st_mode):
-                raise error(f"{path}: not a regular file (a {what} must be one)")
-            data = f.read(max_bytes + 1)
+                raise fail(f"not a regular file (a {what} must be one)")
+            with open(fd, "rb", buffering=0, closefd=False) as f:
+                return f.read(limit)
+        finally:
+            os.close(fd)
     except FileNotFoundError:
-        raise error(f"{path}: no such {what}") from None
-    except IsADirectoryError:
-        raise error(f"{path}: is a directory, not a {what}") from None
+        raise fail(missing or f"no such {what}") from None
     except OSError as e:
-        raise error(f"{path}: cannot read: {e.strerror or e}") from None
+        raise fail(f"cannot read: {e.strerror or e}") from None
+
+
+def read_text(path: str | os.PathLike, what: str, error: type[UserError] = UserError, max_bytes: int = MAX_BYTES) -> str:
+    """The text of ``path``, or ``error`` naming the file and the problem."""
+    data = read_regular(path, max_bytes + 1, what, lambda message: error(f"{path}: {message}"))
     if len(data) > max_bytes:
         raise error(f"{path}: larger than {max_bytes} bytes; not a {what}")
     try:

@@ -270,6 +270,12 @@ def _profile_opponents(args, opponents) -> int:
     return 0
 
 
+def _on_terminal(msg: str) -> None:
+    """A status line on stderr only when it is a terminal (compiling..., the run's header)."""
+    if sys.stderr.isatty():
+        print(msg, file=sys.stderr)
+
+
 def _progress(msg: str) -> None:
     """A progress line on stderr, on a terminal or not (a generation's line, a race's round)."""
     print(msg, file=sys.stderr, flush=True)
@@ -364,8 +370,7 @@ def cmd_evolve(args) -> int:
     mesh = match_mesh()
     arena = make_arena(load_engine(), cfg.evaluation, mesh)
     run = Run(cfg, seed, distributed.replicate(jax.random.PRNGKey(seed), mesh))
-    tty = sys.stderr.isatty() and primary
-    say = (lambda msg: print(msg, file=sys.stderr)) if tty else (lambda msg: None)
+    say = _on_terminal if primary else (lambda msg: None)
     per_gen = run.matches_per_generation
     where = f"{jax.devices()[0].device_kind} x {arena.devices}" + (f" over {jax.process_count()} processes" if jax.process_count() > 1 else "")
     say(f"{cfg.ea.algorithm} on {where}: {cfg.ea.generations} generations of {per_gen} matches of {cfg.evaluation.match_seconds:g} s, run dir {out}")
@@ -414,15 +419,15 @@ def cmd_evolve(args) -> int:
     race = _final_race(cfg, local, arena, seed, say) if cfg.race.candidates else None
     if not primary:
         return 0
+    line = _race_line(race) if race is not None else None
     if race is not None:
         run_mod.write_race(out, race)
         if args.log_json:
-            print(json.dumps({"race": _race_line(race)}), flush=True)
+            print(json.dumps({"race": line}), flush=True)
     plots = run_figures(local, Path(out) / "plots", race)
     summary = run_mod.state_summary(local)
     print(f"done: {out}  BSF {summary['bsf']:.3f} (KKBase {summary['kkbase']:.3f}) after {summary['matches']} matches; best strategy {out}/best.json; plots in {out}/plots ({len(plots)} files)")
     if race is not None:
-        line = _race_line(race)
         print(f"race: winner {line['winner']}; on {line['matches']} fresh matches fitness {line['fitness']:.3f} vs KKBase "
               f"{line['kkbase_fitness']:.3f}, difference {line['difference']:+.3f} [{line['low']:+.3f}, {line['high']:+.3f}], "
               f"paired p = {line['p']:.3g}; goals against {line['goals_against']:.3f} vs {line['kkbase_goals_against']:.3f} "
@@ -498,13 +503,12 @@ def cmd_sweep(args) -> int:
     from feaso_jax.studies import sweep_report
 
     mesh = match_mesh()
-    say = (lambda msg: print(msg, file=sys.stderr)) if sys.stderr.isatty() else (lambda msg: None)
     with _warnings_as_lines("feaso sweep"):
         cells, arenas = sweep_mod.open_cells(root, sw, load_engine(), mesh)
     device = f"{jax.devices()[0].device_kind} x {len(jax.devices())}"
     total = sum(sweep_mod.matches_total(c) for c in cells)
     generations = max(c.run.cfg.ea.generations for c in cells)
-    say(f"sweep of {len(sw.settings)} settings x {len(sw.seeds)} seeds = {len(cells)} runs on {device}: "
+    _on_terminal(f"sweep of {len(sw.settings)} settings x {len(sw.seeds)} seeds = {len(cells)} runs on {device}: "
         f"{total} matches, dir {root}")
     rate, t0 = _Rate(), time.perf_counter()  # timed from the end of the first batch (its compile)
     with _StopAtGeneration("feaso sweep") as stop:
@@ -524,7 +528,7 @@ def cmd_sweep(args) -> int:
             _progress(f"gen {g:>3}/{generations}  runs played {len(played)}, finished {row['runs_done']}/{len(cells)}"
                 f"  matches {done}/{total}  best BSF {best:.3f}{speed}")
     if sw.reevaluate_matches:
-        say(f"re-evaluating {len(cells)} best strategies and KKBase on {sw.reevaluate_matches} fresh matches per opponent ...")
+        _on_terminal(f"re-evaluating {len(cells)} best strategies and KKBase on {sw.reevaluate_matches} fresh matches per opponent ...")
     fresh = sweep_mod.reevaluate(sw, cells, arenas)
     sweep_report.write(root, sw, cells, fresh, time.perf_counter() - t0, device)
     if args.log_json:
@@ -591,9 +595,8 @@ def cmd_benchmark(args) -> int:
 
     plan = benchmark.opponent_plan(bm)
     device = jax.devices()[0].device_kind
-    if sys.stderr.isatty():
-        print(f"benchmark of {strategy_path} on {device}: " + ", ".join(f"{o} x {n}" for o, n in plan)
-              + f" matches of {bm.seconds:g} s per home team", file=sys.stderr)
+    _on_terminal(f"benchmark of {strategy_path} on {device}: " + ", ".join(f"{o} x {n}" for o, n in plan)
+                 + f" matches of {bm.seconds:g} s per home team")
     progress = _MatchProgress(len(benchmark.HOME_TEAMS) * sum(n for _, n in plan))
     t0 = time.perf_counter()
     result = benchmark.run(load_engine(), strategy, bm, FitnessParams(cfg.evaluation.penalty_fraction), progress.batches)
@@ -632,17 +635,17 @@ def cmd_search(args) -> int:
     from feaso_jax.studies import run_dir, search
     from feaso_jax.studies.benchmark import finite
 
-    say = (lambda msg: print(msg, file=sys.stderr)) if sys.stderr.isatty() else (lambda msg: None)
     device = jax.devices()[0].device_kind
-    say(f"search of {args.points} Sobol points and KKBase against {', '.join(args.opponents)} on {device}")
+    _on_terminal(f"search of {args.points} Sobol points and KKBase against {', '.join(args.opponents)} on {device}")
     t0 = time.perf_counter()
     result = search.search(load_engine(), args.opponents, args.points, rc, args.seconds, args.seed, batch_size=args.batch_size or 0,
-                           mesh=match_mesh(), on_round=lambda o, r, n, m: say(f"  {o}: round {r}, {n} contestants"
+                           mesh=match_mesh(), on_round=lambda o, r, n, m: _on_terminal(f"  {o}: round {r}, {n} contestants"
                                                                              + (f" x {m} matches" if n > 1 else "")))
     result["device"], result["wall_seconds"] = device, round(time.perf_counter() - t0, 1)
     run_dir.atomic_write(out / "search.json", json.dumps(finite(result), indent=1) + "\n")
-    run_dir.atomic_write(out / "search.md", search.markdown(result))
-    print((out / "search.md").read_text().split("\n## ")[0], end="")
+    md = search.markdown(result)
+    run_dir.atomic_write(out / "search.md", md)
+    print(md.split("\n## ")[0], end="")
     print(f"wrote {out}: search.md, search.json ({result['wall_seconds']:.0f} s on {device})", file=sys.stderr)
     return 0
 

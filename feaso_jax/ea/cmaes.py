@@ -32,7 +32,6 @@ OUTSIDE_PENALTY = 10.0
 @dataclasses.dataclass
 class CMAState:
     es_state: Any  # evosax's CMA-ES state (mean, step size, paths, covariance) in the scaled box
-    samples: jax.Array  # (n, d) the last generation's samples, scaled, before clipping
     population: jax.Array  # (n, d) the strategies they played (clipped), m
     fitness: jax.Array  # (n,)
     key: jax.Array
@@ -101,7 +100,7 @@ def tell_initial(cfg: Config, key, candidates, match_fitness) -> CMAState:
     k_main, k_tell = jax.random.split(k_main)
     es_state = _told(cfg, k_tell, es_state, z, f[1:])
     history = History.start(cfg.ea.generations, candidates[1:], f[1:], f[0], n * matches_per_candidate(cfg.evaluation))
-    return CMAState(es_state, z, candidates[1:], f[1:], k_main, jnp.int32(0), history)
+    return CMAState(es_state, candidates[1:], f[1:], k_main, jnp.int32(0), history)
 
 
 def _draws(s: CMAState):
@@ -124,7 +123,7 @@ def tell(cfg: Config, s: CMAState, candidates, match_fitness) -> CMAState:
     generation = s.generation + 1
     matches = candidates.shape[0] * matches_per_candidate(cfg.evaluation)
     history = s.history.record(generation, candidates, f, candidates, f, matches)
-    return CMAState(es_state, z, candidates, f, key, generation, history)
+    return CMAState(es_state, candidates, f, key, generation, history)
 
 
 def centre(cfg: Config, s: CMAState):

@@ -57,6 +57,11 @@ class Arena:
     def devices(self) -> int:
         return 1 if self.mesh is None else self.mesh.size
 
+    @property
+    def device_list(self) -> list:
+        """The devices that play: the mesh's, or this process's first."""
+        return jax.devices()[:1] if self.mesh is None else list(self.mesh.devices.flat)
+
 
 def match_mesh(devices=None) -> Mesh | None:
     """A 1-D mesh ``"matches"`` over ``devices`` (default: every device of every process), or
@@ -120,7 +125,7 @@ def play(arena: Arena, home_params, away_params, keys):
     total = keys.shape[0]
     # device calls of `chunk` matches, a multiple of rollout.LANES per device; the padding is copies of
     # the last match, whose results are dropped
-    chunk = rollout.call_size(arena.batch_size, total, list(arena.mesh.devices.flat) if arena.mesh is not None else jax.devices()[:1])
+    chunk = rollout.call_size(arena.batch_size, total, arena.device_list)
     chunk += -chunk % (arena.devices * rollout.LANES)
     n_chunks = -(-total // chunk)
     idx = jnp.minimum(jnp.arange(n_chunks * chunk), total - 1).reshape(n_chunks, chunk)

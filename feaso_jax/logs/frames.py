@@ -9,13 +9,12 @@ from __future__ import annotations
 import dataclasses
 import gzip
 import io
-import os
-import stat
 import zlib
 from pathlib import Path
 
 import numpy as np
 
+from feaso_jax import userfiles
 from feaso_jax.logs.sexp import LogFormatError
 
 
@@ -60,20 +59,7 @@ not a read without bound."""
 def open_text(path):
     """A log as a text stream of lines, gzip or plain (by its first bytes); a regular file only."""
     path = Path(path)
-    try:
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)  # a FIFO would block forever
-        try:
-            if not stat.S_ISREG(os.fstat(fd).st_mode):
-                raise LogFormatError(path, None, "not a regular file (a log must be one)")
-            head = os.read(fd, 2)
-        finally:
-            os.close(fd)
-    except FileNotFoundError:
-        raise LogFormatError(path, None, "no such file") from None
-    except IsADirectoryError:
-        raise LogFormatError(path, None, "is a directory, not a log") from None
-    except OSError as e:
-        raise LogFormatError(path, None, f"cannot read: {e.strerror}") from None
+    head = userfiles.read_regular(path, 2, "log", lambda message: LogFormatError(path, None, message), missing="no such file")
     raw = gzip.open(path, "rb") if head == b"\x1f\x8b" else path.open("rb")
     return io.TextIOWrapper(raw, encoding="utf-8", errors="replace", newline=None)
 
