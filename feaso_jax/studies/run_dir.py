@@ -254,12 +254,15 @@ def _manager(path: Path):
 
     # Under jax.distributed every process reads checkpoints on its own and the primary alone
     # writes them (a host-local copy of the replicated state), so orbax acts single-process.
+    # The directory is made here: newer orbax refuses ``create=True`` with active_processes.
     me = jax.process_index()
+    root = (Path(path) / "checkpoints").absolute()
+    root.mkdir(exist_ok=True)
     options = ocp.CheckpointManagerOptions(
-        max_to_keep=3, create=True, enable_async_checkpointing=False,
+        max_to_keep=3, create=False, enable_async_checkpointing=False,
         multiprocessing_options=ocp.options.MultiprocessingOptions(primary_host=me, active_processes={me}),
     )
-    return ocp.CheckpointManager((Path(path) / "checkpoints").absolute(), options=options)
+    return ocp.CheckpointManager(root, options=options)
 
 
 def checkpoint_steps(path: Path) -> list[int]:
