@@ -346,8 +346,10 @@ def test_bad_logs_are_one_line(tmp_path):
     nan_score = tmp_path / "nan.log"
     lines = _gz_lines("sparkmonitor.log.gz", 3)
     nan_score.write_text(lines[0] + lines[1].replace("(score_left 0)", "(score_left nan)"))
+    empty_dir = tmp_path / "no-logs"
+    empty_dir.mkdir()
     cases = [(header, "no game frames"), (long_line, "a line longer than 16 MiB"), (fifo, "not a regular file"),
-             (nan_score, "expected a score, got 'nan'"), (tmp_path, "not a regular file")]
+             (nan_score, "expected a score, got 'nan'"), (empty_dir, "no match logs")]
     for path, message in cases:
         r = feaso("score", str(path), timeout=120)
         assert r.returncode == 2, (path, r.stderr)

@@ -6,6 +6,7 @@ centre spot at the origin; the left team defends x < 0 (as the engine's home tea
 
 from __future__ import annotations
 
+import bz2
 import dataclasses
 import gzip
 import io
@@ -56,11 +57,17 @@ MAX_LINE = 16 << 20
 not a read without bound."""
 
 
-def open_text(path):
-    """A log as a text stream of lines, gzip or plain (by its first bytes); a regular file only."""
-    path = Path(path)
-    head = userfiles.read_regular(path, 2, "log", lambda message: LogFormatError(path, None, message), missing="no such file")
-    raw = gzip.open(path, "rb") if head == b"\x1f\x8b" else path.open("rb")
+def open_text(path, stream=None):
+    """A log as a text stream of lines, gzip, bzip2 or plain (by its first bytes): the regular file
+    at ``path`` or, when given, ``stream``, an open buffered binary stream (an archive member) that
+    ``path`` only names."""
+    if stream is None:
+        path = Path(path)
+        head = userfiles.read_regular(path, 3, "log", lambda message: LogFormatError(path, None, message), missing="no such file")
+        raw = gzip.open(path, "rb") if head[:2] == b"\x1f\x8b" else bz2.open(path, "rb") if head == b"BZh" else path.open("rb")
+    else:
+        head = stream.peek(3)[:3]
+        raw = gzip.GzipFile(fileobj=stream, mode="rb") if head[:2] == b"\x1f\x8b" else bz2.BZ2File(stream) if head == b"BZh" else stream
     return io.TextIOWrapper(raw, encoding="utf-8", errors="replace", newline=None)
 
 
@@ -69,10 +76,10 @@ def positions(players: dict[int, tuple[float, float]]) -> np.ndarray:
     return np.array([players[k] for k in sorted(players)], np.float64).reshape(-1, 2)
 
 
-def lines(path):
-    """(line number, text) of each line of a plain or gzip log; a damaged gzip stream is a
-    ``LogFormatError`` at the line it breaks off."""
-    with open_text(path) as f:
+def lines(path, stream=None):
+    """(line number, text) of each line of a plain, gzip or bzip2 log (``open_text``); a damaged
+    compressed stream is a ``LogFormatError`` at the line it breaks off."""
+    with open_text(path, stream) as f:
         n = 0
         try:
             while True:

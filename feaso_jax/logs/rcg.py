@@ -18,12 +18,13 @@ STOPPED = {"", "before_kick_off", "time_over", "goal_l", "goal_r", "first_half_o
 FIELD_LENGTH, FIELD_WIDTH = 105.0, 68.0  # the 2D pitch (goal lines at x = +-52.5)
 
 
-def read(path, info: LogInfo | None = None):
-    """Yield a ``LogFrame`` per ``show`` line of the game log at ``path``, filling ``info``."""
+def read(path, info: LogInfo | None = None, rows=None):
+    """Yield a ``LogFrame`` per ``show`` line of the game log at ``path`` (or of its ``rows``, the
+    (line number, text) lines that ``path`` names), filling ``info``."""
     info = info if info is not None else LogInfo("rcg")
     info.field_length, info.field_width = FIELD_LENGTH, FIELD_WIDTH
     step_s, mode, score = 0.1, "", (0, 0)
-    stream = lines(path)
+    stream = lines(path) if rows is None else iter(rows)
     first = next(stream, (1, ""))[1].strip()
     if not first.startswith("ULG"):
         raise LogFormatError(path, 1, f"expected an rcg header ULG<version>, got {first[:40]!r}")

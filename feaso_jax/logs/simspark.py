@@ -99,12 +99,13 @@ class _Scene:
         return {unum: tuple((root @ torso)[:2, 3]) for s, unum, _, root, torso in self.agents.values() if s == side}
 
 
-def read(path, info: LogInfo | None = None):
-    """Yield a ``LogFrame`` per message of the monitor log at ``path``, filling ``info``."""
+def read(path, info: LogInfo | None = None, rows=None):
+    """Yield a ``LogFrame`` per message of the monitor log at ``path`` (or of its ``rows``, the
+    (line number, text) lines that ``path`` names), filling ``info``."""
     info = info if info is not None else LogInfo("simspark")
     modes, mode, time, score = list(pm.PLAY_MODE_NAMES), 0, 0.0, [0, 0]
     scene = None
-    for n, text in lines(path):
+    for n, text in lines(path) if rows is None else rows:
         text = text.strip()
         if not text:
             continue
