@@ -13,7 +13,7 @@ import pytest
 
 from feaso_jax import config
 from feaso_jax.engine import rollout
-from feaso_jax.studies import benchmark
+from feaso_jax.studies import benchmark, significance
 from feaso_jax.teams.home import KKBASE
 from feaso_jax.teams.strategy import save_strategy
 
@@ -49,7 +49,8 @@ def test_common_random_numbers_kkbase_against_itself_is_identical(base_as_evolve
     result = json.loads((out / "benchmark.json").read_text())
     (table,) = result["tables"]
     c = next(c for c in table["comparisons"] if (c["a"], c["b"], c["measure"]) == ("KKEvolved", "KKBase", "fitness"))
-    assert c["mean_difference"] == 0 and c["paired"]["p"] == 1.0 and c["significant"] is False
+    assert c["mean_difference"] == 0 and c["paired"]["p"] == 1.0 and c["p_holm"] == 1.0 and c["significant"] is False
+    assert c["matches_needed"] is None  # inf: no number of matches shows a difference that is not there
 
 
 def test_benchmark_writes_its_tables_csv_and_plot(base_as_evolved):
@@ -60,6 +61,7 @@ def test_benchmark_writes_its_tables_csv_and_plot(base_as_evolved):
     assert md == r.stdout
     assert "## direct: the training opponent (Tables 10-11), 4 matches per team" in md
     assert "| KKEvolved vs KKBase | goals against |" in md and "| KKEvolved vs KKRandom | goals against |" in md
+    assert "| Holm p |" in md and "| matches needed |" in md and "over all 6 paired tests of this benchmark" in md
     result = json.loads((out / "benchmark.json").read_text())
     assert result["config"]["matches"] == 4 and result["config"]["seconds"] == 30.0
     team = result["tables"][0]["teams"]["KKRandom"]
@@ -130,6 +132,35 @@ def test_benchmark_config_unknown_key_and_bad_value(tmp_path):
         cfg.write_text(text)
         r = feaso_benchmark("--strategy", str(good), "--config", str(cfg), "--out", str(tmp_path / "out"))
         assert r.returncode == 2 and message in r.stderr and str(cfg) in r.stderr
+
+
+def synthetic_samples():
+    """10 matches per home team on common seeds: KKEvolved concedes one goal fewer than KKBase
+    in 4 of them (paired p = 0.037), KKRandom differs from KKBase by a zero-mean +-1; the fitness
+    and the other measures are the same for all three."""
+    base = np.array([1, 0, 2, 1, 0, 1, 3, 0, 1, 2], float)
+    goals = {"KKBase": base, "KKEvolved": base + [-1, 0, -1, 0, -1, 0, -1, 0, 0, 0], "KKRandom": base + [1, -1, 0, 0, 1, -1, 0, 0, 1, -1]}
+    same = np.linspace(0.0, 0.9, 10)
+    other = {"first_goal_against_s": np.where(base > 0, 60.0, np.nan), "possession_against": same, "out_of_danger": same,
+             "fitness": same, "goals_for": same}
+    return {team: {"goals_against": g, **other} for team, g in goals.items()}
+
+
+def test_significant_is_the_holm_corrected_paired_p():
+    """Two opponents' tables, 12 comparisons in all: KKEvolved vs KKBase has a raw paired p
+    below 0.05 but is not significant once Holm's correction covers the whole run."""
+    tables = [benchmark.summarise(synthetic_samples(), 0.95, 0.05) for _ in ("direct", "champion")]
+    corrected = benchmark.holm_correct(tables, 0.05)
+    comparisons = [c for t in corrected for c in t["comparisons"]]
+    raw = [c["paired"]["p"] for c in comparisons]
+    assert [c["p_holm"] for c in comparisons] == pytest.approx(significance.holm(raw).tolist())
+    assert all(c["significant"] == (c["p_holm"] < 0.05) for c in comparisons)
+    c = next(c for c in comparisons if (c["a"], c["b"], c["measure"]) == ("KKEvolved", "KKBase", "goals_against"))
+    assert c["paired"]["p"] < 0.05 <= c["p_holm"] and c["significant"] is False
+    assert c["p_holm"] == pytest.approx(min(1.0, 12 * c["paired"]["p"]))  # the smallest p of 12 (tied with its copy)
+    d = synthetic_samples()["KKEvolved"]["goals_against"] - synthetic_samples()["KKBase"]["goals_against"]
+    assert c["matches_needed"] == significance.matches_needed(d.std(ddof=1), d.mean()) > 10
+    assert "p_holm" not in tables[0]["comparisons"][0]  # the input tables are left as they were
 
 
 def test_paper_protocol_config():

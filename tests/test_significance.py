@@ -1,39 +1,32 @@
-"""The benchmark's statistics (feaso_jax.studies.significance) against scipy.stats on hand-made samples."""
+"""The benchmark's statistics (feaso_jax.studies.significance) against hand computations on hand-made samples."""
 
 import math
 
 import numpy as np
 import pytest
-from scipy import special, stats
+from scipy import stats
 
 from feaso_jax.studies import significance as sig
 
 GOALS_A = [0, 1, 0, 2, 0, 0, 1, 3, 0, 1, 0, 0, 2, 1, 0]  # goals against per match, one home team
 GOALS_B = [1, 2, 0, 3, 1, 2, 1, 4, 0, 2, 1, 3, 2, 1, 2]  # the same 15 match seeds, another team
 UNEQUAL = [0.1, 0.4, 0.35, 0.8, 1.9, 0.05, 0.6, 0.2]     # a sample of another size and spread
+T_975_14 = 2.1447866879  # Student's t 0.975 quantile with 14 df (printed tables: 2.145)
 
 
-@pytest.mark.parametrize("a,b,x", [(0.5, 0.5, 0.3), (10, 0.5, 0.99), (200, 0.5, 0.999), (3.2, 7.1, 0.5), (1e-3, 2, 0.2), (60, 60, 0.51)])
-def test_incomplete_beta_matches_scipy(a, b, x):
-    assert sig.betainc(a, b, x) == pytest.approx(special.betainc(a, b, x), rel=1e-12, abs=1e-300)
+def test_mean_ci_by_hand():
+    """15 matches: mean +- t_{0.975, 14} sd / sqrt(15)."""
+    x = np.array(GOALS_A, float)
+    se = x.std(ddof=1) / math.sqrt(x.size)
+    r = sig.mean_ci(GOALS_A)
+    assert (r["n"], r["mean"], r["sd"], r["se"]) == pytest.approx((15, x.mean(), x.std(ddof=1), se))
+    assert (r["low"], r["high"]) == pytest.approx((x.mean() - T_975_14 * se, x.mean() + T_975_14 * se), rel=1e-9)
 
 
-@pytest.mark.parametrize("t,df", [(2.0, 5), (0.1, 3.3), (10.0, 100), (40.0, 500), (-2.5, 14), (1.96, 1e6), (0.0, 7)])
-def test_two_sided_p_matches_scipy(t, df):
-    # float64 lgamma of df/2 ~ 5e5 leaves ~1e-9 relative precision at the largest df
-    assert sig.t_two_sided_p(t, df) == pytest.approx(2 * stats.t.sf(abs(t), df), rel=1e-8)
-
-
-@pytest.mark.parametrize("q,df", [(0.975, 5), (0.975, 1000), (0.025, 2.5), (0.9999, 3), (0.6, 1), (0.995, 39)])
-def test_t_quantile_matches_scipy(q, df):
-    assert sig.t_quantile(q, df) == pytest.approx(stats.t.ppf(q, df), rel=1e-10)
-
-
-@pytest.mark.parametrize("confidence", [0.9, 0.95, 0.99])
-def test_mean_ci_matches_scipy(confidence):
+@pytest.mark.parametrize("confidence", [0.9, 0.99])
+def test_mean_ci_at_other_levels_matches_scipy_interval(confidence):
     r = sig.mean_ci(GOALS_A, confidence)
     low, high = stats.t.interval(confidence, len(GOALS_A) - 1, loc=np.mean(GOALS_A), scale=stats.sem(GOALS_A))
-    assert (r["mean"], r["sd"], r["se"]) == pytest.approx((np.mean(GOALS_A), np.std(GOALS_A, ddof=1), stats.sem(GOALS_A)))
     assert (r["low"], r["high"]) == pytest.approx((low, high), rel=1e-10)
 
 
@@ -43,17 +36,26 @@ def test_mean_ci_of_one_value_has_no_interval():
 
 
 @pytest.mark.parametrize("a,b", [(GOALS_A, GOALS_B), (GOALS_A, UNEQUAL), (UNEQUAL, GOALS_B)])
-def test_welch_matches_scipy(a, b):
+def test_welch_by_hand(a, b):
+    """t = (mean a - mean b) / sqrt(va/na + vb/nb), Welch-Satterthwaite df."""
+    a, b = np.array(a, float), np.array(b, float)
+    va, vb = a.var(ddof=1) / a.size, b.var(ddof=1) / b.size
+    t = (a.mean() - b.mean()) / math.sqrt(va + vb)
+    df = (va + vb) ** 2 / (va**2 / (a.size - 1) + vb**2 / (b.size - 1))
     r = sig.welch_t_test(a, b)
-    ref = stats.ttest_ind(a, b, equal_var=False)
-    assert (r["t"], r["p"]) == pytest.approx((ref.statistic, ref.pvalue), rel=1e-10)
-    assert r["df"] == pytest.approx(ref.df, rel=1e-10)
+    assert (r["t"], r["df"]) == pytest.approx((t, df), rel=1e-12)
+    assert r["p"] == pytest.approx(2 * stats.t.sf(abs(t), df), rel=1e-10)
 
 
-def test_paired_matches_scipy():
+def test_paired_by_hand():
+    """t = mean(d) / (sd(d) / sqrt(n)) on the per-match differences, n - 1 df; here |t| is
+    beyond the 5 % two-sided critical value of 14 df, so p < 0.05."""
+    d = np.array(GOALS_A, float) - np.array(GOALS_B, float)
+    t = d.mean() / (d.std(ddof=1) / math.sqrt(d.size))
     r = sig.paired_t_test(GOALS_A, GOALS_B)
-    ref = stats.ttest_rel(GOALS_A, GOALS_B)
-    assert (r["t"], r["p"], r["df"]) == pytest.approx((ref.statistic, ref.pvalue, len(GOALS_A) - 1), rel=1e-10)
+    assert (r["t"], r["df"]) == pytest.approx((t, 14), rel=1e-12)
+    assert abs(t) > T_975_14 and r["p"] < 0.05
+    assert r["p"] == pytest.approx(2 * stats.t.sf(abs(t), 14), rel=1e-10)
 
 
 def test_effect_sizes_follow_their_definitions():
@@ -81,3 +83,28 @@ def test_too_small_or_mismatched_samples_are_refused():
         sig.welch_t_test([1.0], [1.0, 2.0])
     with pytest.raises(ValueError):
         sig.paired_t_test([1.0, 2.0], [1.0, 2.0, 3.0])
+
+
+def test_holm_by_hand():
+    """Sorted 0.005, 0.01, 0.03, 0.04 times 4, 3, 2, 1: 0.02, 0.03, 0.06, 0.04 -> running max
+    0.02, 0.03, 0.06, 0.06, given back in the original order; and capped at 1."""
+    assert sig.holm([0.01, 0.04, 0.03, 0.005]) == pytest.approx([0.03, 0.06, 0.06, 0.02])
+    assert sig.holm([0.5, 0.6]) == pytest.approx([1.0, 1.0])
+    assert sig.holm([0.02]) == pytest.approx([0.02])
+
+
+def test_matches_needed_by_hand():
+    """sd 1, difference 0.1: the normal approximation ((1.95996 + 0.84162) / 0.1)^2 = 784.9, so
+    785; the t-test's unknown variance adds a couple. d_z = 0.5 needs 34 paired matches (the
+    standard power tables: 33.4 rounded up; the normal approximation says 32)."""
+    z = 1.959963984540054 + 0.8416212335729143
+    assert math.ceil((z * 1.0 / 0.1) ** 2) == 785
+    assert 785 <= sig.matches_needed(1.0, 0.1) <= 788
+    assert sig.matches_needed(2.0, -1.0) == sig.matches_needed(1.0, 0.5) == 34
+    assert sig.matches_needed(1.0, 0.5, two_sided=False) == 27
+    assert sig.matches_needed(1.0, 0.0) == math.inf and sig.matches_needed(0.0, 0.3) == 2
+
+
+def test_matches_needed_is_the_first_with_the_power():
+    n = sig.matches_needed(1.0, 0.3)
+    assert sig.paired_power(n, 0.3) >= 0.8 > sig.paired_power(n - 1, 0.3)

@@ -4,10 +4,11 @@ Three variants of the home team, KKRandom (a new random strategy each match), KK
 X_seed) and KKEvolved (a strategy file), play the same matches against each opponent: match i
 against opponent o has the key ``match_keys(seed, BENCHMARK_STREAM, o, i)`` for all three
 (common random numbers: the same kick-off, kick errors and falls wherever the play is the same),
-so the difference between two home teams can be tested match by match (a paired t-test) as well
-as by Table 11's two-sample t-test. The keys are a stream of their own, so no benchmark match is
-one the EA saw: it is a re-evaluation on fresh matches, free of the winner's curse of the EA's
-best-so-far.
+so the difference between two home teams is tested match by match: a paired t-test, whose p
+after Holm's correction over all the comparisons of the run decides "significant" (Table 11's
+two-sample Welch test is reported beside it). The keys are a stream of their own, so no
+benchmark match is one the EA saw: it is a re-evaluation on fresh matches, free of the winner's
+curse of the EA's best-so-far.
 
 The three teams' matches against one opponent are one batched rollout (``rollout.play_in_batches``).
 """
@@ -24,7 +25,6 @@ from feaso_jax.engine import rollout
 from feaso_jax.engine.stats import FitnessParams, fitness_terms
 from feaso_jax.studies import significance
 from feaso_jax.teams import get_team, home_side, team_index
-from feaso_jax.teams.home import HOME
 
 HOME_TEAMS = {"KKRandom": "random", "KKBase": "base", "KKEvolved": "file"}
 """The paper's three home variants -> ``teams.home_side`` spec."""
@@ -44,6 +44,9 @@ MEASURES = {
 
 TESTED = ("goals_against", "fitness")
 """Measures compared between the home teams by t-tests (Table 11 tests the goals against)."""
+
+POWER = 0.8
+"""The chance of detection behind each comparison's ``matches_needed``."""
 
 BENCHMARK_STREAM = 0xBE4C
 """First index of every benchmark match key: (seed, BENCHMARK_STREAM, team, i), three indices
@@ -73,12 +76,13 @@ def per_match(stats, params: FitnessParams) -> dict[str, np.ndarray]:
 
 def play_opponent(engine, opponent: str, strategy, matches: int, seconds: float, seed: int,
                   params: FitnessParams, batch_size: int = 0, on_batch=None):
-    """KKRandom, KKBase and KKEvolved (``strategy``, (9,)) against ``opponent`` on the same
+    """KKRandom, KKBase and KKEvolved (``strategy``, a ``teams.strategy.Strategy``: its team's
+    random draws, its seed and its vector) against ``opponent`` on the same
     ``matches`` keys, as one batched rollout. Returns ({team: {measure: (matches,)}}, play s)."""
     keys = match_keys(seed, opponent, matches)
-    params_per_team = [home_side(spec, keys, strategy)[1] for spec in HOME_TEAMS.values()]
+    params_per_team = [home_side(spec, keys, strategy.x, strategy.team)[1] for spec in HOME_TEAMS.values()]
     stats, _, play_s = rollout.play_in_batches(
-        engine, HOME, get_team(opponent), jnp.concatenate(params_per_team), (),
+        engine, strategy.team, get_team(opponent), jnp.concatenate(params_per_team), (),
         jnp.concatenate([keys] * len(HOME_TEAMS)), seconds, batch_size, on_batch,
     )
     values = per_match(stats, params)
@@ -90,20 +94,44 @@ def play_opponent(engine, opponent: str, strategy, matches: int, seconds: float,
 
 def summarise(samples: dict, confidence: float, alpha: float) -> dict:
     """One opponent's table: per team, each measure's mean and CI (``significance.mean_ci``),
-    the total goals against and the matches with a goal against; the ``COMPARISONS`` with their
-    t-tests and effect sizes on the ``TESTED`` measures."""
+    the total goals against and the matches with a goal against; the ``COMPARISONS`` on the
+    ``TESTED`` measures (``comparison``), which ``holm_correct`` then decides over the whole run."""
     teams = {}
     for team, s in samples.items():
         row = {m: significance.mean_ci(v[~np.isnan(v)], confidence) for m, v in s.items()}
         row["goals_against_total"] = int(s["goals_against"].sum())
         row["matches_with_goal_against"] = int(np.sum(~np.isnan(s["first_goal_against_s"])))
         teams[team] = row
-    comparisons = []
-    for a, b in COMPARISONS:
-        for m in TESTED:
-            c = significance.compare(samples[a][m], samples[b][m], confidence)
-            comparisons.append({"a": a, "b": b, "measure": m, **c, "significant": bool(c["welch"]["p"] < alpha)})
+    comparisons = [comparison(a, b, m, samples[a][m], samples[b][m], confidence, alpha) for a, b in COMPARISONS for m in TESTED]
     return {"teams": teams, "comparisons": comparisons}
+
+
+def comparison(a: str, b: str, measure: str, x, y, confidence: float, alpha: float) -> dict:
+    """Home team ``a``'s per-match ``measure`` ``x`` against team ``b``'s ``y`` on the same
+    seeds: ``significance.compare`` plus ``matches_needed``, the paired matches per team at
+    which a paired t-test at ``alpha`` would see the observed mean difference with
+    ``POWER`` (inf for no difference), from the sd of the per-match differences."""
+    c = significance.compare(x, y, confidence)
+    d = np.asarray(x, np.float64) - np.asarray(y, np.float64)
+    needed = significance.matches_needed(float(d.std(ddof=1)), c["mean_difference"], alpha, POWER)
+    return {"a": a, "b": b, "measure": measure, **c, "matches_needed": needed}
+
+
+def holm_correct(tables: list[dict], alpha: float) -> list[dict]:
+    """``tables`` with every comparison's ``p_holm``: its paired p (``paired.p``) after Holm's
+    step-down correction over all the comparisons of all the tables (one benchmark run), and
+    ``significant``: p_holm < ``alpha``. The paired test decides, since the home teams play
+    the same seeds; the correction keeps the chance of any false "significant" in the run at
+    most alpha. Returns new dicts; the input is not changed."""
+    adjusted = iter(significance.holm([c["paired"]["p"] for t in tables for c in t["comparisons"]]).tolist())
+    out = []
+    for t in tables:
+        comparisons = []
+        for c in t["comparisons"]:
+            p = next(adjusted)
+            comparisons.append({**c, "p_holm": p, "significant": bool(p < alpha)})
+        out.append({**t, "comparisons": comparisons})
+    return out
 
 
 def opponent_plan(cfg: BenchmarkConfig) -> list[tuple[str, int]]:
@@ -128,7 +156,7 @@ def run(engine, strategy, cfg: BenchmarkConfig, params: FitnessParams, progress=
         play_total += play_s
         tables.append({"opponent": opponent, "training": opponent == cfg.training_opponent, "matches": matches,
                        **summarise(s, cfg.confidence, cfg.alpha)})
-    return {"tables": tables, "samples": samples, "play_seconds": play_total}
+    return {"tables": holm_correct(tables, cfg.alpha), "samples": samples, "play_seconds": play_total}
 
 
 def finite(x):

@@ -16,7 +16,7 @@ import os
 import shutil
 from pathlib import Path
 
-from feaso_jax.studies.benchmark import HOME_TEAMS, MEASURES, finite
+from feaso_jax.studies.benchmark import HOME_TEAMS, MEASURES, POWER, finite
 from feaso_jax.studies.plots import benchmark_figure
 
 ROW_LABELS = {
@@ -47,17 +47,25 @@ def _cell(s: dict, scale=1.0, digits=2) -> str:
     return f"{_num(scale * s['mean'], digits)}{ci}"
 
 
+def format_needed(n) -> str:
+    """A number of matches needed: '∞' where the teams did not differ at all, '–' unknown."""
+    if n is None or math.isnan(n):
+        return "–"
+    return "∞" if math.isinf(n) else str(int(n))
+
+
 def markdown(result: dict) -> str:
     """Tables 10-14's layout: measures by rows and home teams by columns for each opponent,
-    then Table 11's tests of each comparison."""
+    then Table 11's tests of each comparison, decided by the Holm-corrected paired p."""
     cfg = result["config"]
     conf = round(100 * cfg["confidence"])
+    tests = sum(len(t["comparisons"]) for t in result["tables"])
     out = [
         f"# Benchmark of {result['strategy_path']}",
         "",
         f"{cfg['seconds']:g} s matches on {result['device']}; means per match with {conf} % confidence intervals; "
         f"the three home teams play the same match seeds (seed {cfg['seed']}). "
-        f"Tests are two-sided; 'significant' is Welch's p < {cfg['alpha']:g}.",
+        f"Tests are two-sided; 'significant' is the paired t-test's Holm-corrected p < {cfg['alpha']:g}.",
     ]
     for t in result["tables"]:
         role = "the training opponent (Tables 10-11)" if t["training"] else "another opponent (Tables 12-14)"
@@ -73,14 +81,18 @@ def markdown(result: dict) -> str:
                     c += f" (in {t['teams'][h]['matches_with_goal_against']})"
                 cells.append(c)
             out.append(f"| {ROW_LABELS[m]} | " + " | ".join(cells) + " |")
-        out += ["", "| comparison | measure | difference [CI] | Welch t-test | paired t-test | Cohen's d | paired d_z | significant |",
-                "|" + " --- |" * 8]
+        out += ["", "| comparison | measure | difference [CI] | Welch t-test | paired t-test | Holm p | Cohen's d | paired d_z "
+                "| matches needed | significant |", "|" + " --- |" * 10]
         for c in t["comparisons"]:
             diff = f"{_num(c['mean_difference'], 3)} [{_num(c['difference_low'], 3)}, {_num(c['difference_high'], 3)}]"
             out.append(
                 f"| {c['a']} vs {c['b']} | {c['measure'].replace('_', ' ')} | {diff} | p = {_p(c['welch']['p'])} "
-                f"| p = {_p(c['paired']['p'])} | {_num(c['cohens_d'])} | {_num(c['paired_d'])} | {'yes' if c['significant'] else 'no'} |"
+                f"| p = {_p(c['paired']['p'])} | p = {_p(c['p_holm'])} | {_num(c['cohens_d'])} | {_num(c['paired_d'])} "
+                f"| {format_needed(c['matches_needed'])} | {'yes' if c['significant'] else 'no'} |"
             )
+        out += ["", f"Holm p: the paired p after Holm-Bonferroni step-down correction over all {tests} paired tests of this "
+                f"benchmark (every opponent, comparison and measure). Matches needed: paired matches per team at which a paired t-test at "
+                f"{cfg['alpha']:g} sees the observed difference with power {POWER:g}."]
     return "\n".join(out) + "\n"
 
 

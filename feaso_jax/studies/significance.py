@@ -1,11 +1,13 @@
-"""Confidence intervals, t-tests and effect sizes for the benchmark tables (paper Table 11).
+"""Confidence intervals, t-tests, effect sizes, multiple-test correction and sample sizes for the
+benchmark tables (paper Table 11), on ``scipy.stats``.
 
-Plain float64 NumPy and the standard library: Student's t distribution through the regularized
-incomplete beta function (a Lentz continued fraction), so the package needs no SciPy; the tests
-check every number against ``scipy.stats``.
+The samples are per-match measures of two home teams (goals against, fitness, ...). In the
+benchmark the two teams play the same match seeds, so match i of one team and match i of the
+other form a pair: the paired t-test on the per-match differences is the test that uses this;
+Welch's two-sample test ignores it.
 
 Conventions: p-values are two-sided; a standard deviation is the sample one (ddof = 1);
-undefined quantities (a t statistic with zero spread, an effect size of zero variance) are
+undefined quantities (an effect size of zero variance, a sample size for a zero difference) are
 ``inf`` or ``nan`` here and ``None`` in JSON.
 """
 
@@ -14,73 +16,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
-
-def _betacf(a: float, b: float, x: float) -> float:
-    """The continued fraction of I_x(a, b) (modified Lentz; converges for x < (a+1)/(a+b+2))."""
-    tiny, eps = 1e-300, 1e-15
-    qab, qap, qam = a + b, a + 1.0, a - 1.0
-    c, d = 1.0, 1.0 - qab * x / qap
-    d = 1.0 / (d if abs(d) > tiny else tiny)
-    h = d
-    for m in range(1, 10_000):
-        m2 = 2 * m
-        for num in (m * (b - m) * x / ((qam + m2) * (a + m2)), -(a + m) * (qab + m) * x / ((a + m2) * (qap + m2))):
-            d = 1.0 + num * d
-            d = 1.0 / (d if abs(d) > tiny else tiny)
-            c = 1.0 + num / c
-            c = c if abs(c) > tiny else tiny
-            h *= d * c
-        if abs(d * c - 1.0) < eps:
-            return h
-    raise ArithmeticError(f"incomplete beta did not converge (a={a}, b={b}, x={x})")
-
-
-def betainc(a: float, b: float, x: float) -> float:
-    """The regularized incomplete beta function I_x(a, b) for a, b > 0 and 0 <= x <= 1."""
-    if not (a > 0 and b > 0 and 0.0 <= x <= 1.0):
-        raise ValueError(f"betainc needs a, b > 0 and x in [0, 1], got a={a}, b={b}, x={x}")
-    if x in (0.0, 1.0):
-        return x
-    log_front = math.lgamma(a + b) - math.lgamma(a) - math.lgamma(b) + a * math.log(x) + b * math.log1p(-x)
-    if x < (a + 1.0) / (a + b + 2.0):
-        return math.exp(log_front) * _betacf(a, b, x) / a
-    return 1.0 - math.exp(log_front) * _betacf(b, a, 1.0 - x) / b
-
-
-def t_two_sided_p(t: float, df: float) -> float:
-    """P(|T| >= |t|) for Student's t with ``df`` (possibly fractional) degrees of freedom."""
-    if math.isnan(t) or not df > 0:
-        return math.nan
-    if math.isinf(t):
-        return 0.0
-    return betainc(df / 2.0, 0.5, df / (df + t * t))
-
-
-def t_quantile(q: float, df: float) -> float:
-    """The ``q`` quantile of Student's t (bisection on the CDF to float64 precision)."""
-    if not 0.0 < q < 1.0:
-        raise ValueError(f"quantile must be in (0, 1), got {q}")
-    if q == 0.5:
-        return 0.0
-    upper = 1.0 - q if q > 0.5 else q  # P(T > t) for the t >= 0 we look for
-    lo, hi = 0.0, 1.0
-    while t_two_sided_p(hi, df) / 2.0 > upper:
-        hi *= 2.0
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if t_two_sided_p(mid, df) / 2.0 > upper:
-            lo = mid
-        else:
-            hi = mid
-        if hi - lo <= 1e-14 * max(1.0, hi):
-            break
-    t = 0.5 * (lo + hi)
-    return t if q > 0.5 else -t
+from scipy import stats
 
 
 def mean_ci(x, confidence: float = 0.95) -> dict:
-    """Mean, sample sd, standard error and the t confidence interval of the mean.
+    """Mean, sample sd, standard error and the t confidence interval of the mean of ``x`` (say,
+    the goals against per match of one home team).
 
     ``low``/``high`` are ``nan`` with fewer than two values (no spread to estimate)."""
     x = np.asarray(x, np.float64)
@@ -90,36 +31,41 @@ def mean_ci(x, confidence: float = 0.95) -> dict:
         return {"n": n, "mean": mean, "sd": math.nan, "se": math.nan, "low": math.nan, "high": math.nan}
     sd = float(x.std(ddof=1))
     se = sd / math.sqrt(n)
-    half = t_quantile(0.5 + confidence / 2.0, n - 1) * se
+    half = float(stats.t.ppf(0.5 + confidence / 2.0, n - 1)) * se
     return {"n": n, "mean": mean, "sd": sd, "se": se, "low": mean - half, "high": mean + half}
 
 
-def _t_result(diff: float, se: float, df: float) -> dict:
-    if se > 0:
-        t = diff / se
-    else:  # no spread: identical samples give t = 0, any difference is certain
-        t = 0.0 if diff == 0 else math.copysign(math.inf, diff)
-    return {"t": t, "df": df, "p": t_two_sided_p(t, df)}
+def _no_spread(diff: float, df: float) -> dict:
+    """The t-test of samples without any spread, which common random numbers produce (a team
+    against itself plays the same matches): no difference is p = 1, any difference is certain."""
+    if diff == 0:
+        return {"t": 0.0, "df": df, "p": 1.0}
+    return {"t": math.copysign(math.inf, diff), "df": df, "p": 0.0}
 
 
 def welch_t_test(a, b) -> dict:
-    """Welch's unequal-variance t-test of mean(a) = mean(b): t, Welch-Satterthwaite df, p."""
+    """Welch's unequal-variance t-test of mean(a) = mean(b), the matches taken as two independent
+    samples (``scipy.stats.ttest_ind(equal_var=False)``): t, Welch-Satterthwaite df, p."""
     a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
     if a.size < 2 or b.size < 2:
         raise ValueError("Welch's t-test needs at least two values per sample")
-    va, vb = a.var(ddof=1) / a.size, b.var(ddof=1) / b.size
-    se = math.sqrt(va + vb)
-    df = float((va + vb) ** 2 / (va**2 / (a.size - 1) + vb**2 / (b.size - 1))) if se > 0 else float(a.size + b.size - 2)
-    return _t_result(float(a.mean() - b.mean()), se, df)
+    if np.ptp(a) == 0 and np.ptp(b) == 0:
+        return _no_spread(float(a.mean() - b.mean()), float(a.size + b.size - 2))
+    r = stats.ttest_ind(a, b, equal_var=False)
+    return {"t": float(r.statistic), "df": float(r.df), "p": float(r.pvalue)}
 
 
 def paired_t_test(a, b) -> dict:
-    """Paired t-test of mean(a - b) = 0 over matches played with the same seeds."""
+    """Paired t-test of mean(a - b) = 0 over matches played with the same seeds
+    (``scipy.stats.ttest_rel``): t, df = matches - 1, p."""
     a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
     if a.shape != b.shape or a.size < 2:
         raise ValueError("a paired t-test needs two samples of the same length >= 2")
     d = a - b
-    return _t_result(float(d.mean()), float(d.std(ddof=1)) / math.sqrt(d.size), float(d.size - 1))
+    if np.ptp(d) == 0:
+        return _no_spread(float(d.mean()), float(d.size - 1))
+    r = stats.ttest_rel(a, b)
+    return {"t": float(r.statistic), "df": float(r.df), "p": float(r.pvalue)}
 
 
 def cohens_d(a, b) -> float:
@@ -130,7 +76,8 @@ def cohens_d(a, b) -> float:
 
 
 def paired_d(a, b) -> float:
-    """The paired effect size d_z: mean(a - b) / sd(a - b)."""
+    """The paired effect size d_z: mean(a - b) / sd(a - b), the per-match difference in units of
+    its own match-to-match spread."""
     d = np.asarray(a, np.float64) - np.asarray(b, np.float64)
     return _ratio(float(d.mean()), float(d.std(ddof=1)))
 
@@ -139,6 +86,56 @@ def _ratio(num: float, den: float) -> float:
     if den > 0:
         return num / den
     return math.nan if num == 0 else math.copysign(math.inf, num)
+
+
+def holm(pvalues) -> np.ndarray:
+    """Holm-Bonferroni step-down adjusted p-values, in the order given.
+
+    With the m p-values sorted, p_(0) <= ... <= p_(m-1), the i-th (from 0) is adjusted to
+    max over j <= i of min(1, (m - j) p_(j)). Rejecting every hypothesis whose adjusted p is
+    < alpha keeps the chance of any false "significant" among all m comparisons of a benchmark
+    run (every opponent, team pair and measure) at most alpha."""
+    p = np.asarray(pvalues, np.float64)
+    order = np.argsort(p)
+    stepped = np.minimum(1.0, (p.size - np.arange(p.size)) * p[order])
+    adjusted = np.empty_like(p)
+    adjusted[order] = np.maximum.accumulate(stepped)
+    return adjusted
+
+
+def paired_power(n: int, effect: float, alpha: float = 0.05, two_sided: bool = True) -> float:
+    """The chance that a paired t-test at ``alpha`` over ``n`` matches rejects "no difference"
+    when the true mean per-match difference is ``effect`` standard deviations of the per-match
+    differences (d_z): the noncentral t with n - 1 df and noncentrality effect * sqrt(n) beyond
+    the critical t (for one side, the side of ``effect``)."""
+    df, nc = n - 1, abs(effect) * math.sqrt(n)
+    if not two_sided:
+        return float(stats.nct.sf(stats.t.ppf(1.0 - alpha, df), df, nc))
+    crit = stats.t.ppf(1.0 - alpha / 2.0, df)
+    return float(stats.nct.sf(crit, df, nc) + stats.nct.cdf(-crit, df, nc))
+
+
+def matches_needed(sd_diff: float, diff: float, alpha: float = 0.05, power: float = 0.8, two_sided: bool = True) -> float:
+    """How many paired matches (the same seeds for both home teams) a paired t-test at ``alpha``
+    needs to detect a true mean per-match difference ``diff`` with probability ``power``, when
+    the per-match differences have standard deviation ``sd_diff``.
+
+    Start from the normal approximation n = ((z_{1-alpha/2} + z_power) sd_diff / diff)^2 (z_{1-alpha}
+    one-sided), rounded up, and step up to the smallest n whose ``paired_power`` (noncentral t)
+    reaches ``power``: the t-test's unknown variance costs a match or two more. Returns an int,
+    ``inf`` for diff == 0 (no number of matches shows a difference that is not there), 2 (the
+    fewest a t-test takes) when the differences have no spread, ``nan`` for a ``nan`` input."""
+    if math.isnan(sd_diff) or math.isnan(diff):
+        return math.nan
+    if diff == 0:
+        return math.inf
+    if sd_diff == 0:
+        return 2
+    z = stats.norm.ppf(1.0 - (alpha / 2.0 if two_sided else alpha)) + stats.norm.ppf(power)
+    n = max(2, math.ceil((z * sd_diff / diff) ** 2))
+    while paired_power(n, diff / sd_diff, alpha, two_sided) < power:
+        n += 1
+    return n
 
 
 def compare(a, b, confidence: float = 0.95) -> dict:
