@@ -55,6 +55,9 @@ class EAConfig:
 
 @dataclasses.dataclass(frozen=True)
 class EvaluationConfig:
+    home: str = "koalas"
+    """The evolved home team: "koalas" (the FEASO defence, Table 1's nine distances) or a team
+    file ``PATH.py:NAME`` whose team declares a strategy space (docs/teams.md)."""
     opponents: tuple[str, ...] = ("direct",)
     """Opponent team names (``feaso opponents``); the fitness is averaged over them."""
     replicas: int = 3
@@ -191,11 +194,11 @@ def _coerce(where: str, f: dataclasses.Field, value: Any):
 
 
 def _check(cfg: Config, src: str) -> None:
-    from feaso_jax.teams import get_team
+    from feaso_jax.teams import get_team, home_team
 
-    def team_error(name):
+    def team_error(name, find=get_team):
         try:
-            get_team(name)
+            find(name)
         except UserError as e:
             return str(e)
         return None
@@ -218,6 +221,8 @@ def _check(cfg: Config, src: str) -> None:
         f"n_rand must be in [0, population={ea.population}), got {ea.random_injections}",
     )
     need(ea.sigma > 0, "ea.sigma", f"must be > 0 metres, got {ea.sigma}")
+    problem = team_error(ev.home, home_team)
+    need(problem is None, "evaluation.home", problem)
     for key, names in (("evaluation.opponents", ev.opponents), ("benchmark.opponents", bm.opponents)):
         for name in names:
             problem = team_error(name)

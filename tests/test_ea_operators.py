@@ -7,7 +7,7 @@ from scipy import stats as sps
 
 from feaso_jax.ea import es
 from feaso_jax.ea import operators as op
-from feaso_jax.teams.home import KKBASE, LOWER, UPPER
+from feaso_jax.teams.home import KKBASE, LOWER, SPACE, UPPER
 
 N_DRAWS = 20000
 
@@ -48,7 +48,7 @@ def test_crossover_pairs_consecutive_parents():
 
 def test_mutation_rate_and_sigma():
     x = jnp.broadcast_to(jnp.array([7.0, 7.0, 5.0, 5.0, 3.0, 3.0, 5.0, 4.0, 4.0]), (N_DRAWS, 9))
-    y = np.asarray(op.mutate(jax.random.PRNGKey(3), x, 0.3, 0.2))  # small sigma: the bounds never bite
+    y = np.asarray(op.mutate(jax.random.PRNGKey(3), SPACE, x, 0.3, 0.2))  # small sigma: the bounds never bite
     changed = y != np.asarray(x)
     rate = changed.mean()
     assert abs(rate - 0.3) < 4 * np.sqrt(0.3 * 0.7 / changed.size)
@@ -58,7 +58,7 @@ def test_mutation_rate_and_sigma():
 
 
 def test_gaussian_mutations_of_the_seed_are_clipped_to_bounds():
-    pop = np.asarray(op.gaussian_around(jax.random.PRNGKey(4), KKBASE, N_DRAWS, 2.0))
+    pop = np.asarray(op.gaussian_around(jax.random.PRNGKey(4), SPACE, KKBASE, N_DRAWS, 2.0))
     assert np.all(pop >= np.asarray(LOWER)) and np.all(pop <= np.asarray(UPPER))
     inside = (pop > np.asarray(LOWER) + 1e-6) & (pop < np.asarray(UPPER) - 1e-6)
     # away from the bounds the spread is sigma; the first gene (9 in [2, 15]) is rarely clipped

@@ -32,7 +32,7 @@ def test_run_directory_contents(reference):
     assert len(header.split(",")) == 5 + 4  # one fitness column per individual
     from feaso_jax.teams.strategy import load_strategy
 
-    assert load_strategy(out / "best.json").shape == (9,)
+    assert load_strategy(out / "best.json").x.shape == (9,)
     assert sorted(p.name for p in (out / "plots").iterdir()) == ["best_vs_seed.png", "bsf_asf.png", "formation.png", "population.png"]
     assert config.load(out / "config.toml").ea.population == 4  # the resolved config reloads
 

@@ -66,17 +66,26 @@ def test_every_target_is_on_the_field(targets):
 
 
 def test_random_strategies_fill_the_bounds():
-    x = np.asarray(home.random_strategies(jax.random.PRNGKey(0), 2000))
+    x = np.asarray(home.SPACE.random(jax.random.PRNGKey(0), 2000))
     assert np.all(x >= np.asarray(home.LOWER)) and np.all(x <= np.asarray(home.UPPER))
     np.testing.assert_allclose(x.mean(0), (np.asarray(home.LOWER) + np.asarray(home.UPPER)) / 2, rtol=0.05)
-    np.testing.assert_allclose(home.clip_strategy(jnp.full(9, 100.0)), home.UPPER)
+    np.testing.assert_allclose(home.SPACE.clip(jnp.full(9, 100.0)), home.UPPER)
 
 
 def test_strategy_file_round_trip(tmp_path):
     p = tmp_path / "s.json"
     save_strategy(p, KKBASE)
-    np.testing.assert_allclose(load_strategy(p), KKBASE)
-    assert json.loads(p.read_text()) == strategy_dict(KKBASE)
+    s = load_strategy(p)
+    np.testing.assert_allclose(s.x, KKBASE)
+    assert s.team is home.HOME
+    assert json.loads(p.read_text()) == strategy_dict(KKBASE) and json.loads(p.read_text())["team"] == "koalas"
+
+
+def test_a_strategy_file_without_a_team_is_the_feaso_teams(tmp_path):
+    """The files of earlier runs (docs/results/*/best.json) name no team: they are KKBase-space."""
+    p = tmp_path / "old.json"
+    p.write_text(json.dumps({k: v for k, v in strategy_dict(KKBASE).items() if k != "team"}))
+    assert load_strategy(p).team is home.HOME
 
 
 @pytest.mark.parametrize(
@@ -88,6 +97,9 @@ def test_strategy_file_round_trip(tmp_path):
         ({**strategy_dict(KKBASE), "rm_x": True}, "field 'rm_x': expected a number"),
         ({**strategy_dict(KKBASE), "cd_ball": 40.0}, "field 'cd_ball': 40.0 is outside the bounds"),
         ([1, 2, 3], "expected a JSON object"),
+        ({**strategy_dict(KKBASE), "team": "nobody"}, "field 'team': unknown team 'nobody'"),
+        ({**strategy_dict(KKBASE), "team": "direct"}, "team 'direct' declares no strategy space"),
+        ({**strategy_dict(KKBASE), "team": 3}, "field 'team': expected a team name"),
     ],
 )
 def test_bad_strategy_files_name_the_file_and_field(tmp_path, content, message):

@@ -133,7 +133,7 @@ confirm_matches = 4
     first = json.loads((out / "race.json").read_text())
     names = [c["name"] for c in first["rounds"][0]["contestants"]]
     assert len(names) == 4 and "KKBase" in names and any(n.startswith("mean after generation 2") for n in names)
-    np.testing.assert_allclose(load_strategy(out / "best.json"), first["winner"]["strategy"], rtol=1e-6)
+    np.testing.assert_allclose(load_strategy(out / "best.json").x, first["winner"]["strategy"], rtol=1e-6)
     assert (out / "race.md").exists() and (out / "plots" / "bsf_asf.png").exists()
     (out / "race.json").unlink()  # as if the process died during the race
     r2 = subprocess.run([sys.executable, "-m", "feaso_jax", "evolve", "--resume", str(out)], capture_output=True, text=True, env=ENV, timeout=900)

@@ -9,7 +9,7 @@ from scipy import stats as sps
 from feaso_jax.engine import rollout
 from feaso_jax.engine.policy import mixture
 from feaso_jax.teams import UnknownTeamError, get_team
-from feaso_jax.teams.home import HOME, KKBASE, LOWER, UPPER, random_strategies
+from feaso_jax.teams.home import HOME, KKBASE, LOWER, SPACE, UPPER
 from feaso_jax.teams.opponents import OPPONENTS, TRAINING_OPPONENT
 from feaso_jax.teams.scripted import STATUE
 
@@ -67,7 +67,7 @@ def test_strategy_matters_against_the_training_opponent(engine):
     n, seconds = 120, 120.0
     keys = rollout.match_keys(11, jnp.arange(3 * n))
     strategies = jnp.concatenate(
-        [jnp.broadcast_to(KKBASE, (n, 9)), random_strategies(jax.random.PRNGKey(3), n), jnp.broadcast_to(BAD, (n, 9))]
+        [jnp.broadcast_to(KKBASE, (n, 9)), SPACE.random(jax.random.PRNGKey(3), n), jnp.broadcast_to(BAD, (n, 9))]
     )
     st = jax.device_get(rollout.play_matches(engine, HOME, TRAINING_OPPONENT, strategies, jnp.zeros(3 * n), keys, seconds))
     against = st.goals[:, 1].reshape(3, n)

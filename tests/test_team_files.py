@@ -57,6 +57,35 @@ def test_the_ea_evolves_against_a_team_file(engine, wall):
     assert int(run.state.generation) == 1 and np.isfinite(np.asarray(run.state.fitness)).all()
 
 
+def test_the_ea_evolves_a_home_team_of_three_parameters(wall, tmp_path):
+    """A team file that declares a strategy space is evolved with the same machinery: its
+    best.json names the team and holds its three parameters, and the formation plot reads it."""
+    run = tmp_path / "run"
+    sets = ["evaluation.home=" + wall, "ea.generations=2", "ea.population=4", "ea.parents=2", "ea.random_injections=1",
+            "evaluation.replicas=1", "evaluation.match_seconds=10"]
+    r = subprocess.run([sys.executable, "-m", "feaso_jax", "evolve", "--out", str(run), *(a for s in sets for a in ("--set", s))],
+                       capture_output=True, text=True, env=ENV, timeout=900)
+    assert r.returncode == 0, r.stderr
+    best = json.loads((run / "best.json").read_text())
+    assert best["team"] == wall and set(best) == {"team", "line_depth", "line_slide", "shadow_gap"}
+    from feaso_jax.teams import get_team
+    from feaso_jax.teams.strategy import load_strategy
+
+    space = get_team(wall).space
+    x = load_strategy(run / "best.json").x
+    assert x.shape == (3,) and np.all(x >= space.lo) and np.all(x <= space.hi)
+    assert len((run / "history.csv").read_text().splitlines()) == 1 + 3  # header, generations 0, 1, 2
+    r = subprocess.run([sys.executable, "-m", "feaso_jax", "formation", "--home", str(run / "best.json"), "--out", str(tmp_path / "f.png")],
+                       capture_output=True, text=True, env=ENV, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "f.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_a_home_team_without_a_strategy_space_is_a_config_error():
+    with pytest.raises(config.ConfigError, match="evaluation.home: team 'direct' declares no strategy space"):
+        config.from_dict({"evaluation": {"home": "direct"}}, "x.toml")
+
+
 BAD = {
     "raises": ("raise RuntimeError('broken on purpose')\n", "WALL", "does not import: RuntimeError: broken on purpose"),
     "syntax": ("def (:\n", "WALL", "does not import: SyntaxError"),
@@ -67,6 +96,12 @@ BAD = {
     "wrong shapes": ("import jax.numpy as jnp\nfrom feaso_jax.engine.policy import Team, TeamAction\n"
                      "WALL = Team('w', 'd', lambda p, o, k: TeamAction(jnp.zeros((10, 2)), jnp.zeros(11, bool), jnp.zeros((11, 2))))\n",
                      "WALL", "its policy must return TeamAction(target float32[11, 2]"),
+    "bad space": ("from feaso_jax.engine.policy import StrategySpace\nS = StrategySpace(('a', 'b'), (0, 0), (1, 1), (2, 0))\n", "S",
+                  "does not import: ValueError: strategy parameter 'a': needs finite lower < upper and the seed within them"),
+    "params not of its space": ("import jax.numpy as jnp\nfrom feaso_jax.engine.policy import StrategySpace\n"
+                                "from feaso_jax.teams.scripted import STATUE\nimport dataclasses\n"
+                                "WALL = dataclasses.replace(STATUE, default_params=jnp.zeros(2), space=StrategySpace(('a',), (0,), (1,), (0,)))\n",
+                                "WALL", "its default_params must be a vector of its 1 strategy parameters, got shape (2,)"),
 }
 
 

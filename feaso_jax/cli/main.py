@@ -65,8 +65,19 @@ def _team_name(text):
     return text
 
 
+def _evolvable_team(text):
+    """A team that declares a strategy space (``teams.home_team``), loaded and traced now."""
+    from feaso_jax.teams import home_team
+
+    try:
+        home_team(text)
+    except UserError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return text
+
+
 class _HomeSpec(str):
-    """A ``--home`` value; ``strategy`` holds the loaded vector when it names a strategy file."""
+    """A ``--home`` value; ``strategy`` holds the loaded ``Strategy`` when it names a strategy file."""
 
     strategy = None
 
@@ -74,7 +85,9 @@ class _HomeSpec(str):
         """The home team and its per-match parameters (``teams.home_side``) for ``keys``."""
         from feaso_jax.teams import home_side
 
-        return home_side("file" if self.strategy is not None else str(self), keys, self.strategy)
+        if self.strategy is not None:
+            return home_side("file", keys, self.strategy.x, self.strategy.team)
+        return home_side(str(self), keys)
 
     @property
     def display_name(self) -> str:
@@ -379,7 +392,7 @@ def cmd_evolve(args) -> int:
         local = distributed.host_local(state)
         if primary:
             run_mod.save(out, local)
-            run_mod.write_progress(out, local)
+            run_mod.write_progress(out, local, arena.home)
         return local
 
     if args.resume and run_mod.checkpoint_steps(out):
@@ -398,7 +411,7 @@ def cmd_evolve(args) -> int:
             raise UserError(error or "another process could not restore the run")
         local, run.state = state, distributed.replicate(state, mesh)
         if primary:
-            run_mod.write_progress(out, local)  # the outputs of the state resumed from, whatever a crash left
+            run_mod.write_progress(out, local, arena.home)  # the outputs of the state resumed from, whatever a crash left
             run_mod.resume_metrics(out, local)
         say(f"resumed at generation {int(local.generation)}")
     else:
@@ -421,10 +434,10 @@ def cmd_evolve(args) -> int:
         return 0
     line = _race_line(race) if race is not None else None
     if race is not None:
-        run_mod.write_race(out, race)
+        run_mod.write_race(out, race, arena.home)
         if args.log_json:
             print(json.dumps({"race": line}), flush=True)
-    plots = run_figures(local, Path(out) / "plots", race)
+    plots = run_figures(local, Path(out) / "plots", race, arena.home)
     summary = run_mod.state_summary(local)
     print(f"done: {out}  BSF {summary['bsf']:.3f} (KKBase {summary['kkbase']:.3f}) after {summary['matches']} matches; best strategy {out}/best.json; plots in {out}/plots ({len(plots)} files)")
     if race is not None:
@@ -602,7 +615,7 @@ def cmd_benchmark(args) -> int:
     result = benchmark.run(load_engine(), strategy, bm, FitnessParams(cfg.evaluation.penalty_fraction), progress.batches)
     result = {
         "strategy_path": strategy_path,
-        "strategy": strategy_dict(strategy),
+        "strategy": strategy_dict(strategy.x, strategy.team),
         "config": {**dataclasses.asdict(bm), "penalty_fraction": cfg.evaluation.penalty_fraction, "source": cfg.source},
         "device": device,
         "wall_seconds": round(time.perf_counter() - t0, 3),
@@ -639,7 +652,7 @@ def cmd_search(args) -> int:
     _on_terminal(f"search of {args.points} Sobol points and KKBase against {', '.join(args.opponents)} on {device}")
     t0 = time.perf_counter()
     result = search.search(load_engine(), args.opponents, args.points, rc, args.seconds, args.seed, batch_size=args.batch_size or 0,
-                           mesh=match_mesh(), on_round=lambda o, r, n, m: _on_terminal(f"  {o}: round {r}, {n} contestants"
+                           mesh=match_mesh(), home=args.home, on_round=lambda o, r, n, m: _on_terminal(f"  {o}: round {r}, {n} contestants"
                                                                              + (f" x {m} matches" if n > 1 else "")))
     result["device"], result["wall_seconds"] = device, round(time.perf_counter() - t0, 1)
     run_dir.atomic_write(out / "search.json", json.dumps(finite(result), indent=1) + "\n")
@@ -651,36 +664,80 @@ def cmd_search(args) -> int:
 
 
 def cmd_score(args) -> int:
-    from feaso_jax import logs
-    from feaso_jax.logs import score
+    import math
 
-    info, frames = logs.read(args.path)
-    stats, dt = score.score_frames(frames, info, args.home, args.path)
-    h = 0 if args.home == "left" else 1
-    out = {
-        "file": str(args.path),
-        "format": info.format,
-        "home_side": args.home,
-        "teams": {"home": info.teams[h], "opponent": info.teams[1 - h]},
-        "players": {"home": len(info.players[h]), "opponent": len(info.players[1 - h])},
-        "score": {"home": info.score[h], "opponent": info.score[1 - h]},
-        "play_modes": info.play_modes,
-        "frames": info.frames,
-        "seconds_per_frame": round(dt, 6),
-        **score.summary(stats, dt),
-    }
+    from feaso_jax import logs
+    from feaso_jax.logs import score, sources
+    from feaso_jax.studies.significance import mean_ci
+
+    def warn(message):
+        print(f"feaso score: warning: {message}", file=sys.stderr)
+
+    explicit = {os.fspath(p) for p in args.paths}  # a bad log named on the command line is an error
+    single = None  # one log named alone: the full report, as before archives
+    matches, found = [], 0
+    for name, rows in sources.match_logs(args.paths, warn):
+        found += 1
+        try:
+            info, frames = logs.read(name, rows)
+            stats, dt = score.score_frames(frames, info, args.home, name)
+        except logs.LogFormatError as e:
+            if name in explicit:
+                raise
+            warn(f"{e}; skipped")
+            continue
+        h = 0 if args.home == "left" else 1
+        out = {
+            "file": name,
+            "format": info.format,
+            "home_side": args.home,
+            "teams": {"home": info.teams[h], "opponent": info.teams[1 - h]},
+            "players": {"home": len(info.players[h]), "opponent": len(info.players[1 - h])},
+            "score": {"home": info.score[h], "opponent": info.score[1 - h]},
+            "play_modes": info.play_modes,
+            "frames": info.frames,
+            "seconds_per_frame": round(dt, 6),
+            **score.summary(stats, dt),
+        }
+        matches.append(out)
+        if single is None:
+            single = len(args.paths) == 1 and name == os.fspath(args.paths[0])
+        t = out["teams"]
+        if not single and not args.json:
+            print(f"{name}: {t['home'] or '?'} {out['goals_for']} : {out['goals_against']} {t['opponent'] or '?'}, "
+                  f"goals against {out['goals_against']}, fitness {out['fitness']:.3f}", flush=True)
+    if not matches:
+        raise logs.LogFormatError(", ".join(map(os.fspath, args.paths)), None,
+                                  f"none of the {found} match logs could be read (see the warnings)" if found
+                                  else "no match logs (.log or .rcg: plain, .gz or .bz2; or archives of them)")
+    if single:
+        out, t = matches[0], matches[0]["teams"]
+        if args.json:
+            json.dump(out, sys.stdout, indent=1)
+            sys.stdout.write("\n")
+            return 0
+        print(f"{out['file']} ({out['format']}, {out['frames']} frames): {t['home'] or '?'} (home, {args.home}) {out['score']['home']} : {out['score']['opponent']} {t['opponent'] or '?'}")
+        print(f"  players: {out['players']['home']} home, {out['players']['opponent']} opponent")
+        print(f"  play modes: {' -> '.join(out['play_modes'])}")
+        fg = out["first_goal_against_s"]
+        print(f"  home possession {100 * out['possession_home']:.1f} %, first goal against {'at %.1f s' % fg if fg is not None else 'none'}")
+        print("  ball seconds per region: " + ", ".join(f"{k} {v:.1f}" for k, v in out["ball_seconds_per_region"].items()))
+        print(f"  fitness f(x) {out['fitness']:.3f} = " + " ".join(f"{k} {v:.3f}" for k, v in out["fitness_terms"].items()))
+        return 0
+    keys = ("goals_for", "goals_against", "fitness")
+    summary = {"matches": len(matches), "home_side": args.home, "confidence": 0.95}
+    for k in keys:  # nan (no interval from one match) is null in JSON
+        ci = mean_ci([float(m[k]) for m in matches], 0.95)
+        summary[k] = {c: (v if not isinstance(v, float) or math.isfinite(v) else None) for c, v in ci.items()}
     if args.json:
-        json.dump(out, sys.stdout, indent=1)
+        json.dump({"matches": matches, "summary": summary}, sys.stdout, indent=1)
         sys.stdout.write("\n")
         return 0
-    t = out["teams"]
-    print(f"{args.path} ({info.format}, {info.frames} frames): {t['home'] or '?'} (home, {args.home}) {out['score']['home']} : {out['score']['opponent']} {t['opponent'] or '?'}")
-    print(f"  players: {out['players']['home']} home, {out['players']['opponent']} opponent")
-    print(f"  play modes: {' -> '.join(info.play_modes)}")
-    fg = out["first_goal_against_s"]
-    print(f"  home possession {100 * out['possession_home']:.1f} %, first goal against {'at %.1f s' % fg if fg is not None else 'none'}")
-    print("  ball seconds per region: " + ", ".join(f"{k} {v:.1f}" for k, v in out["ball_seconds_per_region"].items()))
-    print(f"  fitness f(x) {out['fitness']:.3f} = " + " ".join(f"{k} {v:.3f}" for k, v in out["fitness_terms"].items()))
+    print(f"{len(matches)} match{'es' if len(matches) > 1 else ''}, home {args.home}: mean per match [95 % confidence interval]")
+    for k in keys:
+        s = summary[k]
+        ci = f"[{s['low']:.3f}, {s['high']:.3f}]" if s["low"] is not None else "[no interval from one match]"
+        print(f"  {k.replace('_', ' '):13s} {s['mean']:.3f} {ci}")
     return 0
 
 
@@ -732,16 +789,22 @@ def _ball_point(text):
 
 def cmd_formation(args) -> int:
     from feaso_jax.studies.plots import formation_figure
-    from feaso_jax.teams import home
+    from feaso_jax.teams import get_team
+    from feaso_jax.teams.home import HOME
 
-    if args.home not in ("base",) and args.home.strategy is None:
-        raise UserError(f"--home must be base or a strategy .json file, got {args.home!r}")
+    if args.home.strategy is not None:
+        team, x, title = args.home.strategy.team, args.home.strategy.x, os.path.basename(args.home)
+    elif args.home == "base":
+        team, x, title = HOME, HOME.space.x_seed, "KKBase"
+    elif args.home != "random" and get_team(args.home).space is not None:
+        team = get_team(args.home)
+        team, x, title = team, team.default_params, f"{team.name} (its seed)"
+    else:
+        raise UserError(f"--home must be base, a strategy .json file or a team with a strategy space, got {args.home!r}")
     from feaso_jax.studies.run_dir import writable_output
 
     writable_output(Path(args.out), empty_dir=False)
-    x = home.KKBASE if args.home == "base" else args.home.strategy
-    title = "KKBase" if args.home == "base" else os.path.basename(args.home)
-    formation_figure(x, args.ball or [(-10.0, 5.0), (-3.0, -4.0), (6.0, 0.0)], args.out, title=title)
+    formation_figure(team, x, args.ball or [(-10.0, 5.0), (-3.0, -4.0), (6.0, 0.0)], args.out, title=title)
     print(f"wrote {args.out}")
     return 0
 
@@ -808,7 +871,9 @@ def build_parser() -> argparse.ArgumentParser:
     b.set_defaults(func=cmd_benchmark)
 
     se = sub.add_parser("search", help="race Sobol points of the strategy box and KKBase on fresh matches: is there a better defence?")
-    se.add_argument("--points", type=_positive_int, default=64, help="Sobol points in the nine-distance box (KKBase is added)")
+    se.add_argument("--points", type=_positive_int, default=64, help="Sobol points in the home team's strategy box (its seed, KKBase, is added)")
+    se.add_argument("--home", type=_evolvable_team, default="koalas",
+                    help="the team whose strategy space is searched: koalas (the nine distances) or PATH.py:NAME")
     se.add_argument("--opponents", type=_opponent_list, default=("direct",), help="comma-separated teams, or all; each gets its own race")
     se.add_argument("--matches", type=_positive_int, default=8, help="matches per point and opponent in the first round")
     se.add_argument("--eta", type=_positive_int, default=4, help="each round keeps the best 1/eta and plays eta times the matches")
@@ -819,8 +884,12 @@ def build_parser() -> argparse.ArgumentParser:
     se.add_argument("--out", default=None, help="output directory (default runs/search-<time>)")
     se.set_defaults(func=cmd_search)
 
-    sc = sub.add_parser("score", help="statistics and fitness of a real SimSpark (.log) or rcssserver 2D (.rcg) match log")
-    sc.add_argument("path", help="a SimSpark monitor log or an .rcg game log (plain or gzip)")
+    sc = sub.add_parser("score", help="statistics and fitness of real SimSpark (.log) or rcssserver 2D (.rcg) match logs, "
+                                      "one or many (archives, directories)")
+    sc.add_argument("paths", nargs="+", metavar="PATH",
+                    help="a SimSpark monitor log or an .rcg game log (plain, .gz or .bz2), a directory of logs (recursively), "
+                         "or an archive of them (.zip, .tar, .tar.gz/.tgz, .tar.bz2); several logs: one line per match "
+                         "and the mean with a 95 %% confidence interval")
     sc.add_argument("--home", choices=("left", "right"), default="left", help="which team the fitness is for")
     sc.add_argument("--json", action="store_true", help="print the statistics as JSON")
     sc.set_defaults(func=cmd_score)
@@ -835,7 +904,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=cmd_replay)
 
     f = sub.add_parser("formation", help="plot the home team's role targets for some ball positions (paper Fig. 3)")
-    f.add_argument("--home", type=_home_spec, default="base", help="base (KKBase) or a strategy .json file")
+    f.add_argument("--home", type=_home_spec, default="base",
+                   help="base (KKBase), a strategy .json file, or a team with a strategy space (PATH.py:NAME)")
     f.add_argument("--ball", type=_ball_point, action="append", help="ball position X,Y in m (repeat; default 3 positions)")
     f.add_argument("--out", default="formation.png", help="PNG file to write")
     f.set_defaults(func=cmd_formation)

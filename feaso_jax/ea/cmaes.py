@@ -3,7 +3,7 @@ of jitted functions: an optimizer made for noisy continuous search, whose rank-b
 recombination averages the noise of many candidates into each step of the mean.
 
 The search runs in the strategy box scaled to [0, 1]^d (the genes' ranges differ from 5.5 m to
-13 m), starting at KKBase with step size ``cmaes.sigma`` (a fraction of every range). A sample
+13 m), starting at the home team's seed (KKBase) with step size ``cmaes.sigma`` (a fraction of every range). A sample
 outside the box plays clipped to it and is told its fitness minus a penalty of its squared
 distance to the box, so the distribution is steered back inside rather than piling on a
 bound. evosax minimises; the candidates' fitness is negated for it.
@@ -21,8 +21,7 @@ import jax.numpy as jnp
 from feaso_jax.config import Config
 from feaso_jax.ea.estimates import Estimates
 from feaso_jax.ea.history import History
-from feaso_jax.evaluation.pfem import matches_per_candidate
-from feaso_jax.teams.home import KKBASE, LOWER, UPPER
+from feaso_jax.evaluation.pfem import home_space, matches_per_candidate
 
 OUTSIDE_PENALTY = 10.0
 """Fitness lost per squared unit (scaled box) that a sample lies outside the box."""
@@ -39,18 +38,20 @@ class CMAState:
     history: History
 
 
-def _scaled(x):
-    return (x - LOWER) / (UPPER - LOWER)
+def _scaled(cfg: Config, x):
+    space = home_space(cfg.evaluation)
+    return (x - space.lo) / (space.hi - space.lo)
 
 
-def _strategy_of(z):
-    return LOWER + jnp.clip(z, 0.0, 1.0) * (UPPER - LOWER)
+def _strategy_of(cfg: Config, z):
+    space = home_space(cfg.evaluation)
+    return space.lo + jnp.clip(z, 0.0, 1.0) * (space.hi - space.lo)
 
 
 def _algorithm(cfg: Config):
     from evosax.algorithms import CMA_ES
 
-    return CMA_ES(population_size=cfg.cmaes.population, solution=jnp.zeros(KKBASE.shape[0]))
+    return CMA_ES(population_size=cfg.cmaes.population, solution=jnp.zeros(home_space(cfg.evaluation).dim))
 
 
 def _params(cfg: Config):
@@ -67,7 +68,7 @@ def candidates_initial(cfg: Config) -> int:
 
 
 def _first_state(cfg: Config, key):
-    return _algorithm(cfg).init(key, _scaled(KKBASE), _params(cfg))
+    return _algorithm(cfg).init(key, _scaled(cfg, home_space(cfg.evaluation).x_seed), _params(cfg))
 
 
 def _sample(cfg: Config, key, es_state):
@@ -80,7 +81,7 @@ def ask_initial(cfg: Config, key):
     """Generation 0: X_seed in slot 0 (the reference line), then the first samples around it."""
     k_init, k_ask = jax.random.split(jax.random.split(key)[1])
     z, _ = _sample(cfg, k_ask, _first_state(cfg, k_init))
-    return jnp.concatenate([KKBASE[None], _strategy_of(z)])
+    return jnp.concatenate([home_space(cfg.evaluation).x_seed[None], _strategy_of(cfg, z)])
 
 
 def _told(cfg: Config, key, es_state, z, f):
@@ -111,7 +112,7 @@ def _draws(s: CMAState):
 @functools.partial(jax.jit, static_argnums=0)
 def ask(cfg: Config, s: CMAState):
     z, _ = _sample(cfg, _draws(s)[1], s.es_state)
-    return _strategy_of(z)
+    return _strategy_of(cfg, z)
 
 
 @functools.partial(jax.jit, static_argnums=0)
@@ -129,4 +130,4 @@ def tell(cfg: Config, s: CMAState, candidates, match_fitness) -> CMAState:
 def centre(cfg: Config, s: CMAState):
     """The distribution's mean, as a strategy: CMA-ES's own answer, a contestant of the final
     race."""
-    return _strategy_of(s.es_state.mean)
+    return _strategy_of(cfg, s.es_state.mean)

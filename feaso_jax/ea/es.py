@@ -4,7 +4,7 @@ optax Adam, as the same ask/tell pair of jitted functions as ``feaso_jax.ea.ga``
 
 Each generation evaluates population/2 antithetic pairs mean +- sigma eps (clipped to the
 strategy bounds) in one batched rollout, and steps the mean along the estimated gradient
-sum_i shaped_i eps_i / (n sigma). The mean starts at X_seed (KKBase).
+sum_i shaped_i eps_i / (n sigma). The mean starts at X_seed (KKBase, or the home team's seed).
 """
 
 from __future__ import annotations
@@ -20,16 +20,15 @@ import optax
 from feaso_jax.config import Config
 from feaso_jax.ea.estimates import Estimates
 from feaso_jax.ea.history import History
-from feaso_jax.evaluation.pfem import matches_per_candidate
-from feaso_jax.teams.home import KKBASE, clip_strategy
+from feaso_jax.evaluation.pfem import home_space, matches_per_candidate
 
 
 @jax.tree_util.register_dataclass
 @dataclasses.dataclass
 class ESState:
-    mean: jax.Array  # (9,) m
+    mean: jax.Array  # (d,) a strategy of the home team's space
     opt_state: Any  # optax Adam state of the mean
-    population: jax.Array  # (n, 9) the last generation's candidates
+    population: jax.Array  # (n, d) the last generation's candidates
     fitness: jax.Array  # (n,)
     key: jax.Array
     generation: jax.Array
@@ -59,13 +58,14 @@ def centred_ranks(f):
 def _sample(cfg: Config, key, mean):
     eps = jax.random.normal(key, (cfg.es.population // 2, mean.shape[0]))
     eps = jnp.concatenate([eps, -eps])
-    return clip_strategy(mean + cfg.es.sigma * eps)
+    return home_space(cfg.evaluation).clip(mean + cfg.es.sigma * eps)
 
 
 @functools.partial(jax.jit, static_argnums=0)
 def ask_initial(cfg: Config, key):
     """Generation 0: X_seed in slot 0 (the reference line), then the first samples around it."""
-    return jnp.concatenate([KKBASE[None], _sample(cfg, jax.random.split(key)[1], KKBASE)])
+    seed = home_space(cfg.evaluation).x_seed
+    return jnp.concatenate([seed[None], _sample(cfg, jax.random.split(key)[1], seed)])
 
 
 @functools.partial(jax.jit, static_argnums=0)
@@ -74,7 +74,8 @@ def tell_initial(cfg: Config, key, candidates, match_fitness) -> ESState:
     f = Estimates.of(match_fitness).score(cfg.evaluation.aggregate)
     cands = candidates[1:]
     history = History.start(cfg.ea.generations, cands, f[1:], f[0], n * matches_per_candidate(cfg.evaluation))
-    return ESState(KKBASE, _optimizer(cfg).init(KKBASE), cands, f[1:], jax.random.split(key)[0], jnp.int32(0), history)
+    seed = home_space(cfg.evaluation).x_seed
+    return ESState(seed, _optimizer(cfg).init(seed), cands, f[1:], jax.random.split(key)[0], jnp.int32(0), history)
 
 
 def _moved_mean(cfg: Config, s: ESState):
@@ -82,7 +83,7 @@ def _moved_mean(cfg: Config, s: ESState):
     eps = (s.population - s.mean) / cfg.es.sigma  # clipped candidates: the step they really took
     grad = -jnp.sum(centred_ranks(s.fitness)[:, None] * eps, axis=0) / (eps.shape[0] * cfg.es.sigma)
     updates, opt_state = _optimizer(cfg).update(grad, s.opt_state, s.mean)
-    return clip_strategy(optax.apply_updates(s.mean, updates)), opt_state
+    return home_space(cfg.evaluation).clip(optax.apply_updates(s.mean, updates)), opt_state
 
 
 @functools.partial(jax.jit, static_argnums=0)

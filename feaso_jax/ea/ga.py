@@ -1,7 +1,7 @@
 """The paper's EA (EAEM, Tables 2-3, 8; Table 9's settings; docs/design.md §7) as an ask/tell
 pair of jitted functions (``feaso_jax.ea.generation`` plays the matches between them).
 
-Initial population: n_size Gaussian mutations of X_seed (KKBase), evaluated (X_seed too, as the
+Initial population: n_size Gaussian mutations of X_seed (KKBase, or the home team's seed), evaluated (X_seed too, as the
 reference, outside the population). Each generation:
 
 1. choose r parents by rank; cross consecutive pairs at one point; mutate each gene with
@@ -30,14 +30,13 @@ from feaso_jax.config import Config
 from feaso_jax.ea import operators as op
 from feaso_jax.ea.estimates import Estimates
 from feaso_jax.ea.history import History
-from feaso_jax.evaluation.pfem import matches_per_candidate
-from feaso_jax.teams.home import KKBASE
+from feaso_jax.evaluation.pfem import home_space, matches_per_candidate
 
 
 @jax.tree_util.register_dataclass
 @dataclasses.dataclass
 class FeasoState:
-    population: jax.Array  # (n_size, 9) m
+    population: jax.Array  # (n_size, d) strategies of the home team's space
     fitness: jax.Array  # (n_size,) the score selection ranks (evaluation.aggregate)
     estimates: Estimates  # (n_size,) every match each individual has played, pooled
     key: jax.Array
@@ -60,7 +59,8 @@ def ask_initial(cfg: Config, key):
     """Generation 0's candidates: X_seed in slot 0 (every optimizer's reference line), then the
     n_size Gaussian mutations of it."""
     _, k_pop = jax.random.split(key)
-    return jnp.concatenate([KKBASE[None], op.gaussian_around(k_pop, KKBASE, cfg.ea.population, cfg.ea.sigma)])
+    space = home_space(cfg.evaluation)
+    return jnp.concatenate([space.x_seed[None], op.gaussian_around(k_pop, space, space.x_seed, cfg.ea.population, cfg.ea.sigma)])
 
 
 @functools.partial(jax.jit, static_argnums=0)
@@ -90,11 +90,11 @@ def _draws(s: FeasoState):
 def ask(cfg: Config, s: FeasoState):
     """Steps 1-2: the r offspring, then the n_rand random individuals, then (``reevaluate``)
     the population to be played again."""
-    ea = cfg.ea
+    ea, space = cfg.ea, home_space(cfg.evaluation)
     _, k_sel, k_cx, k_mut, k_rand = _draws(s)
     parents = s.population[op.select_parents(k_sel, s.fitness, ea.parents)]
-    children = op.mutate(k_mut, op.crossover_pairs(k_cx, parents), ea.mutation_rate, ea.sigma)
-    randoms = op.gaussian_around(k_rand, KKBASE, ea.random_injections, ea.sigma)
+    children = op.mutate(k_mut, space, op.crossover_pairs(k_cx, parents), ea.mutation_rate, ea.sigma)
+    randoms = op.gaussian_around(k_rand, space, space.x_seed, ea.random_injections, ea.sigma)
     return jnp.concatenate([children, randoms, *([s.population] if ea.reevaluate else [])])
 
 

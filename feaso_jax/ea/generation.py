@@ -22,6 +22,7 @@ from feaso_jax.config import Config
 from feaso_jax.ea import get
 from feaso_jax.evaluation import pfem
 from feaso_jax.evaluation.pfem import Arena, match_inputs, matches_per_candidate, play
+from feaso_jax.teams import home_team
 
 
 @dataclasses.dataclass
@@ -38,6 +39,11 @@ class Run:
     def __post_init__(self):
         if self.key is None:
             self.key = jax.random.PRNGKey(self.seed)
+
+    @property
+    def home(self):
+        """The home team whose strategies this run evolves (``evaluation.home``)."""
+        return home_team(self.cfg.evaluation.home)
 
     @property
     def generation(self) -> int:

@@ -1,7 +1,8 @@
 """The GA's operators (paper Tables 2, 3 and 8; docs/design.md §7) as small pure functions.
 
-Genomes are strategy vectors (..., 9) in metres; every operator that moves a genome clips it
-to the strategy bounds (``teams.home.clip_strategy``).
+Genomes are strategy vectors (..., d) of the home team's strategy space (the nine distances
+of Table 1 for the FEASO team); every operator that moves a genome clips it to the space's
+box (``StrategySpace.clip``).
 """
 
 from __future__ import annotations
@@ -9,14 +10,14 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from feaso_jax.teams.home import clip_strategy
+from feaso_jax.engine.policy import StrategySpace
 
 
-def gaussian_around(key, centre, n: int, sigma: float):
+def gaussian_around(key, space: StrategySpace, centre, n: int, sigma: float):
     """``n`` Gaussian mutations of ``centre`` (every gene, std ``sigma``), clipped: the initial
     population and the random injections are drawn this way around X_seed."""
     noise = sigma * jax.random.normal(key, (n, centre.shape[-1]))
-    return clip_strategy(centre + noise)
+    return space.clip(centre + noise)
 
 
 def rank_probabilities(fitness):
@@ -49,11 +50,11 @@ def crossover_pairs(key, parents):
     return jnp.stack([c1, c2], axis=1).reshape(r, -1)
 
 
-def mutate(key, genomes, rate: float, sigma: float):
+def mutate(key, space: StrategySpace, genomes, rate: float, sigma: float):
     """Each gene gets N(0, sigma^2) noise with probability ``rate`` (k), then the bounds."""
     k_mask, k_noise = jax.random.split(key)
     mask = jax.random.bernoulli(k_mask, rate, genomes.shape)
-    return clip_strategy(genomes + mask * sigma * jax.random.normal(k_noise, genomes.shape))
+    return space.clip(genomes + mask * sigma * jax.random.normal(k_noise, genomes.shape))
 
 
 def survivors(fitness, n: int):

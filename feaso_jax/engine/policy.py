@@ -12,6 +12,7 @@ matches with different parameters is one ``vmap``.
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any, Callable
 
 import jax
@@ -77,9 +78,68 @@ class TeamAction:
     aim: jax.Array  # (11, 2) where a kick should send the ball
 
 
+@dataclasses.dataclass(frozen=True)
+class StrategySpace:
+    """The parameters a team lets the optimizers evolve: a box of named real numbers and the
+    hand-made vector that seeds the EA (X_seed, the paper's KKBase for the FEASO team).
+
+    The team's ``act`` receives one vector of ``len(names)`` numbers in this order; the EA's
+    operators clip every genome to [lower, upper] (docs/design.md §4, §7)."""
+
+    names: tuple[str, ...]
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+    seed: tuple[float, ...]
+    units: tuple[str, ...] = ()  # one per name; empty: every parameter in metres
+
+    def __post_init__(self) -> None:
+        as_floats = lambda v: tuple(float(a) for a in jnp.asarray(v, jnp.float32).reshape(-1).tolist())
+        for field in ("lower", "upper", "seed"):
+            object.__setattr__(self, field, as_floats(getattr(self, field)))
+        object.__setattr__(self, "names", tuple(self.names))
+        object.__setattr__(self, "units", tuple(self.units) or ("m",) * len(self.names))
+        n = len(self.names)
+        if n == 0 or any(len(getattr(self, f)) != n for f in ("lower", "upper", "seed", "units")):
+            raise ValueError(f"a strategy space needs as many lower, upper, seed and units as names ({n})")
+        if len(set(self.names)) != n or not all(isinstance(a, str) and a.isidentifier() for a in self.names):
+            raise ValueError(f"strategy parameter names must be distinct identifiers, got {self.names}")
+        for name, lo, hi, x in zip(self.names, self.lower, self.upper, self.seed):
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi and lo <= x <= hi):
+                raise ValueError(f"strategy parameter {name!r}: needs finite lower < upper and the seed within them, "
+                                 f"got [{lo:g}, {hi:g}] and {x:g}")
+
+    @property
+    def dim(self) -> int:
+        return len(self.names)
+
+    @property
+    def lo(self) -> jax.Array:
+        return jnp.array(self.lower, jnp.float32)
+
+    @property
+    def hi(self) -> jax.Array:
+        return jnp.array(self.upper, jnp.float32)
+
+    @property
+    def x_seed(self) -> jax.Array:
+        """X_seed, the hand-made strategy the EA starts from."""
+        return jnp.array(self.seed, jnp.float32)
+
+    def clip(self, x):
+        """``x`` (..., dim) clipped to the box (applied after every mutation)."""
+        return jnp.clip(x, self.lo, self.hi)
+
+    def random(self, key, n: int):
+        """``n`` strategies drawn uniformly in the box (KKRandom: a new one per match)."""
+        return jax.random.uniform(key, (n, self.dim), minval=self.lo, maxval=self.hi)
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class Team:
     """A named policy with its default parameters (a pytree with no batch axis).
+
+    A team with a ``space`` can be the home team of ``feaso evolve``: its ``act`` takes a
+    strategy vector of that space as ``params``, and plays its seed by default.
 
     ``speed`` scales the engine's walking limits (speed and acceleration) and ``kick_noise``
     the direction and power errors of its kicks: a "champion" is a policy with better motor
@@ -92,10 +152,18 @@ class Team:
     default_params: Any = ()
     speed: float = 1.0
     kick_noise: float = 1.0
+    space: StrategySpace | None = None  # the parameters an EA may evolve (a home team's)
 
     def __post_init__(self) -> None:
         if not (0.0 < self.speed <= 2.0 and 0.0 <= self.kick_noise <= 2.0):
             raise ValueError(f"team {self.name!r}: speed must be in (0, 2] and kick_noise in [0, 2]")
+        if self.space is not None and isinstance(self.default_params, tuple) and not self.default_params:
+            object.__setattr__(self, "default_params", self.space.x_seed)  # plays X_seed unless told otherwise
+
+    def decide(self, params, obs: TeamObservation, key) -> TeamAction:
+        """``act`` with ``params``, or with the team's ``default_params`` where its side of the
+        match was given none (``()``: an opponent, a scripted team)."""
+        return self.act(self.default_params if isinstance(params, tuple) and not params else params, obs, key)
 
     def skill(self, params):
         """(speed factor, kick-noise factor) for a match played with ``params``."""
@@ -131,6 +199,15 @@ def mixture(teams) -> Mixture:
 
     names = "+".join(t.name for t in teams)
     return Mixture(names, f"one of {', '.join(t.name for t in teams)} per match", act, jnp.int32(0), members=teams)
+
+
+def formation_targets(team: Team, params, ball):
+    """Where ``team`` playing ``params`` sends its eleven players (11, 2) for a ball at ``ball``
+    (2,) in its own frame while the other side restarts play, so that nobody goes for the ball:
+    its formation (for the FEASO team, the role targets of paper Fig. 3)."""
+    obs = dataclasses.replace(TeamObservation.example(), ball_pos=jnp.asarray(ball, jnp.float32),
+                              situation=jnp.int32(THEIR_RESTART))
+    return team.act(params, obs, jax.random.PRNGKey(0)).target
 
 
 def situation_for(mode, left: bool):

@@ -161,8 +161,8 @@ def step(engine: Engine, home: Team, away: Team, home_params, away_params, s: Ma
     ball = s.data.qpos[0:2]
 
     # 1. policies, in their own frames
-    a_home = home.act(home_params, _observe(s, True), k_home)
-    a_away = away.act(away_params, _observe(s, False), k_away)
+    a_home = home.decide(home_params, _observe(s, True), k_home)
+    a_away = away.decide(away_params, _observe(s, False), k_away)
     target = clip_to_field(jnp.concatenate([a_home.target, -a_away.target]), margin=0.5)
     want_kick = jnp.concatenate([a_home.kick, a_away.kick])
     aim = jnp.concatenate([a_home.aim, -a_away.aim])

@@ -2,7 +2,8 @@
 
 A generation's candidates are laid out as one batch of candidates x opponents x replicas
 matches (``match_inputs``) and played by one jitted, vmapped rollout (``play``): the home team
-is the FEASO defence with each candidate's strategy, the opponent is a ``Mixture`` of the
+is the configured home team (``evaluation.home``, the FEASO defence by default) with each
+candidate's strategy, the opponent is a ``Mixture`` of the
 configured teams (each match plays its own). Match keys are ``match_keys(seed, generation,
 slot, replica, opponent)`` (docs/design.md §3), so a candidate's matches do not depend on the batch:
 not on its size, not on the other candidates, not on other runs packed into it (``feaso
@@ -33,20 +34,21 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from feaso_jax.config import EvaluationConfig
 from feaso_jax.engine import rollout
 from feaso_jax.engine.model import Engine
-from feaso_jax.engine.policy import Team, mixture
+from feaso_jax.engine.policy import StrategySpace, Team, mixture
 from feaso_jax.engine.stats import FitnessParams, fitness
-from feaso_jax.teams import get_team
-from feaso_jax.teams.home import HOME
+from feaso_jax.teams import get_team, home_team
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class Arena:
-    """Where matches are played: the engine, the opponents (one ``Mixture``, built once: it keys
-    compiled kernels), the match length, the matches per device call and the device mesh.
+    """Where matches are played: the engine, the home team whose strategies are scored, the
+    opponents (one ``Mixture``, built once: it keys compiled kernels), the match length, the
+    matches per device call and the device mesh.
 
     Hashed by identity (it is a static argument of the jitted ``play``)."""
 
     engine: Engine
+    home: Team
     opponent_names: tuple[str, ...]
     opponents_team: Team
     seconds: float
@@ -75,12 +77,18 @@ def make_arena(engine: Engine, cfg: EvaluationConfig, mesh: Mesh | None = None, 
     config's)."""
     return Arena(
         engine=engine,
+        home=home_team(cfg.home),
         opponent_names=tuple(cfg.opponents),
         opponents_team=mixture([get_team(n) for n in cfg.opponents]),
         seconds=cfg.match_seconds,
         batch_size=cfg.batch_size if batch_size is None else batch_size,
         mesh=mesh,
     )
+
+
+def home_space(cfg: EvaluationConfig) -> StrategySpace:
+    """The strategy space the optimizers search: the home team's (docs/teams.md)."""
+    return home_team(cfg.home).space
 
 
 def matches_per_candidate(cfg: EvaluationConfig) -> int:
@@ -132,7 +140,7 @@ def play(arena: Arena, home_params, away_params, keys):
 
     def one_call(i):
         hp, ap, k = _constrain(arena.mesh, (home_params[i], away_params[i], keys[i]), PartitionSpec("matches"))
-        return rollout.play_matches(arena.engine, HOME, arena.opponents_team, hp, ap, k, arena.seconds)
+        return rollout.play_matches(arena.engine, arena.home, arena.opponents_team, hp, ap, k, arena.seconds)
 
     stats = one_call(idx[0]) if n_chunks == 1 else jax.lax.map(one_call, idx)
     stats = jax.tree.map(lambda a: a.reshape(-1, *a.shape[(1 if n_chunks == 1 else 2):])[:total], stats)

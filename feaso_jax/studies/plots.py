@@ -37,22 +37,21 @@ def _pitch(ax):
     ax.set_yticks([])
 
 
-def formation_figure(strategy, balls, path, title="KKBase"):
+def formation_figure(team, strategy, balls, path, title="KKBase"):
     """Save a figure of the home team's role targets (docs/design.md §4) for each ball position.
 
-    ``strategy``: (9,) strategy vector; ``balls``: list of (x, y) ball positions, one panel each;
-    ``path``: the PNG to write. Returns the path.
+    ``team``: the home team; ``strategy``: (d,) a vector of its strategy space; ``balls``: list
+    of (x, y) ball positions, one panel each; ``path``: the PNG to write. Returns the path.
     """
     import jax.numpy as jnp
 
-    from feaso_jax.engine.policy import ROLE_NAMES
-    from feaso_jax.teams.home import role_targets
+    from feaso_jax.engine.policy import ROLE_NAMES, formation_targets
 
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(balls), figsize=(5.2 * len(balls), 3.9), squeeze=False)
     for ax, ball in zip(axes[0], balls):
         _pitch(ax)
-        targets = np.asarray(role_targets(jnp.asarray(strategy, jnp.float32), jnp.asarray(ball, jnp.float32)))
+        targets = np.asarray(formation_targets(team, jnp.asarray(strategy, jnp.float32), ball))
         ax.scatter(targets[:, 0], targets[:, 1], s=90, c="#1f4fd1", edgecolors="white", zorder=3)
         for name, (x, y) in zip(ROLE_NAMES, targets):
             ax.annotate(name, (x, y), xytext=(4, 4), textcoords="offset points", color="white", fontsize=8, zorder=4)
@@ -103,20 +102,19 @@ def bsf_asf_figure(rows, path, race=None):
     return path
 
 
-def strategy_bars_figure(best, seed, path):
-    """Paper Fig. 13: the evolved strategy next to the seed, gene by gene, with the difference."""
-    from feaso_jax.teams.home import STRATEGY_NAMES
-
+def strategy_bars_figure(best, space, path):
+    """Paper Fig. 13: the evolved strategy next to the seed of its ``space``, gene by gene, with
+    the difference."""
     plt = _pyplot()
-    best, seed = np.asarray(best), np.asarray(seed)
-    x = np.arange(len(STRATEGY_NAMES))
+    best, seed = np.asarray(best), np.asarray(space.x_seed)
+    x = np.arange(space.dim)
     fig, ax = plt.subplots(figsize=(7.5, 4.0))
     ax.bar(x - 0.27, seed, 0.27, label="KKBase (seed)", color="#999999")
     ax.bar(x, best, 0.27, label="evolved (best)", color="#1f4fd1")
     ax.bar(x + 0.27, best - seed, 0.27, label="difference", color="#d1701f")
     ax.axhline(0, color="black", lw=0.8)
-    ax.set_xticks(x, STRATEGY_NAMES, rotation=30)
-    ax.set_ylabel("metres")
+    ax.set_xticks(x, space.names, rotation=30)
+    ax.set_ylabel(_unit_label(space))
     ax.legend()
     fig.tight_layout()
     fig.savefig(path, dpi=90)
@@ -124,21 +122,23 @@ def strategy_bars_figure(best, seed, path):
     return path
 
 
-def population_figure(population, fitness, generations, path):
-    """Paper Fig. 10: the population of two generations, each individual a line across the
-    nine genes, coloured by its fitness."""
-    from feaso_jax.teams.home import STRATEGY_NAMES
+def _unit_label(space) -> str:
+    return "metres" if set(space.units) == {"m"} else ", ".join(f"{n} ({u})" for n, u in zip(space.names, space.units))
 
+
+def population_figure(population, fitness, generations, path, space):
+    """Paper Fig. 10: the population of two generations, each individual a line across the
+    genes of ``space``, coloured by its fitness."""
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(generations), figsize=(5.5 * len(generations), 3.8), sharey=True, squeeze=False, layout="constrained")
     f_all = np.concatenate([np.asarray(fitness[g]) for g in generations])
     norm = plt.Normalize(np.nanmin(f_all), np.nanmax(f_all))
     for ax, g in zip(axes[0], generations):
         for x, f in zip(np.asarray(population[g]), np.asarray(fitness[g])):
-            ax.plot(STRATEGY_NAMES, x, "o-", color=plt.cm.viridis(norm(f)), alpha=0.8)
+            ax.plot(space.names, x, "o-", color=plt.cm.viridis(norm(f)), alpha=0.8)
         ax.set_title(f"generation {g}")
         ax.tick_params(axis="x", rotation=30)
-    axes[0][0].set_ylabel("metres")
+    axes[0][0].set_ylabel(_unit_label(space))
     fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap="viridis"), ax=axes[0].tolist(), label="fitness")
     fig.savefig(path, dpi=90)
     plt.close(fig)
@@ -284,13 +284,13 @@ def replay_gif(frames, path, title="", seconds_per_image=0.5, fps=10):
     return path
 
 
-def run_figures(state, plot_dir, race=None):
-    """All of a run's figures (called when `feaso evolve` ends), the answer being the race's
-    winner when there was a race, else the best-so-far. Returns the files written."""
+def run_figures(state, plot_dir, race, home):
+    """All of a run's figures (called when `feaso evolve` ends) for its ``home`` team, the
+    answer being the race's winner when there was a race, else the best-so-far. Returns the
+    files written."""
     import jax
 
     from feaso_jax.studies.run_dir import history_rows
-    from feaso_jax.teams.home import KKBASE
 
     plot_dir.mkdir(parents=True, exist_ok=True)
     h = jax.device_get(state.history)
@@ -298,7 +298,7 @@ def run_figures(state, plot_dir, race=None):
     best = h.best if race is None else race["winner"]["strategy"]
     return [
         bsf_asf_figure(history_rows(state), plot_dir / "bsf_asf.png", race),
-        strategy_bars_figure(best, KKBASE, plot_dir / "best_vs_seed.png"),
-        population_figure(h.population, h.fitness, sorted({0, g}), plot_dir / "population.png"),
-        formation_figure(best, [(-10.0, 5.0), (-3.0, -4.0), (6.0, 0.0)], plot_dir / "formation.png", title="evolved"),
+        strategy_bars_figure(best, home.space, plot_dir / "best_vs_seed.png"),
+        population_figure(h.population, h.fitness, sorted({0, g}), plot_dir / "population.png", home.space),
+        formation_figure(home, best, [(-10.0, 5.0), (-3.0, -4.0), (6.0, 0.0)], plot_dir / "formation.png", title="evolved"),
     ]

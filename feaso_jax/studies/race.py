@@ -25,10 +25,9 @@ import numpy as np
 from feaso_jax.config import RaceConfig
 from feaso_jax.engine import rollout
 from feaso_jax.engine.stats import FitnessParams
-from feaso_jax.evaluation.pfem import Arena, play
+from feaso_jax.evaluation.pfem import Arena, home_space, play
 from feaso_jax.studies import significance
 from feaso_jax.studies.benchmark import per_match
-from feaso_jax.teams.home import KKBASE
 
 RACE_STREAM = 0x5ACE_0000
 """First index of every race match key, (seed, RACE_STREAM, round, opponent, i): four indices
@@ -59,7 +58,8 @@ def run_contestants(alg, cfg, state, k: int) -> tuple[np.ndarray, list[str]]:
 
     h = jax.device_get(state.history)
     g = int(state.generation)
-    strategies, names, seen = [np.asarray(KKBASE, np.float32)], ["KKBase"], {np.asarray(KKBASE, np.float32).tobytes()}
+    seed = np.asarray(home_space(cfg.evaluation).x_seed, np.float32)
+    strategies, names, seen = [seed], ["KKBase"], {seed.tobytes()}
     if hasattr(alg, "centre"):
         x = np.asarray(jax.device_get(alg.centre(cfg, state)), np.float32)
         strategies.append(x)
@@ -94,8 +94,8 @@ def race(arena: Arena, strategies, names: list[str], rc: RaceConfig, seed: int, 
     every round's contestants with their race means so far, the winner, and the confirmation of
     winner against KKBase. ``on_round(round, contestants, matches)`` is called before each round."""
     strategies = np.asarray(strategies, np.float32)
-    if not np.array_equal(strategies[0], np.asarray(KKBASE, np.float32)):
-        raise ValueError("row 0 of a race must be KKBase, the reference")
+    if not np.array_equal(strategies[0], np.asarray(arena.home.space.x_seed, np.float32)):
+        raise ValueError("row 0 of a race must be the home team's seed (KKBase), the reference")
     k = strategies.shape[0]
     total = {m: np.zeros((k, len(arena.opponent_names))) for m in ("fitness", "goals_against")}
     played = np.zeros(k, np.int64)  # matches per opponent

@@ -351,8 +351,8 @@ def history_rows(state) -> list[dict]:
     return rows
 
 
-def write_progress(path: Path, state) -> None:
-    """history.csv and best.json for the state just checkpointed."""
+def write_progress(path: Path, state, team) -> None:
+    """history.csv and best.json (a strategy of the home ``team``) for the state just checkpointed."""
     rows = history_rows(state)
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
@@ -360,7 +360,7 @@ def write_progress(path: Path, state) -> None:
     for r in rows:
         w.writerow({k: (f"{v:.9g}" if isinstance(v, float) else v) for k, v in r.items()})
     atomic_write(Path(path) / "history.csv", buf.getvalue())
-    save_strategy(Path(path) / "best.json", np.asarray(jax.device_get(state.history.best)))
+    save_strategy(Path(path) / "best.json", np.asarray(jax.device_get(state.history.best)), team)
 
 
 def append_metrics(path: Path, row: dict) -> None:
@@ -389,7 +389,7 @@ def resume_metrics(path: Path, state) -> None:
     atomic_write(f, "".join(json.dumps(r) + "\n" for r in rows))
 
 
-def write_race(path: Path, result: dict) -> None:
+def write_race(path: Path, result: dict, team) -> None:
     """race.json and race.md, then best.json as the race's winner (in that order: a crash between
     leaves the race recorded and --resume plays it again)."""
     from feaso_jax.studies import race
@@ -397,7 +397,7 @@ def write_race(path: Path, result: dict) -> None:
 
     atomic_write(Path(path) / "race.json", json.dumps(finite(result), indent=1) + "\n")
     atomic_write(Path(path) / "race.md", race.markdown(result))
-    save_strategy(Path(path) / "best.json", np.asarray(result["winner"]["strategy"], np.float32))
+    save_strategy(Path(path) / "best.json", np.asarray(result["winner"]["strategy"], np.float32), team)
 
 
 def state_summary(state) -> dict:

@@ -269,7 +269,7 @@ class Cell:
 
 
 def _arena_key(cfg: config_mod.Config):
-    return (tuple(cfg.evaluation.opponents), cfg.evaluation.match_seconds)
+    return (cfg.evaluation.home, tuple(cfg.evaluation.opponents), cfg.evaluation.match_seconds)
 
 
 def open_cells(root: Path, sw: Sweep, engine, mesh=None) -> tuple[list[Cell], dict]:
@@ -294,7 +294,7 @@ def open_cells(root: Path, sw: Sweep, engine, mesh=None) -> tuple[list[Cell], di
                     templates[setting.cfg] = jax.tree.map(lambda a: np.zeros(a.shape, a.dtype), state_shape(run, arenas[k]))
                 try:
                     run.state = run_mod.restore(path, templates[setting.cfg])
-                    run_mod.write_progress(path, run.state)  # in case the crash came between the two
+                    run_mod.write_progress(path, run.state, arenas[k].home)  # in case the crash came between the two
                 except run_mod.RunError:  # every checkpoint damaged: the cell starts again
                     run.state = None
             cells.append(Cell(setting, seed, path, run, timing.get(str(path.relative_to(root)), 0.0)))
@@ -344,7 +344,7 @@ def play_generation(root: Path, sw: Sweep, cells: list[Cell], arenas: dict) -> t
         local = jax.device_get(c.run.state)
         if c.run.done or (g + 1) % sw.checkpoint_every == 0:
             run_mod.save(c.path, local)
-        run_mod.write_progress(c.path, local)
+        run_mod.write_progress(c.path, local, c.run.home)
     run_mod.atomic_write(Path(root) / "timing.json", json.dumps({str(c.path.relative_to(root)): c.seconds for c in cells}, indent=1) + "\n")
     return g + 1, now
 
@@ -358,7 +358,6 @@ def reevaluate(sw: Sweep, cells: list[Cell], arenas: dict) -> dict:
     "kkbase": measures}} with each measure per match (``benchmark.per_match``)."""
     from feaso_jax.engine.stats import FitnessParams
     from feaso_jax.studies.benchmark import match_keys, per_match
-    from feaso_jax.teams.home import KKBASE
 
     out = {}
     n = sw.reevaluate_matches
@@ -368,7 +367,7 @@ def reevaluate(sw: Sweep, cells: list[Cell], arenas: dict) -> dict:
         group = [c for c in cells if _arena_key(c.setting.cfg) == k]
         keys = jnp.concatenate([match_keys(sw.reevaluate_seed, o, n) for o in arena.opponent_names])
         away = jnp.repeat(jnp.arange(len(arena.opponent_names), dtype=jnp.int32), n)
-        strategies = jnp.stack([KKBASE] + [jnp.asarray(c.run.state.history.best) for c in group])
+        strategies = jnp.stack([arena.home.space.x_seed] + [jnp.asarray(c.run.state.history.best) for c in group])
         m = keys.shape[0]
         stats = jax.device_get(play(arena, jnp.repeat(strategies, m, axis=0), jnp.tile(away, len(strategies)), jnp.tile(keys, (len(strategies), 1))))
         for i, c in enumerate(group):

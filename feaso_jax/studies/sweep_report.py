@@ -34,7 +34,7 @@ def cell_row(sw, cell, fresh: dict | None, confidence: float = 0.95) -> dict:
     row = {"setting": cell.setting.name, **sw.values(cell.setting), "seed": cell.seed,
            "generations": s["generation"], "matches": s["matches"], "bsf": s["bsf"], "asf": s["asf"],
            "kkbase": s["kkbase"], "device_seconds": cell.seconds,
-           "best": strategy_dict(np.asarray(cell.run.state.history.best))}
+           "best": strategy_dict(np.asarray(cell.run.state.history.best), cell.run.home)}
     if fresh is not None:
         best, base = fresh["best"], fresh["kkbase"]
         gain = significance.mean_ci(best["fitness"] - base["fitness"], confidence)

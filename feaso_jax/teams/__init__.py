@@ -3,11 +3,13 @@
 from feaso_jax.engine.policy import Team
 from feaso_jax.errors import UserError
 from feaso_jax.teams.from_file import is_file_spec, key_index, load_team
+from feaso_jax.teams.home import HOME
 from feaso_jax.teams.opponents import OPPONENTS
 from feaso_jax.teams.scripted import CHASER, STATUE
 
-TEAMS: dict[str, Team] = {t.name: t for t in (*OPPONENTS, CHASER, STATUE)}
-"""Every team `feaso match --opponent` can play, by name (opponents first, in docs/design.md §5 order)."""
+TEAMS: dict[str, Team] = {t.name: t for t in (*OPPONENTS, CHASER, STATUE, HOME)}
+"""Every built-in team by name (opponents first, in docs/design.md §5 order; the order numbers
+the teams in match keys, so a new team goes last)."""
 
 
 def get_team(name: str) -> Team:
@@ -30,25 +32,34 @@ class UnknownTeamError(UserError):
     """A team name that is neither built in nor a team file."""
 
 
-def home_side(spec: str, keys, strategy=None):
+def home_team(name: str) -> Team:
+    """The team ``evaluation.home`` names: one that declares a strategy space to evolve."""
+    team = get_team(name)
+    if team.space is None:
+        raise UnknownTeamError(f"team {name!r} declares no strategy space (Team(..., space=StrategySpace(...))), "
+                               "so it cannot be the evolved home team")
+    return team
+
+
+def home_side(spec: str, keys, strategy=None, team: Team = HOME):
     """The home team and its per-match parameters for ``len(keys)`` matches.
 
-    ``spec``: "base" (KKBase), "random" (KKRandom: a new draw per match, from that match's own
-    key), "file" with the ``strategy`` vector of a strategy file, or the name of a scripted team.
+    ``spec``: "base" (``team``'s seed; KKBase for the FEASO team), "random" (KKRandom: a new
+    uniform draw in ``team``'s strategy space per match, from that match's own key), "file"
+    with the ``strategy`` vector of a strategy file of ``team``, or the name of any team (which
+    plays its own default parameters).
     """
     import jax
     import jax.numpy as jnp
 
-    from feaso_jax.teams import home
-
     if spec in TEAMS or is_file_spec(spec):
-        return get_team(spec), ()
+        team, spec = get_team(spec), "default"
     if spec == "random":
-        return home.HOME, jax.vmap(lambda k: home.random_strategies(jax.random.fold_in(k, 1), 1)[0])(keys)
-    if spec == "base":
-        x = home.KKBASE
-    elif spec == "file" and strategy is not None:
-        x = jnp.asarray(strategy)
-    else:
+        return team, jax.vmap(lambda k: team.space.random(jax.random.fold_in(k, 1), 1)[0])(keys)
+    if spec == "default" and team.space is None:
+        return team, ()
+    x = {"base": team.space.x_seed if team.space else None, "default": team.default_params,
+         "file": None if strategy is None else jnp.asarray(strategy, jnp.float32)}.get(spec)
+    if x is None:
         raise ValueError(f"unknown home side {spec!r}")
-    return home.HOME, jnp.broadcast_to(x, (keys.shape[0], x.shape[0]))
+    return team, jnp.broadcast_to(x, (keys.shape[0], x.shape[0]))

@@ -4,7 +4,9 @@
 The file is imported as a module and must define ``NAME`` as a ``feaso_jax.engine.policy.Team``
 whose ``act(params, obs, key) -> TeamAction`` is written in the team's own frame (it attacks
 toward +x; the engine mirrors the right-hand side). The team plays with its own
-``default_params``. Before any match its policy is traced once with the engine's shapes
+``default_params``; a team that declares a ``space`` (``engine.policy.StrategySpace``) can be
+the evolved home team (``evaluation.home``), its ``act`` then receiving each candidate's
+strategy vector. Before any match its policy is traced once with the engine's shapes
 (``TeamObservation.example()``), so a file that does not exist, does not import, lacks the
 name, holds something else under it, or whose policy does not trace to an action of the
 engine's shapes is one line naming the file and the problem (``TeamFileError``).
@@ -13,6 +15,7 @@ engine's shapes is one line naming the file and the problem (``TeamFileError``).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import importlib.util
 import re
@@ -78,6 +81,9 @@ def load_team(spec: str) -> Team:
     team = getattr(module, name)
     if not isinstance(team, Team):
         raise TeamFileError(f"{path}:{name} is a {type(team).__name__}, not a feaso_jax Team")
+    if team.space is not None and jnp.shape(team.default_params) != (team.space.dim,):
+        raise TeamFileError(f"{path}:{name}: its default_params must be a vector of its {team.space.dim} strategy "
+                            f"parameters, got shape {jnp.shape(team.default_params)}")
     try:
         got = jax.eval_shape(team.act, team.default_params, TeamObservation.example(), jax.random.PRNGKey(0))
     except Exception as e:
@@ -87,6 +93,4 @@ def load_team(spec: str) -> Team:
         shapes = jax.tree.map(lambda a: f"{a.dtype}{list(a.shape)}", got) if isinstance(got, TeamAction) else type(got).__name__
         raise TeamFileError(f"{path}:{name}: its policy must return TeamAction(target float32[11, 2], kick bool[11], "
                             f"aim float32[11, 2]); it returned {shapes}")
-    params = team.default_params
-    return Team(name=spec, description=team.description, act=lambda _p, obs, key: team.act(params, obs, key),
-                speed=team.speed, kick_noise=team.kick_noise)
+    return dataclasses.replace(team, name=spec)

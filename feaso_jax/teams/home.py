@@ -24,33 +24,26 @@ Forwards, the main attacker and the goalkeeper are not optimised. The player nea
 
 from __future__ import annotations
 
-import jax
 import jax.numpy as jnp
 
 from feaso_jax.engine.field import FIELD, clip_to_field, in_penalty_area
-from feaso_jax.engine.policy import LIVE_BALL, OUR_RESTART, Team, TeamAction, behind_ball, nearest_player
+from feaso_jax.engine.policy import LIVE_BALL, OUR_RESTART, StrategySpace, Team, TeamAction, behind_ball, nearest_player
 from feaso_jax.teams.scripted import SHOT_AIM
 
 STRATEGY_NAMES = ("lm_x", "rm_x", "ld_x", "rd_x", "ld_dy", "rd_dy", "cd_ball", "ls_ball", "rs_ball")
-KKBASE = jnp.array([9.0, 9.0, 4.0, 4.0, 3.0, 3.0, 3.0, 3.0, 3.0])
-"""KKBase: the hand-coded strategy that seeds the EA (docs/design.md §4), metres."""
-LOWER = jnp.array([2.0, 2.0, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5])
-UPPER = jnp.array([15.0, 15.0, 10.0, 10.0, 6.0, 6.0, 10.0, 8.0, 8.0])
-"""Bounds of each distance: midfielders up to the halfway line, defenders within 10 m of
-their goal line, lateral offsets within the penalty-area-to-touchline band."""
+SPACE = StrategySpace(
+    names=STRATEGY_NAMES,
+    lower=(2.0, 2.0, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5),
+    upper=(15.0, 15.0, 10.0, 10.0, 6.0, 6.0, 10.0, 8.0, 8.0),
+    seed=(9.0, 9.0, 4.0, 4.0, 3.0, 3.0, 3.0, 3.0, 3.0),
+)
+"""The nine distances of Table 1 in metres. Bounds: midfielders up to the halfway line,
+defenders within 10 m of their goal line, lateral offsets within the penalty-area-to-touchline
+band. The seed is KKBase, the hand-coded strategy (docs/design.md §4)."""
+KKBASE, LOWER, UPPER = SPACE.x_seed, SPACE.lo, SPACE.hi
 
 OWN_GOAL = jnp.array([-FIELD.half_length, 0.0])
 G, MA, LF, RF, LS, RS, LM, RM, LD, RD, CD = range(11)
-
-
-def clip_strategy(x):
-    """Clip a strategy vector (..., 9) to the bounds (applied after every mutation)."""
-    return jnp.clip(x, LOWER, UPPER)
-
-
-def random_strategies(key, n: int):
-    """KKRandom: ``n`` strategies drawn uniformly within the bounds (a new one per match)."""
-    return jax.random.uniform(key, (n, len(STRATEGY_NAMES)), minval=LOWER, maxval=UPPER)
 
 
 def _rotate(v, angle):
@@ -111,8 +104,9 @@ def home_act(x, obs, key):
 
 
 HOME = Team(
-    "feaso",
+    "koalas",
     "Karachi Koalas-style defence of the nine Table 1 distances (KKBase by default)",
     home_act,
-    KKBASE,
+    space=SPACE,
 )
+"""The FEASO home team, the default ``evaluation.home``."""

@@ -1,13 +1,18 @@
-"""Strategy files: JSON objects with the nine names of Table 1 (docs/design.md §4), in metres.
+"""Strategy files: JSON objects that name their team and give each of its strategy parameters.
 
-    {"lm_x": 9.0, "rm_x": 9.0, "ld_x": 4.0, "rd_x": 4.0, "ld_dy": 3.0, "rd_dy": 3.0,
-     "cd_ball": 3.0, "ls_ball": 3.0, "rs_ball": 3.0}
+    {"team": "koalas", "lm_x": 9.0, "rm_x": 9.0, "ld_x": 4.0, "rd_x": 4.0, "ld_dy": 3.0,
+     "rd_dy": 3.0, "cd_ball": 3.0, "ls_ball": 3.0, "rs_ball": 3.0}
 
-``load_strategy`` refuses anything else with one line naming the file and the field.
+``team`` is a built-in team or a team file ``PATH.py:NAME`` that declares a strategy space
+(``engine.policy.StrategySpace``); a file without it belongs to the FEASO team (``koalas``, the
+nine distances of Table 1 in metres, docs/design.md §4). ``load_strategy`` checks the names and
+bounds against the team's space and refuses anything else with one line naming the file and
+the field.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -16,15 +21,29 @@ from pathlib import Path
 import numpy as np
 
 from feaso_jax import userfiles
+from feaso_jax.engine.policy import StrategySpace, Team
 from feaso_jax.errors import UserError
-from feaso_jax.teams.home import LOWER, STRATEGY_NAMES, UPPER
+from feaso_jax.teams.home import HOME
+
+TEAM_FIELD = "team"
 
 
 class StrategyFileError(UserError):
     """A strategy file that cannot be used; the message is one line for the user."""
 
 
-def load_strategy(path: str | os.PathLike) -> np.ndarray:
+@dataclasses.dataclass(frozen=True, eq=False)
+class Strategy:
+    """A strategy vector ``x`` (d,) of ``team``'s strategy space."""
+
+    team: Team
+    x: np.ndarray
+
+
+def load_strategy(path: str | os.PathLike) -> Strategy:
+    """The strategy in ``path``, checked against the strategy space of the team it names."""
+    from feaso_jax.teams import get_team
+
     path = Path(path)
     text = userfiles.read_text(path, "strategy file", StrategyFileError)
     try:
@@ -34,19 +53,32 @@ def load_strategy(path: str | os.PathLike) -> np.ndarray:
     except RecursionError:
         raise StrategyFileError(f"{path}: nested too deeply to be a strategy file") from None
     if not isinstance(data, dict):
-        raise StrategyFileError(f"{path}: expected a JSON object with the fields {', '.join(STRATEGY_NAMES)}")
-    unknown = sorted(set(data) - set(STRATEGY_NAMES))
+        raise StrategyFileError(f"{path}: expected a JSON object with a team and its strategy parameters")
+    name = data.pop(TEAM_FIELD, HOME.name)
+    if not isinstance(name, str):
+        raise StrategyFileError(f"{path}: field {TEAM_FIELD!r}: expected a team name, got {json.dumps(name)}")
+    try:
+        owner = get_team(name)
+    except UserError as e:
+        raise StrategyFileError(f"{path}: field {TEAM_FIELD!r}: {e}") from None
+    if owner.space is None:
+        raise StrategyFileError(f"{path}: team {name!r} declares no strategy space")
+    return Strategy(owner, _vector(path, data, owner.space))
+
+
+def _vector(path: Path, data: dict, space: StrategySpace) -> np.ndarray:
+    unknown = sorted(set(data) - set(space.names))
     if unknown:
-        raise StrategyFileError(f"{path}: field {unknown[0]!r}: unknown (expected {', '.join(STRATEGY_NAMES)})")
+        raise StrategyFileError(f"{path}: field {unknown[0]!r}: unknown (expected {', '.join(space.names)})")
     x = []
-    for name, lo, hi in zip(STRATEGY_NAMES, LOWER.tolist(), UPPER.tolist()):
+    for name, lo, hi, unit in zip(space.names, space.lower, space.upper, space.units):
         if name not in data:
             raise StrategyFileError(f"{path}: field {name!r}: missing")
         v = data[name]
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise StrategyFileError(f"{path}: field {name!r}: expected a number of metres, got {json.dumps(v)}")
+            raise StrategyFileError(f"{path}: field {name!r}: expected a number ({unit}), got {json.dumps(v)}")
         if not lo <= v <= hi:
-            raise StrategyFileError(f"{path}: field {name!r}: {v} is outside the bounds [{lo:g}, {hi:g}] m")
+            raise StrategyFileError(f"{path}: field {name!r}: {v} is outside the bounds [{lo:g}, {hi:g}] {unit}")
         x.append(float(v))
     return np.array(x, np.float32)
 
@@ -65,13 +97,14 @@ def _unique_keys(path):
     return hook
 
 
-def strategy_dict(x) -> dict:
-    return {name: round(float(v), 6) for name, v in zip(STRATEGY_NAMES, np.asarray(x).tolist())}
+def strategy_dict(x, team: Team = HOME) -> dict:
+    """The strategy-file object of ``x``: the team's name, then each parameter by name."""
+    return {TEAM_FIELD: team.name, **{n: round(float(v), 6) for n, v in zip(team.space.names, np.asarray(x).tolist())}}
 
 
-def save_strategy(path: str | os.PathLike, x) -> None:
-    """Write ``x`` atomically (a temporary file renamed into place)."""
+def save_strategy(path: str | os.PathLike, x, team: Team = HOME) -> None:
+    """Write ``x`` of ``team``'s space atomically (a temporary file renamed into place)."""
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(strategy_dict(x), indent=2) + "\n")
+    tmp.write_text(json.dumps(strategy_dict(x, team), indent=2) + "\n")
     os.replace(tmp, path)
