@@ -53,3 +53,46 @@ def test_set_overrides_are_validated_and_recorded(tiny):
             config.load(tiny, overrides=[bad])
     r = feaso("evolve", "--config", str(tiny), "--set", "ea.parents=3", "--out", "/tmp/never-written")
     assert r.returncode == 2 and "--set ea.parents=3: ea.parents: r must be even" in r.stderr
+
+
+def test_the_wheel_installs_and_plays_outside_the_repository(tmp_path):
+    """The wheel carries the pitch model, the shipped configs and strategies: installed in a
+    fresh virtual environment and run from a folder with no checkout, it plays a match, finds
+    ``--config paper`` and ``--strategy robust-direct``. The fresh environment borrows this
+    one's dependencies through a .pth line (no network), not its feaso_jax."""
+    import site
+    import sysconfig
+    from pathlib import Path
+
+    root = Path(__file__).parents[1]
+    wheels = tmp_path / "wheels"
+    r = subprocess.run([sys.executable, "-m", "pip", "wheel", str(root), "--no-deps", "-q", "-w", str(wheels)],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    (wheel,) = wheels.glob("feaso_jax-*.whl")
+    venv = tmp_path / "fresh"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=300)
+    py = venv / "bin" / "python"
+    fresh_site = Path(subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                                     capture_output=True, text=True, check=True).stdout.strip())
+    deps = [p for p in {*site.getsitepackages(), sysconfig.get_paths()["purelib"]} if Path(p).is_dir()]
+    (fresh_site / "borrowed_deps.pth").write_text("\n".join(deps) + "\n")
+    r = subprocess.run([str(py), "-m", "pip", "install", "--no-deps", "--no-index", "-q", str(wheel)], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    away = tmp_path / "elsewhere"
+    away.mkdir()
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+
+    def run(*args):
+        return subprocess.run([str(venv / "bin" / "feaso"), *args], capture_output=True, text=True, cwd=away, env=env, timeout=600)
+
+    where = subprocess.run([str(py), "-c", "import feaso_jax; print(feaso_jax.__file__)"], capture_output=True, text=True, cwd=away, env=env)
+    assert where.stdout.strip().startswith(str(fresh_site)), where
+    m = run("match", "--matches", "2", "--seconds", "5", "--json")
+    assert m.returncode == 0, m.stderr
+    assert len(json.loads(m.stdout)["per_match"]) == 2
+    f = run("formation", "--home", "robust-direct", "--out", "f.png")
+    assert f.returncode == 0 and (away / "f.png").read_bytes()[:4] == b"\x89PNG", f.stderr
+    e = run("evolve", "--config", "paper", "--set", "ea.parents=3", "--out", "never")
+    assert e.returncode == 2 and "paper.toml" in e.stderr and "ea.parents: r must be even" in e.stderr, e.stderr
+    assert run("--version").stdout.strip() == f"feaso {wheel.name.split('-')[1]}"

@@ -98,8 +98,9 @@ class _HomeSpec(str):
 
 
 def _home_spec(text):
-    """base | random | PATH.json (a strategy file, loaded and validated now) | a scripted team |
-    PATH.py:NAME (a team from a file, loaded and traced now)."""
+    """base | random | PATH.json (a strategy file, loaded and validated now) | a shipped
+    strategy's name | a built-in team | PATH.py:NAME (a team from a file, loaded and traced now)."""
+    from feaso_jax import shipped
     from feaso_jax.teams import TEAMS, is_file_spec
     from feaso_jax.teams.strategy import StrategyFileError, load_strategy
 
@@ -109,14 +110,16 @@ def _home_spec(text):
     if is_file_spec(text):
         _team_name(text)
         return spec
-    if text.endswith(".json") or os.path.exists(text):
+    path = shipped.resolve(text, "strategy")
+    if text.endswith(".json") or path.exists():
         try:
-            spec.strategy = load_strategy(text)
+            spec.strategy = load_strategy(path)
         except StrategyFileError as e:
             raise argparse.ArgumentTypeError(str(e)) from None
         return spec
     raise argparse.ArgumentTypeError(
-        f"unknown home {text!r} (base, random, a strategy .json file, PATH.py:NAME for a team file, or one of {', '.join(sorted(TEAMS))})"
+        f"unknown home {text!r} (base, random, a strategy .json file, a shipped strategy ({', '.join(shipped.names('strategy'))}), "
+        f"PATH.py:NAME for a team file, or one of {', '.join(sorted(TEAMS))})"
     )
 
 
@@ -327,12 +330,12 @@ def _fmt_seconds(s: float) -> str:
     return f"{s // 3600}h{s % 3600 // 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
 
 
-def _default_config() -> str:
-    """experiments/quick.toml of the working directory, else of the source tree."""
-    here = os.path.join("experiments", "quick.toml")
-    if os.path.exists(here):
-        return here
-    return str(Path(__file__).resolve().parents[2] / "experiments" / "quick.toml")
+def _config_path(text):
+    """--config: a TOML file, or the name of a shipped config (``feaso_jax.shipped``: paper,
+    robust, quick, ...)."""
+    from feaso_jax import shipped
+
+    return str(shipped.resolve(text, "config"))
 
 
 def cmd_evolve(args) -> int:
@@ -364,7 +367,7 @@ def cmd_evolve(args) -> int:
                           + "; ".join(changed) + "): the rest of the run plays other matches than an uninterrupted run would",
                           file=sys.stderr)
         else:
-            cfg = config_mod.load(args.config or _default_config(), overrides=args.set)
+            cfg = config_mod.load(args.config or _config_path("quick"), overrides=args.set)
             seed = 0 if args.seed is None else args.seed
             out = args.out or os.path.join("runs", time.strftime("%Y%m%d-%H%M%S"))
             if primary:
@@ -553,11 +556,13 @@ def cmd_sweep(args) -> int:
 
 
 def _strategy_source(text):
-    """--strategy: a strategy .json file, or a run directory (its best.json), loaded and
-    validated while the arguments are parsed, before any match is played."""
+    """--strategy: a strategy .json file, a run directory (its best.json), or a shipped strategy
+    by name (``feaso_jax.shipped``), loaded and validated while the arguments are parsed, before
+    any match is played."""
+    from feaso_jax import shipped
     from feaso_jax.teams.strategy import StrategyFileError, load_strategy
 
-    path = Path(text)
+    path = shipped.resolve(text, "strategy")
     run_dir = path if path.is_dir() else None
     file = path / "best.json" if run_dir else path
     try:
@@ -837,7 +842,8 @@ def build_parser() -> argparse.ArgumentParser:
     o.set_defaults(func=cmd_opponents)
 
     e = sub.add_parser("evolve", help="evolve the defensive strategy (the paper's GA, ES or CMA-ES) into a run directory")
-    e.add_argument("--config", default=None, help="experiment TOML (default experiments/quick.toml)")
+    e.add_argument("--config", type=_config_path, default=None,
+                   help="experiment TOML, or a shipped config by name: quick (the default), paper, robust, robust_cpu, ...")
     e.add_argument("--out", default=None, help="run directory (default runs/<timestamp>)")
     e.add_argument("--seed", type=_seed, default=None, help="run seed (population, operators and every match key; default 0)")
     e.add_argument("--resume", metavar="DIR", default=None, help="continue the run in DIR from its last good checkpoint")
@@ -850,7 +856,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.set_defaults(func=cmd_evolve)
 
     w = sub.add_parser("sweep", help="run a grid of EA settings x seeds as one batch (paper section 5.1) and summarise it")
-    w.add_argument("--config", default=None, help="sweep file: an experiment config plus a [sweep] table (see experiments/sweep_quick.toml)")
+    w.add_argument("--config", type=_config_path, default=None,
+                   help="sweep file: an experiment config plus a [sweep] table, or a shipped one by name (sweep_quick, sweep_paper)")
     w.add_argument("--out", default=None, help="sweep directory (default runs/sweep-<timestamp>)")
     w.add_argument("--resume", metavar="DIR", default=None, help="continue the sweep in DIR from its cells' last good checkpoints")
     w.add_argument("--log-json", action="store_true", help="print one JSON line per generation on stdout")
@@ -858,7 +865,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     b = sub.add_parser("benchmark", help="KKRandom, KKBase and an evolved strategy on the same fresh matches, with t-tests (paper Tables 10-14)")
     b.add_argument("--strategy", type=_strategy_source, required=True, help="strategy .json file, or a run directory (its best.json)")
-    b.add_argument("--config", default=None, help="TOML with a [benchmark] table (default: 500 matches vs each opponent; see experiments/paper_benchmark.toml)")
+    b.add_argument("--config", type=_config_path, default=None,
+                   help="TOML with a [benchmark] table, or a shipped one by name (paper_benchmark, robust_benchmark); default 500 matches vs each opponent")
     b.add_argument("--opponents", type=_opponent_list, default=None, help="comma-separated teams, or all (the five opponents)")
     b.add_argument("--matches", type=_positive_int, default=None, help="matches per home team against every opponent")
     b.add_argument("--seconds", type=_positive_float, default=None, help="game time per match, s")

@@ -1,4 +1,4 @@
-"""The MJCF model of the pitch (``assets/soccer_field.xml``) and its MJX copy.
+"""The MJCF model of the pitch (``assets/soccer_field.xml``, shipped in the package) and its MJX copy.
 
 ``load_engine`` is the only place that reads the asset; everything else gets an ``Engine``.
 """
@@ -14,10 +14,11 @@ import jax
 import mujoco
 from mujoco import mjx
 
+from feaso_jax import shipped
 from feaso_jax.engine.field import FIELD, Field
 from feaso_jax.engine.params import EngineParams
 
-ASSET_PATH = Path(os.environ.get("FEASO_ASSET", Path(__file__).resolve().parents[2] / "assets" / "soccer_field.xml"))
+ASSET_PATH = Path(os.environ.get("FEASO_ASSET", shipped.MODEL))
 N_PER_TEAM = 11
 N_PLAYERS = 2 * N_PER_TEAM
 
