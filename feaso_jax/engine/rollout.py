@@ -1,13 +1,18 @@
 """The batched match: ``init`` / ``step`` on a ``MatchState`` pytree, a whole match in one scan.
 
-One decision step (``EngineParams.decision_steps`` physics steps of 0.02 s) is:
+One decision step (``EngineParams.decision_steps`` physics steps of 0.02 s) is five named
+phases, each a pure function of the ``MatchState``:
 
-1. both policies act on their view (the right team's view is rotated by 180 deg);
-2. kicks start and wind up; of the kicks released this step, the kicker nearest the ball sets
-   the ball's velocity;
-3. players walk (speed, turn, acceleration limits), and MJX steps the ball against the goals,
-   nets and players' bodies, with the referee's event check after every physics step;
-4. overlaps are pushed apart, falls are drawn, the referee judges, statistics are counted.
+1. ``_decide``: both policies act on their view (the right team's view is rotated by 180 deg);
+2. ``_kick``: kicks start and wind up; of the kicks released this step, the kicker nearest the
+   ball sets the ball's velocity;
+3. ``_move``: players walk (speed, turn, acceleration limits), and MJX steps the ball against
+   the goals, nets and players' bodies, with the referee's event check after every physics step;
+   overlaps are pushed apart;
+4. ``_fall_and_touch``: falls are drawn, the nearest player touches a live ball;
+5. ``_judge``: the referee decides restarts, goals and kick-offs (``_count_events``);
+
+then the cycle's statistics are counted (``stats.count_cycle``).
 
 ``play_matches`` vmaps a whole match over a batch of (home params, opponent params, key) and
 runs it in one ``lax.scan`` under ``jit`` (docs/design.md §10: dispatching single steps from Python
@@ -153,164 +158,198 @@ def _on_ball(last_player, last_pos, passes, happened, player, where):
     return jnp.where(happened, player, last_player), jnp.where(happened, where, last_pos), passes
 
 
-def step(engine: Engine, home: Team, away: Team, home_params, away_params, s: MatchState) -> MatchState:
-    """Advance one match by one decision step (see the module docstring for the order)."""
-    p, field = engine.params, engine.field
-    dt, dt_phys = engine.decision_dt, engine.physics_dt
-    key, k_home, k_away, k_kick, k_fall = jax.random.split(s.key, 5)
-    ball = s.data.qpos[0:2]
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass
+class Intent:
+    """What the two teams asked for this decision step, in the world frame (22 players)."""
 
-    # 1. policies, in their own frames
+    target: jax.Array  # (22, 2) where each player walks to, m
+    kick: jax.Array  # (22,) bool: kick when the ball is kickable
+    aim: jax.Array  # (22, 2) where a kick should send the ball
+
+
+def _decide(home: Team, away: Team, home_params, away_params, s: MatchState, k_home, k_away) -> Intent:
+    """Phase 1: both policies act on their own view (the right team's rotated by 180 deg)."""
     a_home = home.decide(home_params, _observe(s, True), k_home)
     a_away = away.decide(away_params, _observe(s, False), k_away)
-    target = clip_to_field(jnp.concatenate([a_home.target, -a_away.target]), margin=0.5)
-    want_kick = jnp.concatenate([a_home.kick, a_away.kick])
-    aim = jnp.concatenate([a_home.aim, -a_away.aim])
+    return Intent(
+        target=clip_to_field(jnp.concatenate([a_home.target, -a_away.target]), margin=0.5),
+        kick=jnp.concatenate([a_home.kick, a_away.kick]),
+        aim=jnp.concatenate([a_home.aim, -a_away.aim]),
+    )
 
-    # 2. kicks: start a wind-up, count it down, release the first that finishes
+
+def _kick(engine: Engine, s: MatchState, intent: Intent, kick_noise, key):
+    """Phase 2: kicks start their wind-up and count down; of those released this step the
+    kicker nearest the ball sets the ball's velocity (a restart's kick puts the ball in play),
+    with its team's ``kick_noise`` (home, away). The ball is held on its spot during a restart
+    and dead while play is stopped. Returns (state, which players released a kick)."""
+    p, field, dt = engine.params, engine.field, engine.decision_dt
+    ball = s.data.qpos[0:2]
     situation = jnp.where(TEAM_OF, situation_for(s.mode, False), situation_for(s.mode, True))
     may_touch = (situation == LIVE_BALL) | (situation == OUR_RESTART)
     standing = s.fallen_timer <= 0
-    start = (
-        want_kick
-        & standing
-        & may_touch
-        & (s.kick_timer <= 0)
-        & kicks.kickable(s.pos, s.heading, ball, p, field.ball_radius)
-    )
+    start = intent.kick & standing & may_touch & (s.kick_timer <= 0) & kicks.kickable(s.pos, s.heading, ball, p, field.ball_radius)
     timer = jnp.where(start, p.kick_windup, s.kick_timer)
-    kick_aim = jnp.where(start[:, None], aim, s.kick_aim)
+    kick_aim = jnp.where(start[:, None], intent.aim, s.kick_aim)
     timer_left = jnp.maximum(timer - dt, 0.0)
-    release = (
-        (timer > 0)
-        & (timer_left <= 1e-6)
-        & standing
-        & may_touch
-        & (kicks.reach(s.pos, ball, p, field.ball_radius) <= p.kick_margin)
-    )
-    dist_ball = jnp.linalg.norm(s.pos - ball, axis=-1)
-    kicker = jnp.argmin(jnp.where(release, dist_ball, jnp.inf))
+    release = (timer > 0) & (timer_left <= 1e-6) & standing & may_touch & (kicks.reach(s.pos, ball, p, field.ball_radius) <= p.kick_margin)
+    kicker = jnp.argmin(jnp.where(release, jnp.linalg.norm(s.pos - ball, axis=-1), jnp.inf))
     kicked = jnp.any(release)
     kicker_right = TEAM_OF[kicker]
-    (home_speed, home_noise), (away_speed, away_noise) = home.skill(home_params), away.skill(away_params)
-    noise = jnp.where(kicker_right, away_noise, home_noise)
-    kick_v = kicks.kick_velocity(k_kick, s.pos[kicker], s.heading[kicker], ball, kick_aim[kicker], p, field.ball_radius, noise)
+    noise = jnp.where(kicker_right, kick_noise[1], kick_noise[0])
+    kick_v = kicks.kick_velocity(key, s.pos[kicker], s.heading[kicker], ball, kick_aim[kicker], p, field.ball_radius, noise)
     mode = jnp.where(kicked & referee.mode_in(s.mode, referee.RESTART_MODES), pm.PLAY_ON, s.mode)
-    mode_time = jnp.where(mode != s.mode, 0.0, s.mode_time)
-    last_touch = jnp.where(kicked, kicker_right.astype(jnp.int32), s.last_touch)
     last_player, last_player_pos, passes = _on_ball(s.last_player, s.last_player_pos, s.stats.passes, kicked, kicker, ball)
-    kick_pos = jnp.where(kicked, s.kick_pos.at[kicker_right.astype(jnp.int32)].set(ball), s.kick_pos)
-    stats = dataclasses.replace(s.stats, kicks=_count(s.stats.kicks, kicker_right, kicked), passes=passes)
 
-    # the ball: held on its spot during a restart, dead after a goal, kicked otherwise
-    data = s.data
-    restart = referee.mode_in(mode, referee.RESTART_MODES)
-    stopped = referee.mode_in(mode, pm.STOPPED)
-    data = jax.lax.cond(restart, lambda d: _place_ball(d, s.restart_pos, field.ball_radius), lambda d: d, data)
+    data = jax.lax.cond(referee.mode_in(mode, referee.RESTART_MODES),
+                        lambda d: _place_ball(d, s.restart_pos, field.ball_radius), lambda d: d, s.data)
     qvel = data.qvel.at[0:3].set(jnp.where(kicked, jnp.append(kick_v, 0.0), data.qvel[0:3]))
-    data = data.replace(qvel=jnp.where(stopped, 0.0, qvel))
+    data = data.replace(qvel=jnp.where(referee.mode_in(mode, pm.STOPPED), 0.0, qvel))
+    return dataclasses.replace(
+        s,
+        data=data,
+        kick_timer=timer_left,
+        kick_aim=kick_aim,
+        mode=mode,
+        mode_time=jnp.where(mode != s.mode, 0.0, s.mode_time),
+        last_touch=jnp.where(kicked, kicker_right.astype(jnp.int32), s.last_touch),
+        last_player=last_player,
+        last_player_pos=last_player_pos,
+        kick_pos=jnp.where(kicked, s.kick_pos.at[kicker_right.astype(jnp.int32)].set(ball), s.kick_pos),
+        stats=dataclasses.replace(s.stats, kicks=_count(s.stats.kicks, kicker_right, kicked), passes=passes),
+    ), release
 
-    # 3. walking, then physics with the referee's event check after every physics step
-    frozen = ~standing | (timer_left > 0)
-    face = jnp.where((want_kick | (timer_left > 0))[:, None], jnp.where((timer_left > 0)[:, None], kick_aim, aim), ball)
-    skill = jnp.where(TEAM_OF, away_speed, home_speed)
-    heading, vel = players.move(s.pos, s.heading, s.vel, target, face, frozen, dt, p, skill)
-    play_on = mode == pm.PLAY_ON
+
+def _move(engine: Engine, s: MatchState, intent: Intent, speed):
+    """Phase 3: players walk toward their targets (speed, turn and acceleration limits times
+    their team's ``speed`` (home, away); a player winding up a kick or lying down stands still),
+    and MJX steps the ball against goals, nets and bodies ``decision_steps`` times, the
+    referee's event check after each physics step while the ball is live. Returns (state,
+    the first event of the step and the ball's spot then)."""
+    p, dt, dt_phys = engine.params, engine.decision_dt, engine.physics_dt
+    ball = s.data.qpos[0:2]
+    winding = s.kick_timer > 0
+    frozen = (s.fallen_timer > 0) | winding
+    face = jnp.where((intent.kick | winding)[:, None], jnp.where(winding[:, None], s.kick_aim, intent.aim), ball)
+    heading, vel = players.move(s.pos, s.heading, s.vel, intent.target, face, frozen, dt, p, jnp.where(TEAM_OF, speed[1], speed[0]))
+    play_on = s.mode == pm.PLAY_ON
     z = jnp.zeros((N_PLAYERS, 1))
 
     def physics(carry, j):
         d, event, event_pos = carry
         mocap = jnp.concatenate([s.pos + vel * (dt_phys * (j + 1)), z], axis=1)
         d = mjx.step(engine.model, d.replace(mocap_pos=mocap))
-        e = jnp.where(play_on, referee.detect(d.qpos[0:3], field), referee.NO_EVENT)
+        e = jnp.where(play_on, referee.detect(d.qpos[0:3], engine.field), referee.NO_EVENT)
         first = (event == referee.NO_EVENT) & (e != referee.NO_EVENT)
         return (d, jnp.where(first, e, event), jnp.where(first, d.qpos[0:2], event_pos)), None
 
     (data, event, event_pos), _ = jax.lax.scan(
-        physics, (data, jnp.int32(referee.NO_EVENT), jnp.zeros(2)), jnp.arange(p.decision_steps)
+        physics, (s.data, jnp.int32(referee.NO_EVENT), jnp.zeros(2)), jnp.arange(p.decision_steps)
     )
     pos = clip_to_field(players.separate(s.pos + vel * dt, p.body_radius), margin=0.5)
+    return dataclasses.replace(s, data=data, pos=pos, heading=heading, vel=vel), (event, event_pos)
 
-    # 4. falls, touches, referee, statistics
-    fallen_timer, fell = players.update_falls(k_fall, s.fallen_timer, pos, vel, dt, p)
-    timer_left = jnp.where(fell | release, 0.0, timer_left)
-    stats = dataclasses.replace(
-        stats, falls=stats.falls + jnp.stack([jnp.sum(fell & ~TEAM_OF), jnp.sum(fell & TEAM_OF)]).astype(jnp.int32)
-    )
-    ball = data.qpos[0:2]
-    touch_d = jnp.linalg.norm(pos - ball, axis=-1)
+
+def _fall_and_touch(engine: Engine, s: MatchState, released, key) -> MatchState:
+    """Phase 4: falls are drawn (a fall or a released kick ends the wind-up), and the player
+    nearest a live ball within touch distance touches it (the last touch decides restarts; a
+    touch from a teammate far enough away is a pass)."""
+    p = engine.params
+    fallen_timer, fell = players.update_falls(key, s.fallen_timer, s.pos, s.vel, engine.decision_dt, p)
+    falls = s.stats.falls + jnp.stack([jnp.sum(fell & ~TEAM_OF), jnp.sum(fell & TEAM_OF)]).astype(jnp.int32)
+    ball = s.data.qpos[0:2]
+    touch_d = jnp.linalg.norm(s.pos - ball, axis=-1)
     toucher = jnp.argmin(touch_d)
-    touched = play_on & (touch_d[toucher] < p.touch_distance)
-    last_touch = jnp.where(touched, TEAM_OF[toucher].astype(jnp.int32), last_touch)
-    last_player, last_player_pos, passes = _on_ball(last_player, last_player_pos, stats.passes, touched, toucher, ball)
-    stats = dataclasses.replace(stats, passes=passes)
+    touched = (s.mode == pm.PLAY_ON) & (touch_d[toucher] < p.touch_distance)
+    last_player, last_player_pos, passes = _on_ball(s.last_player, s.last_player_pos, s.stats.passes, touched, toucher, ball)
+    return dataclasses.replace(
+        s,
+        fallen_timer=fallen_timer,
+        kick_timer=jnp.where(fell | released, 0.0, s.kick_timer),
+        last_touch=jnp.where(touched, TEAM_OF[toucher].astype(jnp.int32), s.last_touch),
+        last_player=last_player,
+        last_player_pos=last_player_pos,
+        stats=dataclasses.replace(s.stats, falls=falls, passes=passes),
+    )
 
+
+def _judge(engine: Engine, s: MatchState, event, event_pos) -> MatchState:
+    """Phase 5: the clock runs and the referee judges: the step's first event while the ball
+    was live (goal, kick-in, corner, goal kick), the end of a goal's pause (kick-off for the
+    team that conceded, both teams beamed to their kick-off formation), a restart not taken in
+    time (play on). A new restart puts the ball on its spot and clears the players from it.
+    Goals, the first goal against, the scoring distance and the restarts awarded are counted."""
+    p, field, dt = engine.params, engine.field, engine.decision_dt
+    mode = s.mode
     time = s.time + dt
-    mode_time = mode_time + dt
-    judged, spot = referee.judge(event, event_pos, last_touch, field)
-    new_mode = jnp.where(play_on, judged, mode)
+    mode_time = s.mode_time + dt
+    judged, spot = referee.judge(event, event_pos, s.last_touch, field)
+    new_mode = jnp.where(mode == pm.PLAY_ON, judged, mode)
     goal_over = referee.mode_in(mode, (pm.GOAL_LEFT, pm.GOAL_RIGHT)) & (mode_time >= p.goal_pause - 0.5 * dt)
     new_mode = jnp.where(goal_over, jnp.where(mode == pm.GOAL_LEFT, pm.KICK_OFF_RIGHT, pm.KICK_OFF_LEFT), new_mode)
-    timeout = restart & (mode_time >= p.set_piece_timeout - 0.5 * dt)
+    timeout = referee.mode_in(mode, referee.RESTART_MODES) & (mode_time >= p.set_piece_timeout - 0.5 * dt)
     new_mode = jnp.where(timeout, pm.PLAY_ON, new_mode)
     changed = new_mode != mode
     spot = jnp.where(goal_over, jnp.zeros(2), spot)
-    restart_pos = jnp.where(changed & referee.mode_in(new_mode, referee.RESTART_MODES), spot, s.restart_pos)
+    new_restart = changed & referee.mode_in(new_mode, referee.RESTART_MODES)
+    restart_pos = jnp.where(new_restart, spot, s.restart_pos)
+    stats = _count_events(s.stats, mode, new_mode, time, s.kick_pos, field)
+    data = jax.lax.cond(new_restart, lambda d: _place_ball(d, restart_pos, field.ball_radius), lambda d: d, s.data)
+    beam_pos, beam_heading = _kickoff_positions()
+    pos = jnp.where(goal_over, beam_pos, s.pos)
+    return dataclasses.replace(
+        s,
+        data=data,
+        pos=referee.clear_players(pos, new_mode, restart_pos, field, p.body_radius),
+        heading=jnp.where(goal_over, beam_heading, s.heading),
+        vel=jnp.where(goal_over, 0.0, s.vel),
+        mode=new_mode,
+        mode_time=jnp.where(changed, 0.0, mode_time),
+        restart_pos=restart_pos,
+        last_touch=jnp.where(goal_over, -1, s.last_touch),
+        last_player=jnp.where(goal_over, -1, s.last_player),
+        time=time,
+        stats=stats,
+    )
 
+
+def _count_events(stats: MatchStats, mode, new_mode, time, kick_pos, field) -> MatchStats:
+    """The referee's decision counted: goals (with the first goal against's time and the
+    scoring kick's distance to the goal) and the kick-ins, corners and goal kicks awarded."""
+    changed = new_mode != mode
     scored_right = changed & (new_mode == pm.GOAL_RIGHT)
     scored_left = changed & (new_mode == pm.GOAL_LEFT)
-    stats = dataclasses.replace(
+    to_goal = jnp.stack([jnp.linalg.norm(kick_pos[0] - jnp.array([field.half_length, 0.0])),
+                         jnp.linalg.norm(kick_pos[1] + jnp.array([field.half_length, 0.0]))])
+
+    def awarded(counts, left, right):
+        return _count(counts, new_mode == right, changed & referee.mode_in(new_mode, (left, right)))
+
+    return dataclasses.replace(
         stats,
         goals=stats.goals + jnp.stack([scored_left, scored_right]).astype(jnp.int32),
         first_goal_against_s=jnp.where(scored_right & (stats.goals[1] == 0), time, stats.first_goal_against_s),
-        scoring_distance=stats.scoring_distance
-        + jnp.stack(
-            [
-                jnp.where(scored_left, jnp.linalg.norm(kick_pos[0] - jnp.array([field.half_length, 0.0])), 0.0),
-                jnp.where(scored_right, jnp.linalg.norm(kick_pos[1] + jnp.array([field.half_length, 0.0])), 0.0),
-            ]
-        ),
-        kick_ins=_count(stats.kick_ins, new_mode == pm.KICK_IN_RIGHT, changed & referee.mode_in(new_mode, (pm.KICK_IN_LEFT, pm.KICK_IN_RIGHT))),
-        corners=_count(stats.corners, new_mode == pm.CORNER_KICK_RIGHT, changed & referee.mode_in(new_mode, (pm.CORNER_KICK_LEFT, pm.CORNER_KICK_RIGHT))),
-        goal_kicks=_count(stats.goal_kicks, new_mode == pm.GOAL_KICK_RIGHT, changed & referee.mode_in(new_mode, (pm.GOAL_KICK_LEFT, pm.GOAL_KICK_RIGHT))),
+        scoring_distance=stats.scoring_distance + jnp.where(jnp.stack([scored_left, scored_right]), to_goal, 0.0),
+        kick_ins=awarded(stats.kick_ins, pm.KICK_IN_LEFT, pm.KICK_IN_RIGHT),
+        corners=awarded(stats.corners, pm.CORNER_KICK_LEFT, pm.CORNER_KICK_RIGHT),
+        goal_kicks=awarded(stats.goal_kicks, pm.GOAL_KICK_LEFT, pm.GOAL_KICK_RIGHT),
     )
-    # a restart puts the ball on its spot at once; after the goal pause both teams are beamed
-    data = jax.lax.cond(
-        changed & referee.mode_in(new_mode, referee.RESTART_MODES),
-        lambda d: _place_ball(d, restart_pos, field.ball_radius),
-        lambda d: d,
-        data,
-    )
-    beam_pos, beam_heading = _kickoff_positions()
-    pos = jnp.where(goal_over, beam_pos, pos)
-    heading = jnp.where(goal_over, beam_heading, heading)
-    vel = jnp.where(goal_over, 0.0, vel)
-    pos = referee.clear_players(pos, new_mode, restart_pos, field, p.body_radius)
-    last_touch = jnp.where(goal_over, -1, last_touch)
-    last_player = jnp.where(goal_over, -1, last_player)
-    mode_time = jnp.where(changed, 0.0, mode_time)
 
-    counted = ~referee.mode_in(new_mode, pm.STOPPED)
-    stats = count_cycle(stats, data.qpos[0:2], pos[:N_PER_TEAM], pos[N_PER_TEAM:], counted, field.region_edges)
-    return MatchState(
-        data=data,
-        pos=pos,
-        heading=heading,
-        vel=vel,
-        fallen_timer=fallen_timer,
-        kick_timer=timer_left,
-        kick_aim=kick_aim,
-        mode=new_mode,
-        mode_time=mode_time,
-        restart_pos=restart_pos,
-        last_touch=last_touch,
-        last_player=last_player,
-        last_player_pos=last_player_pos,
-        kick_pos=kick_pos,
-        time=time,
-        key=key,
-        stats=stats,
-    )
+
+def step(engine: Engine, home: Team, away: Team, home_params, away_params, s: MatchState) -> MatchState:
+    """Advance one match by one decision step: decide, kick, move (with the physics), fall and
+    touch, judge, then count the cycle's statistics (possession, the ball's region)."""
+    key, k_home, k_away, k_kick, k_fall = jax.random.split(s.key, 5)
+    (home_speed, home_noise), (away_speed, away_noise) = home.skill(home_params), away.skill(away_params)
+    intent = _decide(home, away, home_params, away_params, s, k_home, k_away)
+    s, released = _kick(engine, s, intent, (home_noise, away_noise), k_kick)
+    s, (event, event_pos) = _move(engine, s, intent, (home_speed, away_speed))
+    s = _fall_and_touch(engine, s, released, k_fall)
+    s = _judge(engine, s, event, event_pos)
+    counted = ~referee.mode_in(s.mode, pm.STOPPED)
+    stats = count_cycle(s.stats, s.data.qpos[0:2], s.pos[:N_PER_TEAM], s.pos[N_PER_TEAM:], counted, engine.field.region_edges)
+    return dataclasses.replace(s, key=key, stats=stats)
 
 
 def play(engine: Engine, home: Team, away: Team, home_params, away_params, state: MatchState, n_steps: int, record=False):
