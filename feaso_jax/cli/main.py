@@ -13,6 +13,7 @@ import warnings
 from pathlib import Path
 
 from feaso_jax.errors import UserError
+from feaso_jax.studies.progress import Rate
 
 
 class _Parser(argparse.ArgumentParser):
@@ -133,25 +134,6 @@ def _warnings_as_lines(prog: str):
         print(f"{prog}: warning: {w.message}", file=sys.stderr)
 
 
-class _Rate:
-    """Matches per second and the ETA, timed from the first ``update`` (the end of the first
-    device call, which includes a compile) so the compile does not distort them."""
-
-    def __init__(self):
-        self._first = None  # (time, matches done)
-
-    def update(self, done: int, remaining: int):
-        """(matches/s, ETA s), or None until there is a rate to tell."""
-        now = time.perf_counter()
-        if self._first is None:
-            self._first = (now, done)
-            return None
-        if done <= self._first[1]:
-            return None
-        rate = (done - self._first[1]) / max(now - self._first[0], 1e-9)
-        return rate, remaining / rate
-
-
 class _MatchProgress:
     """``done/total matches, matches/s, ETA`` on stderr when it is a terminal.
 
@@ -161,7 +143,7 @@ class _MatchProgress:
 
     def __init__(self, total: int, stream=sys.stderr):
         self.total, self.done, self.stream = total, 0, stream
-        self._rate = _Rate()
+        self._rate = Rate()
 
     def batches(self, label: str = ""):
         base = self.done
@@ -346,7 +328,6 @@ def cmd_evolve(args) -> int:
     # before anything touches a device (importing the teams does)
     distributed.initialize(args.coordinator, args.num_processes, args.process_id)
     import jax
-    import numpy as np
 
     from feaso_jax import config as config_mod
     from feaso_jax.studies import run_dir as run_mod
@@ -378,120 +359,39 @@ def cmd_evolve(args) -> int:
     if not distributed.agree(error is None):  # every process stops if any refuses
         raise UserError(error or "another process refused the run (see its message)")
 
-    from feaso_jax.ea.generation import Run, advance, state_shape
-    from feaso_jax.engine.model import load_engine
-    from feaso_jax.evaluation.pfem import make_arena, match_mesh
-    from feaso_jax.studies.plots import run_figures
+    from feaso_jax.studies import evolve
 
-    mesh = match_mesh()
-    arena = make_arena(load_engine(), cfg.evaluation, mesh)
-    run = Run(cfg, seed, distributed.replicate(jax.random.PRNGKey(seed), mesh))
-    say = _on_terminal if primary else (lambda msg: None)
-    per_gen = run.matches_per_generation
-    where = f"{jax.devices()[0].device_kind} x {arena.devices}" + (f" over {jax.process_count()} processes" if jax.process_count() > 1 else "")
-    say(f"{cfg.ea.algorithm} on {where}: {cfg.ea.generations} generations of {per_gen} matches of {cfg.evaluation.match_seconds:g} s, run dir {out}")
+    def on_generation(row):
+        if args.log_json:
+            print(json.dumps({k: v for k, v in row.items() if k != "time"}), flush=True)
+        speed = f"  {row['matches_per_s']:.1f} matches/s  ETA {_fmt_seconds(row['eta_s'])}" if "eta_s" in row else ""
+        _progress(f"gen {row['generation']:>3}/{cfg.ea.generations}  matches {row['matches']:>6}"
+                  f"  BSF {row['bsf']:.3f}  ASF {row['asf']:.3f}  KKBase {row['kkbase']:.3f}{speed}")
 
-    def checkpoint(state):
-        local = distributed.host_local(state)
-        if primary:
-            run_mod.save(out, local)
-            run_mod.write_progress(out, local, arena.home)
-        return local
-
-    if args.resume and run_mod.checkpoint_steps(out):
-        template = jax.tree.map(lambda a: np.zeros(a.shape, a.dtype), state_shape(run, arena))
-        state, error = None, None
-        # the primary sets damaged checkpoints aside first; then the others read the good one
-        for turn in ("primary", "others"):
-            if (turn == "primary") == primary:
-                with _warnings_as_lines("feaso evolve"):
-                    try:
-                        state = run_mod.restore(out, template)
-                    except run_mod.RunError as e:
-                        error = e
-            distributed.barrier(f"restore-{turn}")
-        if not distributed.agree(error is None):
-            raise UserError(error or "another process could not restore the run")
-        local, run.state = state, distributed.replicate(state, mesh)
-        if primary:
-            run_mod.write_progress(out, local, arena.home)  # the outputs of the state resumed from, whatever a crash left
-            run_mod.resume_metrics(out, local)
-        say(f"resumed at generation {int(local.generation)}")
-    else:
-        say("compiling and playing the initial population ...")
-        advance([run], arena)
-        local = checkpoint(run.state)
-        _report(args, run_mod.state_summary(local), cfg, None, primary, out)
-    rate = _Rate()  # from the end of the initial population (or the restore)
-    rate.update(int(local.generation) * per_gen, 0)
     with _StopAtGeneration("feaso evolve") as stop:
-        while int(local.generation) < cfg.ea.generations:
-            stop.check()
-            advance([run], arena)
-            local = checkpoint(jax.block_until_ready(run.state))
-            g = int(local.generation)
-            _report(args, run_mod.state_summary(local), cfg, rate.update(g * per_gen, (cfg.ea.generations - g) * per_gen), primary, out)
-        stop.check()  # before the race: a resume plays it
-    race = _final_race(cfg, local, arena, seed, say) if cfg.race.candidates else None
+        hooks = evolve.Hooks(
+            say=_on_terminal if primary else (lambda msg: None),
+            warn=lambda msg: print(f"feaso evolve: warning: {msg}", file=sys.stderr),
+            generation=on_generation,
+            race_round=lambda r, n, m: _progress(f"race round {r}: {n} contestants" + (f" x {m} matches per opponent" if n > 1 else "")),
+            between=stop.check,
+        )
+        result = evolve.play(cfg, seed, out, bool(args.resume), hooks)
     if not primary:
         return 0
-    line = _race_line(race) if race is not None else None
+    race = result["race"]
+    summary = run_mod.state_summary(result["state"])
+    if race is not None and args.log_json:
+        print(json.dumps({"race": evolve.race_line(race)}), flush=True)
+    print(f"done: {out}  BSF {summary['bsf']:.3f} (KKBase {summary['kkbase']:.3f}) after {summary['matches']} matches; "
+          f"best strategy {out}/best.json; plots in {out}/plots ({len(result['plots'])} files)")
     if race is not None:
-        run_mod.write_race(out, race, arena.home)
-        if args.log_json:
-            print(json.dumps({"race": line}), flush=True)
-    plots = run_figures(local, Path(out) / "plots", race, arena.home)
-    summary = run_mod.state_summary(local)
-    print(f"done: {out}  BSF {summary['bsf']:.3f} (KKBase {summary['kkbase']:.3f}) after {summary['matches']} matches; best strategy {out}/best.json; plots in {out}/plots ({len(plots)} files)")
-    if race is not None:
+        line = evolve.race_line(race)
         print(f"race: winner {line['winner']}; on {line['matches']} fresh matches fitness {line['fitness']:.3f} vs KKBase "
               f"{line['kkbase_fitness']:.3f}, difference {line['difference']:+.3f} [{line['low']:+.3f}, {line['high']:+.3f}], "
               f"paired p = {line['p']:.3g}; goals against {line['goals_against']:.3f} vs {line['kkbase_goals_against']:.3f} "
               f"(race.md)")
     return 0
-
-
-def _final_race(cfg, state, arena, seed, say):
-    """The run's answer: its best candidates and KKBase raced on fresh matches (``studies.race``)."""
-    from feaso_jax.ea import get
-    from feaso_jax.engine.stats import FitnessParams
-    from feaso_jax.studies import race
-
-    strategies, names = race.run_contestants(get(cfg.ea.algorithm), cfg, state, cfg.race.candidates)
-    say(f"race of {len(names)} candidates (KKBase among them) on fresh matches ...")
-    return race.race(arena, strategies, names, cfg.race, seed, FitnessParams(cfg.evaluation.penalty_fraction),
-                     on_round=lambda r, n, m: _progress(f"race round {r}: {n} contestants" + (f" x {m} matches per opponent" if n > 1 else "")))
-
-
-def _race_line(race) -> dict:
-    """The race's result in one flat record (the last line of `feaso evolve`)."""
-    f, g = race["confirmation"]["fitness"], race["confirmation"]["goals_against"]
-    return {"winner": race["winner"]["name"], "matches": f["winner"]["n"], "fitness": f["winner"]["mean"],
-            "kkbase_fitness": f["kkbase"]["mean"], "difference": f["mean_difference"], "low": f["difference_low"],
-            "high": f["difference_high"], "p": f["paired"]["p"], "goals_against": g["winner"]["mean"],
-            "kkbase_goals_against": g["kkbase"]["mean"]}
-
-
-def _report(args, summary, cfg, rate_eta, primary=True, out=None):
-    """A generation's line: on stderr always (a plain line when it is no terminal, for nohup,
-    SLURM and CI logs), as JSON on stdout with --log-json, and appended to the run's
-    metrics.jsonl."""
-    if not primary:
-        return
-    row = {**summary, "time": round(time.time(), 3)}
-    if rate_eta:
-        row["matches_per_s"], row["eta_s"] = round(rate_eta[0], 3), round(rate_eta[1], 1)
-    if args.log_json:
-        print(json.dumps({k: v for k, v in row.items() if k != "time"}), flush=True)
-    if out is not None:
-        from feaso_jax.studies import run_dir
-
-        run_dir.append_metrics(out, row)
-    speed = f"  {rate_eta[0]:.1f} matches/s  ETA {_fmt_seconds(rate_eta[1])}" if rate_eta else ""
-    _progress(
-        f"gen {summary['generation']:>3}/{cfg.ea.generations}  matches {summary['matches']:>6}"
-        f"  BSF {summary['bsf']:.3f}  ASF {summary['asf']:.3f}  KKBase {summary['kkbase']:.3f}{speed}"
-    )
 
 
 def cmd_sweep(args) -> int:
@@ -526,7 +426,7 @@ def cmd_sweep(args) -> int:
     generations = max(c.run.cfg.ea.generations for c in cells)
     _on_terminal(f"sweep of {len(sw.settings)} settings x {len(sw.seeds)} seeds = {len(cells)} runs on {device}: "
         f"{total} matches, dir {root}")
-    rate, t0 = _Rate(), time.perf_counter()  # timed from the end of the first batch (its compile)
+    rate, t0 = Rate(), time.perf_counter()  # timed from the end of the first batch (its compile)
     with _StopAtGeneration("feaso sweep") as stop:
         while not all(c.run.done for c in cells):
             stop.check()
@@ -814,6 +714,61 @@ def cmd_formation(args) -> int:
     return 0
 
 
+def _export_strategy(text):
+    """feaso export's STRATEGY: base (KKBase), a strategy .json file, a run directory (its
+    best.json), a shipped strategy's name, or a team with a strategy space (its seed); loaded and
+    validated now. Gives (where it came from, the Strategy)."""
+    import numpy as np
+
+    from feaso_jax import shipped
+    from feaso_jax.teams import TEAMS, get_team, is_file_spec
+    from feaso_jax.teams.home import HOME
+    from feaso_jax.teams.strategy import Strategy
+
+    if text == "base":
+        return "KKBase (the seed of team koalas)", Strategy(HOME, np.asarray(HOME.space.x_seed))
+    if is_file_spec(text) or text in TEAMS:
+        try:
+            team = get_team(text)
+        except UserError as e:
+            raise argparse.ArgumentTypeError(str(e)) from None
+        if team.space is None:
+            raise argparse.ArgumentTypeError(f"team {text!r} declares no strategy space: nothing to export")
+        return f"the seed of team {text}", Strategy(team, np.asarray(team.space.x_seed))
+    path = shipped.resolve(text, "strategy")
+    if text.endswith(".json") or path.exists():
+        source, strategy, _ = _strategy_source(text)
+        return source, strategy
+    raise argparse.ArgumentTypeError(
+        f"unknown strategy {text!r} (base, a strategy .json file, a run directory, a shipped strategy "
+        f"({', '.join(shipped.names('strategy'))}), or a team with a strategy space)"
+    )
+
+
+_export_step = _bounded(float, lambda v: 0.05 <= v <= 30.0, "expected a grid step in metres",
+                        "the grid step must be in [0.05, 30] m, got {v}")
+
+
+def cmd_export(args) -> int:
+    from feaso_jax.studies import export
+    from feaso_jax.studies.run_dir import atomic_write, writable_output
+
+    if args.step is not None and args.format != "formation":
+        raise UserError("--step applies only to --format formation")
+    source, strategy = args.strategy
+    text = export.export(strategy, args.format, 1.0 if args.step is None else args.step, source)
+    if args.out is None:
+        sys.stdout.write(text)
+        return 0
+    out = writable_output(Path(args.out), empty_dir=False)
+    try:
+        atomic_write(out, text)
+    except OSError as e:
+        raise UserError(f"--out {out}: cannot write there: {e.strerror or e}") from None
+    print(f"wrote {out}: {args.format} of {source}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="feaso", description="FEASO on a batched MuJoCo MJX soccer engine")
     from feaso_jax.studies.provenance import version
@@ -917,6 +872,28 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--ball", type=_ball_point, action="append", help="ball position X,Y in m (repeat; default 3 positions)")
     f.add_argument("--out", default="formation.png", help="PNG file to write")
     f.set_defaults(func=cmd_formation)
+
+    x = sub.add_parser(
+        "export", help="write a strategy for RoboCup agents: a parameter file, a formation table or a NumPy module",
+        description="Export a strategy in a form a RoboCup 3D agent can use:\n"
+                    "  paramfile  key<TAB>value lines, as UT Austin Villa's agents load (any team with a strategy space)\n"
+                    "  formation  CSV of the eleven role targets on a grid of ball positions, in the spirit of\n"
+                    "             HELIOS' formation files (any team with a strategy space)\n"
+                    "  python     a NumPy-only module with the strategy and role_targets(ball) (the koalas team only)\n"
+                    "Coordinates are metres in the team's own frame (own goal at x = -15).",
+        epilog="examples:\n"
+               "  feaso export robust-direct --format paramfile --out robust-direct.txt\n"
+               "  feaso export runs/20250101-120000 --format formation --step 0.5 --out formation.csv",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    x.add_argument("strategy", metavar="STRATEGY", type=_export_strategy,
+                   help="a strategy .json file, a run directory (its best.json), base (KKBase), a shipped strategy "
+                        "(robust-direct), or a team with a strategy space (its seed)")
+    x.add_argument("--format", required=True, choices=("paramfile", "formation", "python"),
+                   help="paramfile, formation or python")
+    x.add_argument("--out", default=None, metavar="PATH", help="file to write (atomically; default: stdout)")
+    x.add_argument("--step", type=_export_step, default=None, help="grid step of --format formation, m (default 1)")
+    x.set_defaults(func=cmd_export)
     return parser
 
 

@@ -1,0 +1,142 @@
+"""One EA run played to its end in a run directory (``feaso evolve``): the initial population,
+or the restore of the newest good checkpoint; after every generation a checkpoint, history.csv,
+best.json and a line of metrics.jsonl; then, for a config with a ``[race]``, the final race of
+the run's best candidates and the seed on fresh matches (``studies.race``), whose winner is
+best.json; and the run's figures. Under ``jax.distributed`` every process plays every match and
+the primary alone writes.
+
+The caller owns the presentation: ``Hooks`` receive the status lines, each generation's metrics
+row, the race's rounds, and are asked between generations whether to stop (by raising).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+import warnings
+from pathlib import Path
+from typing import Callable
+
+import jax
+import numpy as np
+
+from feaso_jax.config import Config
+from feaso_jax.ea import get
+from feaso_jax.ea.generation import Run, advance, state_shape
+from feaso_jax.engine.model import load_engine
+from feaso_jax.engine.stats import FitnessParams
+from feaso_jax.errors import UserError
+from feaso_jax.evaluation import distributed
+from feaso_jax.evaluation.pfem import make_arena, match_mesh
+from feaso_jax.studies import race as race_mod
+from feaso_jax.studies import run_dir as run_mod
+from feaso_jax.studies.plots import run_figures
+from feaso_jax.studies.progress import Rate
+
+
+def _quiet(*_):
+    return None
+
+
+@dataclasses.dataclass
+class Hooks:
+    say: Callable[[str], None] = _quiet  # a status line (the run's header, compiling, resumed)
+    warn: Callable[[str], None] = _quiet  # a warning (a damaged checkpoint set aside)
+    generation: Callable[[dict], None] = _quiet  # a generation's metrics row, after its checkpoint
+    race_round: Callable[[int, int, int], None] = _quiet  # (round, contestants, matches each)
+    between: Callable[[], None] = _quiet  # between generations and before the race: raise to stop
+
+
+def race_line(race) -> dict:
+    """The race's result in one flat record (the last line of ``feaso evolve``)."""
+    f, g = race["confirmation"]["fitness"], race["confirmation"]["goals_against"]
+    return {"winner": race["winner"]["name"], "matches": f["winner"]["n"], "fitness": f["winner"]["mean"],
+            "kkbase_fitness": f["kkbase"]["mean"], "difference": f["mean_difference"], "low": f["difference_low"],
+            "high": f["difference_high"], "p": f["paired"]["p"], "goals_against": g["winner"]["mean"],
+            "kkbase_goals_against": g["kkbase"]["mean"]}
+
+
+def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> dict:
+    """Play the run ``seed`` of ``cfg`` in ``out`` (created and locked by the caller) to its end,
+    from its newest good checkpoint when ``resume``. Returns {"state": the final state (host
+    copy), "race": the race record or None, "plots": the figures written (primary only)}."""
+    primary = distributed.is_primary()
+    mesh = match_mesh()
+    arena = make_arena(load_engine(), cfg.evaluation, mesh)
+    run = Run(cfg, seed, distributed.replicate(jax.random.PRNGKey(seed), mesh))
+    per_gen = run.matches_per_generation
+    where = f"{jax.devices()[0].device_kind} x {arena.devices}" + (f" over {jax.process_count()} processes" if jax.process_count() > 1 else "")
+    hooks.say(f"{cfg.ea.algorithm} on {where}: {cfg.ea.generations} generations of {per_gen} matches of "
+              f"{cfg.evaluation.match_seconds:g} s, run dir {out}")
+    rate = Rate()
+
+    def checkpoint(state):
+        local = distributed.host_local(state)
+        if primary:
+            run_mod.save(out, local)
+            run_mod.write_progress(out, local, arena.home)
+        return local
+
+    def report(local):
+        if not primary:
+            return
+        g = int(local.generation)
+        row = {**run_mod.state_summary(local), "time": round(time.time(), 3)}
+        rate_eta = rate.update(g * per_gen, (cfg.ea.generations - g) * per_gen) if g else None
+        if rate_eta:
+            row["matches_per_s"], row["eta_s"] = round(rate_eta[0], 3), round(rate_eta[1], 1)
+        run_mod.append_metrics(out, row)
+        hooks.generation(row)
+
+    if resume and run_mod.checkpoint_steps(out):
+        local = _restore(run, arena, out, primary, hooks)
+        run.state = distributed.replicate(local, mesh)
+        if primary:
+            run_mod.write_progress(out, local, arena.home)  # the outputs of the state resumed from, whatever a crash left
+            run_mod.resume_metrics(out, local)
+        hooks.say(f"resumed at generation {int(local.generation)}")
+    else:
+        hooks.say("compiling and playing the initial population ...")
+        advance([run], arena)
+        local = checkpoint(run.state)
+        report(local)
+    rate.update(int(local.generation) * per_gen, 0)  # rates from the end of the initial population (or the restore)
+    while int(local.generation) < cfg.ea.generations:
+        hooks.between()
+        advance([run], arena)
+        local = checkpoint(jax.block_until_ready(run.state))
+        report(local)
+    hooks.between()  # before the race: a resume plays it
+    race = None
+    if cfg.race.candidates:
+        strategies, names = race_mod.run_contestants(get(cfg.ea.algorithm), cfg, local, cfg.race.candidates)
+        hooks.say(f"race of {len(names)} candidates (KKBase among them) on fresh matches ...")
+        race = race_mod.race(arena, strategies, names, cfg.race, seed, FitnessParams(cfg.evaluation.penalty_fraction),
+                             on_round=hooks.race_round)
+    plots = []
+    if primary:
+        if race is not None:
+            run_mod.write_race(out, race, arena.home)
+        plots = run_figures(local, Path(out) / "plots", race, arena.home)
+    return {"state": local, "race": race, "plots": plots}
+
+
+def _restore(run: Run, arena, out, primary: bool, hooks: Hooks):
+    """The newest good checkpoint, host copy: the primary sets damaged checkpoints aside first
+    (each a warning), then the other processes read the good one."""
+    template = jax.tree.map(lambda a: np.zeros(a.shape, a.dtype), state_shape(run, arena))
+    state, error = None, None
+    for turn in ("primary", "others"):
+        if (turn == "primary") == primary:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                try:
+                    state = run_mod.restore(out, template)
+                except run_mod.RunError as e:
+                    error = e
+            for w in caught:
+                hooks.warn(str(w.message))
+        distributed.barrier(f"restore-{turn}")
+    if not distributed.agree(error is None):
+        raise UserError(error or "another process could not restore the run")
+    return state

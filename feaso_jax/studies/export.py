@@ -1,0 +1,227 @@
+"""An evolved strategy in forms a RoboCup agent can load (`feaso export`, issue 19).
+
+A strategy vector means something only through its team's policy (for the FEASO team,
+``teams.home.role_targets``, docs/design.md §4). These pure functions turn a ``Strategy`` into
+text for an agent outside feaso_jax:
+
+- ``paramfile``: the parameters by name, a UT Austin Villa style parameter file (any team with
+  a strategy space); the agent needs its own copy of the geometry that uses them;
+- ``formation_csv``: the eleven role targets on a grid of ball positions, a formation table in
+  the spirit of HELIOS' formation files (any team with a strategy space); the agent needs no
+  geometry, only a lookup or an interpolation between grid points;
+- ``python_module``: a NumPy-only module with the FEASO team's ``role_targets`` and the nine
+  distances (the ``koalas`` team only).
+
+Every number is written as the shortest decimal that reads back as the very float32 the JAX
+policy plays (``_number``): for a strategy file that is the file's own number.
+"""
+
+from __future__ import annotations
+
+import math
+import string
+
+import numpy as np
+
+from feaso_jax.engine.field import FIELD, clip_to_field
+from feaso_jax.engine.policy import ROLE_NAMES
+from feaso_jax.errors import UserError
+from feaso_jax.studies.provenance import version
+from feaso_jax.teams.home import HOME, STRATEGY_NAMES
+from feaso_jax.teams.strategy import Strategy
+
+FORMATS = ("paramfile", "formation", "python")
+"""The formats of ``feaso export --format``."""
+MIN_STEP, MAX_STEP = 0.05, 2 * FIELD.half_length
+"""The finest and the coarsest grid of ``formation_csv``, m (0.05 m: 601 x 401 rows)."""
+
+FRAME = (f"metres in the team's own frame: own goal at x = -{FIELD.half_length:g} (its centre (-{FIELD.half_length:g}, 0)), "
+         "attacking toward +x, "
+         f"+y to the team's left; field x in [-{FIELD.half_length:g}, {FIELD.half_length:g}], "
+         f"y in [-{FIELD.half_width:g}, {FIELD.half_width:g}]")
+"""The coordinate convention every export states (docs/teams.md, its own frame)."""
+TARGET_MARGIN = 0.5
+"""The engine clips every target to the field grown by this much, m (``engine.rollout``'s
+``clip_to_field(..., margin=0.5)``): the formation table holds the targets the players walk to."""
+
+
+def _number(v) -> str:
+    """``v`` as the shortest decimal that reads back (as float32) to the float32 the policy plays,
+    in positional notation (no exponent, which every parameter-file reader parses)."""
+    return np.format_float_positional(np.float32(v), unique=True, trim="0")
+
+
+def _version() -> str:
+    return version() or "unknown"
+
+
+def _source(strategy: Strategy, source: str | None) -> str:
+    text = source or f"{strategy.team.name} (no file)"
+    return text.replace("\r", " ").replace("\n", " ")  # a header is one line
+
+
+def paramfile(strategy: Strategy, source: str | None = None) -> str:
+    """The strategy as a RoboCup 3D agent's parameter file, the kind UT Austin Villa's agents load
+    with ``--paramsfile`` (their ``paramfiles/*.txt``: one ``key<TAB>value`` line per parameter,
+    ``#`` comments), so an agent's positioning code reads the evolved values by name
+    (``namedParams["lm_x"]``) instead of hard-coding them.
+
+    A header of ``#`` lines names the team, the ``source`` file, the feaso_jax version, the
+    frame and each parameter's unit and bounds; then one line per parameter of the team's
+    strategy space, in its order. Works for any team with a strategy space."""
+    space = strategy.team.space
+    lines = [
+        f"# feaso_jax {_version()}: strategy parameters of team {strategy.team.name}",
+        f"# source: {_source(strategy, source)}",
+        f"# {FRAME}",
+        "# parameter: unit, bounds [lower, upper]",
+    ]
+    lines += [f"#   {n}: {u}, [{lo:g}, {hi:g}]" for n, u, lo, hi in zip(space.names, space.units, space.lower, space.upper)]
+    lines += [f"{n}\t{_number(v)}" for n, v in zip(space.names, np.asarray(strategy.x).tolist())]
+    return "\n".join(lines) + "\n"
+
+
+def _grid(half: float, step: float) -> list[float]:
+    """-half, -half + step, ..., and +half itself (the field's edge is always a row)."""
+    n = int(math.floor(2 * half / step + 1e-9))
+    points = [round(-half + i * step, 9) for i in range(n + 1)]
+    if points[-1] < half - 1e-9:
+        points.append(half)
+    return points
+
+
+def ball_grid(step: float = 1.0) -> np.ndarray:
+    """The ball positions of ``formation_csv`` (rows, 2): x slowest, from (-15, -10) to (15, 10)
+    in steps of ``step`` m, the field's edges and corners included."""
+    if not (math.isfinite(step) and MIN_STEP <= step <= MAX_STEP):
+        raise UserError(f"the grid step must be a number of metres in [{MIN_STEP:g}, {MAX_STEP:g}], got {step}")
+    xs, ys = _grid(FIELD.half_length, step), _grid(FIELD.half_width, step)
+    return np.array([(x, y) for x in xs for y in ys], np.float64)
+
+
+def formation_csv(strategy: Strategy, step: float = 1.0, source: str | None = None) -> str:
+    """The team's formation as a table: where each of the eleven roles stands for each ball
+    position of a grid over the field, like the ball-and-players samples of HELIOS' formation
+    files (agent2d), from which an agent looks up or interpolates its role's target for the
+    ball it sees. The positions are ``engine.policy.formation_targets`` (the team's targets while
+    the other side restarts, so nobody goes for the ball; for the FEASO team the role targets of
+    paper Fig. 3) clipped as the engine clips them (``TARGET_MARGIN``; the FEASO team's are on
+    the field already), computed in one vmapped call.
+
+    CSV: a leading ``#`` line stating the team, the source, the version and the frame (metres,
+    the team's own frame, own goal at x = -15), the header ``ball_x,ball_y,G_x,G_y,...,CD_x,CD_y``
+    (roles in ``ROLE_NAMES`` order), then one row per ball position (``ball_grid(step)``). Works
+    for any team with a strategy space."""
+    import jax
+    import jax.numpy as jnp
+
+    from feaso_jax.engine.policy import formation_targets
+
+    balls = ball_grid(step)
+    team, x = strategy.team, jnp.asarray(strategy.x, jnp.float32)
+    play = jax.jit(jax.vmap(lambda b: clip_to_field(formation_targets(team, x, b), margin=TARGET_MARGIN)))
+    targets = np.asarray(play(jnp.asarray(balls, jnp.float32)))
+    lines = [
+        f"# feaso_jax {_version()}: formation of team {team.name} (strategy: {_source(strategy, source)}), "
+        f"one row per ball position on a grid of step {step:g} m and the field's edges; {FRAME}",
+        ",".join(["ball_x", "ball_y"] + [f"{r}_{c}" for r in ROLE_NAMES for c in "xy"]),
+    ]
+    for ball, t in zip(balls.tolist(), targets):
+        lines.append(",".join([repr(ball[0]), repr(ball[1])] + [_number(v) for v in t.reshape(-1)]))
+    return "\n".join(lines) + "\n"
+
+
+_PYTHON = string.Template('''\
+r"""FEASO defensive positioning of the Karachi Koalas team (koalas), exported by feaso_jax $version.
+
+Strategy: $source.
+
+``role_targets(ball)`` gives the eleven role targets (11, 2), in the order of ``ROLE_NAMES``, for
+a ball at ``ball`` (x, y). Coordinates: $frame.
+
+A copy of feaso_jax.teams.home.role_targets (docs/design.md, section 4) with this strategy's nine
+distances; it needs only NumPy. An agent playing on the right mirrors: ball (x, y) -> (-x, -y),
+targets back the same way.
+"""
+
+import numpy as np
+
+HALF_LENGTH = $half_length
+HALF_WIDTH = $half_width
+OWN_GOAL = np.array([-HALF_LENGTH, 0.0])
+ROLE_NAMES = $role_names
+
+# the strategy: Table 1's nine distances, m
+$constants
+STRATEGY = {$strategy}
+
+
+def _rotate(v, angle):
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
+
+
+def role_targets(ball):
+    """Where each of the eleven roles stands for a ball at ``ball`` (x, y), m: an array (11, 2)."""
+    ball = np.asarray(ball, dtype=np.float64).reshape(2)
+    hl, hw = HALF_LENGTH, HALF_WIDTH
+    bx, by = ball[0], ball[1]
+    to_goal = OWN_GOAL - ball
+    dist_goal = float(np.hypot(to_goal[0], to_goal[1]))
+    u = to_goal / max(dist_goal, 1e-6)
+    cd = ball + min(CD_BALL, dist_goal) * u
+    # facing from the ball toward the own goal (toward -x), the team's left (+y) is a clockwise turn
+    ls = ball + LS_BALL * _rotate(u, -np.pi / 4)
+    rs = ball + RS_BALL * _rotate(u, np.pi / 4)
+    forward_x = np.clip(bx + 3.0, -2.0, hl - 3.0)
+    targets = np.array(
+        [
+            [-hl + 0.5, np.clip(0.3 * by, -0.9, 0.9)],  # G
+            [np.clip(bx + 1.5, -3.0, hl - 2.0), np.clip(by, -6.0, 6.0)],  # MA
+            [forward_x, np.clip(4.0 + 0.3 * by, -hw, hw)],  # LF
+            [forward_x, np.clip(-4.0 + 0.3 * by, -hw, hw)],  # RF
+            ls,  # LS
+            rs,  # RS
+            [-hl + LM_X, np.clip(0.5 * by + 5.0, -hw, hw)],  # LM
+            [-hl + RM_X, np.clip(0.5 * by - 5.0, -hw, hw)],  # RM
+            [-hl + LD_X, cd[1] + LD_DY],  # LD
+            [-hl + RD_X, cd[1] - RD_DY],  # RD
+            cd,  # CD
+        ]
+    )
+    return np.clip(targets, [-hl, -hw], [hl, hw])
+''')
+
+
+def python_module(strategy: Strategy, source: str | None = None) -> str:
+    """The FEASO team's positioning as a self-contained Python module for an agent written in
+    Python (or a reference to port to C++): the nine distances as constants and
+    ``role_targets(ball) -> np.ndarray (11, 2)``, a NumPy-only copy of
+    ``teams.home.role_targets`` with the field's numbers written in, so it imports neither jax
+    nor feaso_jax. Only for the ``koalas`` team, whose geometry it copies (``UserError``
+    otherwise)."""
+    if strategy.team is not HOME or tuple(strategy.team.space.names) != STRATEGY_NAMES:
+        raise UserError(f"the python format needs the built-in home team (koalas), whose role_targets it copies; "
+                        f"this strategy is of team {strategy.team.name} (use --format paramfile or formation)")
+    values = dict(zip(STRATEGY_NAMES, (_number(v) for v in np.asarray(strategy.x).tolist())))
+    return _PYTHON.substitute(
+        version=_version(),
+        source=_source(strategy, source),
+        frame=FRAME,
+        half_length=repr(float(FIELD.half_length)),
+        half_width=repr(float(FIELD.half_width)),
+        role_names=repr(tuple(ROLE_NAMES)),
+        constants="\n".join(f"{n.upper()} = {v}" for n, v in values.items()),
+        strategy=", ".join(f"{n!r}: {n.upper()}" for n in values),
+    )
+
+
+def export(strategy: Strategy, fmt: str, step: float = 1.0, source: str | None = None) -> str:
+    """The text of ``strategy`` in format ``fmt`` (one of ``FORMATS``)."""
+    if fmt == "paramfile":
+        return paramfile(strategy, source)
+    if fmt == "formation":
+        return formation_csv(strategy, step, source)
+    if fmt == "python":
+        return python_module(strategy, source)
+    raise UserError(f"unknown export format {fmt!r} (choose from {', '.join(FORMATS)})")
