@@ -183,3 +183,18 @@ def test_one_at_a_time_varies_each_axis_alone_around_the_base():
     grid = sweep.parse(TINY + '[sweep]\n[sweep.axes.a]\n"ea.sigma" = [1.0, 2.0]\n[sweep.axes.b]\n"evaluation.replicas" = [1, 2, 3]\n', "g")
     assert len(grid.settings) == 6 and grid.settings[0].name == "a=1,b=1"
     assert np.all([s.cfg.ea.generations == 3 for s in grid.settings])
+
+
+def test_set_overrides_a_sweep_file_and_a_resume_applies_them_again(tmp_path, capsys):
+    sw = sweep.parse(SWEEP, "s.toml", ["sweep.seeds=[7]", "ea.generations=2"])
+    assert sw.seeds == (7,) and all(s.cfg.ea.generations == 2 for s in sw.settings) and "--set sweep.seeds=[7]" in sw.source
+    sweep.create(tmp_path / "sw", sw).close()
+    again = sweep.open_existing(tmp_path / "sw")
+    assert again.seeds == (7,) and again.settings[0].cfg.ea.generations == 2
+    with pytest.raises(sweep.SweepError, match="ea.population"):
+        sweep.parse(SWEEP, "s.toml", ["ea.population=1"])
+    path = tmp_path / "s.toml"
+    path.write_text(SWEEP)
+    assert cli.main(["sweep", "--config", str(path), "--set", "ea.popsize=3", "--out", str(tmp_path / "never")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "unknown key ea.popsize" in err[0] and not (tmp_path / "never").exists()

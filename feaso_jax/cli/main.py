@@ -398,8 +398,8 @@ def cmd_sweep(args) -> int:
     from feaso_jax.studies import run_dir
     from feaso_jax.studies import sweep as sweep_mod
 
-    if args.resume and (args.config or args.out):
-        raise UserError("--resume DIR continues that sweep with its own sweep file; drop --config/--out")
+    if args.resume and (args.config or args.out or args.set):
+        raise UserError("--resume DIR continues that sweep with its own sweep file and settings; drop --config/--out/--set")
     if not (args.resume or args.config):
         raise UserError("give --config FILE (a sweep file, e.g. experiments/sweep_quick.toml) or --resume DIR")
     if args.resume:
@@ -407,7 +407,7 @@ def cmd_sweep(args) -> int:
         sw = sweep_mod.open_existing(root)
         args.lock = run_dir.lock(root, "sweep", sweep_mod.SweepError)  # one process per sweep
     else:
-        sw = sweep_mod.load(args.config)
+        sw = sweep_mod.load(args.config, args.set)
         root = Path(args.out or os.path.join("runs", "sweep-" + time.strftime("%Y%m%d-%H%M%S")))
         args.lock = sweep_mod.create(root, sw)
     args.run_dir = root
@@ -816,6 +816,9 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--out", default=None, help="sweep directory (default runs/sweep-<timestamp>)")
     w.add_argument("--resume", metavar="DIR", default=None, help="continue the sweep in DIR from its cells' last good checkpoints")
     w.add_argument("--log-json", action="store_true", help="print one JSON line per generation on stdout")
+    w.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE",
+                   help="override one value of the sweep file, e.g. --set sweep.seeds=[0,1] or --set ea.generations=5 "
+                        "(repeatable; kept in sweep.json, a resume applies it again)")
     w.set_defaults(func=cmd_sweep)
 
     b = sub.add_parser("benchmark", help="KKRandom, KKBase and an evolved strategy on the same fresh matches, with t-tests (paper Tables 10-14)")

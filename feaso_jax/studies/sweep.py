@@ -102,6 +102,7 @@ class Sweep:
     batch_size: int
     checkpoint_every: int
     settings: tuple[Setting, ...]
+    overrides: tuple[str, ...] = ()  # --set TABLE.KEY=VALUE applied to the file (kept in sweep.json)
 
     def cell_dir(self, root: Path, setting: Setting, seed: int) -> Path:
         return Path(root) / "cells" / setting.name / f"seed={seed}"
@@ -195,12 +196,20 @@ def _settings(source: str, data: dict, axes: tuple[Axis, ...], design: str) -> t
     return base, tuple(settings)
 
 
-def parse(text: str, source: str) -> Sweep:
-    """A ``Sweep`` from a sweep file's text; every problem is a one-line ``SweepError``."""
+def parse(text: str, source: str, overrides=()) -> Sweep:
+    """A ``Sweep`` from a sweep file's text with the ``--set`` ``overrides`` applied (any table,
+    ``sweep`` included, e.g. ``sweep.seeds=[0, 1]``); every problem is a one-line ``SweepError``."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise SweepError(f"{source}: not valid TOML: {e}") from None
+    overrides = tuple(overrides)
+    if overrides:
+        try:
+            data = config_mod.apply_overrides(data, overrides)
+        except config_mod.ConfigError as e:
+            raise SweepError(str(e)) from None
+        source = f"{source} with --set {' '.join(overrides)}"
     sweep = data.pop("sweep", None)
     if not isinstance(sweep, dict):
         _fail(source, "no [sweep] table (a sweep file is an experiment config plus [sweep]; see experiments/sweep_quick.toml)")
@@ -229,11 +238,11 @@ def parse(text: str, source: str) -> Sweep:
         _fail(source, "a sweep re-evaluates each cell's best itself (sweep.reevaluate_matches); drop the [race] table")
     axes = _axes(source, sweep["axes"])
     base, settings = _settings(source, data, axes, design)
-    return Sweep(source, text, base, axes, design, seeds, settings=settings, **ints)
+    return Sweep(source, text, base, axes, design, seeds, settings=settings, overrides=overrides, **ints)
 
 
-def load(path: str | Path) -> Sweep:
-    return parse(config_mod.read_text(path, "sweep file", SweepError), str(path))
+def load(path: str | Path, overrides=()) -> Sweep:
+    return parse(config_mod.read_text(path, "sweep file", SweepError), str(path), overrides)
 
 
 # --- the sweep directory ---------------------------------------------------------------------
@@ -243,10 +252,13 @@ def create(root: Path, sw: Sweep):
     """A fresh sweep directory (refusing one that already holds a sweep or anything else); returns
     its lock (``run_dir.lock``), to be held while the sweep writes it and its cells."""
     root = Path(root)
-    held = run_mod.claim_locked(root, "sweep.json", lambda: (root / "sweep.toml").read_text() == sw.text, "sweep", SweepError)
+    def same():
+        return (root / "sweep.toml").read_text() == sw.text and json.loads((root / "sweep.json").read_text()).get("overrides", []) == list(sw.overrides)
+
+    held = run_mod.claim_locked(root, "sweep.json", same, "sweep", SweepError)
     run_mod.atomic_write(root / "sweep.toml", sw.text)
     info = {"source": sw.source, "design": sw.design, "seeds": list(sw.seeds), "axes": [a.name for a in sw.axes],
-            "settings": [s.name for s in sw.settings], "feaso_jax": run_mod.VERSION}
+            "settings": [s.name for s in sw.settings], "overrides": list(sw.overrides), "feaso_jax": run_mod.VERSION}
     run_mod.atomic_write(root / "sweep.json", json.dumps(info, indent=1) + "\n")
     return held
 
@@ -256,7 +268,11 @@ def open_existing(root: Path) -> Sweep:
     root = Path(root)
     if not (root / "sweep.json").exists():
         raise SweepError(f"{root}: not a sweep directory (no sweep.json)")
-    return load(root / "sweep.toml")
+    try:
+        overrides = json.loads((root / "sweep.json").read_text()).get("overrides", [])
+    except ValueError:
+        raise SweepError(f"{root}/sweep.json: not valid JSON") from None
+    return load(root / "sweep.toml", overrides)
 
 
 @dataclasses.dataclass
