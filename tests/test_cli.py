@@ -105,3 +105,17 @@ def test_formation_plot_is_written(tmp_path):
     assert bad.returncode == 2 and "off the 30 x 20 m field" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
     notstrategy = feaso("formation", "--home", "random")
     assert notstrategy.returncode == 2 and "--home must be base or a strategy" in notstrategy.stderr
+
+
+def test_every_subcommand_explains_itself():
+    """Each subcommand's --help has a description, its defaults and runnable-looking examples."""
+    from feaso_jax.cli.main import COMMANDS, build_parser
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command")
+    for name, p in sub.choices.items():
+        text = p.format_help()
+        assert p.description and "examples:\n  feaso " + name in text, name
+    assert set(COMMANDS) | {"export"} == set(sub.choices)
+    match = " ".join(sub.choices["match"].format_help().split())
+    assert "number of matches (default: 8)" in match and "fold_in(seed, i) (default: 0)" in match

@@ -8,6 +8,7 @@ import json
 import os
 import signal
 import sys
+import textwrap
 import time
 import warnings
 from pathlib import Path
@@ -16,11 +17,76 @@ from feaso_jax.errors import UserError
 from feaso_jax.studies.progress import Rate
 
 
+class _Help(argparse.RawDescriptionHelpFormatter):
+    """Help text with each option's default (where it has one worth telling) and the
+    description and examples laid out as written."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        default = action.default
+        if "%(default)" in text or default is None or default is False or default == [] or default == argparse.SUPPRESS \
+                or not action.option_strings:
+            return text
+        return f"{text} (default: %(default)s)"
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse with bad input reported as one line and exit code 2 (docs/design.md §11)."""
 
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", _Help)
+        super().__init__(*args, **kwargs)
+
     def error(self, message):
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+COMMANDS = {
+    "match": ("Play N matches of the home team against one opponent in one batch and print their mean statistics "
+              "(goals, possession, time in each region, the fitness of Eq. 4).",
+              ["feaso match --home robust-direct --opponent champion --matches 64 --seconds 120",
+               "feaso match --home examples/wall_team.py:WALL --opponent direct --json"]),
+    "opponents": ("List the built-in opponents; with --profile, play each against statue, KKBase and KKRandom and tabulate "
+                  "how it attacks (kicks, passes, scoring distance, goals).",
+                  ["feaso opponents", "feaso opponents --profile --matches 128 --seconds 300 --opponent swarm"]),
+    "evolve": ("Evolve the home team's strategy (the paper's GA, an ES or CMA-ES) into a run directory: checkpoints every "
+               "generation, history.csv, metrics.jsonl, best.json, plots, and for robust configs the final race on fresh "
+               "matches. --resume continues a run from its last good checkpoint.",
+               ["feaso evolve --config paper --out runs/paper", "feaso evolve --config robust --seed 1 --out runs/robust-s1",
+                "feaso evolve --config quick --set ea.generations=10 --set evaluation.opponents='[\"direct\", \"champion\"]'",
+                "feaso evolve --resume runs/robust-s1"]),
+    "sweep": ("Run a grid (or one-at-a-time design) of EA settings x seeds as one batch of matches (paper section 5.1), "
+              "re-evaluate each cell's best against KKBase on fresh matches, and summarise.",
+              ["feaso sweep --config sweep_quick --out runs/sweep", "feaso sweep --config sweep_paper --set sweep.seeds='[0, 1]'",
+               "feaso sweep --resume runs/sweep"]),
+    "benchmark": ("The paper's section 5.3 protocol: KKRandom, KKBase and a strategy play the same fresh matches against each "
+                  "opponent; means with 95 % intervals, paired t-tests with Holm's correction, and the matches a test would "
+                  "need to see each difference (Tables 10-14).",
+                  ["feaso benchmark --strategy robust-direct --config robust_benchmark",
+                   "feaso benchmark --strategy runs/paper --config paper_benchmark",
+                   "feaso benchmark --strategy best.json --opponents direct,champion --matches 1000"]),
+    "search": ("The map of the strategy box: scrambled Sobol points and the seed (KKBase) raced by successive halving on fresh "
+               "common matches against each opponent, the winner confirmed against KKBase on new matches.",
+               ["feaso search --points 1023 --matches 16 --eta 4 --confirm 2000 --opponents direct",
+                "feaso search --home examples/wall_team.py:WALL --points 64 --seconds 120"]),
+    "score": ("Score real matches with the engine's statistics and fitness: SimSpark monitor logs and rcssserver 2D .rcg "
+              "logs, plain or compressed, single files, archives or directories.",
+              ["feaso score match.log.gz --home right", "feaso score competition.tar.bz2 --json"]),
+    "replay": ("Play one match (match --match of `feaso match --seed K`) and write it as a SimSpark monitor log for RoboViz, "
+               "or as a GIF.",
+               ["feaso replay --home robust-direct --opponent champion --out match.log.gz",
+                "feaso replay --seconds 60 --out match.gif"]),
+    "formation": ("Plot where the home team's eleven roles stand for some ball positions (paper Fig. 3).",
+                  ["feaso formation --home robust-direct --out robust.png", "feaso formation --ball -10,5 --ball 6,0"]),
+}
+"""Each subcommand's description and examples for its --help."""
+
+
+def _command(sub, name: str, help: str):
+    """A subcommand with its one-line ``help``, and the description and examples of ``COMMANDS``."""
+    description, examples = COMMANDS[name]
+    return sub.add_parser(name, help=help, description=textwrap.fill(description, 100),
+                          epilog="examples:\n" + "\n".join(f"  {e}" for e in examples))
 
 
 MAX_COUNT = 10_000_000
@@ -775,19 +841,19 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser.add_argument("--version", action="version", version=f"feaso {version() or 'unknown'}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    m = sub.add_parser("match", help="play N matches in one batch and report their statistics")
+    m = _command(sub, "match", "play N matches in one batch and report their statistics")
     m.add_argument(
-        "--home", type=_home_spec, default="base", help="home (left) team: base (KKBase), random (KKRandom), a strategy .json, or a scripted team"
+        "--home", type=_home_spec, default="base", help="home (left) team: base (KKBase), random (KKRandom), a strategy .json, a shipped strategy (robust-direct), or any team"
     )
     m.add_argument("--opponent", type=_team_name, default="direct", help="opponent (right) team (see feaso opponents)")
     m.add_argument("--matches", type=_positive_int, default=8, help="number of matches")
     m.add_argument("--seconds", type=_positive_float, default=300.0, help="game time per match, s")
     m.add_argument("--seed", type=_seed, default=0, help="run seed; match i uses key fold_in(seed, i)")
     m.add_argument("--batch-size", type=_positive_int, default=None, help="matches per device call (default: all)")
-    m.add_argument("--json", action="store_true", help="print the statistics as JSON (format in README)")
+    m.add_argument("--json", action="store_true", help="print the statistics as JSON (format in docs/cli.md)")
     m.set_defaults(func=cmd_match)
 
-    o = sub.add_parser("opponents", help="list the opponent teams, one line each")
+    o = _command(sub, "opponents", "list the opponent teams, one line each")
     o.add_argument("--json", action="store_true", help="print the list (or the profile) as JSON")
     o.add_argument("--profile", action="store_true", help="play each opponent against statue, KKBase and KKRandom and tabulate how it attacks")
     o.add_argument("--matches", type=_positive_int, default=64, help="matches per row of the profile")
@@ -796,7 +862,7 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--opponent", type=_team_name, action="append", help="profile only this team (repeat; default: the five opponents)")
     o.set_defaults(func=cmd_opponents)
 
-    e = sub.add_parser("evolve", help="evolve the defensive strategy (the paper's GA, ES or CMA-ES) into a run directory")
+    e = _command(sub, "evolve", "evolve the defensive strategy (the paper's GA, ES or CMA-ES) into a run directory")
     e.add_argument("--config", type=_config_path, default=None,
                    help="experiment TOML, or a shipped config by name: quick (the default), paper, robust, robust_cpu, ...")
     e.add_argument("--out", default=None, help="run directory (default runs/<timestamp>)")
@@ -810,7 +876,7 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--process-id", type=int, default=None, help="this process, 0 .. N-1 (also $FEASO_PROCESS_ID); 0 writes the run directory")
     e.set_defaults(func=cmd_evolve)
 
-    w = sub.add_parser("sweep", help="run a grid of EA settings x seeds as one batch (paper section 5.1) and summarise it")
+    w = _command(sub, "sweep", "run a grid of EA settings x seeds as one batch (paper section 5.1) and summarise it")
     w.add_argument("--config", type=_config_path, default=None,
                    help="sweep file: an experiment config plus a [sweep] table, or a shipped one by name (sweep_quick, sweep_paper)")
     w.add_argument("--out", default=None, help="sweep directory (default runs/sweep-<timestamp>)")
@@ -821,7 +887,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "(repeatable; kept in sweep.json, a resume applies it again)")
     w.set_defaults(func=cmd_sweep)
 
-    b = sub.add_parser("benchmark", help="KKRandom, KKBase and an evolved strategy on the same fresh matches, with t-tests (paper Tables 10-14)")
+    b = _command(sub, "benchmark", "KKRandom, KKBase and an evolved strategy on the same fresh matches, with t-tests (paper Tables 10-14)")
     b.add_argument("--strategy", type=_strategy_source, required=True, help="strategy .json file, or a run directory (its best.json)")
     b.add_argument("--config", type=_config_path, default=None,
                    help="TOML with a [benchmark] table, or a shipped one by name (paper_benchmark, robust_benchmark); default 500 matches vs each opponent")
@@ -836,7 +902,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override one config value, e.g. --set benchmark.matches=1000 (repeatable)")
     b.set_defaults(func=cmd_benchmark)
 
-    se = sub.add_parser("search", help="race Sobol points of the strategy box and KKBase on fresh matches: is there a better defence?")
+    se = _command(sub, "search", "race Sobol points of the strategy box and KKBase on fresh matches: is there a better defence?")
     se.add_argument("--points", type=_positive_int, default=64, help="Sobol points in the home team's strategy box (its seed, KKBase, is added)")
     se.add_argument("--home", type=_evolvable_team, default="koalas",
                     help="the team whose strategy space is searched: koalas (the nine distances) or PATH.py:NAME")
@@ -850,7 +916,7 @@ def build_parser() -> argparse.ArgumentParser:
     se.add_argument("--out", default=None, help="output directory (default runs/search-<time>)")
     se.set_defaults(func=cmd_search)
 
-    sc = sub.add_parser("score", help="statistics and fitness of real SimSpark (.log) or rcssserver 2D (.rcg) match logs, "
+    sc = _command(sub, "score", "statistics and fitness of real SimSpark (.log) or rcssserver 2D (.rcg) match logs, "
                                       "one or many (archives, directories)")
     sc.add_argument("paths", nargs="+", metavar="PATH",
                     help="a SimSpark monitor log or an .rcg game log (plain, .gz or .bz2), a directory of logs (recursively), "
@@ -860,7 +926,7 @@ def build_parser() -> argparse.ArgumentParser:
     sc.add_argument("--json", action="store_true", help="print the statistics as JSON")
     sc.set_defaults(func=cmd_score)
 
-    r = sub.add_parser("replay", help="play one match and write it as a SimSpark log (RoboViz) or a GIF")
+    r = _command(sub, "replay", "play one match and write it as a SimSpark log (RoboViz) or a GIF")
     r.add_argument("--home", type=_home_spec, default="base", help="base (KKBase), random (KKRandom), a strategy .json file or a scripted team")
     r.add_argument("--opponent", type=_team_name, default="direct", help="opponent (right) team")
     r.add_argument("--seed", type=_seed, default=0, help="the match is match --match of `feaso match --seed K`")
@@ -869,7 +935,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", required=True, help="FILE.log or FILE.log.gz (SimSpark monitor log) or FILE.gif")
     r.set_defaults(func=cmd_replay)
 
-    f = sub.add_parser("formation", help="plot the home team's role targets for some ball positions (paper Fig. 3)")
+    f = _command(sub, "formation", "plot the home team's role targets for some ball positions (paper Fig. 3)")
     f.add_argument("--home", type=_home_spec, default="base",
                    help="base (KKBase), a strategy .json file, or a team with a strategy space (PATH.py:NAME)")
     f.add_argument("--ball", type=_ball_point, action="append", help="ball position X,Y in m (repeat; default 3 positions)")
