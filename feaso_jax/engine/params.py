@@ -19,6 +19,16 @@ class EngineParams:
     perf/throughput.py (see README): k=1 costs far more per physics step, k=5 keeps the
     policy and referee under the physics cost, k=10 makes players react late."""
 
+    scan_unroll: int = 1
+    """Decision steps per iteration of the match's loop (``lax.scan(unroll=...)``): the same rules
+    in fewer loop iterations, a latency knob for small batches on a GPU (perf/step_latency.py).
+    XLA fuses across the unrolled steps, which changes the last bits of the floating-point
+    results, so a match is not bit-identical to ``scan_unroll = 1``'s; its statistics agree
+    within noise."""
+    physics_unroll: bool = False
+    """Unroll the ``decision_steps`` physics steps inside a decision step into straight-line code
+    (another latency knob; on the CPU it left 16 recorded matches bit-identical)."""
+
     # --- players (NAO, docs/engine-parameters.md §3.3) -----------------------------------------------
     max_forward_speed: float = 0.7  # m/s, UT Austin Villa 2011 sprint 0.64 -> 0.71 m/s
     max_side_speed: float = 0.4  # m/s, estimate 0.3-0.5
@@ -56,8 +66,8 @@ class EngineParams:
     kickoff_left: bool = False  # docs/design.md §3: the opponent (right) kicks off by default
 
     def __post_init__(self) -> None:
-        if self.decision_steps < 1:
-            raise ValueError("decision_steps must be >= 1")
+        if self.decision_steps < 1 or self.scan_unroll < 1:
+            raise ValueError("decision_steps and scan_unroll must be >= 1")
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
             if isinstance(v, float) and not (v >= 0 and math.isfinite(v)):

@@ -245,7 +245,7 @@ def _move(engine: Engine, s: MatchState, intent: Intent, speed):
         return (d, jnp.where(first, e, event), jnp.where(first, d.qpos[0:2], event_pos)), None
 
     (data, event, event_pos), _ = jax.lax.scan(
-        physics, (s.data, jnp.int32(referee.NO_EVENT), jnp.zeros(2)), jnp.arange(p.decision_steps)
+        physics, (s.data, jnp.int32(referee.NO_EVENT), jnp.zeros(2)), jnp.arange(p.decision_steps), unroll=p.physics_unroll
     )
     pos = clip_to_field(players.separate(s.pos + vel * dt, p.body_radius), margin=0.5)
     return dataclasses.replace(s, data=data, pos=pos, heading=heading, vel=vel), (event, event_pos)
@@ -367,7 +367,7 @@ def play(engine: Engine, home: Team, away: Team, home_params, away_params, state
             frame = Frame(s.time, s.data.qpos[0:3], s.pos, s.heading, s.fallen_timer > 0, s.mode, s.stats.goals)
         return s, frame
 
-    return jax.lax.scan(body, state, None, length=n_steps)
+    return jax.lax.scan(body, state, None, length=n_steps, unroll=min(engine.params.scan_unroll, max(n_steps, 1)))
 
 
 def finish(state: MatchState) -> MatchState:
