@@ -104,7 +104,7 @@ def test_formation_plot_is_written(tmp_path):
     bad = feaso("formation", "--ball=40,0")
     assert bad.returncode == 2 and "off the 30 x 20 m field" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
     notstrategy = feaso("formation", "--home", "random")
-    assert notstrategy.returncode == 2 and "--home must be base or a strategy" in notstrategy.stderr
+    assert notstrategy.returncode == 2 and "--home must be base, a strategy .json file or a team with a strategy space" in notstrategy.stderr
 
 
 def test_every_subcommand_explains_itself():

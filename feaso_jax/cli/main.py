@@ -203,7 +203,7 @@ def _warnings_as_lines(prog: str):
 class _MatchProgress:
     """``done/total matches, matches/s, ETA`` on stderr when it is a terminal.
 
-    Several ``play_in_batches`` calls can share one display (``batches(label)`` gives each its
+    Several ``play_batches`` calls can share one display (``batches(label)`` gives each its
     callback). The rate is timed from the end of the first device call, which includes a compile.
     """
 
@@ -241,12 +241,13 @@ def cmd_match(args) -> int:
     from feaso_jax.engine import rollout
     from feaso_jax.engine.model import load_engine
     from feaso_jax.engine.stats import summaries
+    from feaso_jax.evaluation.pfem import play_batches
     from feaso_jax.teams import get_team
 
     engine = load_engine()
     keys = rollout.match_keys(args.seed, jnp.arange(args.matches))
     home, hp = args.home.home_side(keys)
-    stats, compile_s, wall = rollout.play_in_batches(
+    stats, compile_s, wall = play_batches(
         engine, home, get_team(args.opponent), hp, (), keys, args.seconds, args.batch_size or 0,
         on_batch=_MatchProgress(args.matches).batches(),
     )

@@ -20,6 +20,7 @@ import numpy as np
 
 from feaso_jax.config import Config
 from feaso_jax.ea import get
+from feaso_jax.engine import rollout
 from feaso_jax.evaluation import pfem
 from feaso_jax.evaluation.pfem import Arena, match_inputs, matches_per_candidate, play
 from feaso_jax.teams import home_team
@@ -101,11 +102,14 @@ def _tell(cfg: Config, mesh, tell, first, candidates, stats):
 
 def state_shape(run: Run, arena: Arena):
     """The shapes and dtypes of ``run``'s state (the template a checkpoint is restored into),
-    traced through generation 0 without playing it."""
+    traced through generation 0 without playing it (the matches' statistics are traced through
+    ``rollout.play_matches``, whose shapes the batched ``play`` returns)."""
+    alg = get(run.cfg.ea.algorithm)
 
     def first(key):
-        r = Run(run.cfg, run.seed, key)
-        advance([r], arena)
-        return r.state
+        cands = alg.ask_initial(run.cfg, key)
+        home_params, away_params, keys = match_inputs(run.cfg.evaluation, np.int32(run.seed), 0, cands)
+        stats = rollout.play_matches(arena.engine, arena.home, arena.opponents_team, home_params, away_params, keys, arena.seconds)
+        return _tell(run.cfg, arena.mesh, alg.tell_initial, key, cands, stats)
 
     return jax.eval_shape(first, run.key)

@@ -27,7 +27,6 @@ import time
 
 import jax
 import jax.numpy as jnp
-import numpy as np
 from mujoco import mjx
 
 from feaso_jax.engine import kicks, players, referee
@@ -414,15 +413,25 @@ def play_matches(engine: Engine, home: Team, away: Team, home_params, away_param
 
 
 def compile_matches(engine: Engine, home: Team, away: Team, home_params, away_params, keys, seconds: float):
-    """Compile the batched match ahead of time for these shapes.
+    """Compile the batched match ahead of time for these shapes (and shardings), once per process.
 
-    Returns (compiled function of (home_params, away_params, keys), seconds spent compiling);
-    with the persistent cache on (``feaso_jax.compile_cache``) a second process loads it.
+    Returns (compiled function of (home_params, away_params, keys), seconds spent compiling now:
+    0 when this process compiled it before); with the persistent cache on
+    (``feaso_jax.compile_cache``) a second process loads it.
     """
     t0 = time.perf_counter()
     fn = _batched(engine, home, away, engine.steps_for(seconds), False)
-    compiled = fn.lower(home_params, away_params, keys).compile()
-    return compiled, time.perf_counter() - t0
+    leaves, tree = jax.tree.flatten((home_params, away_params, keys))
+    signature = (fn, tree, tuple((a.shape, str(a.dtype), getattr(a, "sharding", None)) for a in leaves))
+    if signature not in _COMPILED:
+        if len(_COMPILED) >= 64:
+            _COMPILED.pop(next(iter(_COMPILED)))
+        _COMPILED[signature] = fn.lower(home_params, away_params, keys).compile()
+    return _COMPILED[signature], time.perf_counter() - t0
+
+
+_COMPILED: dict = {}
+"""Compiled batched matches by (jitted match, argument shapes, dtypes and shardings), oldest first."""
 
 
 LANES = 16
@@ -457,32 +466,3 @@ def call_size(batch_size: int, total: int, devices=None) -> int:
 def padded(n: int) -> int:
     """``n`` matches rounded up to whole SIMD vectors (``LANES``)."""
     return n + -n % LANES
-
-
-def play_in_batches(engine: Engine, home: Team, away: Team, home_params, away_params, keys, seconds: float,
-                    batch_size: int = 0, on_batch=None):
-    """``play_matches`` over ``len(keys)`` matches in device calls of at most ``batch_size``
-    (0: all at once; on a CPU at most ``CPU_CALL_LIMIT``), compiled once: every call is padded to
-    whole ``LANES`` and the last to the call size with copies of the last match, so a match's
-    result does not depend on how many were asked for.
-
-    ``on_batch(done, total)`` is called after each device call (a progress display). Returns
-    (``MatchStats`` on the host with a leading axis of ``len(keys)``, compile seconds, play
-    seconds after the compile).
-    """
-    total = int(keys.shape[0])
-    batch = padded(call_size(batch_size, total, jax.devices()[:1]))
-    compiled, compile_s, parts = None, 0.0, []
-    t0 = time.perf_counter()
-    for start in range(0, total, batch):
-        idx = jnp.minimum(jnp.arange(start, start + batch), total - 1)
-        hp, ap = jax.tree.map(lambda a: a[idx], home_params), jax.tree.map(lambda a: a[idx], away_params)
-        if compiled is None:
-            compiled, compile_s = compile_matches(engine, home, away, hp, ap, keys[idx], seconds)
-            t0 = time.perf_counter()
-        n = min(batch, total - start)
-        parts.append(jax.tree.map(lambda a: np.asarray(a)[:n], jax.device_get(compiled(hp, ap, keys[idx]))))
-        if on_batch is not None:
-            on_batch(start + n, total)
-    stats = jax.tree.map(lambda *a: np.concatenate(a), *parts)
-    return stats, compile_s, time.perf_counter() - t0

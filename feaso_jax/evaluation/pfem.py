@@ -17,7 +17,8 @@ opponents) or the plain mean.
 Over several devices (all of this process's, or all of several processes' after
 ``jax.distributed.initialize``) the match axis is sharded on a 1-D mesh ``"matches"``: the batch
 is padded with copies of its last match to a multiple of ``rollout.LANES`` per device, each device plays
-its slice, and the results come back replicated on every device. A match's result does not
+its slice, and every process gets every result (``play_batches``, the one batching routine, also
+used by the benchmark, the landscape and ``feaso match``). A match's result does not
 depend on the device that plays it, so the EA's history is the same on one device or many.
 """
 
@@ -25,6 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import time
 
 import jax
 import jax.numpy as jnp
@@ -125,26 +127,64 @@ def match_inputs(cfg: EvaluationConfig, seed, generation, candidates):
     return candidates[cand.reshape(-1)], opp.reshape(-1).astype(jnp.int32), keys
 
 
-@functools.partial(jax.jit, static_argnums=0)
 def play(arena: Arena, home_params, away_params, keys):
     """Play the matches (home strategies, opponent indices into ``arena.opponent_names``,
-    keys), in device calls of ``arena.batch_size`` sharded over the mesh. Returns their
-    ``MatchStats``, replicated."""
-    total = keys.shape[0]
-    # device calls of `chunk` matches, a multiple of rollout.LANES per device; the padding is copies of
-    # the last match, whose results are dropped
-    chunk = rollout.call_size(arena.batch_size, total, arena.device_list)
-    chunk += -chunk % (arena.devices * rollout.LANES)
-    n_chunks = -(-total // chunk)
-    idx = jnp.minimum(jnp.arange(n_chunks * chunk), total - 1).reshape(n_chunks, chunk)
+    keys) in ``arena``: ``play_batches`` with its home team, opponents, match length, call
+    size and mesh. Returns their ``MatchStats`` on the host."""
+    return play_batches(arena.engine, arena.home, arena.opponents_team, home_params, away_params, keys, arena.seconds,
+                        arena.batch_size, arena.mesh)[0]
 
-    def one_call(i):
-        hp, ap, k = _constrain(arena.mesh, (home_params[i], away_params[i], keys[i]), PartitionSpec("matches"))
-        return rollout.play_matches(arena.engine, arena.home, arena.opponents_team, hp, ap, k, arena.seconds)
 
-    stats = one_call(idx[0]) if n_chunks == 1 else jax.lax.map(one_call, idx)
-    stats = jax.tree.map(lambda a: a.reshape(-1, *a.shape[(1 if n_chunks == 1 else 2):])[:total], stats)
-    return replicated(arena.mesh, stats)  # every device (and process) gets every result
+def play_batches(engine: Engine, home: Team, away: Team, home_params, away_params, keys, seconds: float,
+                 batch_size: int = 0, mesh: Mesh | None = None, on_batch=None):
+    """The one batching routine: ``len(keys)`` matches (per-match parameters of each side with a
+    leading batch axis, or ``()``) in device calls of at most ``batch_size`` (0: all at once; on a
+    CPU at most ``rollout.CPU_CALL_LIMIT`` per device), compiled once. Every call is padded to
+    whole ``rollout.LANES`` per device, and the last to the call size, with copies of the last
+    match, whose results are dropped: a match's result does not depend on how many were asked
+    for, on the other matches or on the device. Over a ``mesh`` each call's matches are sharded
+    on ``"matches"`` and every process gets every result.
+
+    ``on_batch(done, total)`` is called after each device call (a progress display). Returns
+    (``MatchStats`` on the host with a leading axis of ``len(keys)``, compile seconds, play
+    seconds after the compile)."""
+    total = int(keys.shape[0])
+    devices = jax.devices()[:1] if mesh is None else list(mesh.devices.flat)
+    chunk = rollout.call_size(batch_size, total, devices)
+    chunk += -chunk % (len(devices) * rollout.LANES)
+    inputs = jax.tree.map(lambda a: np.asarray(jax.device_get(a)), (home_params, away_params, keys))
+    compiled, compile_s, parts = None, 0.0, []
+    t0 = time.perf_counter()
+    for start in range(0, total, chunk):
+        idx = np.minimum(np.arange(start, start + chunk), total - 1)
+        hp, ap, k = _on_devices(mesh, jax.tree.map(lambda a: a[idx], inputs))
+        if compiled is None:
+            compiled, compile_s = rollout.compile_matches(engine, home, away, hp, ap, k, seconds)
+            t0 = time.perf_counter()
+        n = min(chunk, total - start)
+        parts.append(jax.tree.map(lambda a: a[:n], _on_host(compiled(hp, ap, k))))
+        if on_batch is not None:
+            on_batch(start + n, total)
+    stats = jax.tree.map(lambda *a: np.concatenate(a), *parts)
+    return stats, compile_s, time.perf_counter() - t0
+
+
+def _on_devices(mesh: Mesh | None, tree):
+    """Host arrays as device arrays: on the default device, or sharded on ``mesh``'s
+    ``"matches"`` axis (every process holds the same host arrays and puts its own shards)."""
+    if mesh is None:
+        return jax.device_put(tree)
+    sharding = NamedSharding(mesh, PartitionSpec("matches"))
+    return jax.tree.map(lambda a: jax.make_array_from_callback(a.shape, sharding, lambda i, a=a: a[i]), tree)
+
+
+def _on_host(tree):
+    """Device results as host arrays, all of them on every process."""
+    if jax.process_count() > 1:
+        from jax.experimental import multihost_utils
+
+        return jax.tree.map(np.asarray, multihost_utils.process_allgather(tree, tiled=True))
+    return jax.tree.map(np.asarray, jax.device_get(tree))
 
 
 def match_fitness(cfg: EvaluationConfig, stats, n: int):

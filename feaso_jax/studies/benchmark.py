@@ -10,7 +10,7 @@ two-sample Welch test is reported beside it). The keys are a stream of their own
 benchmark match is one the EA saw: it is a re-evaluation on fresh matches, free of the winner's
 curse of the EA's best-so-far.
 
-The three teams' matches against one opponent are one batched rollout (``rollout.play_in_batches``).
+The three teams' matches against one opponent are one batched rollout (``evaluation.pfem.play_batches``).
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ import numpy as np
 from feaso_jax.config import BenchmarkConfig
 from feaso_jax.engine import rollout
 from feaso_jax.engine.stats import FitnessParams, fitness_terms
+from feaso_jax.evaluation.pfem import play_batches
 from feaso_jax.studies import significance
 from feaso_jax.teams import get_team, home_side, team_index
 
@@ -81,9 +82,9 @@ def play_opponent(engine, opponent: str, strategy, matches: int, seconds: float,
     ``matches`` keys, as one batched rollout. Returns ({team: {measure: (matches,)}}, play s)."""
     keys = match_keys(seed, opponent, matches)
     params_per_team = [home_side(spec, keys, strategy.x, strategy.team)[1] for spec in HOME_TEAMS.values()]
-    stats, _, play_s = rollout.play_in_batches(
+    stats, _, play_s = play_batches(
         engine, strategy.team, get_team(opponent), jnp.concatenate(params_per_team), (),
-        jnp.concatenate([keys] * len(HOME_TEAMS)), seconds, batch_size, on_batch,
+        jnp.concatenate([keys] * len(HOME_TEAMS)), seconds, batch_size, on_batch=on_batch,
     )
     values = per_match(stats, params)
     samples = {

@@ -19,6 +19,7 @@ import numpy as np
 from feaso_jax.engine import rollout
 from feaso_jax.engine.policy import Team
 from feaso_jax.engine.stats import FitnessParams, pfem_aggregate
+from feaso_jax.evaluation.pfem import play_batches
 from feaso_jax.studies.benchmark import per_match
 from feaso_jax.teams import get_team
 from feaso_jax.teams.home import HOME
@@ -60,9 +61,9 @@ def score(engine, strategies, opponent: str, replicas: int, seconds: float, seed
     strategies = jnp.asarray(strategies)
     n = strategies.shape[0]
     keys = rollout.match_keys(seed, LANDSCAPE_STREAM, jnp.arange(replicas))
-    stats, _, _ = rollout.play_in_batches(
+    stats, _, _ = play_batches(
         engine, team, get_team(opponent), jnp.repeat(strategies, replicas, axis=0), (),
-        jnp.tile(keys, (n, 1)), seconds, batch_size, on_batch,
+        jnp.tile(keys, (n, 1)), seconds, batch_size, on_batch=on_batch,
     )
     out = {k: v.reshape(n, replicas) for k, v in per_match(stats, FitnessParams(penalty_fraction)).items()}
     out["pfem"] = np.asarray(pfem_aggregate(out["fitness"], axis=-1))

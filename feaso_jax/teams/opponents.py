@@ -179,13 +179,21 @@ def champion_act(params, obs, key):
 # swarm
 
 
+SWARM_SHOOT_FROM = 11.0  # m from the goal centre
+SWARM_RUSH = 5.0  # m: the length of each kick toward the goal until then
+
+
 def swarm_act(params, obs, key):
     del params, key
-    goal = jnp.array([HL + 3.0, 0.0])
+    ball = obs.ball_pos
     # everyone heads for the ball from its own side, a little spread so they do not stack
     spread = jnp.stack([-0.8 * jnp.ones(N), jnp.linspace(-2.0, 2.0, N)], axis=1)
-    target = formation(jnp.broadcast_to(obs.ball_pos, (N, 2)) + spread, obs.ball_pos, jnp.zeros(2))
-    return _act(obs, target, goal)
+    target = formation(jnp.broadcast_to(ball, (N, 2)) + spread, ball, jnp.zeros(2))
+    # kick and rush: the ball straight at the goal, the swarm following; shoot once in range
+    goal = jnp.array([HL, 0.0])
+    rush = ball + SWARM_RUSH * (goal - ball) / jnp.maximum(distance_to_goal(ball), 1e-6)
+    aim = jnp.where(distance_to_goal(ball) < SWARM_SHOOT_FROM, best_shot(ball, obs.opp_pos)[0], rush)
+    return _act(obs, target, aim)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -203,7 +211,10 @@ WINGS_BASE = jnp.array(
     ]
 )
 STRIKERS = (9, 10)
-CROSS_SPOT = jnp.array([HL - 3.5, 0.0])
+FAR_POST_RUN = jnp.array([HL - 3.0, -2.0])  # m, for a cross from the +y wing (mirrored for -y)
+NEAR_RUN = jnp.array([HL - 6.5, 1.0])  # m, the second striker, at the edge of the area
+WINGS_SHOOT_FROM = 12.0  # m: strikers shoot first time inside this range of the goal centre
+WINGS_CARRY = 6.0  # m: how far up the wing each kick carries the ball
 
 
 def wings_act(params, obs, key):
@@ -212,15 +223,19 @@ def wings_act(params, obs, key):
     target = formation(WINGS_BASE, ball, jnp.array([0.6, 0.2]))
     side = jnp.where(ball[1] >= 0, 1.0, -1.0)
     attacking = ball[0] > 0
-    # strikers wait either side of the penalty spot while the ball is in the opponent half
-    for j, dy in zip(STRIKERS, (1.2, -1.2)):
-        target = target.at[j].set(jnp.where(attacking, CROSS_SPOT + jnp.array([0.0, dy]), target[j]))
+    # while the ball is in the opponent half, one striker runs to the far post (away from the
+    # ball's wing, where a defence that shifts to the ball leaves room), one to the edge of the area
+    mirror = jnp.array([1.0, 1.0]) * jnp.array([1.0, side])
+    for j, spot in zip(STRIKERS, (FAR_POST_RUN * mirror, NEAR_RUN * mirror)):
+        target = target.at[j].set(jnp.where(attacking, spot, target[j]))
     wide = jnp.abs(ball[1]) > 4.0
     final_third = ball[0] > HL / 3
-    close = (distance_to_goal(ball) < 7.0) & (jnp.abs(ball[1]) < 4.0)
-    to_wing = jnp.stack([jnp.minimum(ball[0] + 6.0, HL - 1.0), side * 7.5])
-    striker = nearest_player(obs.own_pos, CROSS_SPOT, ~obs.own_fallen & (jnp.arange(N) >= STRIKERS[0]))
-    cross = obs.own_pos[striker]
+    close = (distance_to_goal(ball) < WINGS_SHOOT_FROM) & (jnp.abs(ball[1]) < 5.0)
+    to_wing = jnp.stack([jnp.minimum(ball[0] + WINGS_CARRY, HL - 1.0), side * 7.5])
+    # the cross goes to the far-post runner, or the edge of the area when its lane is blocked
+    runners = obs.own_pos[jnp.array(STRIKERS)]
+    open_lane = lane_clearance(ball, runners, obs.opp_pos)
+    cross = runners[jnp.argmax(open_lane + jnp.array([1.0, 0.0]))]
     aim = jnp.where(close, best_shot(ball, obs.opp_pos)[0], jnp.where(wide & final_third, cross, to_wing))
     return _act(obs, target, aim)
 
@@ -237,6 +252,9 @@ PASSING_BASE = jnp.array(
         [5.0, 7.0], [5.0, -7.0],  # wide forwards
     ]
 )
+
+
+PASSING_SHOOT_FROM = 11.0  # m: a shot through an open lane from inside this range
 
 
 def pass_target(obs, passer):
@@ -267,7 +285,7 @@ def passing_act(params, obs, key):
     lead = obs.own_pos[j] + jnp.array([0.7, 0.0])
     aim = jnp.where(score > 0, lead, best_dribble(ball, obs.opp_pos, 3.0))
     shot, clear = best_shot(ball, obs.opp_pos)
-    shoot = (distance_to_goal(ball) < 9.0) & ((clear > 0.3) | (distance_to_goal(ball) < 4.0))
+    shoot = (distance_to_goal(ball) < PASSING_SHOOT_FROM) & ((clear > 0.3) | (distance_to_goal(ball) < 4.0))
     aim = jnp.where(shoot, shot, aim)
     return _act(obs, target, aim)
 
