@@ -58,22 +58,33 @@ def test_opponents_attack_differently(against_statue):
     assert passes["passing"] > 4 * max(passes["swarm"], 0.25)
     # the passing team needs many more kicks per goal than the direct attack
     per_goal = {n: kicks[n] / max(st.goals[:, 1].mean(), 1e-6) for n, st in against_statue.items()}
-    assert per_goal["passing"] > 1.5 * per_goal["direct"]
+    assert per_goal["passing"] > 1.3 * per_goal["direct"]
 
 
-def test_strategy_matters_against_the_training_opponent(engine):
-    """Issue 3: over 120 matches each, KKBase concedes significantly fewer goals than KKRandom,
-    and a deliberately bad strategy (defenders far upfield) concedes more than KKBase."""
-    n, seconds = 120, 120.0
-    keys = rollout.match_keys(11, jnp.arange(3 * n))
-    strategies = jnp.concatenate(
-        [jnp.broadcast_to(KKBASE, (n, 9)), SPACE.random(jax.random.PRNGKey(3), n), jnp.broadcast_to(BAD, (n, 9))]
-    )
-    st = jax.device_get(rollout.play_matches(engine, HOME, TRAINING_OPPONENT, strategies, jnp.zeros(3 * n), keys, seconds))
-    against = st.goals[:, 1].reshape(3, n)
-    base, rand, bad = against
-    p_random = sps.ttest_ind(base, rand, equal_var=False, alternative="less").pvalue
-    p_bad = sps.ttest_ind(base, bad, equal_var=False, alternative="less").pvalue
-    print(f"goals against per {seconds:g} s: KKBase {base.mean():.3f}, KKRandom {rand.mean():.3f} (p={p_random:.2g}), bad {bad.mean():.3f} (p={p_bad:.2g})")
+def test_every_opponent_is_dangerous_and_punishes_a_random_defence(engine):
+    """Issue 17: against every opponent KKBase concedes (at least 4 goals in 48 matches of 120 s;
+    the GPU profile of docs/cli.md measures it on 500 matches of 300 s) and KKRandom, on the same
+    keys, concedes more; over all opponents significantly more (one-sided paired p < 0.01). Against
+    the training opponent a deliberately bad strategy (defenders far upfield) concedes more than
+    KKBase too (issue 3)."""
+    n, seconds, k = 48, 120.0, len(OPPONENTS)
+    which = jnp.tile(jnp.arange(k), n)  # match i against opponent i % k
+    keys = rollout.match_keys(11, jnp.arange(n * k))
+    bad_keys = keys[which == 0]  # the KKBase matches against the training opponent
+    strategies = jnp.concatenate([jnp.broadcast_to(KKBASE, (n * k, 9)), SPACE.random(jax.random.PRNGKey(3), n * k),
+                                  jnp.broadcast_to(BAD, (n, 9))])
+    st = jax.device_get(rollout.play_matches(engine, HOME, mixture(OPPONENTS), strategies,
+                                             jnp.concatenate([which, which, jnp.zeros(n, jnp.int32)]),
+                                             jnp.concatenate([keys, keys, bad_keys]), seconds))
+    against = st.goals[:, 1].astype(float)
+    base, rand, bad = against[: n * k], against[n * k: 2 * n * k], against[2 * n * k:]
+    for i, team in enumerate(OPPONENTS):
+        b, r = base[np.asarray(which) == i], rand[np.asarray(which) == i]
+        print(f"{team.name}: KKBase {b.mean():.3f}, KKRandom {r.mean():.3f} goals per {seconds:g} s")
+        assert b.sum() >= 4, team.name
+        assert r.sum() > b.sum(), team.name
+    p_random = sps.ttest_rel(rand, base, alternative="greater").pvalue
+    p_bad = sps.ttest_rel(bad, base[np.asarray(which) == 0], alternative="greater").pvalue
+    print(f"all opponents: p = {p_random:.2g}; bad vs KKBase against direct: {bad.mean():.3f} (p = {p_bad:.2g})")
     assert p_random < 0.01
     assert p_bad < 0.01

@@ -1,4 +1,6 @@
-"""The opponent teams (docs/design.md §5): five styles of attack, each a pure JAX policy.
+"""The opponent teams (docs/design.md §5): five styles of attack, each a pure JAX policy, each
+calibrated (skills and decisions, never the referee) to score at least 0.5 goals per 300 s
+match against KKBase and to punish a random defence (``feaso opponents --profile``).
 
 Every team is written in its own frame, attacking the goal at x = +15. They share a goalkeeper
 that tracks the ball on its goal line and a ball taker (the nearest standing outfield player,
@@ -9,11 +11,13 @@ what the taker does with the ball:
              walk and half the kick noise: clears 10 m balls out of its half, dribbles at the
              goal into the most open direction, shoots through the widest open lane from 12 m,
              and keeps a second player running ahead of the ball.
-``swarm``    every outfield player chases the ball (the paper's weak team A); the taker blasts it
-             at the goal from anywhere.
-``wings``    carries the ball to the touchlines, crosses from the wide final third to strikers
-             waiting near the penalty spot, who shoot first time.
-``passing``  passes to the most open teammate ahead of the ball, and shoots only from 9 m.
+``swarm``    every outfield player chases the ball (the paper's team A); the taker shoots through
+             the widest lane from anywhere; a 40 % faster walk and 60 % less kick noise.
+``wings``    carries the ball 10 m at a time up the touchlines and crosses from the wide final
+             third to a striker running to the far post (or one at the edge of the area), who
+             shoots first time from 14 m; a 50 % faster walk and 70 % less kick noise.
+``passing``  passes to the most open teammate ahead of the ball, and shoots through an open lane
+             from 14 m; a 40 % faster walk and 70 % less kick noise.
 ``champion`` ``direct``'s plan with a 40 % faster walk, 70 % less kick noise, shots from 13 m,
              and its second player covering the way to goal when the opponent has the ball.
 """
@@ -179,21 +183,14 @@ def champion_act(params, obs, key):
 # swarm
 
 
-SWARM_SHOOT_FROM = 11.0  # m from the goal centre
-SWARM_RUSH = 5.0  # m: the length of each kick toward the goal until then
-
-
 def swarm_act(params, obs, key):
     del params, key
     ball = obs.ball_pos
     # everyone heads for the ball from its own side, a little spread so they do not stack
     spread = jnp.stack([-0.8 * jnp.ones(N), jnp.linspace(-2.0, 2.0, N)], axis=1)
     target = formation(jnp.broadcast_to(ball, (N, 2)) + spread, ball, jnp.zeros(2))
-    # kick and rush: the ball straight at the goal, the swarm following; shoot once in range
-    goal = jnp.array([HL, 0.0])
-    rush = ball + SWARM_RUSH * (goal - ball) / jnp.maximum(distance_to_goal(ball), 1e-6)
-    aim = jnp.where(distance_to_goal(ball) < SWARM_SHOOT_FROM, best_shot(ball, obs.opp_pos)[0], rush)
-    return _act(obs, target, aim)
+    # the taker shoots from wherever it is, through the widest lane to goal
+    return _act(obs, target, best_shot(ball, obs.opp_pos)[0])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -213,8 +210,8 @@ WINGS_BASE = jnp.array(
 STRIKERS = (9, 10)
 FAR_POST_RUN = jnp.array([HL - 3.0, -2.0])  # m, for a cross from the +y wing (mirrored for -y)
 NEAR_RUN = jnp.array([HL - 6.5, 1.0])  # m, the second striker, at the edge of the area
-WINGS_SHOOT_FROM = 12.0  # m: strikers shoot first time inside this range of the goal centre
-WINGS_CARRY = 6.0  # m: how far up the wing each kick carries the ball
+WINGS_SHOOT_FROM = 14.0  # m: strikers shoot first time inside this range of the goal centre
+WINGS_CARRY = 10.0  # m: how far up the wing each kick carries the ball
 
 
 def wings_act(params, obs, key):
@@ -225,7 +222,7 @@ def wings_act(params, obs, key):
     attacking = ball[0] > 0
     # while the ball is in the opponent half, one striker runs to the far post (away from the
     # ball's wing, where a defence that shifts to the ball leaves room), one to the edge of the area
-    mirror = jnp.array([1.0, 1.0]) * jnp.array([1.0, side])
+    mirror = jnp.stack([1.0, side])
     for j, spot in zip(STRIKERS, (FAR_POST_RUN * mirror, NEAR_RUN * mirror)):
         target = target.at[j].set(jnp.where(attacking, spot, target[j]))
     wide = jnp.abs(ball[1]) > 4.0
@@ -235,7 +232,7 @@ def wings_act(params, obs, key):
     # the cross goes to the far-post runner, or the edge of the area when its lane is blocked
     runners = obs.own_pos[jnp.array(STRIKERS)]
     open_lane = lane_clearance(ball, runners, obs.opp_pos)
-    cross = runners[jnp.argmax(open_lane + jnp.array([1.0, 0.0]))]
+    cross = runners[jnp.argmax(open_lane + jnp.array([1.0, 0.0]))]  # the far post unless 1 m less open
     aim = jnp.where(close, best_shot(ball, obs.opp_pos)[0], jnp.where(wide & final_third, cross, to_wing))
     return _act(obs, target, aim)
 
@@ -254,7 +251,7 @@ PASSING_BASE = jnp.array(
 )
 
 
-PASSING_SHOOT_FROM = 11.0  # m: a shot through an open lane from inside this range
+PASSING_SHOOT_FROM = 14.0  # m: a shot through an open lane from inside this range
 
 
 def pass_target(obs, passer):
@@ -297,9 +294,12 @@ DIRECT = Team(
     speed=1.2,
     kick_noise=0.5,
 )
-SWARM = Team("swarm", "every outfield player chases the ball; shoots at goal from anywhere", swarm_act)
-WINGS = Team("wings", "plays the ball to the touchlines and crosses to two strikers at the penalty spot", wings_act)
-PASSING = Team("passing", "passes to the most open teammate ahead of the ball; shoots through an open lane from 9 m", passing_act)
+SWARM = Team("swarm", "every outfield player chases the ball; shoots through the widest lane from anywhere", swarm_act,
+             speed=1.4, kick_noise=0.4)
+WINGS = Team("wings", "carries the ball up the touchlines and crosses to a far-post runner; shoots from 14 m", wings_act,
+             speed=1.5, kick_noise=0.3)
+PASSING = Team("passing", "passes to the most open teammate ahead of the ball; shoots through an open lane from 14 m", passing_act,
+               speed=1.4, kick_noise=0.3)
 CHAMPION = Team(
     "champion",
     "direct attack, shoots from 13 m, a second player covers the way to goal when defending",

@@ -3,7 +3,9 @@ per-match statistics (docs/design.md §6) are reduced to one row per (opponent, 
 
 The columns say how a team attacks, not only how well: passes (the ball moving between two
 teammates at least ``stats.PASS_METRES`` apart), kicks, and the distance to goal of the kicks
-that scored.
+that scored. Every home side plays the same keys, so KKRandom's row also tests, match by match,
+whether the opponent punishes a random defence: the one-sided paired t-test of KKRandom's goals
+against over KKBase's (issue 17 asks p < 0.01 on >= 500 matches for every opponent).
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 import numpy as np
+from scipy import stats
 
 from feaso_jax.engine import rollout
 from feaso_jax.engine.policy import Team
@@ -26,10 +29,12 @@ def profile(engine, opponents: list[Team], sides=HOME_SIDES, matches=256, second
     keys = rollout.match_keys(seed, jnp.arange(matches))
     rows = []
     for team in opponents:
+        against = {}
         for side in sides:
             h, hp = home_side(HOME_SIDES[side], keys)
             st = jax.device_get(rollout.play_matches(engine, h, team, hp, jnp.zeros(matches), keys, seconds))
             goals = st.goals[:, 1].astype(float)
+            against[side] = goals
             scored = st.goals[:, 1].sum()
             rows.append(
                 {
@@ -44,20 +49,35 @@ def profile(engine, opponents: list[Team], sides=HOME_SIDES, matches=256, second
                     "opponent_kicks": float(st.kicks[:, 1].mean()),
                     "opponent_passes": float(st.passes[:, 1].mean()),
                     "scoring_distance_m": float(st.scoring_distance[:, 1].sum() / scored) if scored else None,
+                    "p_more_than_kkbase": _more(goals, against.get("KKBase")) if side == "KKRandom" else None,
                 }
             )
     return rows
 
 
+def _more(goals, base) -> float | None:
+    """One-sided paired p that ``goals`` (per match) exceed ``base`` on the same keys."""
+    if base is None or len(goals) < 2:
+        return None
+    d = goals - base
+    if not np.any(d != d[0]):
+        return 0.0 if d[0] > 0 else 1.0
+    return float(stats.ttest_rel(goals, base, alternative="greater").pvalue)
+
+
 def markdown(rows: list[dict]) -> str:
     """The rows as the README's table."""
-    head = "| opponent | home | goals against | possession | kicks | passes | scoring distance (m) |"
-    lines = [head, "|" + " --- |" * 7]
+    head = "| opponent | home | goals against | possession | kicks | passes | scoring distance (m) | p (more than KKBase) |"
+    lines = [head, "|" + " --- |" * 8]
     for r in rows:
         dist = "–" if r["scoring_distance_m"] is None else f"{r['scoring_distance_m']:.1f}"
         se = "" if r["goals_against_se"] is None else f" ± {r['goals_against_se']:.2f}"
         lines.append(
             f"| {r['opponent']} | {r['home']} | {r['goals_against']:.2f}{se} | {100 * r['opponent_possession']:.0f} % "
-            f"| {r['opponent_kicks']:.1f} | {r['opponent_passes']:.1f} | {dist} |"
+            f"| {r['opponent_kicks']:.1f} | {r['opponent_passes']:.1f} | {dist} | {_p(r['p_more_than_kkbase'])} |"
         )
     return "\n".join(lines)
+
+
+def _p(p) -> str:
+    return "" if p is None else (f"{p:.2g}" if p >= 1e-4 else f"{p:.1e}")
