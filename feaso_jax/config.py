@@ -186,11 +186,28 @@ def _coerce(where: str, f: dataclasses.Field, value: Any):
         if not isinstance(value, str):
             raise ConfigError(f"{where}: expected a string, got {value!r}")
         return value
+    if want == "tuple[int, ...]":
+        if not isinstance(value, list) or not value or not all(isinstance(x, int) and not isinstance(x, bool) for x in value):
+            raise ConfigError(f"{where}: expected a non-empty list of integers, got {value!r}")
+        return tuple(value)
     if want == "tuple[str, ...]":
         if not isinstance(value, list) or not value or not all(isinstance(x, str) for x in value):
             raise ConfigError(f"{where}: expected a non-empty list of strings, got {value!r}")
         return tuple(value)
     raise AssertionError(f"unhandled config type {want}")
+
+
+def read_table(cls, table: str, value, source: str):
+    """The TOML table ``[table]`` as the frozen dataclass ``cls``: every key one of its fields,
+    every value of the field's type (the one reader of experiment configs and sweep files;
+    ranges are checked by their owners)."""
+    if not isinstance(value, dict):
+        raise ConfigError(f"{source}: {table}: expected a table [{table}]")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    for key in value:
+        if key not in fields:
+            raise ConfigError(f"{source}: unknown key {table}.{key} (known: {', '.join(fields)})")
+    return cls(**{key: _coerce(f"{source}: {table}.{key}", fields[key], v) for key, v in value.items()})
 
 
 def _check(cfg: Config, src: str) -> None:
@@ -258,24 +275,14 @@ def _check(cfg: Config, src: str) -> None:
 def from_dict(data: dict, source: str = "<dict>", required=()) -> Config:
     """Build and validate a ``Config`` from parsed TOML: every table and key must be known, the
     ``required`` ones ("table.key") present, every value of its type and in range."""
-    for table, value in data.items():
+    for table in data:
         if table not in TABLES:
             raise ConfigError(f"{source}: unknown table [{table}] (expected {', '.join(f'[{t}]' for t in TABLES)})")
-        if not isinstance(value, dict):
-            raise ConfigError(f"{source}: {table}: expected a table [{table}]")
-        fields = [f.name for f in dataclasses.fields(TABLES[table])]
-        for key in value:
-            if key not in fields:
-                raise ConfigError(f"{source}: unknown key {table}.{key} (known: {', '.join(fields)})")
+    tables = {table: read_table(TABLES[table], table, value, source) for table, value in data.items()}
     for dotted in required:
         table, key = dotted.split(".")
         if key not in data.get(table, {}):
             raise ConfigError(f"{source}: missing key {dotted}")
-    tables = {}
-    for table, value in data.items():
-        fields = {f.name: f for f in dataclasses.fields(TABLES[table])}
-        kwargs = {key: _coerce(f"{source}: {table}.{key}", fields[key], v) for key, v in value.items()}
-        tables[table] = TABLES[table](**kwargs)
     cfg = Config(**tables, source=source)
     _check(cfg, source)
     return cfg

@@ -64,6 +64,7 @@ def test_benchmark_writes_its_tables_csv_and_plot(base_as_evolved):
     assert "| Holm p |" in md and "| matches needed |" in md and "over all 6 paired tests of this benchmark" in md
     result = json.loads((out / "benchmark.json").read_text())
     assert result["config"]["matches"] == 4 and result["config"]["seconds"] == 30.0
+    assert result["provenance"]["versions"]["jax"] and result["provenance"]["backend"] == "cpu"
     team = result["tables"][0]["teams"]["KKRandom"]
     assert team["goals_against"]["n"] == 4 and team["goals_against"]["low"] <= team["goals_against"]["mean"] <= team["goals_against"]["high"]
     with open(out / "benchmark.csv") as f:

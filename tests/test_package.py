@@ -57,8 +57,9 @@ def test_set_overrides_are_validated_and_recorded(tiny):
 
 def test_the_wheel_installs_and_plays_outside_the_repository(tmp_path):
     """The wheel carries the pitch model, the shipped configs and strategies: installed in a
-    fresh virtual environment and run from a folder with no checkout, it plays a match, finds
-    ``--config paper`` and ``--strategy robust-direct``. The fresh environment borrows this
+    fresh virtual environment and run from an empty folder with no checkout, it plays a match,
+    finds ``--config paper`` and ``--strategy robust-direct``, and evolves two generations from
+    its default config. The fresh environment borrows this
     one's dependencies through a .pth line (no network), not its feaso_jax."""
     import site
     import sysconfig
@@ -95,4 +96,10 @@ def test_the_wheel_installs_and_plays_outside_the_repository(tmp_path):
     assert f.returncode == 0 and (away / "f.png").read_bytes()[:4] == b"\x89PNG", f.stderr
     e = run("evolve", "--config", "paper", "--set", "ea.parents=3", "--out", "never")
     assert e.returncode == 2 and "paper.toml" in e.stderr and "ea.parents: r must be even" in e.stderr, e.stderr
+    sets = ["ea.generations=2", "ea.population=4", "ea.parents=2", "ea.random_injections=1", "evaluation.replicas=1",
+            "evaluation.match_seconds=5"]
+    ev = run("evolve", "--out", "run", *(a for x in sets for a in ("--set", x)))
+    assert ev.returncode == 0, ev.stderr
+    assert json.loads((away / "run" / "best.json").read_text())["team"] == "koalas"
+    assert len((away / "run" / "history.csv").read_text().splitlines()) == 1 + 3
     assert run("--version").stdout.strip() == f"feaso {wheel.name.split('-')[1]}"

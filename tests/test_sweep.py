@@ -189,6 +189,8 @@ def test_set_overrides_a_sweep_file_and_a_resume_applies_them_again(tmp_path, ca
     sw = sweep.parse(SWEEP, "s.toml", ["sweep.seeds=[7]", "ea.generations=2"])
     assert sw.seeds == (7,) and all(s.cfg.ea.generations == 2 for s in sw.settings) and "--set sweep.seeds=[7]" in sw.source
     sweep.create(tmp_path / "sw", sw).close()
+    info = json.loads((tmp_path / "sw" / "sweep.json").read_text())
+    assert info["overrides"] == ["sweep.seeds=[7]", "ea.generations=2"] and info["provenance"]["versions"]["jax"]
     again = sweep.open_existing(tmp_path / "sw")
     assert again.seeds == (7,) and again.settings[0].cfg.ea.generations == 2
     with pytest.raises(sweep.SweepError, match="ea.population"):

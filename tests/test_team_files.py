@@ -62,7 +62,7 @@ def test_the_ea_evolves_a_home_team_of_three_parameters(wall, tmp_path):
     best.json names the team and holds its three parameters, and the formation plot reads it."""
     run = tmp_path / "run"
     sets = ["evaluation.home=" + wall, "ea.generations=2", "ea.population=4", "ea.parents=2", "ea.random_injections=1",
-            "evaluation.replicas=1", "evaluation.match_seconds=10"]
+            "evaluation.replicas=1", "evaluation.match_seconds=5"]
     r = subprocess.run([sys.executable, "-m", "feaso_jax", "evolve", "--out", str(run), *(a for s in sets for a in ("--set", s))],
                        capture_output=True, text=True, env=ENV, timeout=900)
     assert r.returncode == 0, r.stderr

@@ -121,26 +121,32 @@ _seed = _bounded(int, lambda v: -2**31 <= v < 2**31, "expected an integer seed",
 """A run seed: an integer that fits the int32 the jitted match keys take."""
 
 
+def _checked_by(find):
+    """An argparse type that accepts a team name ``find`` (a ``teams`` lookup) accepts, loading and
+    tracing a team file now; its one-line error otherwise."""
+
+    def check(text):
+        try:
+            find(text)
+        except UserError as e:
+            raise argparse.ArgumentTypeError(str(e)) from None
+        return text
+
+    return check
+
+
 def _team_name(text):
     """A built-in team or PATH.py:NAME, a team from a file (loaded and traced now)."""
     from feaso_jax.teams import get_team
 
-    try:
-        get_team(text)
-    except UserError as e:
-        raise argparse.ArgumentTypeError(str(e)) from None
-    return text
+    return _checked_by(get_team)(text)
 
 
 def _evolvable_team(text):
     """A team that declares a strategy space (``teams.home_team``), loaded and traced now."""
     from feaso_jax.teams import home_team
 
-    try:
-        home_team(text)
-    except UserError as e:
-        raise argparse.ArgumentTypeError(str(e)) from None
-    return text
+    return _checked_by(home_team)(text)
 
 
 class _HomeSpec(str):
@@ -575,7 +581,7 @@ def cmd_benchmark(args) -> int:
 
     from feaso_jax.engine.model import load_engine
     from feaso_jax.engine.stats import FitnessParams
-    from feaso_jax.studies import benchmark, benchmark_report
+    from feaso_jax.studies import benchmark, benchmark_report, provenance
     from feaso_jax.teams.strategy import strategy_dict
 
     plan = benchmark.opponent_plan(bm)
@@ -591,6 +597,7 @@ def cmd_benchmark(args) -> int:
         "config": {**dataclasses.asdict(bm), "penalty_fraction": cfg.evaluation.penalty_fraction, "source": cfg.source},
         "device": device,
         "wall_seconds": round(time.perf_counter() - t0, 3),
+        "provenance": provenance.record(),
         **result,
     }
     benchmark_report.write(out, result)
@@ -617,7 +624,7 @@ def cmd_search(args) -> int:
 
     from feaso_jax.engine.model import load_engine
     from feaso_jax.evaluation.pfem import match_mesh
-    from feaso_jax.studies import run_dir, search
+    from feaso_jax.studies import provenance, run_dir, search
     from feaso_jax.studies.benchmark import finite
 
     device = jax.devices()[0].device_kind
@@ -627,6 +634,7 @@ def cmd_search(args) -> int:
                            mesh=match_mesh(), home=args.home, on_round=lambda o, r, n, m: _on_terminal(f"  {o}: round {r}, {n} contestants"
                                                                              + (f" x {m} matches" if n > 1 else "")))
     result["device"], result["wall_seconds"] = device, round(time.perf_counter() - t0, 1)
+    result["provenance"] = provenance.record()
     run_dir.atomic_write(out / "search.json", json.dumps(finite(result), indent=1) + "\n")
     md = search.markdown(result)
     run_dir.atomic_write(out / "search.md", md)

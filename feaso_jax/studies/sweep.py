@@ -55,16 +55,22 @@ SWEPT_TABLES = ("ea", "evaluation", "es", "cmaes")
 
 DESIGNS = ("grid", "one_at_a_time")
 
-SWEEP_KEYS = {
-    "seeds": "every setting runs once per seed (a non-empty list of distinct integers)",
-    "design": '"grid" (every combination of the axes) or "one_at_a_time" (each axis alone around the base)',
-    "axes": "the swept axes: [sweep.axes.<name>] tables of dotted keys -> equal-length lists",
-    "reevaluate_matches": "fresh matches per opponent that re-score each run's best strategy (0: none)",
-    "reevaluate_seed": "seed of the re-evaluation's match keys (the benchmark's stream)",
-    "batch_size": "matches per device call, 0 for a whole generation of every cell at once",
-    "checkpoint_every": "generations between a cell's checkpoints (the last is always kept); a crash replays at most this many",
-}
-"""The ``[sweep]`` table's keys and what they mean."""
+@dataclasses.dataclass(frozen=True)
+class SweepTable:
+    """The ``[sweep]`` table of a sweep file (its ``axes`` sub-tables are read by ``_axes``)."""
+
+    seeds: tuple[int, ...] = (0,)
+    """Every setting runs once per seed (distinct integers)."""
+    design: str = "grid"
+    """"grid" (every combination of the axes) or "one_at_a_time" (each axis alone around the base)."""
+    reevaluate_matches: int = 50
+    """Fresh matches per opponent that re-score each run's best strategy (0: none)."""
+    reevaluate_seed: int = 0
+    """Seed of the re-evaluation's match keys (the benchmark's stream)."""
+    batch_size: int = 0
+    """Matches per device call, 0 for a whole generation of every cell at once."""
+    checkpoint_every: int = 1
+    """Generations between a cell's checkpoints (the last is always kept); a crash replays at most this many."""
 
 
 class SweepError(UserError):
@@ -114,12 +120,6 @@ class Sweep:
 
 def _fail(source: str, what: str):
     raise SweepError(f"{source}: {what}")
-
-
-def _int_list(source, key, v, allow_empty=False):
-    if not isinstance(v, list) or not all(isinstance(x, int) and not isinstance(x, bool) for x in v) or (not v and not allow_empty):
-        _fail(source, f"sweep.{key}: expected a non-empty list of integers, got {v!r}")
-    return tuple(v)
 
 
 def _axes(source: str, table) -> tuple[Axis, ...]:
@@ -213,32 +213,31 @@ def parse(text: str, source: str, overrides=()) -> Sweep:
     sweep = data.pop("sweep", None)
     if not isinstance(sweep, dict):
         _fail(source, "no [sweep] table (a sweep file is an experiment config plus [sweep]; see experiments/sweep_quick.toml)")
-    for key in sweep:
-        if key not in SWEEP_KEYS:
-            _fail(source, f"unknown key sweep.{key} (known: {', '.join(SWEEP_KEYS)})")
-    if "axes" not in sweep:
+    axes_table = sweep.pop("axes", None)
+    try:
+        table = config_mod.read_table(SweepTable, "sweep", sweep, source)
+    except config_mod.ConfigError as e:
+        raise SweepError(str(e).replace("(known: ", "(known: axes, ")) from None
+    if axes_table is None:
         _fail(source, "empty grid: [sweep] has no axes (add [sweep.axes.<name>] tables)")
-    seeds = _int_list(source, "seeds", sweep.get("seeds", [0]))
+    seeds = table.seeds
     if len(set(seeds)) != len(seeds):
         _fail(source, f"sweep.seeds: lists a seed twice: {list(seeds)}")
     if not all(-2**31 <= s < 2**31 for s in seeds):
         _fail(source, "sweep.seeds: every seed must be in [-2^31, 2^31)")
-    design = sweep.get("design", "grid")
-    if design not in DESIGNS:
-        _fail(source, f'sweep.design: must be "grid" or "one_at_a_time", got {design!r}')
-    ints = {}
-    for key, default, low in (("reevaluate_matches", 50, 0), ("reevaluate_seed", 0, None), ("batch_size", 0, 0), ("checkpoint_every", 1, 1)):
-        v = sweep.get(key, default)
-        if not isinstance(v, int) or isinstance(v, bool) or (low is not None and v < low):
-            _fail(source, f"sweep.{key}: expected an integer{'' if low is None else f' >= {low}'}, got {v!r}")
-        ints[key] = v
-    if ints["reevaluate_matches"] == 1:
+    if table.design not in DESIGNS:
+        _fail(source, f'sweep.design: must be "grid" or "one_at_a_time", got {table.design!r}')
+    for key, low in (("reevaluate_matches", 0), ("batch_size", 0), ("checkpoint_every", 1)):
+        if getattr(table, key) < low:
+            _fail(source, f"sweep.{key}: must be >= {low}, got {getattr(table, key)}")
+    if table.reevaluate_matches == 1:
         _fail(source, "sweep.reevaluate_matches: must be 0 (no re-evaluation) or >= 2 (a confidence interval needs two)")
     if "race" in data:
         _fail(source, "a sweep re-evaluates each cell's best itself (sweep.reevaluate_matches); drop the [race] table")
-    axes = _axes(source, sweep["axes"])
-    base, settings = _settings(source, data, axes, design)
-    return Sweep(source, text, base, axes, design, seeds, settings=settings, overrides=overrides, **ints)
+    axes = _axes(source, axes_table)
+    base, settings = _settings(source, data, axes, table.design)
+    return Sweep(source, text, base, axes, table.design, seeds, table.reevaluate_matches, table.reevaluate_seed,
+                 table.batch_size, table.checkpoint_every, settings=settings, overrides=overrides)
 
 
 def load(path: str | Path, overrides=()) -> Sweep:
@@ -258,7 +257,8 @@ def create(root: Path, sw: Sweep):
     held = run_mod.claim_locked(root, "sweep.json", same, "sweep", SweepError)
     run_mod.atomic_write(root / "sweep.toml", sw.text)
     info = {"source": sw.source, "design": sw.design, "seeds": list(sw.seeds), "axes": [a.name for a in sw.axes],
-            "settings": [s.name for s in sw.settings], "overrides": list(sw.overrides), "feaso_jax": run_mod.VERSION}
+            "settings": [s.name for s in sw.settings], "overrides": list(sw.overrides), "feaso_jax": run_mod.VERSION,
+            "provenance": run_mod.provenance.record()}
     run_mod.atomic_write(root / "sweep.json", json.dumps(info, indent=1) + "\n")
     return held
 
