@@ -23,8 +23,8 @@ class EngineParams:
     """Decision steps per iteration of the match's loop (``lax.scan(unroll=...)``): the same rules
     in fewer loop iterations, a latency knob for small batches on a GPU (perf/step_latency.py).
     XLA fuses across the unrolled steps, which changes the last bits of the floating-point
-    results, so a match is not bit-identical to ``scan_unroll = 1``'s; its statistics agree
-    within noise."""
+    results, so a match is not bit-identical to ``scan_unroll = 1``'s (the same statistics
+    within noise on >= 1 000 matches must be shown before it becomes a default)."""
     physics_unroll: bool = False
     """Unroll the ``decision_steps`` physics steps inside a decision step into straight-line code
     (another latency knob; on the CPU it left 16 recorded matches bit-identical)."""
