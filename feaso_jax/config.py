@@ -197,17 +197,18 @@ def _coerce(where: str, f: dataclasses.Field, value: Any):
     raise AssertionError(f"unhandled config type {want}")
 
 
-def read_table(cls, table: str, value, source: str):
-    """The TOML table ``[table]`` as the frozen dataclass ``cls``: every key one of its fields,
-    every value of the field's type (the one reader of experiment configs and sweep files;
-    ranges are checked by their owners)."""
+def read_table(cls, table: str, value, source: str, nested: tuple[str, ...] = ()):
+    """The TOML table ``[table]`` as the frozen dataclass ``cls``: every key one of its fields
+    or one of the ``nested`` sub-tables (read by the caller, skipped here), every value of the
+    field's type (the one reader of experiment configs and sweep files; ranges are checked by
+    their owners)."""
     if not isinstance(value, dict):
         raise ConfigError(f"{source}: {table}: expected a table [{table}]")
     fields = {f.name: f for f in dataclasses.fields(cls)}
     for key in value:
-        if key not in fields:
-            raise ConfigError(f"{source}: unknown key {table}.{key} (known: {', '.join(fields)})")
-    return cls(**{key: _coerce(f"{source}: {table}.{key}", fields[key], v) for key, v in value.items()})
+        if key not in fields and key not in nested:
+            raise ConfigError(f"{source}: unknown key {table}.{key} (known: {', '.join([*fields, *nested])})")
+    return cls(**{key: _coerce(f"{source}: {table}.{key}", fields[key], v) for key, v in value.items() if key in fields})
 
 
 def _check(cfg: Config, src: str) -> None:

@@ -10,11 +10,10 @@ import signal
 import sys
 import textwrap
 import time
-import warnings
 from pathlib import Path
 
 from feaso_jax.errors import UserError
-from feaso_jax.studies.progress import Rate
+from feaso_jax.studies.progress import Rate, warnings_to
 
 
 class _Help(argparse.RawDescriptionHelpFormatter):
@@ -199,11 +198,8 @@ def _home_spec(text):
 @contextlib.contextmanager
 def _warnings_as_lines(prog: str):
     """Warnings raised inside (a damaged checkpoint set aside) as ``prog: warning: ...`` lines."""
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
+    with warnings_to(lambda message: print(f"{prog}: warning: {message}", file=sys.stderr)):
         yield
-    for w in caught:
-        print(f"{prog}: warning: {w.message}", file=sys.stderr)
 
 
 class _MatchProgress:
@@ -644,10 +640,9 @@ def cmd_search(args) -> int:
 
 
 def cmd_score(args) -> int:
-    import math
-
     from feaso_jax import logs
     from feaso_jax.logs import score, sources
+    from feaso_jax.studies.benchmark import finite
     from feaso_jax.studies.significance import mean_ci
 
     def warn(message):
@@ -707,8 +702,7 @@ def cmd_score(args) -> int:
     keys = ("goals_for", "goals_against", "fitness")
     summary = {"matches": len(matches), "home_side": args.home, "confidence": 0.95}
     for k in keys:  # nan (no interval from one match) is null in JSON
-        ci = mean_ci([float(m[k]) for m in matches], 0.95)
-        summary[k] = {c: (v if not isinstance(v, float) or math.isfinite(v) else None) for c, v in ci.items()}
+        summary[k] = finite(mean_ci([float(m[k]) for m in matches], 0.95))
     if args.json:
         json.dump({"matches": matches, "summary": summary}, sys.stdout, indent=1)
         sys.stdout.write("\n")

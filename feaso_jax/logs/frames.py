@@ -57,18 +57,25 @@ MAX_LINE = 16 << 20
 not a read without bound."""
 
 
-def open_text(path, stream=None):
-    """A log as a text stream of lines, gzip, bzip2 or plain (by its first bytes): the regular file
-    at ``path`` or, when given, ``stream``, an open buffered binary stream (an archive member) that
+def open_binary(path, stream=None):
+    """A log's bytes, decompressed by its first bytes (gzip, bzip2 or plain): the regular file at
+    ``path`` or, when given, ``stream``, an open buffered binary stream (an archive member) that
     ``path`` only names."""
     if stream is None:
         path = Path(path)
         head = userfiles.read_regular(path, 3, "log", lambda message: LogFormatError(path, None, message), missing="no such file")
-        raw = gzip.open(path, "rb") if head[:2] == b"\x1f\x8b" else bz2.open(path, "rb") if head == b"BZh" else path.open("rb")
     else:
         head = stream.peek(3)[:3]
-        raw = gzip.GzipFile(fileobj=stream, mode="rb") if head[:2] == b"\x1f\x8b" else bz2.BZ2File(stream) if head == b"BZh" else stream
-    return io.TextIOWrapper(raw, encoding="utf-8", errors="replace", newline=None)
+    source = path if stream is None else stream
+    codec = gzip if head[:2] == b"\x1f\x8b" else bz2 if head == b"BZh" else None
+    if codec is not None:
+        return codec.open(source, "rb")
+    return path.open("rb") if stream is None else stream
+
+
+def open_text(path, stream=None):
+    """A log as a text stream of lines (``open_binary`` decoded as UTF-8)."""
+    return io.TextIOWrapper(open_binary(path, stream), encoding="utf-8", errors="replace", newline=None)
 
 
 def positions(players: dict[int, tuple[float, float]]) -> np.ndarray:

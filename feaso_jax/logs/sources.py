@@ -17,8 +17,6 @@ cannot be read is a ``LogFormatError``. Whether a named log really is one, ``log
 
 from __future__ import annotations
 
-import bz2
-import gzip
 import io
 import os
 import re
@@ -29,7 +27,7 @@ import zlib
 from pathlib import Path
 
 from feaso_jax import userfiles
-from feaso_jax.logs.frames import lines
+from feaso_jax.logs.frames import lines, open_binary
 from feaso_jax.logs.sexp import LogFormatError
 
 TAR_SUFFIXES = (".tar", ".tar.gz", ".tgz", ".tar.bz2", ".tbz2", ".tbz")
@@ -62,13 +60,11 @@ def _kind(path: Path) -> str:
     if name.endswith(TAR_SUFFIXES):
         return "tar"
     try:
-        head = userfiles.read_regular(path, 4, "log", OSError)
-        if head in _ZIP_MAGIC:
+        if userfiles.read_regular(path, 4, "log", OSError) in _ZIP_MAGIC:
             return "zip"
-        opener = gzip.open if head[:2] == b"\x1f\x8b" else bz2.open if head[:3] == b"BZh" else open
-        with opener(path, "rb") as f:
+        with open_binary(path) as f:
             block = f.read(512)  # a tar's first header: "ustar" at byte 257
-    except (OSError, EOFError, zlib.error):
+    except (OSError, EOFError, zlib.error, LogFormatError):
         return "log"
     return "tar" if len(block) == 512 and block[257:262] == b"ustar" else "log"
 

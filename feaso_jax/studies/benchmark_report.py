@@ -18,6 +18,7 @@ from pathlib import Path
 
 from feaso_jax.studies.benchmark import HOME_TEAMS, MEASURES, POWER, finite
 from feaso_jax.studies.plots import benchmark_figure
+from feaso_jax.studies.significance import format_p
 
 ROW_LABELS = {
     "goals_against": "goals against per match",
@@ -32,12 +33,6 @@ PERCENT = {"possession_against"}
 
 def _num(x, digits=2):
     return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.{digits}f}"
-
-
-def _p(p):
-    if p is None or not math.isfinite(p):
-        return "–"
-    return f"{p:.2g}" if p >= 1e-4 else f"{p:.1e}"
 
 
 def _cell(s: dict, scale=1.0, digits=2) -> str:
@@ -86,8 +81,8 @@ def markdown(result: dict) -> str:
         for c in t["comparisons"]:
             diff = f"{_num(c['mean_difference'], 3)} [{_num(c['difference_low'], 3)}, {_num(c['difference_high'], 3)}]"
             out.append(
-                f"| {c['a']} vs {c['b']} | {c['measure'].replace('_', ' ')} | {diff} | p = {_p(c['welch']['p'])} "
-                f"| p = {_p(c['paired']['p'])} | p = {_p(c['p_holm'])} | {_num(c['cohens_d'])} | {_num(c['paired_d'])} "
+                f"| {c['a']} vs {c['b']} | {c['measure'].replace('_', ' ')} | {diff} | p = {format_p(c['welch']['p'])} "
+                f"| p = {format_p(c['paired']['p'])} | p = {format_p(c['p_holm'])} | {_num(c['cohens_d'])} | {_num(c['paired_d'])} "
                 f"| {format_needed(c['matches_needed'])} | {'yes' if c['significant'] else 'no'} |"
             )
         out += ["", f"Holm p: the paired p after Holm-Bonferroni step-down correction over all {tests} paired tests of this "

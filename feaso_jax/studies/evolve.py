@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import dataclasses
 import time
-import warnings
 from pathlib import Path
 from typing import Callable
 
@@ -31,7 +30,7 @@ from feaso_jax.evaluation.pfem import make_arena, match_mesh
 from feaso_jax.studies import race as race_mod
 from feaso_jax.studies import run_dir as run_mod
 from feaso_jax.studies.plots import run_figures
-from feaso_jax.studies.progress import Rate
+from feaso_jax.studies.progress import Rate, warnings_to
 
 
 def _quiet(*_):
@@ -128,14 +127,11 @@ def _restore(run: Run, arena, out, primary: bool, hooks: Hooks):
     state, error = None, None
     for turn in ("primary", "others"):
         if (turn == "primary") == primary:
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always")
+            with warnings_to(hooks.warn):
                 try:
                     state = run_mod.restore(out, template)
                 except run_mod.RunError as e:
                     error = e
-            for w in caught:
-                hooks.warn(str(w.message))
         distributed.barrier(f"restore-{turn}")
     if not distributed.agree(error is None):
         raise UserError(error or "another process could not restore the run")

@@ -3,7 +3,20 @@ command line can use them before any device is touched."""
 
 from __future__ import annotations
 
+import contextlib
 import time
+import warnings
+
+
+@contextlib.contextmanager
+def warnings_to(emit):
+    """Each warning raised inside (a damaged checkpoint set aside) handed to ``emit(message)``
+    when the block ends, instead of Python's default print."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        yield
+    for w in caught:
+        emit(str(w.message))
 
 
 class Rate:

@@ -159,7 +159,7 @@ def markdown(result: dict) -> str:
     for label, x in (("fitness per match", f), ("goals against per match", g)):
         lines.append(f"| {label} | {x['winner']['mean']:.3f} | {x['kkbase']['mean']:.3f} | "
                      f"{x['mean_difference']:+.3f} [{x['difference_low']:+.3f}, {x['difference_high']:+.3f}] | "
-                     f"{format_p(x['paired']['p'])} |")
+                     f"{significance.format_p(x['paired']['p'], 'nan')} |")
     lines += ["", f"{result['matches_played']} matches in all.", ""]
     for rd in result["rounds"]:
         head = rd["contestants"][: 8]
@@ -171,7 +171,3 @@ def markdown(result: dict) -> str:
             lines.append(f"| ... {len(rd['contestants']) - len(head)} more | | | |")
         lines.append("")
     return "\n".join(lines)
-
-
-def format_p(p) -> str:
-    return "nan" if p is None or (isinstance(p, float) and math.isnan(p)) else (f"{p:.2g}" if p >= 1e-4 else f"{p:.1e}")

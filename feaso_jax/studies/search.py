@@ -71,8 +71,8 @@ def markdown(result: dict) -> str:
     for opp, r in result["races"].items():
         h = r["headline"]
         lines.append(f"| {opp} | {h['winner']} | {h['matches']} | {h['fitness_difference']:+.3f} [{h['fitness_low']:+.3f}, "
-                     f"{h['fitness_high']:+.3f}] | {race.format_p(h['fitness_p'])} | {h['goals_against_difference']:+.3f} "
-                     f"[{h['goals_against_low']:+.3f}, {h['goals_against_high']:+.3f}] | {race.format_p(h['goals_against_p'])} | "
+                     f"{h['fitness_high']:+.3f}] | {significance.format_p(h['fitness_p'], 'nan')} | {h['goals_against_difference']:+.3f} "
+                     f"[{h['goals_against_low']:+.3f}, {h['goals_against_high']:+.3f}] | {significance.format_p(h['goals_against_p'], 'nan')} | "
                      f"{format_needed(h['matches_needed'])} |")
     lines.append("")
     for opp, r in result["races"].items():

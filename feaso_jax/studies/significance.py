@@ -138,6 +138,14 @@ def matches_needed(sd_diff: float, diff: float, alpha: float = 0.05, power: floa
     return n
 
 
+def format_p(p, missing: str = "–") -> str:
+    """A p-value for a table: two significant digits, an exponent below 1e-4, ``missing`` when
+    there is none (``None`` or not finite)."""
+    if p is None or not math.isfinite(p):
+        return missing
+    return f"{p:.2g}" if p >= 1e-4 else f"{p:.1e}"
+
+
 def compare(a, b, confidence: float = 0.95) -> dict:
     """Everything Table 11 needs about sample ``a`` against ``b`` (matched by seed):
     the mean difference with its paired confidence interval, Welch's and the paired t-test,

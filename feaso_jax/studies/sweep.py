@@ -213,11 +213,11 @@ def parse(text: str, source: str, overrides=()) -> Sweep:
     sweep = data.pop("sweep", None)
     if not isinstance(sweep, dict):
         _fail(source, "no [sweep] table (a sweep file is an experiment config plus [sweep]; see experiments/sweep_quick.toml)")
-    axes_table = sweep.pop("axes", None)
     try:
-        table = config_mod.read_table(SweepTable, "sweep", sweep, source)
+        table = config_mod.read_table(SweepTable, "sweep", sweep, source, nested=("axes",))
     except config_mod.ConfigError as e:
-        raise SweepError(str(e).replace("(known: ", "(known: axes, ")) from None
+        raise SweepError(str(e)) from None
+    axes_table = sweep.get("axes")
     if axes_table is None:
         _fail(source, "empty grid: [sweep] has no axes (add [sweep.axes.<name>] tables)")
     seeds = table.seeds

@@ -53,13 +53,16 @@ def home_side(spec: str, keys, strategy=None, team: Team = HOME):
     import jax.numpy as jnp
 
     if spec in TEAMS or is_file_spec(spec):
-        team, spec = get_team(spec), "default"
-    if spec == "random":
+        team = get_team(spec)
+        if team.space is None:
+            return team, ()
+        x = team.default_params
+    elif spec == "random":
         return team, jax.vmap(lambda k: team.space.random(jax.random.fold_in(k, 1), 1)[0])(keys)
-    if spec == "default" and team.space is None:
-        return team, ()
-    x = {"base": team.space.x_seed if team.space else None, "default": team.default_params,
-         "file": None if strategy is None else jnp.asarray(strategy, jnp.float32)}.get(spec)
-    if x is None:
+    elif spec == "base":
+        x = team.space.x_seed
+    elif spec == "file" and strategy is not None:
+        x = jnp.asarray(strategy, jnp.float32)
+    else:
         raise ValueError(f"unknown home side {spec!r}")
     return team, jnp.broadcast_to(x, (keys.shape[0], x.shape[0]))
