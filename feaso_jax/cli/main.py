@@ -797,10 +797,7 @@ def _export_strategy(text):
     if text == "base":
         return "KKBase (the seed of team koalas)", Strategy(HOME, np.asarray(HOME.space.x_seed))
     if is_file_spec(text) or text in TEAMS:
-        try:
-            team = get_team(text)
-        except UserError as e:
-            raise argparse.ArgumentTypeError(str(e)) from None
+        team = get_team(_team_name(text))
         if team.space is None:
             raise argparse.ArgumentTypeError(f"team {text!r} declares no strategy space: nothing to export")
         return f"the seed of team {text}", Strategy(team, np.asarray(team.space.x_seed))
@@ -814,8 +811,12 @@ def _export_strategy(text):
     )
 
 
-_export_step = _bounded(float, lambda v: 0.05 <= v <= 30.0, "expected a grid step in metres",
-                        "the grid step must be in [0.05, 30] m, got {v}")
+def _export_step(text):
+    """--step of feaso export: a grid step within ``studies.export``'s bounds, m."""
+    from feaso_jax.studies.export import MAX_STEP, MIN_STEP
+
+    return _bounded(float, lambda v: MIN_STEP <= v <= MAX_STEP, "expected a grid step in metres",
+                    f"the grid step must be in [{MIN_STEP:g}, {MAX_STEP:g}] m, got {{v}}")(text)
 
 
 def cmd_export(args) -> int:
