@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from feaso_jax import userfiles
+from feaso_jax.engine.params import PHYSICS, EngineParams
 from feaso_jax.errors import UserError
 
 
@@ -74,6 +75,10 @@ class EvaluationConfig:
     aggregate: str = "pfem"
     """What selection ranks: "pfem" (mean - variance over the replicas, Table 4) or "mean" (the
     mean fitness per match, what a fresh benchmark measures)."""
+    physics: str = EngineParams.physics
+    """The ball's physics (docs/engine.md): "ball", MuJoCo's soft-contact model for the one free
+    body, or "mjx", MJX's full pipeline on the pitch model (the engine of the runs before
+    issue 21; the same football, slower)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -227,6 +232,7 @@ def _check(cfg: Config, src: str) -> None:
         if not ok:
             raise ConfigError(f"{src}: {key}: {what}")
 
+    need(ev.physics in PHYSICS, "evaluation.physics", f"must be one of {', '.join(map(repr, PHYSICS))}, got {ev.physics!r}")
     need(ea.algorithm in ("feaso", "es", "cmaes"), "ea.algorithm", f'must be "feaso", "es" or "cmaes", got {ea.algorithm!r}')
     need(1 <= ea.generations <= 100_000, "ea.generations", f"must be in [1, 100000], got {ea.generations}")
     need(2 <= ea.population <= 100_000, "ea.population", f"must be in [2, 100000], got {ea.population}")

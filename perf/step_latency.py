@@ -4,9 +4,11 @@ For each batch size, the full match (policies, kicks, 5 MJX physics steps, refer
 is compiled once per engine variant and timed in the same process, so the variants' ratios to
 the baseline are meaningful on a noisy machine:
 
-    baseline          the engine as shipped (EngineParams())
+    baseline          the engine as shipped (EngineParams(): the ball backend)
+    mjx               MJX's full physics pipeline instead (the engine before issue 21)
     unroll<k>         the match's loop unrolled k decision steps per iteration (scan_unroll)
     physics_unroll    the 5 physics steps of a decision step as straight-line code
+    a+b               several at once, e.g. mjx+physics_unroll
 
 ``--xla-flags`` runs the whole measurement again in a subprocess per flag set (e.g. XLA's
 command buffers, CUDA graphs of the loop body, on or off), and reports those runs' times as
@@ -41,14 +43,21 @@ from feaso_jax.teams import get_team, home_side
 
 
 def variant_params(name: str) -> EngineParams:
-    base = EngineParams()
-    if name == "baseline":
-        return base
-    if name == "physics_unroll":
-        return dataclasses.replace(base, physics_unroll=True)
-    if name.startswith("unroll") and name[6:].isdigit():
-        return dataclasses.replace(base, scan_unroll=int(name[6:]))
-    raise SystemExit(f"unknown variant {name!r} (baseline, unroll<k>, physics_unroll)")
+    """``baseline`` or parts joined by "+": ``mjx`` (MJX's physics pipeline instead of the ball
+    backend), ``unroll<k>`` (scan_unroll k), ``physics_unroll``; e.g. ``mjx+physics_unroll``."""
+    params = EngineParams()
+    for part in name.split("+"):
+        if part == "baseline":
+            continue
+        if part == "mjx":
+            params = dataclasses.replace(params, physics="mjx")
+        elif part == "physics_unroll":
+            params = dataclasses.replace(params, physics_unroll=True)
+        elif part.startswith("unroll") and part[6:].isdigit():
+            params = dataclasses.replace(params, scan_unroll=int(part[6:]))
+        else:
+            raise SystemExit(f"unknown variant {name!r} (baseline, or mjx, unroll<k>, physics_unroll joined by +)")
+    return params
 
 
 def _inputs(batch: int):
@@ -76,20 +85,20 @@ def measure(variant: str, batch: int, seconds: float, repeats: int, opponent: st
             "goals_against_mean": float(jnp.mean(stats.goals[:, 1]))}
 
 
-def profile(batch: int, steps: int, opponent: str, out_dir: str) -> dict:
-    """Kernels per decision step of the baseline at ``batch`` from a Perfetto trace of a match of
+def profile(batch: int, steps: int, opponent: str, out_dir: str, variant: str = "baseline") -> dict:
+    """Kernels per decision step of ``variant`` at ``batch`` from a Perfetto trace of a match of
     ``steps`` decision steps: their count and the ten names that take the most device time."""
-    engine = load_engine()
+    engine = load_engine(variant_params(variant))
     home, hp, keys = _inputs(batch)
     seconds = steps * engine.decision_dt
     compiled, _ = rollout.compile_matches(engine, home, get_team(opponent), hp, (), keys, seconds)
     jax.block_until_ready(compiled(hp, (), keys))
-    run_dir = os.path.join(out_dir, f"batch{batch}")
+    run_dir = os.path.join(out_dir, f"{variant}-batch{batch}")
     with jax.profiler.trace(run_dir, create_perfetto_trace=True):
         jax.block_until_ready(compiled(hp, (), keys))
     traces = sorted(glob.glob(os.path.join(run_dir, "**", "perfetto_trace.json.gz"), recursive=True))
     if not traces:
-        return {"batch": batch, "error": f"no perfetto trace under {run_dir}"}
+        return {"variant": variant, "batch": batch, "error": f"no perfetto trace under {run_dir}"}
     with gzip.open(traces[-1], "rt") as f:
         events = json.load(f)
     events = events["traceEvents"] if isinstance(events, dict) else events
@@ -102,7 +111,7 @@ def profile(batch: int, steps: int, opponent: str, out_dir: str) -> dict:
     for e in kernels:
         by_name[e["name"]] += float(e.get("dur", 0.0))
     total = sum(by_name.values())
-    return {"batch": batch, "decision_steps": steps, "trace": traces[-1], "device_processes": sorted(names[p] for p in device),
+    return {"variant": variant, "batch": batch, "decision_steps": steps, "trace": traces[-1], "device_processes": sorted(names[p] for p in device),
             "kernels_per_decision_step": len(kernels) / steps, "device_us_per_decision_step": total / steps,
             "top": [{"name": n[:120], "share": round(t / max(total, 1e-9), 4)} for n, t in by_name.most_common(10)]}
 
@@ -111,11 +120,11 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--batch", type=int, nargs="+", default=[24, 1024])
     ap.add_argument("--seconds", type=float, default=10.0, help="game time per measured match, s")
-    ap.add_argument("--variants", nargs="+", default=["baseline", "unroll4", "physics_unroll"])
+    ap.add_argument("--variants", nargs="+", default=["baseline", "mjx", "physics_unroll", "unroll4+physics_unroll"])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--opponent", default="direct")
     ap.add_argument("--xla-flags", nargs="*", default=[], help="XLA_FLAGS sets to measure in subprocesses")
-    ap.add_argument("--profile", default=None, metavar="DIR", help="trace the baseline into DIR and count kernels")
+    ap.add_argument("--profile", default=None, metavar="DIR", help="trace the baseline and mjx into DIR and count kernels")
     ap.add_argument("--profile-steps", type=int, default=20, help="decision steps of the traced match")
     args = ap.parse_args(argv)
     if "baseline" not in args.variants:
@@ -143,7 +152,7 @@ def main(argv=None):
     if flag_runs:
         out["xla_flag_runs"] = flag_runs
     if args.profile:
-        out["profile"] = [profile(b, args.profile_steps, args.opponent, args.profile) for b in args.batch]
+        out["profile"] = [profile(b, args.profile_steps, args.opponent, args.profile, v) for v in ("baseline", "mjx") for b in args.batch]
     print(json.dumps(out, indent=1))
 
 

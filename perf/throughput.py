@@ -1,8 +1,10 @@
-"""Full matches (policies + referee + statistics) vs bare ``mjx.step`` of the same model.
+"""Full matches (policies + referee + statistics) vs the bare physics, for each physics backend.
 
-Both are measured in the same process at the same batch, each as one jitted ``lax.scan``
-vmapped over the batch, so their ratio is meaningful on a noisy machine. An env-step is one
-physics step (0.02 s) of one match. Prints one JSON document.
+For each backend (``--physics``: mjx, ball) full matches and the backend's bare physics step
+are measured in the same process at the same batch, each as one jitted ``lax.scan`` vmapped
+over the batch, so their ratios (full/bare, and each backend's full matches to MJX's:
+``speedup_vs_mjx``) are meaningful on a noisy machine. An env-step is one physics step (0.02 s)
+of one match. Prints one JSON document.
 
     python perf/throughput.py --batch 256 1024 --seconds 20
     python perf/throughput.py --batch 32768 --decision-steps 1 5 10   # on a GPU
@@ -13,6 +15,7 @@ from __future__ import annotations
 import argparse
 import copy
 import dataclasses
+import itertools
 import json
 import platform
 import time
@@ -23,9 +26,9 @@ import mujoco
 from mujoco import mjx
 
 from feaso_jax import compile_cache
-from feaso_jax.engine import rollout
+from feaso_jax.engine import physics, rollout
 from feaso_jax.engine.model import load_engine
-from feaso_jax.engine.params import EngineParams
+from feaso_jax.engine.params import PHYSICS, EngineParams
 from feaso_jax.teams import get_team
 
 
@@ -46,24 +49,26 @@ def _timed(compiled, compile_s, *args, repeats):
 
 
 def bare_physics(engine, batch, n_physics, repeats, contacts=True):
-    """Env-steps/s of mjx.step alone: the ball rolling among 22 standing mocap players.
+    """Env-steps/s of the engine's physics backend alone: the ball rolling among the 22 players
+    standing in their kick-off formation.
 
-    With ``contacts=False`` MuJoCo's contact flag is off, which leaves the smooth dynamics and
-    integration: the difference is the cost of collision detection and the contact solve."""
-    model = engine.model
+    With ``contacts=False`` (the ``mjx`` backend only) MuJoCo's contact flag is off, which leaves
+    the smooth dynamics and integration: the difference is the cost of collision detection and
+    the contact solve."""
+    backend = engine.physics
     if not contacts:
         m = copy.copy(engine.mj_model)
         m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
-        model = mjx.put_model(m)
+        backend = physics.MjxPhysics(m, mjx.put_model(m))
 
     def roll(v):
         s = rollout.init(engine, jax.random.PRNGKey(0), ball_vel=jnp.stack([v, 0.5 * v]))
 
-        def body(d, _):
-            return mjx.step(model, d), None
+        def body(b, _):
+            return backend.step(b, s.pos), None
 
-        d, _ = jax.lax.scan(body, s.data, None, length=n_physics)
-        return d.qpos
+        b, _ = jax.lax.scan(body, s.ball, None, length=n_physics)
+        return b.pos
 
     speeds = jnp.linspace(-8.0, 8.0, batch)
     compile_s, run_s = _timed(*_compile(jax.jit(jax.vmap(roll)), speeds), speeds, repeats=repeats)
@@ -83,6 +88,7 @@ def main(argv=None):
     ap.add_argument("--batch", type=int, nargs="+", default=[256])
     ap.add_argument("--seconds", type=float, default=20.0, help="game time per measured match, s")
     ap.add_argument("--decision-steps", type=int, nargs="+", default=[EngineParams().decision_steps])
+    ap.add_argument("--physics", nargs="+", default=list(PHYSICS), help="physics backends to measure")
     ap.add_argument("--home", default="chaser")
     ap.add_argument("--opponent", default="chaser")
     ap.add_argument("--repeats", type=int, default=2)
@@ -92,24 +98,22 @@ def main(argv=None):
         compile_cache.enable()
     home, away = get_team(args.home), get_team(args.opponent)
     results = []
-    for k in args.decision_steps:
-        engine = load_engine(dataclasses.replace(EngineParams(), decision_steps=k))
-        for b in args.batch:
-            full = full_matches(engine, b, args.seconds, args.repeats, home, away)
-            bare = bare_physics(engine, b, full["n_physics"], args.repeats)
+    for name, k, b in itertools.product(args.physics, args.decision_steps, args.batch):
+        engine = load_engine(dataclasses.replace(EngineParams(), decision_steps=k, physics=name))
+        full = full_matches(engine, b, args.seconds, args.repeats, home, away)
+        bare = bare_physics(engine, b, full["n_physics"], args.repeats)
+        row = {"physics": name, "batch": b, "decision_steps": k, "match_seconds": args.seconds, "full": full, "bare": bare,
+               "ratio_full_to_bare": full["env_steps_per_s"] / bare["env_steps_per_s"]}
+        if name == "mjx":
             no_contacts = bare_physics(engine, b, full["n_physics"], args.repeats, contacts=False)
-            results.append(
-                {
-                    "batch": b,
-                    "decision_steps": k,
-                    "match_seconds": args.seconds,
-                    "full": full,
-                    "bare": bare,
-                    "bare_without_contacts": no_contacts,
-                    "ratio_full_to_bare": full["env_steps_per_s"] / bare["env_steps_per_s"],
-                    "contact_share_of_bare": 1.0 - bare["env_steps_per_s"] / no_contacts["env_steps_per_s"],
-                }
-            )
+            row["bare_without_contacts"] = no_contacts
+            row["contact_share_of_bare"] = 1.0 - bare["env_steps_per_s"] / no_contacts["env_steps_per_s"]
+        results.append(row)
+    for row in results:  # each backend's full matches as a ratio to MJX's at the same batch, same process
+        ref = next((r for r in results if r["physics"] == "mjx" and r["batch"] == row["batch"]
+                    and r["decision_steps"] == row["decision_steps"]), None)
+        if ref is not None:
+            row["speedup_vs_mjx"] = row["full"]["env_steps_per_s"] / ref["full"]["env_steps_per_s"]
     dev = jax.devices()[0]
     print(
         json.dumps(

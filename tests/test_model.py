@@ -8,6 +8,7 @@ from mujoco import mjx
 
 from feaso_jax.engine import rollout
 from feaso_jax.engine.model import load_engine
+from feaso_jax.engine.params import PHYSICS, EngineParams
 
 
 def test_asset_has_field_goals_ball_and_22_players(engine):
@@ -33,27 +34,31 @@ def test_only_ball_contacts_are_built(engine):
     assert np.all(np.any(geoms == ball, axis=1))
 
 
-def test_ball_rolls_about_its_speed_in_metres(engine):
+def _rolled(physics: str, steps: int, **init):
+    """The ball after ``steps`` physics steps of the backend ``physics`` among the kick-off formation."""
+    engine = load_engine(EngineParams(physics=physics))
+    s = rollout.init(engine, jax.random.PRNGKey(0), **init)
+
+    def roll(b, _):
+        return engine.physics.step(b, s.pos), None
+
+    b, _ = jax.jit(lambda b: jax.lax.scan(roll, b, None, length=steps))(s.ball)
+    return np.asarray(b.pos)
+
+
+@pytest.mark.parametrize("physics", PHYSICS)
+def test_ball_rolls_about_its_speed_in_metres(physics):
     """Linear drag of 1/s: a ball rolled at v stops after ~v metres (docs/engine-parameters.md §3.2)."""
-    s = rollout.init(engine, jax.random.PRNGKey(0), ball_xy=(0.0, -6.0), ball_vel=(4.0, 0.0))
-
-    def roll(d, _):
-        return mjx.step(engine.model, d), None
-
-    d, _ = jax.jit(lambda d: jax.lax.scan(roll, d, None, length=500))(s.data)
-    assert float(d.qpos[0]) == pytest.approx(4.0, rel=0.05)
-    assert float(d.qpos[2]) == pytest.approx(0.042, abs=0.01)
+    pos = _rolled(physics, 500, ball_xy=(0.0, -6.0), ball_vel=(4.0, 0.0))
+    assert pos[0] == pytest.approx(4.0, rel=0.05)
+    assert pos[2] == pytest.approx(0.042, abs=0.01)
 
 
-def test_ball_bounces_off_the_post(engine):
-    s = rollout.init(engine, jax.random.PRNGKey(0), ball_xy=(-13.0, 1.1), ball_vel=(-6.0, 0.0))
-
-    def roll(d, _):
-        return mjx.step(engine.model, d), None
-
-    d, _ = jax.jit(lambda d: jax.lax.scan(roll, d, None, length=100))(s.data)
-    assert float(d.qpos[0]) > -15.0  # stopped by the post, never in the goal
-    assert np.isfinite(np.asarray(d.qpos)).all()
+@pytest.mark.parametrize("physics", PHYSICS)
+def test_ball_bounces_off_the_post(physics):
+    pos = _rolled(physics, 100, ball_xy=(-13.0, 1.1), ball_vel=(-6.0, 0.0))
+    assert pos[0] > -15.0  # stopped by the post, never in the goal
+    assert np.isfinite(pos).all()
 
 
 def test_missing_asset_is_a_clear_error(tmp_path):

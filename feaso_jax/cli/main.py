@@ -81,6 +81,22 @@ COMMANDS = {
 """Each subcommand's description and examples for its --help."""
 
 
+def _engine(physics: str):
+    """The pitch with the ``physics`` backend (``--physics``)."""
+    from feaso_jax.engine.model import load_engine
+    from feaso_jax.engine.params import EngineParams
+
+    return load_engine(EngineParams(physics=physics))
+
+
+def _add_physics(p) -> None:
+    from feaso_jax.engine.params import PHYSICS
+
+    p.add_argument("--physics", choices=PHYSICS, default=PHYSICS[0],
+                   help="the ball's physics: ball (MuJoCo's contact model for the one free body) or mjx (MJX's full pipeline, "
+                        "the engine of the runs before issue 21); the same football")
+
+
 def _command(sub, name: str, help: str):
     """A subcommand with its one-line ``help``, and the description and examples of ``COMMANDS``."""
     description, examples = COMMANDS[name]
@@ -241,12 +257,11 @@ def cmd_match(args) -> int:
     import numpy as np
 
     from feaso_jax.engine import rollout
-    from feaso_jax.engine.model import load_engine
     from feaso_jax.engine.stats import summaries
     from feaso_jax.evaluation.pfem import play_batches
     from feaso_jax.teams import get_team
 
-    engine = load_engine()
+    engine = _engine(args.physics)
     keys = rollout.match_keys(args.seed, jnp.arange(args.matches))
     home, hp = args.home.home_side(keys)
     stats, compile_s, wall = play_batches(
@@ -271,6 +286,7 @@ def cmd_match(args) -> int:
         "matches": args.matches,
         "seconds": args.seconds,
         "seed": args.seed,
+        "physics": args.physics,
         "device": jax.devices()[0].device_kind,
         "compile_seconds": round(compile_s, 3),
         "wall_seconds": round(wall, 3),
@@ -324,10 +340,9 @@ def cmd_opponents(args) -> int:
 def _profile_opponents(args, opponents) -> int:
     import jax
 
-    from feaso_jax.engine.model import load_engine
     from feaso_jax.teams import profile
 
-    rows = profile.profile(load_engine(), list(opponents), matches=args.matches, seconds=args.seconds, seed=args.seed)
+    rows = profile.profile(_engine(args.physics), list(opponents), matches=args.matches, seconds=args.seconds, seed=args.seed)
     if args.json:
         json.dump({"device": jax.devices()[0].device_kind, "rows": rows}, sys.stdout, indent=1)
         sys.stdout.write("\n")
@@ -483,13 +498,12 @@ def cmd_sweep(args) -> int:
 
     import jax
 
-    from feaso_jax.engine.model import load_engine
     from feaso_jax.evaluation.pfem import match_mesh
     from feaso_jax.studies import sweep_report
 
     mesh = match_mesh()
     with _warnings_as_lines("feaso sweep"):
-        cells, arenas = sweep_mod.open_cells(root, sw, load_engine(), mesh)
+        cells, arenas = sweep_mod.open_cells(root, sw, mesh)
     device = f"{jax.devices()[0].device_kind} x {len(jax.devices())}"
     total = sum(sweep_mod.matches_total(c) for c in cells)
     generations = max(c.run.cfg.ea.generations for c in cells)
@@ -575,7 +589,6 @@ def cmd_benchmark(args) -> int:
 
     import jax
 
-    from feaso_jax.engine.model import load_engine
     from feaso_jax.engine.stats import FitnessParams
     from feaso_jax.studies import benchmark, benchmark_report, provenance
     from feaso_jax.teams.strategy import strategy_dict
@@ -586,11 +599,13 @@ def cmd_benchmark(args) -> int:
                  + f" matches of {bm.seconds:g} s per home team")
     progress = _MatchProgress(len(benchmark.HOME_TEAMS) * sum(n for _, n in plan))
     t0 = time.perf_counter()
-    result = benchmark.run(load_engine(), strategy, bm, FitnessParams(cfg.evaluation.penalty_fraction), progress.batches)
+    from feaso_jax.evaluation.pfem import engine_for
+
+    result = benchmark.run(engine_for(cfg.evaluation), strategy, bm, FitnessParams(cfg.evaluation.penalty_fraction), progress.batches)
     result = {
         "strategy_path": strategy_path,
         "strategy": strategy_dict(strategy.x, strategy.team),
-        "config": {**dataclasses.asdict(bm), "penalty_fraction": cfg.evaluation.penalty_fraction, "source": cfg.source},
+        "config": {**dataclasses.asdict(bm), "penalty_fraction": cfg.evaluation.penalty_fraction, "physics": cfg.evaluation.physics, "source": cfg.source},
         "device": device,
         "wall_seconds": round(time.perf_counter() - t0, 3),
         "provenance": provenance.record(),
@@ -618,7 +633,6 @@ def cmd_search(args) -> int:
 
     import jax
 
-    from feaso_jax.engine.model import load_engine
     from feaso_jax.evaluation.pfem import match_mesh
     from feaso_jax.studies import provenance, run_dir, search
     from feaso_jax.studies.benchmark import finite
@@ -626,7 +640,7 @@ def cmd_search(args) -> int:
     device = jax.devices()[0].device_kind
     _on_terminal(f"search of {args.points} Sobol points and KKBase against {', '.join(args.opponents)} on {device}")
     t0 = time.perf_counter()
-    result = search.search(load_engine(), args.opponents, args.points, rc, args.seconds, args.seed, batch_size=args.batch_size or 0,
+    result = search.search(_engine(args.physics), args.opponents, args.points, rc, args.seconds, args.seed, batch_size=args.batch_size or 0,
                            mesh=match_mesh(), home=args.home, on_round=lambda o, r, n, m: _on_terminal(f"  {o}: round {r}, {n} contestants"
                                                                              + (f" x {m} matches" if n > 1 else "")))
     result["device"], result["wall_seconds"] = device, round(time.perf_counter() - t0, 1)
@@ -720,7 +734,6 @@ def cmd_replay(args) -> int:
     import jax.numpy as jnp
 
     from feaso_jax.engine import rollout
-    from feaso_jax.engine.model import load_engine
     from feaso_jax.logs import simspark_writer
     from feaso_jax.studies.plots import replay_gif
     from feaso_jax.teams import get_team
@@ -732,7 +745,7 @@ def cmd_replay(args) -> int:
     from feaso_jax.studies.run_dir import writable_output
 
     writable_output(out, empty_dir=False)
-    engine = load_engine()
+    engine = _engine(args.physics)
     # match i of `feaso match --seed K`, played in a whole SIMD vector of copies (rollout.LANES) as
     # every match of `feaso match` is, so that it is the very same match on the CPU too
     keys = jnp.repeat(rollout.match_keys(args.seed, jnp.arange(args.match, args.match + 1)), rollout.LANES, axis=0)
@@ -855,6 +868,7 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--seed", type=_seed, default=0, help="run seed; match i uses key fold_in(seed, i)")
     m.add_argument("--batch-size", type=_positive_int, default=None, help="matches per device call (default: all)")
     m.add_argument("--json", action="store_true", help="print the statistics as JSON (format in docs/cli.md)")
+    _add_physics(m)
     m.set_defaults(func=cmd_match)
 
     o = _command(sub, "opponents", "list the opponent teams, one line each")
@@ -864,6 +878,7 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--seconds", type=_positive_float, default=120.0, help="game time per profile match, s")
     o.add_argument("--seed", type=_seed, default=0, help="seed of the profile's matches")
     o.add_argument("--opponent", type=_team_name, action="append", help="profile only this team (repeat; default: the five opponents)")
+    _add_physics(o)
     o.set_defaults(func=cmd_opponents)
 
     e = _command(sub, "evolve", "evolve the defensive strategy (the paper's GA, ES or CMA-ES) into a run directory")
@@ -918,6 +933,7 @@ def build_parser() -> argparse.ArgumentParser:
     se.add_argument("--seed", type=_seed, default=0, help="seed of the Sobol scramble and of every match key")
     se.add_argument("--batch-size", type=_positive_int, default=None, help="matches per device call (default: a round at once)")
     se.add_argument("--out", default=None, help="output directory (default runs/search-<time>)")
+    _add_physics(se)
     se.set_defaults(func=cmd_search)
 
     sc = _command(sub, "score", "statistics and fitness of real SimSpark (.log) or rcssserver 2D (.rcg) match logs, "
@@ -937,6 +953,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--match", type=_index, default=0, help="index of the match under that seed")
     r.add_argument("--seconds", type=_positive_float, default=300.0, help="game time, s")
     r.add_argument("--out", required=True, help="FILE.log or FILE.log.gz (SimSpark monitor log) or FILE.gif")
+    _add_physics(r)
     r.set_defaults(func=cmd_replay)
 
     f = _command(sub, "formation", "plot the home team's role targets for some ball positions (paper Fig. 3)")

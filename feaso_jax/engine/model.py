@@ -17,6 +17,7 @@ from mujoco import mjx
 from feaso_jax import shipped
 from feaso_jax.engine.field import FIELD, Field
 from feaso_jax.engine.params import EngineParams
+from feaso_jax.engine.physics import make_physics
 
 ASSET_PATH = Path(os.environ.get("FEASO_ASSET", shipped.MODEL))
 N_PER_TEAM = 11
@@ -35,6 +36,7 @@ class Engine:
     model: mjx.Model
     params: EngineParams
     field: Field
+    physics: object  # the ball's physics backend (engine.physics, chosen by EngineParams.physics)
 
     @property
     def physics_dt(self) -> float:
@@ -70,4 +72,5 @@ def load_engine(params: EngineParams = EngineParams(), path: str | os.PathLike =
         raise FileNotFoundError(f"{path}: pitch model not found (set FEASO_ASSET to its path)")
     m = mujoco.MjModel.from_xml_path(str(path))
     _check_model(m, path)
-    return Engine(mj_model=m, model=mjx.put_model(m, device=jax.local_devices()[0]), params=params, field=FIELD)
+    model = mjx.put_model(m, device=jax.local_devices()[0])
+    return Engine(mj_model=m, model=model, params=params, field=FIELD, physics=make_physics(params.physics, m, model))

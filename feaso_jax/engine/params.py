@@ -10,6 +10,9 @@ from __future__ import annotations
 import dataclasses
 import math
 
+PHYSICS = ("ball", "mjx")
+"""The ball's physics backends (``engine.physics``), the default first."""
+
 
 @dataclasses.dataclass(frozen=True)
 class EngineParams:
@@ -18,6 +21,12 @@ class EngineParams:
     """Physics steps (0.02 s each) per decision step: 5 gives 0.1 s, rcssserver's cycle. Chosen by
     perf/throughput.py (see README): k=1 costs far more per physics step, k=5 keeps the
     policy and referee under the physics cost, k=10 makes players react late."""
+
+    physics: str = "ball"
+    """The ball's physics backend (``engine.physics``): "ball", MuJoCo's soft-contact model
+    written out for the one free body (MuJoCo's trajectories to 1e-4 m in a fraction of the
+    kernels), or "mjx", MJX's full pipeline on the pitch model (the reference; every run before
+    issue 21). tests/test_physics.py holds them to the same match statistics."""
 
     scan_unroll: int = 1
     """Decision steps per iteration of the match's loop (``lax.scan(unroll=...)``): the same rules
@@ -66,6 +75,8 @@ class EngineParams:
     kickoff_left: bool = False  # docs/design.md §3: the opponent (right) kicks off by default
 
     def __post_init__(self) -> None:
+        if self.physics not in PHYSICS:
+            raise ValueError(f"physics must be 'mjx' or 'ball', got {self.physics!r}")
         if self.decision_steps < 1 or self.scan_unroll < 1:
             raise ValueError("decision_steps and scan_unroll must be >= 1")
         for f in dataclasses.fields(self):

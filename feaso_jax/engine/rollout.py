@@ -6,8 +6,9 @@ phases, each a pure function of the ``MatchState``:
 1. ``_decide``: both policies act on their view (the right team's view is rotated by 180 deg);
 2. ``_kick``: kicks start and wind up; of the kicks released this step, the kicker nearest the
    ball sets the ball's velocity;
-3. ``_move``: players walk (speed, turn, acceleration limits), and MJX steps the ball against
-   the goals, nets and players' bodies, with the referee's event check after every physics step;
+3. ``_move``: players walk (speed, turn, acceleration limits), and the physics backend
+   (``engine.physics``: MuJoCo's contact model for the ball, or MJX's full pipeline) steps the
+   ball against the goals, nets and players' bodies, with the referee's event check after every physics step;
    overlaps are pushed apart;
 4. ``_fall_and_touch``: falls are drawn, the nearest player touches a live ball;
 5. ``_judge``: the referee decides restarts, goals and kick-offs (``_count_events``);
@@ -15,8 +16,8 @@ phases, each a pure function of the ``MatchState``:
 then the cycle's statistics are counted (``stats.count_cycle``).
 
 ``play_matches`` vmaps a whole match over a batch of (home params, opponent params, key) and
-runs it in one ``lax.scan`` under ``jit`` (docs/design.md §10: dispatching single steps from Python
-was seen to hang MJX on the CPU).
+runs it in one ``lax.scan`` under ``jit`` (dispatching single steps from Python was seen to
+hang MJX on the CPU).
 """
 
 from __future__ import annotations
@@ -24,10 +25,10 @@ from __future__ import annotations
 import dataclasses
 import functools
 import time
+from typing import Any
 
 import jax
 import jax.numpy as jnp
-from mujoco import mjx
 
 from feaso_jax.engine import kicks, players, referee
 from feaso_jax.engine import playmodes as pm
@@ -42,7 +43,7 @@ TEAM_OF = jnp.arange(N_PLAYERS) >= N_PER_TEAM  # False: left (home), True: right
 @jax.tree_util.register_dataclass
 @dataclasses.dataclass
 class MatchState:
-    data: mjx.Data  # MJX state: the ball's free joint (qpos[:7], qvel[:6]) and mocap players
+    ball: Any  # the physics backend's ball state (engine.physics): .pos (3,) m, .vel (3,) m/s, world frame
     pos: jax.Array  # (22, 2) player positions, world frame, m
     heading: jax.Array  # (22,) rad
     vel: jax.Array  # (22, 2) m/s, held over a decision step
@@ -81,11 +82,6 @@ def _kickoff_positions():
     return pos, heading
 
 
-def _place_ball(data: mjx.Data, xy, z) -> mjx.Data:
-    qpos = data.qpos.at[0:2].set(xy).at[2].set(z).at[3:7].set(jnp.array([1.0, 0, 0, 0]))
-    return data.replace(qpos=qpos, qvel=jnp.zeros_like(data.qvel))
-
-
 def init(engine: Engine, key, ball_xy=None, ball_vel=None, mode=None, last_touch=-1) -> MatchState:
     """A match at kick-off (the side of ``EngineParams.kickoff_left``), or from a given
     ball spot, ball velocity (2,) and play mode (for tests and set-piece studies)."""
@@ -94,14 +90,10 @@ def init(engine: Engine, key, ball_xy=None, ball_vel=None, mode=None, last_touch
         mode = pm.KICK_OFF_LEFT if p.kickoff_left else pm.KICK_OFF_RIGHT
     ball_xy = jnp.zeros(2) if ball_xy is None else jnp.asarray(ball_xy, jnp.float32)
     pos, heading = _kickoff_positions()
-    data = mjx.make_data(engine.model)
-    data = _place_ball(data, ball_xy, engine.field.ball_radius)
-    if ball_vel is not None:
-        data = data.replace(qvel=data.qvel.at[0:2].set(jnp.asarray(ball_vel, jnp.float32)))
-    data = data.replace(mocap_pos=jnp.concatenate([pos, jnp.zeros((N_PLAYERS, 1))], axis=1))
+    ball_vel = jnp.zeros(2) if ball_vel is None else jnp.asarray(ball_vel, jnp.float32)
     zeros = jnp.zeros(N_PLAYERS)
     return MatchState(
-        data=data,
+        ball=engine.physics.init(ball_xy, engine.field.ball_radius, ball_vel, pos),
         pos=pos,
         heading=heading,
         vel=jnp.zeros((N_PLAYERS, 2)),
@@ -131,8 +123,8 @@ def _observe(s: MatchState, left: bool) -> TeamObservation:
         own_fallen=fallen[own],
         opp_pos=sign * s.pos[opp],
         opp_fallen=fallen[opp],
-        ball_pos=sign * s.data.qpos[0:2],
-        ball_vel=sign * s.data.qvel[0:2],
+        ball_pos=sign * s.ball.pos[0:2],
+        ball_vel=sign * s.ball.vel[0:2],
         situation=situation_for(s.mode, left),
         time=s.time,
     )
@@ -183,8 +175,8 @@ def _kick(engine: Engine, s: MatchState, intent: Intent, kick_noise, key):
     kicker nearest the ball sets the ball's velocity (a restart's kick puts the ball in play),
     with its team's ``kick_noise`` (home, away). The ball is held on its spot during a restart
     and dead while play is stopped. Returns (state, which players released a kick)."""
-    p, field, dt = engine.params, engine.field, engine.decision_dt
-    ball = s.data.qpos[0:2]
+    p, field, dt, physics = engine.params, engine.field, engine.decision_dt, engine.physics
+    ball = s.ball.pos[0:2]
     situation = jnp.where(TEAM_OF, situation_for(s.mode, False), situation_for(s.mode, True))
     may_touch = (situation == LIVE_BALL) | (situation == OUR_RESTART)
     standing = s.fallen_timer <= 0
@@ -201,13 +193,13 @@ def _kick(engine: Engine, s: MatchState, intent: Intent, kick_noise, key):
     mode = jnp.where(kicked & referee.mode_in(s.mode, referee.RESTART_MODES), pm.PLAY_ON, s.mode)
     last_player, last_player_pos, passes = _on_ball(s.last_player, s.last_player_pos, s.stats.passes, kicked, kicker, ball)
 
-    data = jax.lax.cond(referee.mode_in(mode, referee.RESTART_MODES),
-                        lambda d: _place_ball(d, s.restart_pos, field.ball_radius), lambda d: d, s.data)
-    qvel = data.qvel.at[0:3].set(jnp.where(kicked, jnp.append(kick_v, 0.0), data.qvel[0:3]))
-    data = data.replace(qvel=jnp.where(referee.mode_in(mode, pm.STOPPED), 0.0, qvel))
+    b = jax.lax.cond(referee.mode_in(mode, referee.RESTART_MODES),
+                     lambda b: physics.place(b, s.restart_pos, field.ball_radius), lambda b: b, s.ball)
+    b = physics.set_velocity(b, jnp.where(kicked, jnp.append(kick_v, 0.0), b.vel))
+    b = physics.halt(b, referee.mode_in(mode, pm.STOPPED))
     return dataclasses.replace(
         s,
-        data=data,
+        ball=b,
         kick_timer=timer_left,
         kick_aim=kick_aim,
         mode=mode,
@@ -223,31 +215,29 @@ def _kick(engine: Engine, s: MatchState, intent: Intent, kick_noise, key):
 def _move(engine: Engine, s: MatchState, intent: Intent, speed):
     """Phase 3: players walk toward their targets (speed, turn and acceleration limits times
     their team's ``speed`` (home, away); a player winding up a kick or lying down stands still),
-    and MJX steps the ball against goals, nets and bodies ``decision_steps`` times, the
+    and the physics steps the ball against goals, nets and bodies ``decision_steps`` times, the
     referee's event check after each physics step while the ball is live. Returns (state,
     the first event of the step and the ball's spot then)."""
     p, dt, dt_phys = engine.params, engine.decision_dt, engine.physics_dt
-    ball = s.data.qpos[0:2]
+    ball = s.ball.pos[0:2]
     winding = s.kick_timer > 0
     frozen = (s.fallen_timer > 0) | winding
     face = jnp.where((intent.kick | winding)[:, None], jnp.where(winding[:, None], s.kick_aim, intent.aim), ball)
     heading, vel = players.move(s.pos, s.heading, s.vel, intent.target, face, frozen, dt, p, jnp.where(TEAM_OF, speed[1], speed[0]))
     play_on = s.mode == pm.PLAY_ON
-    z = jnp.zeros((N_PLAYERS, 1))
 
     def physics(carry, j):
-        d, event, event_pos = carry
-        mocap = jnp.concatenate([s.pos + vel * (dt_phys * (j + 1)), z], axis=1)
-        d = mjx.step(engine.model, d.replace(mocap_pos=mocap))
-        e = jnp.where(play_on, referee.detect(d.qpos[0:3], engine.field), referee.NO_EVENT)
+        b, event, event_pos = carry
+        b = engine.physics.step(b, s.pos + vel * (dt_phys * (j + 1)))
+        e = jnp.where(play_on, referee.detect(b.pos, engine.field), referee.NO_EVENT)
         first = (event == referee.NO_EVENT) & (e != referee.NO_EVENT)
-        return (d, jnp.where(first, e, event), jnp.where(first, d.qpos[0:2], event_pos)), None
+        return (b, jnp.where(first, e, event), jnp.where(first, b.pos[0:2], event_pos)), None
 
-    (data, event, event_pos), _ = jax.lax.scan(
-        physics, (s.data, jnp.int32(referee.NO_EVENT), jnp.zeros(2)), jnp.arange(p.decision_steps), unroll=p.physics_unroll
+    (b, event, event_pos), _ = jax.lax.scan(
+        physics, (s.ball, jnp.int32(referee.NO_EVENT), jnp.zeros(2)), jnp.arange(p.decision_steps), unroll=p.physics_unroll
     )
     pos = clip_to_field(players.separate(s.pos + vel * dt, p.body_radius), margin=0.5)
-    return dataclasses.replace(s, data=data, pos=pos, heading=heading, vel=vel), (event, event_pos)
+    return dataclasses.replace(s, ball=b, pos=pos, heading=heading, vel=vel), (event, event_pos)
 
 
 def _fall_and_touch(engine: Engine, s: MatchState, released, key) -> MatchState:
@@ -257,7 +247,7 @@ def _fall_and_touch(engine: Engine, s: MatchState, released, key) -> MatchState:
     p = engine.params
     fallen_timer, fell = players.update_falls(key, s.fallen_timer, s.pos, s.vel, engine.decision_dt, p)
     falls = s.stats.falls + jnp.stack([jnp.sum(fell & ~TEAM_OF), jnp.sum(fell & TEAM_OF)]).astype(jnp.int32)
-    ball = s.data.qpos[0:2]
+    ball = s.ball.pos[0:2]
     touch_d = jnp.linalg.norm(s.pos - ball, axis=-1)
     toucher = jnp.argmin(touch_d)
     touched = (s.mode == pm.PLAY_ON) & (touch_d[toucher] < p.touch_distance)
@@ -294,12 +284,12 @@ def _judge(engine: Engine, s: MatchState, event, event_pos) -> MatchState:
     new_restart = changed & referee.mode_in(new_mode, referee.RESTART_MODES)
     restart_pos = jnp.where(new_restart, spot, s.restart_pos)
     stats = _count_events(s.stats, mode, new_mode, time, s.kick_pos, field)
-    data = jax.lax.cond(new_restart, lambda d: _place_ball(d, restart_pos, field.ball_radius), lambda d: d, s.data)
+    b = jax.lax.cond(new_restart, lambda b: engine.physics.place(b, restart_pos, field.ball_radius), lambda b: b, s.ball)
     beam_pos, beam_heading = _kickoff_positions()
     pos = jnp.where(goal_over, beam_pos, s.pos)
     return dataclasses.replace(
         s,
-        data=data,
+        ball=b,
         pos=referee.clear_players(pos, new_mode, restart_pos, field, p.body_radius),
         heading=jnp.where(goal_over, beam_heading, s.heading),
         vel=jnp.where(goal_over, 0.0, s.vel),
@@ -347,7 +337,7 @@ def step(engine: Engine, home: Team, away: Team, home_params, away_params, s: Ma
     s = _fall_and_touch(engine, s, released, k_fall)
     s = _judge(engine, s, event, event_pos)
     counted = ~referee.mode_in(s.mode, pm.STOPPED)
-    stats = count_cycle(s.stats, s.data.qpos[0:2], s.pos[:N_PER_TEAM], s.pos[N_PER_TEAM:], counted, engine.field.region_edges)
+    stats = count_cycle(s.stats, s.ball.pos[0:2], s.pos[:N_PER_TEAM], s.pos[N_PER_TEAM:], counted, engine.field.region_edges)
     return dataclasses.replace(s, key=key, stats=stats)
 
 
@@ -363,7 +353,7 @@ def play(engine: Engine, home: Team, away: Team, home_params, away_params, state
         s = step(engine, home, away, home_params, away_params, s)
         frame = None
         if record:
-            frame = Frame(s.time, s.data.qpos[0:3], s.pos, s.heading, s.fallen_timer > 0, s.mode, s.stats.goals)
+            frame = Frame(s.time, s.ball.pos, s.pos, s.heading, s.fallen_timer > 0, s.mode, s.stats.goals)
         return s, frame
 
     return jax.lax.scan(body, state, None, length=n_steps, unroll=min(engine.params.scan_unroll, max(n_steps, 1)))

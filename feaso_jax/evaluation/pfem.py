@@ -35,7 +35,8 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from feaso_jax.config import EvaluationConfig
 from feaso_jax.engine import rollout
-from feaso_jax.engine.model import Engine
+from feaso_jax.engine.model import Engine, load_engine
+from feaso_jax.engine.params import EngineParams
 from feaso_jax.engine.policy import StrategySpace, Team, mixture
 from feaso_jax.engine.stats import FitnessParams, fitness
 from feaso_jax.teams import get_team, home_team
@@ -72,6 +73,11 @@ def match_mesh(devices=None) -> Mesh | None:
     None for a single device."""
     devices = jax.devices() if devices is None else list(devices)
     return Mesh(np.array(devices), ("matches",)) if len(devices) > 1 else None
+
+
+def engine_for(cfg: EvaluationConfig) -> Engine:
+    """The engine ``cfg``'s matches are played on: the pitch with its ``physics`` backend."""
+    return load_engine(EngineParams(physics=cfg.physics))
 
 
 def make_arena(engine: Engine, cfg: EvaluationConfig, mesh: Mesh | None = None, batch_size: int | None = None) -> Arena:

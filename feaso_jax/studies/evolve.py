@@ -22,11 +22,10 @@ import numpy as np
 from feaso_jax.config import Config
 from feaso_jax.ea import get
 from feaso_jax.ea.generation import Run, advance, state_shape
-from feaso_jax.engine.model import load_engine
 from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.errors import UserError
 from feaso_jax.evaluation import distributed
-from feaso_jax.evaluation.pfem import make_arena, match_mesh
+from feaso_jax.evaluation.pfem import engine_for, make_arena, match_mesh
 from feaso_jax.studies import race as race_mod
 from feaso_jax.studies import run_dir as run_mod
 from feaso_jax.studies.plots import run_figures
@@ -61,7 +60,7 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
     copy), "race": the race record or None, "plots": the figures written (primary only)}."""
     primary = distributed.is_primary()
     mesh = match_mesh()
-    arena = make_arena(load_engine(), cfg.evaluation, mesh)
+    arena = make_arena(engine_for(cfg.evaluation), cfg.evaluation, mesh)
     run = Run(cfg, seed, distributed.replicate(jax.random.PRNGKey(seed), mesh))
     per_gen = run.matches_per_generation
     where = f"{jax.devices()[0].device_kind} x {arena.devices}" + (f" over {jax.process_count()} processes" if jax.process_count() > 1 else "")

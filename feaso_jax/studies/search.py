@@ -42,7 +42,7 @@ def search(engine, opponents, points: int, rc: RaceConfig, seconds: float, seed:
     strategies = np.concatenate([np.asarray(space.x_seed, np.float32)[None], sobol_points(space, points, seed).astype(np.float32)])
     names = ["KKBase"] + [f"sobol {i}" for i in range(points)]
     params = FitnessParams(penalty_fraction)
-    out = {"home": home, "points": points, "seconds": seconds, "seed": seed, "races": {}}
+    out = {"home": home, "physics": engine.params.physics, "points": points, "seconds": seconds, "seed": seed, "races": {}}
     for opp in opponents:
         cfg = EvaluationConfig(home=home, opponents=(opp,), match_seconds=seconds, penalty_fraction=penalty_fraction, batch_size=batch_size)
         arena = make_arena(engine, cfg, mesh)

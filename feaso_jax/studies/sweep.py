@@ -47,7 +47,7 @@ import numpy as np
 from feaso_jax import config as config_mod
 from feaso_jax.ea.generation import Run, advance, state_shape
 from feaso_jax.errors import UserError
-from feaso_jax.evaluation.pfem import make_arena, play
+from feaso_jax.evaluation.pfem import engine_for, make_arena, play
 from feaso_jax.studies import run_dir as run_mod
 
 SWEPT_TABLES = ("ea", "evaluation", "es", "cmaes")
@@ -285,19 +285,19 @@ class Cell:
 
 
 def _arena_key(cfg: config_mod.Config):
-    return (cfg.evaluation.home, tuple(cfg.evaluation.opponents), cfg.evaluation.match_seconds)
+    return (cfg.evaluation.home, tuple(cfg.evaluation.opponents), cfg.evaluation.match_seconds, cfg.evaluation.physics)
 
 
-def open_cells(root: Path, sw: Sweep, engine, mesh=None) -> tuple[list[Cell], dict]:
+def open_cells(root: Path, sw: Sweep, mesh=None) -> tuple[list[Cell], dict]:
     """Every cell, restored from its newest good checkpoint where it has one (a damaged one is
-    set aside with a warning, as ``feaso evolve --resume`` does), and the arenas by
-    (opponents, match length)."""
+    set aside with a warning, as ``feaso evolve --resume`` does), and the arenas by (home team,
+    opponents, match length, physics)."""
     timing = _read_timing(root)
     arenas, templates, cells = {}, {}, []
     for setting in sw.settings:
         k = _arena_key(setting.cfg)
         if k not in arenas:
-            arenas[k] = make_arena(engine, setting.cfg.evaluation, mesh, sw.batch_size)
+            arenas[k] = make_arena(engine_for(setting.cfg.evaluation), setting.cfg.evaluation, mesh, sw.batch_size)
         for seed in sw.seeds:
             path = sw.cell_dir(root, setting, seed)
             run = Run(setting.cfg, seed)

@@ -1,0 +1,276 @@
+"""The ball's physics: two interchangeable backends behind one small interface.
+
+The ball is the only free body of the pitch (``assets/soccer_field.xml``); the players are
+kinematic (mocap) capsules moved by the engine. A backend holds the ball's state and advances
+it one 0.02 s physics step with the players' bodies at given spots:
+
+``mjx``
+    MuJoCo MJX's full pipeline on the whole model (kinematics of all 24 bodies and 48 geoms,
+    collision of the ball with the 35 geoms it can touch, the Newton solver, Euler
+    integration). The reference: every result in ``docs/results/`` before issue 21 was played
+    with it.
+``ball``
+    MuJoCo's own soft-contact model written out for the one free body, read from the same
+    model file: a sphere of mass m with linear damping gamma under gravity, its contacts with
+    the ground plane, the capsules (posts, crossbars, players) and the boxes (net walls); each
+    penetrating contact i pulls the constrained acceleration toward MuJoCo's reference
+    acceleration ``aref = -B (n.v) - K imp r`` with the regulariser ``R = (1 - imp)/imp / m``
+    (solref, solimp of the model; MuJoCo's "Solver parameters"), the resulting convex
+    problem ``min 1/2 m |a - a0|^2 + sum_i 1/2 (1/R_i) min(0, n_i.a - aref_i)^2`` is solved
+    by Newton's method, and the velocity is integrated with MuJoCo's Euler step, damping
+    implicit. A handful of fused element-wise kernels per step instead of MJX's pipeline.
+
+Both give a ball that rolls with v' = -gamma v, stops against a player's body or a post with
+MuJoCo's soft, nearly inelastic contact, and can be pushed by a walking player (the capsule
+moves into it). ``tests/test_physics.py`` holds the ``ball`` backend to MuJoCo's trajectories
+and to the same match statistics as ``mjx`` on 1 000 matches.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+from mujoco import mjx
+
+from feaso_jax.engine.params import PHYSICS
+
+NEWTON_ITERATIONS = 3  # exact for a fixed set of active contacts; 3 settle the set for the ground + 2 obstacles
+
+
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass
+class MjxBall:
+    """The ``mjx`` backend's state: MJX's whole ``Data`` (the ball is qpos[0:7], qvel[0:6])."""
+
+    data: mjx.Data
+
+    @property
+    def pos(self) -> jax.Array:
+        return self.data.qpos[0:3]
+
+    @property
+    def vel(self) -> jax.Array:
+        return self.data.qvel[0:3]
+
+
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass
+class Ball:
+    """The ``ball`` backend's state: the centre (3,) m and velocity (3,) m/s, world frame. The
+    ball's spin is not kept: frictionless contacts through its centre never turn it."""
+
+    pos: jax.Array
+    vel: jax.Array
+
+
+def _on_mocap(xy) -> jax.Array:
+    return jnp.concatenate([xy, jnp.zeros((xy.shape[0], 1), xy.dtype)], axis=1)
+
+
+class MjxPhysics:
+    """MJX's full pipeline on the pitch model (the reference backend)."""
+
+    name = "mjx"
+
+    def __init__(self, mj_model: mujoco.MjModel, model: mjx.Model):
+        self.model = model
+
+    def init(self, ball_xy, z, ball_vel_xy, mocap_xy) -> MjxBall:
+        data = mjx.make_data(self.model)
+        b = self.place(MjxBall(data), ball_xy, z)
+        data = b.data.replace(qvel=b.data.qvel.at[0:2].set(ball_vel_xy), mocap_pos=_on_mocap(mocap_xy))
+        return MjxBall(data)
+
+    def place(self, b: MjxBall, xy, z) -> MjxBall:
+        """The ball at rest on the spot ``xy``, its centre at height ``z``."""
+        qpos = b.data.qpos.at[0:2].set(xy).at[2].set(z).at[3:7].set(jnp.array([1.0, 0, 0, 0]))
+        return MjxBall(b.data.replace(qpos=qpos, qvel=jnp.zeros_like(b.data.qvel)))
+
+    def set_velocity(self, b: MjxBall, vel) -> MjxBall:
+        """The ball's linear velocity set to ``vel`` (3,); its spin kept."""
+        return MjxBall(b.data.replace(qvel=b.data.qvel.at[0:3].set(vel)))
+
+    def halt(self, b: MjxBall, stop) -> MjxBall:
+        """Where ``stop``, the ball dead: every velocity zero."""
+        return MjxBall(b.data.replace(qvel=jnp.where(stop, 0.0, b.data.qvel)))
+
+    def step(self, b: MjxBall, mocap_xy) -> MjxBall:
+        """One physics step with the 22 players' bodies standing at ``mocap_xy`` (22, 2)."""
+        return MjxBall(mjx.step(self.model, b.data.replace(mocap_pos=_on_mocap(mocap_xy))))
+
+
+def _impedance(r, solimp):
+    """MuJoCo's constraint impedance imp(|r|) in [dmin, dmax] (solimp = dmin, dmax, width, mid, power)."""
+    dmin, dmax, width, mid, power = solimp
+    x = jnp.abs(r) / width
+    y = jnp.where(x < mid, x**power / mid ** (power - 1), 1.0 - (1.0 - x) ** power / (1.0 - mid) ** (power - 1))
+    return jnp.where(x > 1.0, dmax, jnp.clip(dmin + y * (dmax - dmin), dmin, dmax))
+
+
+def _solve3(h, g):
+    """h^-1 g for a batch of symmetric 3x3 matrices (cofactors: element-wise, fuses on a GPU)."""
+    a, b, c = h[..., 0, 0], h[..., 0, 1], h[..., 0, 2]
+    d, e, f = h[..., 1, 1], h[..., 1, 2], h[..., 2, 2]
+    A, B, C = d * f - e * e, c * e - b * f, b * e - c * d
+    D, E, F = a * f - c * c, b * c - a * e, a * d - b * b
+    det = a * A + b * B + c * C
+    inv = jnp.stack([jnp.stack([A, B, C], -1), jnp.stack([B, D, E], -1), jnp.stack([C, E, F], -1)], -2)
+    return jnp.einsum("...ij,...j->...i", inv, g) / det[..., None]
+
+
+class BallPhysics:
+    """MuJoCo's soft-contact model for the one free body (see the module's docstring)."""
+
+    name = "ball"
+
+    def __init__(self, mj_model: mujoco.MjModel, model: mjx.Model | None = None):
+        m = mj_model
+        ball_geom = int(np.flatnonzero(m.geom_bodyid == 1)[0])
+        self.radius = float(m.geom_size[ball_geom, 0])
+        self.mass = float(m.body_mass[1])
+        self.gamma = float(m.dof_damping[0]) / self.mass  # 1/s
+        self.dt = float(m.opt.timestep)
+        self.gravity = np.asarray(m.opt.gravity, np.float32)
+        self.invweight = float(m.body_invweight0[1, 0])
+        touch = [g for g in range(m.ngeom) if m.geom_bodyid[g] != 1 and (m.geom_conaffinity[g] & m.geom_contype[ball_geom])]
+        kinds = {int(m.geom_type[g]) for g in touch}
+        unsupported = kinds - {mujoco.mjtGeom.mjGEOM_PLANE, mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_BOX}
+        if unsupported:
+            raise ValueError(f"the ball backend handles planes, capsules and boxes; the model's ball touches geom types {sorted(unsupported)}")
+        # every contact shares the ball's solref/solimp here (MuJoCo mixes a pair's; the pitch model uses one pair of values)
+        solref = m.geom_solref[[ball_geom, *touch]]
+        solimp = m.geom_solimp[[ball_geom, *touch]]
+        if not (np.allclose(solref, solref[0]) and np.allclose(solimp, solimp[0])):
+            raise ValueError("the ball backend needs one solref and one solimp for all of the ball's contacts")
+        timeconst, dampratio = max(float(solref[0, 0]), 2 * self.dt), float(solref[0, 1])
+        self.solimp = tuple(float(v) for v in solimp[0])
+        dmax = self.solimp[1]
+        self.k = 1.0 / (dmax * dmax * timeconst * timeconst * dampratio * dampratio)
+        self.b = 2.0 / (dmax * timeconst)
+        mocap_body = {int(m.body_mocapid[bd]): bd for bd in range(m.nbody) if m.body_mocapid[bd] >= 0}
+
+        def of_type(t):
+            return [g for g in touch if m.geom_type[g] == t]
+
+        planes = of_type(mujoco.mjtGeom.mjGEOM_PLANE)
+        if any(m.geom_bodyid[g] != 0 for g in planes):
+            raise ValueError("the ball backend's planes belong to the world")
+        self.planes = np.array([self._world_frame(m, g)[1][:, 2] for g in planes], np.float32).reshape(-1, 3)  # normals
+        self.plane_offsets = np.array([self._world_frame(m, g)[1][:, 2] @ self._world_frame(m, g)[0] for g in planes], np.float32)
+        static_caps, player_caps = [], []
+        for g in of_type(mujoco.mjtGeom.mjGEOM_CAPSULE):
+            pos, rot = self._world_frame(m, g) if m.geom_bodyid[g] == 0 else (m.geom_pos[g], self._rot(m.geom_quat[g]))
+            half = rot[:, 2] * m.geom_size[g, 1]
+            seg = (pos - half, pos + half, m.geom_size[g, 0])
+            if m.geom_bodyid[g] == 0:
+                static_caps.append(seg)
+            elif m.body_mocapid[m.geom_bodyid[g]] >= 0:
+                player_caps.append((int(m.body_mocapid[m.geom_bodyid[g]]), seg))
+            else:
+                raise ValueError(f"geom {g}: the ball backend's capsules belong to the world or to mocap bodies")
+        if sorted(i for i, _ in player_caps) != sorted(mocap_body):
+            raise ValueError("the ball backend needs one capsule per mocap body")
+        player_caps.sort(key=lambda t: t[0])
+        self.cap_a = np.array([s[0] for s in static_caps], np.float32).reshape(-1, 3)
+        self.cap_b = np.array([s[1] for s in static_caps], np.float32).reshape(-1, 3)
+        self.cap_r = np.array([s[2] for s in static_caps], np.float32)
+        self.player_a = np.array([s[0] for _, s in player_caps], np.float32).reshape(-1, 3)  # in the body's frame
+        self.player_b = np.array([s[1] for _, s in player_caps], np.float32).reshape(-1, 3)
+        self.player_r = np.array([s[2] for _, s in player_caps], np.float32)
+        boxes = of_type(mujoco.mjtGeom.mjGEOM_BOX)
+        for g in boxes:
+            if m.geom_bodyid[g] != 0 or not np.allclose(self._world_frame(m, g)[1], np.eye(3), atol=1e-6):
+                raise ValueError(f"geom {g}: the ball backend's boxes are axis-aligned and belong to the world")
+        self.box_centre = np.array([self._world_frame(m, g)[0] for g in boxes], np.float32).reshape(-1, 3)
+        self.box_half = np.array([m.geom_size[g] for g in boxes], np.float32).reshape(-1, 3)
+
+    @staticmethod
+    def _rot(quat) -> np.ndarray:
+        r = np.zeros(9)
+        mujoco.mju_quat2Mat(r, np.asarray(quat, np.float64))
+        return r.reshape(3, 3)
+
+    @classmethod
+    def _world_frame(cls, m: mujoco.MjModel, g: int):
+        """A world-body geom's position and rotation matrix (the body is the world: its own frame)."""
+        return np.asarray(m.geom_pos[g], np.float64), cls._rot(m.geom_quat[g])
+
+    # --- the interface ---------------------------------------------------------------------
+
+    def init(self, ball_xy, z, ball_vel_xy, mocap_xy) -> Ball:
+        b = self.place(Ball(jnp.zeros(3), jnp.zeros(3)), ball_xy, z)
+        return Ball(b.pos, b.vel.at[0:2].set(ball_vel_xy))
+
+    def place(self, b: Ball, xy, z) -> Ball:
+        return Ball(b.pos.at[0:2].set(xy).at[2].set(z), jnp.zeros_like(b.vel))
+
+    def set_velocity(self, b: Ball, vel) -> Ball:
+        return Ball(b.pos, jnp.asarray(vel, b.vel.dtype))
+
+    def halt(self, b: Ball, stop) -> Ball:
+        return Ball(b.pos, jnp.where(stop, 0.0, b.vel))
+
+    def contacts(self, c, mocap_xy):
+        """Signed distances r (K,) (negative: penetrating) and normals n (K, 3), pointing from the
+        geom to the ball, of the ball centred at ``c`` against every geom it can touch."""
+        R = self.radius
+        r_plane = self.planes @ c - self.plane_offsets - R
+        n_plane = jnp.asarray(self.planes)
+        # capsules: the world's, then the players' at their spots
+        shift = _on_mocap(mocap_xy)
+        a = jnp.concatenate([jnp.asarray(self.cap_a), self.player_a + shift])
+        b = jnp.concatenate([jnp.asarray(self.cap_b), self.player_b + shift])
+        rad = np.concatenate([self.cap_r, self.player_r])
+        ab = b - a
+        t = jnp.clip(jnp.sum((c - a) * ab, -1) / jnp.maximum(jnp.sum(ab * ab, -1), 1e-12), 0.0, 1.0)
+        d = c - (a + t[:, None] * ab)
+        dist = jnp.sqrt(jnp.maximum(jnp.sum(d * d, -1), 1e-12))
+        r_cap = dist - rad - R
+        n_cap = d / dist[:, None]
+        # axis-aligned boxes: outside, from the nearest point; inside, through the nearest face
+        local = c - self.box_centre
+        q = jnp.clip(local, -self.box_half, self.box_half)
+        out = local - q
+        out_d = jnp.sqrt(jnp.maximum(jnp.sum(out * out, -1), 1e-12))
+        depth = self.box_half - jnp.abs(local)  # (B, 3) distance to each face pair, inside
+        axis = jnp.argmin(depth, -1)
+        inside = jnp.all(depth > 0, -1)
+        face_n = jax.nn.one_hot(axis, 3) * jnp.sign(jnp.take_along_axis(local, axis[:, None], -1))
+        r_box = jnp.where(inside, -jnp.min(depth, -1), out_d) - R
+        n_box = jnp.where(inside[:, None], face_n, out / out_d[:, None])
+        return jnp.concatenate([r_plane, r_cap, r_box]), jnp.concatenate([n_plane, n_cap, n_box])
+
+    def step(self, b: Ball, mocap_xy) -> Ball:
+        """One physics step: MuJoCo's constrained acceleration for the penetrating contacts, then
+        Euler with implicit damping (v' = v + dt a / (1 + dt gamma), x' = x + dt v')."""
+        r, n = self.contacts(b.pos, mocap_xy)
+        touching = r < 0
+        imp = _impedance(r, self.solimp)
+        aref = -self.b * (n @ b.vel) - self.k * imp * r
+        weight = jnp.where(touching, imp / ((1.0 - imp) * self.invweight), 0.0)  # 1/R_i
+        a0 = self.gravity - self.gamma * b.vel
+        m = self.mass
+        nn = n[:, :, None] * n[:, None, :]
+
+        def newton(a, _):
+            active = weight * ((n @ a) < aref)
+            hess = m * jnp.eye(3) + jnp.sum(active[:, None, None] * nn, 0)
+            grad = m * (a - a0) + n.T @ (active * (n @ a - aref))
+            return a - _solve3(hess, grad), None
+
+        a, _ = jax.lax.scan(newton, a0, None, length=NEWTON_ITERATIONS, unroll=True)
+        vel = b.vel + self.dt * a / (1.0 + self.dt * self.gamma)
+        return Ball(b.pos + self.dt * vel, vel)
+
+
+def make_physics(name: str, mj_model: mujoco.MjModel, model: mjx.Model):
+    """The backend called ``name`` (``params.PHYSICS``) for the loaded pitch."""
+    if name == "mjx":
+        return MjxPhysics(mj_model, model)
+    if name == "ball":
+        return BallPhysics(mj_model, model)
+    raise ValueError(f"unknown physics {name!r}: one of {', '.join(PHYSICS)}")
