@@ -66,25 +66,26 @@ def test_every_opponent_is_dangerous_and_punishes_a_random_defence(engine):
     the GPU profile of docs/cli.md measures it on 500 matches of 300 s) and KKRandom, on the same
     keys, concedes more; over all opponents significantly more (one-sided paired p < 0.01). Against
     the training opponent a deliberately bad strategy (defenders far upfield) concedes more than
-    KKBase too (issue 3)."""
-    n, seconds, k = 48, 120.0, len(OPPONENTS)
+    KKBase too (issue 3), on 144 matches of their own (48 saw +41 % at p = 0.065: too few)."""
+    n, n_bad, seconds, k = 48, 144, 120.0, len(OPPONENTS)
     which = jnp.tile(jnp.arange(k), n)  # match i against opponent i % k
     keys = rollout.match_keys(11, jnp.arange(n * k))
-    bad_keys = keys[which == 0]  # the KKBase matches against the training opponent
-    strategies = jnp.concatenate([jnp.broadcast_to(KKBASE, (n * k, 9)), SPACE.random(jax.random.PRNGKey(3), n * k),
-                                  jnp.broadcast_to(BAD, (n, 9))])
+    bad_keys = rollout.match_keys(12, jnp.arange(n_bad))  # KKBase and the bad strategy against the training opponent
+    strategies = jnp.concatenate([jnp.broadcast_to(KKBASE, (n * k + n_bad, 9)), SPACE.random(jax.random.PRNGKey(3), n * k),
+                                  jnp.broadcast_to(BAD, (n_bad, 9))])
     st = jax.device_get(rollout.play_matches(engine, HOME, mixture(OPPONENTS), strategies,
-                                             jnp.concatenate([which, which, jnp.zeros(n, jnp.int32)]),
-                                             jnp.concatenate([keys, keys, bad_keys]), seconds))
+                                             jnp.concatenate([which, jnp.zeros(n_bad, jnp.int32), which, jnp.zeros(n_bad, jnp.int32)]),
+                                             jnp.concatenate([keys, bad_keys, keys, bad_keys]), seconds))
     against = st.goals[:, 1].astype(float)
-    base, rand, bad = against[: n * k], against[n * k: 2 * n * k], against[2 * n * k:]
+    base, base_direct = against[: n * k], against[n * k: n * k + n_bad]
+    rand, bad = against[n * k + n_bad: 2 * n * k + n_bad], against[2 * n * k + n_bad:]
     for i, team in enumerate(OPPONENTS):
         b, r = base[np.asarray(which) == i], rand[np.asarray(which) == i]
         print(f"{team.name}: KKBase {b.mean():.3f}, KKRandom {r.mean():.3f} goals per {seconds:g} s")
         assert b.sum() >= 4, team.name
         assert r.sum() > b.sum(), team.name
     p_random = sps.ttest_rel(rand, base, alternative="greater").pvalue
-    p_bad = sps.ttest_rel(bad, base[np.asarray(which) == 0], alternative="greater").pvalue
-    print(f"all opponents: p = {p_random:.2g}; bad vs KKBase against direct: {bad.mean():.3f} (p = {p_bad:.2g})")
+    p_bad = sps.ttest_rel(bad, base_direct, alternative="greater").pvalue
+    print(f"all opponents: p = {p_random:.2g}; bad vs KKBase against direct: {bad.mean():.3f} vs {base_direct.mean():.3f} (p = {p_bad:.2g})")
     assert p_random < 0.01
     assert p_bad < 0.01

@@ -31,7 +31,7 @@ def test_goal_counted_once_then_conceding_side_kicks_off(engine, play_statues, s
     assert float(s.stats.first_goal_against_s) == pytest.approx(float(frames[0].time[first]), abs=1e-4)
     # both teams were beamed to their kick-off formation and the ball to the centre spot
     np.testing.assert_allclose(np.asarray(s.pos[:11]), np.asarray(KICKOFF_FORMATION), atol=1e-5)
-    np.testing.assert_allclose(np.asarray(s.data.qpos[:2]), [0.0, 0.0], atol=1e-3)
+    np.testing.assert_allclose(np.asarray(s.ball.pos[:2]), [0.0, 0.0], atol=1e-3)
 
 
 def test_goal_for_the_home_team(engine, play_statues):
@@ -56,7 +56,7 @@ def test_side_line_gives_kick_in_to_the_other_team(engine, play_statues, last_to
     assert int(s.mode) == mode
     spot = np.asarray(s.restart_pos)
     assert spot[1] == pytest.approx(10.0) and 3.0 < spot[0] < 4.0
-    np.testing.assert_allclose(np.asarray(s.data.qpos[:2]), spot, atol=1e-5)  # held on the line
+    np.testing.assert_allclose(np.asarray(s.ball.pos[:2]), spot, atol=1e-5)  # held on the line
     side = 1 if mode == pm.KICK_IN_RIGHT else 0
     assert int(s.stats.kick_ins[side]) == 1 and int(s.stats.kick_ins[1 - side]) == 0
 
