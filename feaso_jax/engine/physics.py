@@ -119,7 +119,7 @@ def _solve3(h, g):
     D, E, F = a * f - c * c, b * c - a * e, a * d - b * b
     det = a * A + b * B + c * C
     inv = jnp.stack([jnp.stack([A, B, C], -1), jnp.stack([B, D, E], -1), jnp.stack([C, E, F], -1)], -2)
-    return jnp.einsum("...ij,...j->...i", inv, g) / det[..., None]
+    return jnp.sum(inv * g[..., None, :], -1) / det[..., None]
 
 
 class BallPhysics:
@@ -148,6 +148,8 @@ class BallPhysics:
             raise ValueError("the ball backend needs one solref and one solimp for all of the ball's contacts")
         timeconst, dampratio = max(float(solref[0, 0]), 2 * self.dt), float(solref[0, 1])
         self.solimp = tuple(float(v) for v in solimp[0])
+        if self.solimp[4].is_integer():  # an integral power as repeated products, not exp(log)
+            self.solimp = (*self.solimp[:4], int(self.solimp[4]))
         dmax = self.solimp[1]
         self.k = 1.0 / (dmax * dmax * timeconst * timeconst * dampratio * dampratio)
         self.b = 2.0 / (dmax * timeconst)
@@ -218,7 +220,7 @@ class BallPhysics:
         """Signed distances r (K,) (negative: penetrating) and normals n (K, 3), pointing from the
         geom to the ball, of the ball centred at ``c`` against every geom it can touch."""
         R = self.radius
-        r_plane = self.planes @ c - self.plane_offsets - R
+        r_plane = jnp.sum(self.planes * c, -1) - self.plane_offsets - R
         n_plane = jnp.asarray(self.planes)
         # capsules: the world's, then the players' at their spots
         shift = _on_mocap(mocap_xy)
@@ -250,16 +252,17 @@ class BallPhysics:
         r, n = self.contacts(b.pos, mocap_xy)
         touching = r < 0
         imp = _impedance(r, self.solimp)
-        aref = -self.b * (n @ b.vel) - self.k * imp * r
+        aref = -self.b * jnp.sum(n * b.vel, -1) - self.k * imp * r
         weight = jnp.where(touching, imp / ((1.0 - imp) * self.invweight), 0.0)  # 1/R_i
         a0 = self.gravity - self.gamma * b.vel
         m = self.mass
         nn = n[:, :, None] * n[:, None, :]
 
         def newton(a, _):
-            active = weight * ((n @ a) < aref)
+            na = jnp.sum(n * a, -1)
+            active = weight * (na < aref)
             hess = m * jnp.eye(3) + jnp.sum(active[:, None, None] * nn, 0)
-            grad = m * (a - a0) + n.T @ (active * (n @ a - aref))
+            grad = m * (a - a0) + jnp.sum(n * (active * (na - aref))[:, None], 0)
             return a - _solve3(hess, grad), None
 
         a, _ = jax.lax.scan(newton, a0, None, length=NEWTON_ITERATIONS, unroll=True)
