@@ -59,7 +59,7 @@ def bare_physics(engine, batch, n_physics, repeats, contacts=True):
     if not contacts:
         m = copy.copy(engine.mj_model)
         m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
-        backend = physics.MjxPhysics(m, mjx.put_model(m))
+        backend = physics.MjxPhysics(mjx.put_model(m))
 
     def roll(v):
         s = rollout.init(engine, jax.random.PRNGKey(0), ball_vel=jnp.stack([v, 0.5 * v]))

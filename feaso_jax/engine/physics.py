@@ -74,9 +74,7 @@ def _on_mocap(xy) -> jax.Array:
 class MjxPhysics:
     """MJX's full pipeline on the pitch model (the reference backend)."""
 
-    name = "mjx"
-
-    def __init__(self, mj_model: mujoco.MjModel, model: mjx.Model):
+    def __init__(self, model: mjx.Model):
         self.model = model
 
     def init(self, ball_xy, z, ball_vel_xy, mocap_xy) -> MjxBall:
@@ -122,84 +120,72 @@ def _solve3(h, g):
     return jnp.sum(inv * g[..., None, :], -1) / det[..., None]
 
 
+def _frame(m: mujoco.MjModel, g: int):
+    """Geom ``g``'s position and rotation matrix in its body's frame (the world's, for the
+    world's geoms; a mocap player's body frame is its spot, unrotated)."""
+    rot = np.zeros(9)
+    mujoco.mju_quat2Mat(rot, np.asarray(m.geom_quat[g], np.float64))
+    return np.asarray(m.geom_pos[g], np.float64), rot.reshape(3, 3)
+
+
+def _ball_contact_geoms(m: mujoco.MjModel) -> tuple[int, dict[int, list[int]]]:
+    """The ball's geom and, by geom type, the geoms its contact type meets; refuses a model with
+    an obstacle the backend has no distance for, or contacts of different softness."""
+    ball = int(np.flatnonzero(m.geom_bodyid == 1)[0])
+    touch = [g for g in range(m.ngeom) if m.geom_bodyid[g] != 1 and (m.geom_conaffinity[g] & m.geom_contype[ball])]
+    kinds = {t: [g for g in touch if m.geom_type[g] == t] for t in (mujoco.mjtGeom.mjGEOM_PLANE, mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_BOX)}
+    unsupported = sorted({int(m.geom_type[g]) for g in touch} - set(kinds))
+    if unsupported:
+        raise ValueError(f"the ball backend handles planes, capsules and boxes; the model's ball touches geom types {unsupported}")
+    if not (np.allclose(m.geom_solref[[ball, *touch]], m.geom_solref[ball]) and np.allclose(m.geom_solimp[[ball, *touch]], m.geom_solimp[ball])):
+        raise ValueError("the ball backend needs one solref and one solimp for all of the ball's contacts")
+    for g in kinds[mujoco.mjtGeom.mjGEOM_PLANE] + kinds[mujoco.mjtGeom.mjGEOM_BOX]:
+        if m.geom_bodyid[g] != 0 or (m.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX and not np.allclose(_frame(m, g)[1], np.eye(3), atol=1e-6)):
+            raise ValueError(f"geom {g}: the ball backend's planes and (axis-aligned) boxes belong to the world")
+    for g in kinds[mujoco.mjtGeom.mjGEOM_CAPSULE]:
+        if m.geom_bodyid[g] != 0 and m.body_mocapid[m.geom_bodyid[g]] < 0:
+            raise ValueError(f"geom {g}: the ball backend's capsules belong to the world or to mocap bodies")
+    return ball, kinds
+
+
+def _segments(m: mujoco.MjModel, geoms) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Capsules as (end a (n, 3), end b (n, 3), radius (n,)) in their bodies' frames."""
+    ends = [(pos - rot[:, 2] * m.geom_size[g, 1], pos + rot[:, 2] * m.geom_size[g, 1]) for g in geoms for pos, rot in [_frame(m, g)]]
+    a = np.array([e[0] for e in ends], np.float32).reshape(-1, 3)
+    b = np.array([e[1] for e in ends], np.float32).reshape(-1, 3)
+    return a, b, np.array([m.geom_size[g, 0] for g in geoms], np.float32)
+
+
 class BallPhysics:
-    """MuJoCo's soft-contact model for the one free body (see the module's docstring)."""
+    """MuJoCo's soft-contact model for the one free body (see the module's docstring), every
+    figure read from the pitch model: the ball's radius, mass, damping, gravity, timestep,
+    solref/solimp, and the planes, capsules and boxes it can touch."""
 
-    name = "ball"
-
-    def __init__(self, mj_model: mujoco.MjModel, model: mjx.Model | None = None):
+    def __init__(self, mj_model: mujoco.MjModel):
         m = mj_model
-        ball_geom = int(np.flatnonzero(m.geom_bodyid == 1)[0])
-        self.radius = float(m.geom_size[ball_geom, 0])
-        self.mass = float(m.body_mass[1])
+        ball, kinds = _ball_contact_geoms(m)
+        self.radius, self.mass = float(m.geom_size[ball, 0]), float(m.body_mass[1])
         self.gamma = float(m.dof_damping[0]) / self.mass  # 1/s
-        self.dt = float(m.opt.timestep)
-        self.gravity = np.asarray(m.opt.gravity, np.float32)
+        self.dt, self.gravity = float(m.opt.timestep), np.asarray(m.opt.gravity, np.float32)
         self.invweight = float(m.body_invweight0[1, 0])
-        touch = [g for g in range(m.ngeom) if m.geom_bodyid[g] != 1 and (m.geom_conaffinity[g] & m.geom_contype[ball_geom])]
-        kinds = {int(m.geom_type[g]) for g in touch}
-        unsupported = kinds - {mujoco.mjtGeom.mjGEOM_PLANE, mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_BOX}
-        if unsupported:
-            raise ValueError(f"the ball backend handles planes, capsules and boxes; the model's ball touches geom types {sorted(unsupported)}")
-        # every contact shares the ball's solref/solimp here (MuJoCo mixes a pair's; the pitch model uses one pair of values)
-        solref = m.geom_solref[[ball_geom, *touch]]
-        solimp = m.geom_solimp[[ball_geom, *touch]]
-        if not (np.allclose(solref, solref[0]) and np.allclose(solimp, solimp[0])):
-            raise ValueError("the ball backend needs one solref and one solimp for all of the ball's contacts")
-        timeconst, dampratio = max(float(solref[0, 0]), 2 * self.dt), float(solref[0, 1])
-        self.solimp = tuple(float(v) for v in solimp[0])
-        if self.solimp[4].is_integer():  # an integral power as repeated products, not exp(log)
-            self.solimp = (*self.solimp[:4], int(self.solimp[4]))
-        dmax = self.solimp[1]
+        # MuJoCo's K, B (solref with its 2 dt floor) and the impedance's solimp
+        timeconst, dampratio = max(float(m.geom_solref[ball, 0]), 2 * self.dt), float(m.geom_solref[ball, 1])
+        dmin, dmax, width, mid, power = (float(v) for v in m.geom_solimp[ball])
+        self.solimp = (dmin, dmax, width, mid, int(power) if power.is_integer() else power)  # an integral power as products
         self.k = 1.0 / (dmax * dmax * timeconst * timeconst * dampratio * dampratio)
         self.b = 2.0 / (dmax * timeconst)
-        mocap_body = {int(m.body_mocapid[bd]): bd for bd in range(m.nbody) if m.body_mocapid[bd] >= 0}
-
-        def of_type(t):
-            return [g for g in touch if m.geom_type[g] == t]
-
-        planes = of_type(mujoco.mjtGeom.mjGEOM_PLANE)
-        if any(m.geom_bodyid[g] != 0 for g in planes):
-            raise ValueError("the ball backend's planes belong to the world")
-        self.planes = np.array([self._world_frame(m, g)[1][:, 2] for g in planes], np.float32).reshape(-1, 3)  # normals
-        self.plane_offsets = np.array([self._world_frame(m, g)[1][:, 2] @ self._world_frame(m, g)[0] for g in planes], np.float32)
-        static_caps, player_caps = [], []
-        for g in of_type(mujoco.mjtGeom.mjGEOM_CAPSULE):
-            pos, rot = self._world_frame(m, g) if m.geom_bodyid[g] == 0 else (m.geom_pos[g], self._rot(m.geom_quat[g]))
-            half = rot[:, 2] * m.geom_size[g, 1]
-            seg = (pos - half, pos + half, m.geom_size[g, 0])
-            if m.geom_bodyid[g] == 0:
-                static_caps.append(seg)
-            elif m.body_mocapid[m.geom_bodyid[g]] >= 0:
-                player_caps.append((int(m.body_mocapid[m.geom_bodyid[g]]), seg))
-            else:
-                raise ValueError(f"geom {g}: the ball backend's capsules belong to the world or to mocap bodies")
-        if sorted(i for i, _ in player_caps) != sorted(mocap_body):
+        planes = kinds[mujoco.mjtGeom.mjGEOM_PLANE]
+        self.planes = np.array([_frame(m, g)[1][:, 2] for g in planes], np.float32).reshape(-1, 3)  # normals
+        self.plane_offsets = np.array([_frame(m, g)[1][:, 2] @ _frame(m, g)[0] for g in planes], np.float32)
+        capsules = kinds[mujoco.mjtGeom.mjGEOM_CAPSULE]
+        players = sorted((g for g in capsules if m.geom_bodyid[g] != 0), key=lambda g: m.body_mocapid[m.geom_bodyid[g]])
+        if [int(m.body_mocapid[m.geom_bodyid[g]]) for g in players] != list(range(m.nmocap)):
             raise ValueError("the ball backend needs one capsule per mocap body")
-        player_caps.sort(key=lambda t: t[0])
-        self.cap_a = np.array([s[0] for s in static_caps], np.float32).reshape(-1, 3)
-        self.cap_b = np.array([s[1] for s in static_caps], np.float32).reshape(-1, 3)
-        self.cap_r = np.array([s[2] for s in static_caps], np.float32)
-        self.player_a = np.array([s[0] for _, s in player_caps], np.float32).reshape(-1, 3)  # in the body's frame
-        self.player_b = np.array([s[1] for _, s in player_caps], np.float32).reshape(-1, 3)
-        self.player_r = np.array([s[2] for _, s in player_caps], np.float32)
-        boxes = of_type(mujoco.mjtGeom.mjGEOM_BOX)
-        for g in boxes:
-            if m.geom_bodyid[g] != 0 or not np.allclose(self._world_frame(m, g)[1], np.eye(3), atol=1e-6):
-                raise ValueError(f"geom {g}: the ball backend's boxes are axis-aligned and belong to the world")
-        self.box_centre = np.array([self._world_frame(m, g)[0] for g in boxes], np.float32).reshape(-1, 3)
+        self.cap_a, self.cap_b, self.cap_r = _segments(m, [g for g in capsules if m.geom_bodyid[g] == 0])
+        self.player_a, self.player_b, self.player_r = _segments(m, players)  # in the players' frames
+        boxes = kinds[mujoco.mjtGeom.mjGEOM_BOX]
+        self.box_centre = np.array([_frame(m, g)[0] for g in boxes], np.float32).reshape(-1, 3)
         self.box_half = np.array([m.geom_size[g] for g in boxes], np.float32).reshape(-1, 3)
-
-    @staticmethod
-    def _rot(quat) -> np.ndarray:
-        r = np.zeros(9)
-        mujoco.mju_quat2Mat(r, np.asarray(quat, np.float64))
-        return r.reshape(3, 3)
-
-    @classmethod
-    def _world_frame(cls, m: mujoco.MjModel, g: int):
-        """A world-body geom's position and rotation matrix (the body is the world: its own frame)."""
-        return np.asarray(m.geom_pos[g], np.float64), cls._rot(m.geom_quat[g])
 
     # --- the interface ---------------------------------------------------------------------
 
@@ -273,7 +259,7 @@ class BallPhysics:
 def make_physics(name: str, mj_model: mujoco.MjModel, model: mjx.Model):
     """The backend called ``name`` (``params.PHYSICS``) for the loaded pitch."""
     if name == "mjx":
-        return MjxPhysics(mj_model, model)
+        return MjxPhysics(model)
     if name == "ball":
-        return BallPhysics(mj_model, model)
+        return BallPhysics(mj_model)
     raise ValueError(f"unknown physics {name!r}: one of {', '.join(PHYSICS)}")
