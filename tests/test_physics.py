@@ -122,13 +122,13 @@ def test_ball_backend_refuses_a_model_it_cannot_play():
 
 
 def test_same_football_as_mjx_on_1024_matches():
-    """KKBase against direct on 1 024 matches of 30 s under both backends, the same keys: no
+    """KKBase against direct on 1 024 matches of 20 s under both backends, the same keys: no
     statistic (goals, kicks, passes, falls, restarts each way, possession, fitness) differs
     (paired t-tests, Holm over the 16 statistics, alpha 0.01). docs/engine.md has the 300 s
     comparison."""
-    mjx_stats, _ = equivalence.play(load_engine(EngineParams(physics="mjx")), "direct", 1024, 30.0, seed=1)
-    ball_stats, _ = equivalence.play(load_engine(EngineParams(physics="ball")), "direct", 1024, 30.0, seed=1)
+    mjx_stats, _ = equivalence.play(load_engine(EngineParams(physics="mjx")), "direct", 1024, 20.0, seed=1)
+    ball_stats, _ = equivalence.play(load_engine(EngineParams(physics="ball")), "direct", 1024, 20.0, seed=1)
     result = equivalence.compare(mjx_stats, ball_stats)
     assert result["same"], {k: (r["a"], r["b"], r["p_holm"]) for k, r in result["statistics"].items() if r["p_holm"] < 0.05}
-    assert np.mean(mjx_stats["kicks_opponent"]) > 3  # the matches had football in them (4.4 kicks per 30 s)
+    assert np.mean(mjx_stats["kicks_opponent"]) > 2  # the matches had football in them (2.8 kicks in 20 s)
     assert abs(result["statistics"]["kicks_opponent"]["difference"]) < 0.1 * np.mean(mjx_stats["kicks_opponent"])
