@@ -121,11 +121,13 @@ def test_ball_backend_refuses_a_model_it_cannot_play():
         ph.BallPhysics(spec.compile())
 
 
+@pytest.mark.slow
 def test_same_football_as_mjx_on_1024_matches():
     """KKBase against direct on 1 024 matches of 20 s under both backends, the same keys: no
     statistic (goals, kicks, passes, falls, restarts each way, possession, fitness) differs
     (paired t-tests, Holm over the 16 statistics, alpha 0.01). docs/engine.md has the 300 s
-    comparison."""
+    comparison. Slow (about 70 s on the 2-core CPU): the default suite keeps the trajectory
+    tests above, which hold the backend to MuJoCo's own steps to 1e-4 m."""
     mjx_stats, _ = equivalence.play(load_engine(EngineParams(physics="mjx")), "direct", 1024, 20.0, seed=1)
     ball_stats, _ = equivalence.play(load_engine(EngineParams(physics="ball")), "direct", 1024, 20.0, seed=1)
     result = equivalence.compare(mjx_stats, ball_stats)
