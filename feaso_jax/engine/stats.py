@@ -76,7 +76,7 @@ def count_cycle(stats: MatchStats, ball_xy, home_xy, away_xy, counted, edges=FIE
 def summaries(stats: MatchStats, cycle_seconds: float, params: "FitnessParams | None" = None) -> list[dict]:
     """A batch of matches' statistics as plain Python records (the `feaso match --json` rows)."""
     terms = fitness_terms(stats, params or FitnessParams())
-    total = _total(terms).tolist()
+    total = fitness_total(terms).tolist()
     terms = {k: v.tolist() for k, v in jax.device_get(terms).items()}
     s = {k: v.tolist() for k, v in dataclasses.asdict(jax.device_get(stats)).items()}
     rows = []
@@ -143,13 +143,14 @@ def fitness_terms(stats: MatchStats, params: FitnessParams = FitnessParams()) ->
     return {"goal_scored": goal_scored, "possession": possession, "out_of_danger": out_of_danger, "penalty": penalty}
 
 
-def _total(t: dict):
+def fitness_total(t: dict):
+    """Eq. 4's sum of the terms of ``fitness_terms`` (per match, in the terms' own dtype)."""
     return t["goal_scored"] + t["possession"] + t["out_of_danger"] - t["penalty"]
 
 
 def fitness(stats: MatchStats, params: FitnessParams = FitnessParams()):
     """f(x) = GoalScored + b_p + Avg C_outofdanger - penalty for each match (paper Eq. 4)."""
-    return _total(fitness_terms(stats, params))
+    return fitness_total(fitness_terms(stats, params))
 
 
 def pfem_aggregate(f, axis=-1):

@@ -22,7 +22,7 @@ import numpy as np
 
 from feaso_jax.config import BenchmarkConfig
 from feaso_jax.engine import rollout
-from feaso_jax.engine.stats import FitnessParams, fitness_terms
+from feaso_jax.engine.stats import FitnessParams, fitness_terms, fitness_total
 from feaso_jax.evaluation.pfem import play_batches
 from feaso_jax.studies import significance
 from feaso_jax.teams import get_team, home_side, team_index
@@ -70,7 +70,7 @@ def per_match(stats, params: FitnessParams) -> dict[str, np.ndarray]:
         "first_goal_against_s": np.where(first >= 0, first, np.nan),
         "possession_against": 1.0 - terms["possession"],
         "out_of_danger": terms["out_of_danger"],
-        "fitness": terms["goal_scored"] + terms["possession"] + terms["out_of_danger"] - terms["penalty"],
+        "fitness": fitness_total(terms),
         "goals_for": np.asarray(stats.goals[:, 0], np.float64),
     }
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from feaso_jax.engine import rollout
-from feaso_jax.engine.stats import FitnessParams, fitness_terms
+from feaso_jax.engine.stats import FitnessParams, fitness_terms, fitness_total
 from feaso_jax.evaluation.pfem import play_batches
 from feaso_jax.studies import significance
 from feaso_jax.teams import get_team, home_side
@@ -27,7 +27,7 @@ def per_match(stats, params: FitnessParams = FitnessParams()) -> dict[str, np.nd
     """The statistics compared, per match: both teams' goals, kicks, passes, falls and restarts
     awarded, the home possession fraction and the fitness."""
     terms = fitness_terms(stats, params)
-    out = {"fitness": np.asarray(terms["goal_scored"] + terms["possession"] + terms["out_of_danger"] - terms["penalty"], np.float64),
+    out = {"fitness": np.asarray(fitness_total(terms), np.float64),
            "possession_home": np.asarray(terms["possession"], np.float64)}
     for name in ("goals", "kicks", "passes", "falls", "kick_ins", "corners", "goal_kicks"):
         v = np.asarray(getattr(stats, name), np.float64)
