@@ -13,28 +13,14 @@ of both as a ratio measured in the same process. Prints one JSON document.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 
 import jax
 
 from feaso_jax import compile_cache
 from feaso_jax.engine.model import load_engine
-from feaso_jax.engine.params import EngineParams
+from feaso_jax.engine.params import EngineParams, with_overrides
 from feaso_jax.studies import equivalence
-
-
-def engine_params(spec: str) -> EngineParams:
-    """``"physics=ball,scan_unroll=4"`` -> EngineParams with those fields replaced ("" = the defaults)."""
-    fields = {f.name: f.type for f in dataclasses.fields(EngineParams)}
-    overrides = {}
-    for item in filter(None, spec.split(",")):
-        name, _, value = item.partition("=")
-        if name not in fields:
-            raise SystemExit(f"unknown engine parameter {name!r}")
-        default = getattr(EngineParams(), name)
-        overrides[name] = value if isinstance(default, str) else type(default)(value == "true" if isinstance(default, bool) else value)
-    return dataclasses.replace(EngineParams(), **overrides)
 
 
 def main(argv=None):
@@ -50,8 +36,13 @@ def main(argv=None):
     args = ap.parse_args(argv)
     compile_cache.enable()
 
+    try:  # every spec checked before the first match is played
+        params = {spec: with_overrides(EngineParams(), spec) for spec in [args.reference, *args.variants]}
+    except ValueError as e:
+        raise SystemExit(str(e)) from None
+
     def run(spec):
-        engine = load_engine(engine_params(spec))
+        engine = load_engine(params[spec])
         stats, play_s = equivalence.play(engine, args.opponent, args.matches, args.seconds, args.seed, args.batch_size)
         env_steps = args.matches * engine.steps_for(args.seconds) * engine.params.decision_steps
         return stats, {"engine": spec, "play_s": play_s, "env_steps_per_s": env_steps / play_s}

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import collections
-import dataclasses
 import glob
 import gzip
 import json
@@ -38,26 +37,25 @@ import jax.numpy as jnp
 
 from feaso_jax.engine import rollout
 from feaso_jax.engine.model import load_engine
-from feaso_jax.engine.params import EngineParams
+from feaso_jax.engine.params import EngineParams, with_overrides
 from feaso_jax.teams import get_team, home_side
+
+VARIANTS = {"baseline": "", "mjx": "physics=mjx", "physics_unroll": "physics_unroll=true"}
+"""The named variants as ``params.with_overrides`` specs (``unroll<k>`` is scan_unroll=k)."""
 
 
 def variant_params(name: str) -> EngineParams:
     """``baseline`` or parts joined by "+": ``mjx`` (MJX's physics pipeline instead of the ball
     backend), ``unroll<k>`` (scan_unroll k), ``physics_unroll``; e.g. ``mjx+physics_unroll``."""
-    params = EngineParams()
+    specs = []
     for part in name.split("+"):
-        if part == "baseline":
-            continue
-        if part == "mjx":
-            params = dataclasses.replace(params, physics="mjx")
-        elif part == "physics_unroll":
-            params = dataclasses.replace(params, physics_unroll=True)
-        elif part.startswith("unroll") and part[6:].isdigit():
-            params = dataclasses.replace(params, scan_unroll=int(part[6:]))
+        if part.startswith("unroll") and part[6:].isdigit():
+            specs.append(f"scan_unroll={part[6:]}")
+        elif part in VARIANTS:
+            specs.append(VARIANTS[part])
         else:
             raise SystemExit(f"unknown variant {name!r} (baseline, or mjx, unroll<k>, physics_unroll joined by +)")
-    return params
+    return with_overrides(EngineParams(), ",".join(filter(None, specs)))
 
 
 def _inputs(batch: int):

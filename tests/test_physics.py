@@ -11,7 +11,7 @@ import pytest
 from feaso_jax.engine import physics as ph
 from feaso_jax.engine import rollout
 from feaso_jax.engine.model import ASSET_PATH, load_engine
-from feaso_jax.engine.params import PHYSICS, EngineParams
+from feaso_jax.engine.params import PHYSICS, EngineParams, with_overrides
 from feaso_jax.studies import equivalence
 
 AWAY = np.stack([100.0 + np.arange(22), np.full(22, 50.0)], 1)  # players far off the pitch
@@ -110,6 +110,16 @@ def test_backends_share_one_interface():
 def test_unknown_physics_is_a_clear_error():
     with pytest.raises(ValueError, match="physics must be 'mjx' or 'ball'"):
         EngineParams(physics="bullet")
+
+
+def test_engine_variants_are_spelled_as_field_overrides():
+    p = with_overrides(EngineParams(), "physics=mjx,scan_unroll=4,physics_unroll=true")
+    assert (p.physics, p.scan_unroll, p.physics_unroll) == ("mjx", 4, True)
+    assert with_overrides(EngineParams(), "") == EngineParams()
+    with pytest.raises(ValueError, match="unknown engine parameter 'warp'"):
+        with_overrides(EngineParams(), "warp=1")
+    with pytest.raises(ValueError, match="physics must be"):
+        with_overrides(EngineParams(), "physics=bullet")
 
 
 def test_ball_backend_refuses_a_model_it_cannot_play():

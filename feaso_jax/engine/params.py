@@ -85,3 +85,17 @@ class EngineParams:
                 raise ValueError(f"{f.name} must be a finite non-negative number, got {v}")
         if self.get_up_max < self.get_up_min:
             raise ValueError("get_up_max must be >= get_up_min")
+
+
+def with_overrides(params: EngineParams, spec: str) -> EngineParams:
+    """``params`` with the fields named in ``spec`` replaced, e.g. ``"physics=mjx,scan_unroll=4"``
+    (a bool as true/false; "" changes nothing): the engine variants of the perf scripts."""
+    fields = {f.name for f in dataclasses.fields(EngineParams)}
+    overrides = {}
+    for item in filter(None, spec.split(",")):
+        name, _, value = item.partition("=")
+        if name not in fields:
+            raise ValueError(f"unknown engine parameter {name!r}")
+        default = getattr(params, name)
+        overrides[name] = value == "true" if isinstance(default, bool) else type(default)(value)
+    return dataclasses.replace(params, **overrides)
