@@ -84,6 +84,8 @@ def test_a_run_that_died_before_its_first_checkpoint_resumes_from_the_start(tiny
     r = feaso("evolve", "--resume", str(out))
     assert r.returncode == 0, r.stderr
     assert (out / "history.csv").read_text() == (reference[0] / "history.csv").read_text()  # seed 3, as the reference
+    for name in ("history.csv", "best.json", "run.json"):  # readable as open() would make them, not mkstemp's 0600
+        assert (out / name).stat().st_mode & 0o777 == run_dir.FILE_MODE, name
 
 
 def _digests(path: Path) -> dict:

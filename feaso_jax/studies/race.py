@@ -163,7 +163,8 @@ def markdown(result: dict) -> str:
     lines += ["", f"{result['matches_played']} matches in all.", ""]
     for rd in result["rounds"]:
         head = rd["contestants"][: 8]
-        lines.append(f"Round {rd['round']}: {len(rd['contestants'])} contestants"
+        n = len(rd["contestants"])
+        lines.append(f"Round {rd['round']}: " + (f"{n} contestants" if n > 1 else "the one left")
                      + (f", {rd['matches_per_opponent']} new matches each per opponent" if rd["matches_per_opponent"] else ""))
         lines += ["", "| contestant | fitness | goals against | matches |", "| --- | --- | --- | --- |"]
         lines += [f"| {x['name']} | {x['fitness']:.3f} | {x['goals_against']:.3f} | {x['matches_per_opponent']} |" for x in head]

@@ -46,11 +46,25 @@ class RunError(UserError):
     """A run directory that cannot be used as asked (one line; `feaso` exits with 2)."""
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+FILE_MODE = 0o666 & ~_umask()
+"""The permissions of every file a run writes: what ``open`` would give under the process's umask
+(a temporary file from ``mkstemp`` is private, 0600, and would stay so after the rename)."""
+
+
 def atomic_write(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` whole or not at all: into a temporary file beside it, synced,
+    then renamed over it, so a crash leaves the old file or the new one, never half of one."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
     with os.fdopen(fd, "w") as f:
         f.write(text)
         f.flush()
+        os.fchmod(f.fileno(), FILE_MODE)
         os.fsync(f.fileno())
     os.replace(tmp, path)
 
