@@ -120,6 +120,10 @@ def test_engine_variants_are_spelled_as_field_overrides():
         with_overrides(EngineParams(), "warp=1")
     with pytest.raises(ValueError, match="physics must be"):
         with_overrides(EngineParams(), "physics=bullet")
+    with pytest.raises(ValueError, match="physics_unroll must be true or false, got 'yes'"):
+        with_overrides(EngineParams(), "physics_unroll=yes")
+    with pytest.raises(ValueError, match="scan_unroll must be of type int, got 'four'"):
+        with_overrides(EngineParams(), "scan_unroll=four")
 
 
 def test_ball_backend_refuses_a_model_it_cannot_play():

@@ -97,5 +97,13 @@ def with_overrides(params: EngineParams, spec: str) -> EngineParams:
         if name not in fields:
             raise ValueError(f"unknown engine parameter {name!r}")
         default = getattr(params, name)
-        overrides[name] = value == "true" if isinstance(default, bool) else type(default)(value)
+        if isinstance(default, bool):
+            if value not in ("true", "false"):
+                raise ValueError(f"engine parameter {name} must be true or false, got {value!r}")
+            overrides[name] = value == "true"
+        else:
+            try:
+                overrides[name] = type(default)(value)
+            except ValueError:
+                raise ValueError(f"engine parameter {name} must be of type {type(default).__name__}, got {value!r}") from None
     return dataclasses.replace(params, **overrides)
