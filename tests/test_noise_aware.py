@@ -102,6 +102,40 @@ def test_race_schedule_and_a_tie_goes_to_kkbase(engine):
     assert "Confirmation on 4 fresh matches" in md and "Round 1" in md
 
 
+def test_a_stopped_race_goes_on_from_its_last_round(engine, tmp_path):
+    """A race killed in its third round, then started again on its progress file, plays only
+    the rounds left and gives the uninterrupted race's answer, bit for bit; a progress file of
+    another race is not taken, an unreadable one is a warning."""
+    rc = config.RaceConfig(matches=2, eta=2, confirm_matches=4)
+    arena = make_arena(engine, config.EvaluationConfig(opponents=("direct",), match_seconds=10.0))
+    strategies = np.stack([np.asarray(KKBASE), np.asarray(KKBASE.at[0].set(2.0)), np.asarray(KKBASE.at[3].set(3.0))])
+    names = ["KKBase", "a", "b"]
+    whole = race.race(arena, strategies, names, rc, 0, FitnessParams())
+
+    class Killed(Exception):
+        pass
+
+    def kill_in_round_2(r, n, m):
+        if r == 2:
+            raise Killed
+
+    progress = tmp_path / "race-progress.json"
+    with pytest.raises(Killed):
+        race.race(arena, strategies, names, rc, 0, FitnessParams(), on_round=kill_in_round_2, progress=progress)
+    assert len(json.loads(progress.read_text())["rounds"]) == 2
+    rounds = []
+    again = race.race(arena, strategies, names, rc, 0, FitnessParams(), on_round=lambda r, n, m: rounds.append(r), progress=progress)
+    same = lambda a, b: json.dumps(a) == json.dumps(b)  # noqa: E731 (NaN p-values of 0-goal ties compare as text)
+    assert rounds == [2] and same(again, whole)
+    assert same(race.race(arena, strategies, names, rc, 0, FitnessParams(), on_round=lambda *a: rounds.append(a), progress=progress), whole)
+    assert rounds == [2]  # the ended race's result, nothing played
+    other = race.race(arena, strategies, names, rc, 1, FitnessParams(), on_round=lambda r, n, m: rounds.append(r), progress=progress)
+    assert rounds == [2, 0, 1, 2] and other["seed"] == 1
+    progress.write_text("{not json")
+    with pytest.warns(UserWarning, match="unreadable.*the race starts again"):
+        assert same(race.race(arena, strategies, names, rc, 1, FitnessParams(), progress=progress), other)
+
+
 def test_robust_evolve_races_its_best_and_resumes_the_race(tmp_path):
     """A CMA-ES run with a final race, as a process; --resume of the finished run plays the race
     again from its checkpoint and writes the same answer (a crash during the race loses nothing)."""

@@ -78,6 +78,31 @@ def test_one_writer_per_run_directory_and_ctrl_c_is_resumable(tiny, tmp_path):
     assert "gen   3/3" in done.stderr  # a plain progress line although stderr is no terminal
 
 
+def test_a_search_killed_in_its_second_race_resumes_to_the_same_answer(tmp_path):
+    """``feaso search`` killed (SIGKILL) in the second opponent's race, then ``--resume``: the
+    first race is not played again, the second goes on from its last finished round, and the
+    answer is an uninterrupted search's; a fresh search into the directory is refused."""
+    args = ["search", "--points", "3", "--matches", "2", "--eta", "2", "--confirm", "4", "--seconds", "10",
+            "--opponents", "direct,wings"]
+    whole = feaso(*args, "--out", str(tmp_path / "whole"))
+    assert whole.returncode == 0, whole.stderr
+    cut = tmp_path / "cut"
+    p = subprocess.Popen([sys.executable, "-m", "feaso_jax", *args, "--out", str(cut)], env=ENV,
+                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    for line in p.stderr:
+        if "wings: round 1" in line:
+            p.kill()
+            break
+    assert p.wait(timeout=300) == -9 and not (cut / "search.json").exists()
+    again = feaso(*args, "--out", str(cut))
+    assert again.returncode == 2 and f"continue it with --resume {cut}" in again.stderr
+    resumed = feaso("search", "--resume", str(cut))
+    assert resumed.returncode == 0, resumed.stderr
+    assert "direct:" not in resumed.stderr and "wings: round 0" not in resumed.stderr and "wings: round 1" in resumed.stderr
+    a, b = (json.loads((d / "search.json").read_text()) for d in (tmp_path / "whole", cut))
+    assert a["races"] == b["races"] and (cut / "search.md").read_text() == (tmp_path / "whole" / "search.md").read_text()
+
+
 def test_a_run_that_died_before_its_first_checkpoint_resumes_from_the_start(tiny, tmp_path, reference):
     out = tmp_path / "fresh"
     run_dir.create(out, config.load(tiny), 3).close()  # what a crash during generation 0 leaves

@@ -65,9 +65,10 @@ COMMANDS = {
                    "feaso benchmark --strategy runs/paper --config paper_benchmark",
                    "feaso benchmark --strategy best.json --opponents direct,champion --matches 1000"]),
     "search": ("The map of the strategy box: scrambled Sobol points and the seed (KKBase) raced by successive halving on fresh "
-               "common matches against each opponent, the winner confirmed against KKBase on new matches.",
+               "common matches against each opponent, the winner confirmed against KKBase on new matches. --resume continues a stopped search from its races' last finished rounds.",
                ["feaso search --points 1023 --matches 16 --eta 4 --confirm 2000 --opponents direct",
-                "feaso search --home examples/wall_team.py:WALL --points 64 --seconds 120"]),
+                "feaso search --home examples/wall_team.py:WALL --points 64 --seconds 120",
+                "feaso search --resume runs/search-20261217-013000"]),
     "score": ("Score real matches with the engine's statistics and fitness: SimSpark monitor logs and rcssserver 2D .rcg "
               "logs, plain or compressed, single files, archives or directories.",
               ["feaso score match.log.gz --home right", "feaso score competition.tar.bz2 --json"]),
@@ -89,10 +90,10 @@ def _engine(physics: str):
     return load_engine(EngineParams(physics=physics))
 
 
-def _add_physics(p) -> None:
+def _add_physics(p, with_default: bool = True) -> None:
     from feaso_jax.engine.params import PHYSICS
 
-    p.add_argument("--physics", choices=PHYSICS, default=PHYSICS[0],
+    p.add_argument("--physics", choices=PHYSICS, default=PHYSICS[0] if with_default else None,
                    help="the ball's physics: ball (MuJoCo's contact model for the one free body) or mjx (MJX's full pipeline, "
                         "the engine of the runs before issue 21); the same football")
 
@@ -620,29 +621,44 @@ def cmd_benchmark(args) -> int:
     return 0
 
 
+SEARCH_DEFAULTS = {"points": 64, "home": "koalas", "opponents": ("direct",), "matches": 8, "eta": 4, "confirm": 200,
+                   "seconds": 300.0, "seed": 0, "batch_size": 0, "physics": "ball"}
+"""The settings of ``feaso search`` when a flag is not given (a resume takes its own)."""
+
+
 def cmd_search(args) -> int:
     from feaso_jax import config as config_mod
+    from feaso_jax.studies import run_dir, search
 
-    out = Path(args.out or os.path.join("runs", "search-" + time.strftime("%Y%m%d-%H%M%S")))
-    from feaso_jax.studies.run_dir import writable_output
-
-    writable_output(out)
-    rc = config_mod.RaceConfig(matches=args.matches, eta=args.eta, confirm_matches=args.confirm)
-    config_mod.replace(config_mod.Config(race=rc), "race", "command line")
-    out.mkdir(parents=True, exist_ok=True)
+    given = [k for k in SEARCH_DEFAULTS if getattr(args, k) is not None]
+    if args.resume:
+        if given or args.out:
+            flags = "/".join("--" + k.replace("_", "-") for k in given + (["out"] if args.out else []))
+            raise UserError(f"--resume DIR continues that search with its own settings; drop {flags}")
+        out = Path(args.resume)
+        setup = search.open_existing(out)
+        args.lock = run_dir.lock(out, "search")
+    else:
+        setup = {k: getattr(args, k) if getattr(args, k) is not None else v for k, v in SEARCH_DEFAULTS.items()}
+        config_mod.replace(config_mod.Config(race=config_mod.RaceConfig(matches=setup["matches"], eta=setup["eta"],
+                           confirm_matches=setup["confirm"])), "race", "command line")
+        out = Path(args.out or os.path.join("runs", "search-" + time.strftime("%Y%m%d-%H%M%S")))
+        args.lock = search.create(out, {**setup, "opponents": tuple(setup["opponents"])})
+    args.run_dir = out
+    rc = config_mod.RaceConfig(matches=setup["matches"], eta=setup["eta"], confirm_matches=setup["confirm"])
 
     import jax
 
     from feaso_jax.evaluation.pfem import match_mesh
-    from feaso_jax.studies import provenance, run_dir, search
+    from feaso_jax.studies import provenance
     from feaso_jax.studies.benchmark import finite
 
     device = jax.devices()[0].device_kind
-    _on_terminal(f"search of {args.points} Sobol points and KKBase against {', '.join(args.opponents)} on {device}")
+    _on_terminal(f"search of {setup['points']} Sobol points and KKBase against {', '.join(setup['opponents'])} on {device}, dir {out}")
     t0 = time.perf_counter()
-    result = search.search(_engine(args.physics), args.opponents, args.points, rc, args.seconds, args.seed, batch_size=args.batch_size or 0,
-                           mesh=match_mesh(), home=args.home, on_round=lambda o, r, n, m: _on_terminal(f"  {o}: round {r}, {n} contestants"
-                                                                             + (f" x {m} matches" if n > 1 else "")))
+    result = search.search(_engine(setup["physics"]), setup["opponents"], setup["points"], rc, setup["seconds"], setup["seed"],
+                           batch_size=setup["batch_size"], mesh=match_mesh(), home=setup["home"], progress_dir=out,
+                           on_round=lambda o, r, n, m: _progress(f"  {o}: round {r}, {n} contestants" + (f" x {m} matches" if n > 1 else "")))
     result["device"], result["wall_seconds"] = device, round(time.perf_counter() - t0, 1)
     result["provenance"] = provenance.record()
     run_dir.atomic_write(out / "search.json", json.dumps(finite(result), indent=1) + "\n")
@@ -922,18 +938,19 @@ def build_parser() -> argparse.ArgumentParser:
     b.set_defaults(func=cmd_benchmark)
 
     se = _command(sub, "search", "race Sobol points of the strategy box and KKBase on fresh matches: is there a better defence?")
-    se.add_argument("--points", type=_positive_int, default=64, help="Sobol points in the home team's strategy box (its seed, KKBase, is added)")
-    se.add_argument("--home", type=_evolvable_team, default="koalas",
-                    help="the team whose strategy space is searched: koalas (the nine distances) or PATH.py:NAME")
-    se.add_argument("--opponents", type=_opponent_list, default=("direct",), help="comma-separated teams, or all; each gets its own race")
-    se.add_argument("--matches", type=_positive_int, default=8, help="matches per point and opponent in the first round")
-    se.add_argument("--eta", type=_positive_int, default=4, help="each round keeps the best 1/eta and plays eta times the matches")
-    se.add_argument("--confirm", type=_positive_int, default=200, help="fresh matches for the winner and KKBase at the end")
-    se.add_argument("--seconds", type=_positive_float, default=300.0, help="game time per match, s")
-    se.add_argument("--seed", type=_seed, default=0, help="seed of the Sobol scramble and of every match key")
+    se.add_argument("--points", type=_positive_int, default=None, help="Sobol points in the home team's strategy box (its seed, KKBase, is added; default 64)")
+    se.add_argument("--home", type=_evolvable_team, default=None,
+                    help="the team whose strategy space is searched: koalas (the nine distances, the default) or PATH.py:NAME")
+    se.add_argument("--opponents", type=_opponent_list, default=None, help="comma-separated teams, or all; each gets its own race (default direct)")
+    se.add_argument("--matches", type=_positive_int, default=None, help="matches per point and opponent in the first round (default 8)")
+    se.add_argument("--eta", type=_positive_int, default=None, help="each round keeps the best 1/eta and plays eta times the matches (default 4)")
+    se.add_argument("--confirm", type=_positive_int, default=None, help="fresh matches for the winner and KKBase at the end (default 200)")
+    se.add_argument("--seconds", type=_positive_float, default=None, help="game time per match, s (default 300)")
+    se.add_argument("--seed", type=_seed, default=None, help="seed of the Sobol scramble and of every match key (default 0)")
     se.add_argument("--batch-size", type=_positive_int, default=None, help="matches per device call (default: a round at once)")
     se.add_argument("--out", default=None, help="output directory (default runs/search-<time>)")
-    _add_physics(se)
+    se.add_argument("--resume", metavar="DIR", default=None, help="continue the search in DIR from its races' last finished rounds")
+    _add_physics(se, with_default=False)  # a resume takes the search's own
     se.set_defaults(func=cmd_search)
 
     sc = _command(sub, "score", "statistics and fitness of real SimSpark (.log) or rcssserver 2D (.rcg) match logs, "

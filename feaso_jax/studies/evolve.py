@@ -104,13 +104,13 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
         advance([run], arena)
         local = checkpoint(jax.block_until_ready(run.state))
         report(local)
-    hooks.between()  # before the race: a resume plays it
+    hooks.between()  # before the race: a resume goes on from its last finished round
     race = None
     if cfg.race.candidates:
         strategies, names = race_mod.run_contestants(get(cfg.ea.algorithm), cfg, local, cfg.race.candidates)
         hooks.say(f"race of {len(names)} candidates (KKBase among them) on fresh matches ...")
         race = race_mod.race(arena, strategies, names, cfg.race, seed, FitnessParams(cfg.evaluation.penalty_fraction),
-                             on_round=hooks.race_round)
+                             on_round=hooks.race_round, progress=Path(out) / run_mod.RACE_PROGRESS, writes=primary)
     plots = []
     if primary:
         if race is not None:

@@ -13,11 +13,19 @@ The winner and KKBase then play ``confirm_matches`` new common matches per oppon
 difference, its confidence interval and t-test (``studies.significance.compare``). These
 matches decided nothing, so the difference is free of the winner's curse. A winner that is
 KKBase itself says that no contestant beat the seed.
+
+A race given a ``progress`` file keeps there, after each round, what it has played (and at the
+end its result), so a race stopped by a crash or a kill goes on from its last finished round
+and gives the answer an uninterrupted race gives: every round's matches have keys of their own.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
+import warnings
+from pathlib import Path
 
 import jax.numpy as jnp
 import numpy as np
@@ -28,6 +36,7 @@ from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.evaluation.pfem import Arena, home_space, play
 from feaso_jax.studies import significance
 from feaso_jax.studies.benchmark import per_match
+from feaso_jax.studies.run_dir import atomic_write
 
 RACE_STREAM = 0x5ACE_0000
 """First index of every race match key, (seed, RACE_STREAM, round, opponent, i): four indices
@@ -88,20 +97,65 @@ def rounds_of(contestants: int, rc: RaceConfig) -> list[tuple[int, int]]:
         n, m = math.ceil(n / rc.eta), m * rc.eta
 
 
+def _identity(arena: Arena, strategies: np.ndarray, names: list[str], rc: RaceConfig, seed: int,
+              params: FitnessParams) -> str:
+    """A digest of everything that decides a race's matches and answer: a progress file written
+    for another race is not this one's."""
+    what = [arena.home.name, list(arena.opponent_names), arena.seconds, repr(arena.engine.params), names,
+            [rc.matches, rc.eta, rc.confirm_matches], seed, repr(params)]
+    return hashlib.sha256(strategies.tobytes() + json.dumps(what).encode()).hexdigest()
+
+
+def _load_progress(path: Path | None, identity: str) -> dict | None:
+    """The rounds a stopped race finished (and its result if it ended), or None to start afresh:
+    no file, a file of another race (its config or candidates differ), or an unreadable one (a
+    warning)."""
+    if path is None or not path.exists():
+        return None
+    try:
+        saved = json.loads(path.read_text(encoding="utf-8"))
+        if saved["identity"] != identity:
+            return None
+        saved["total"] = {m: np.asarray(saved["total"][m], np.float64) for m in ("fitness", "goals_against")}
+        saved["played"], saved["alive"] = np.asarray(saved["played"], np.int64), np.asarray(saved["alive"], np.int64)
+        return saved
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        warnings.warn(f"{path} is unreadable ({type(e).__name__}); the race starts again", stacklevel=2)
+        return None
+
+
 def race(arena: Arena, strategies, names: list[str], rc: RaceConfig, seed: int, params: FitnessParams,
-         on_round=None) -> dict:
+         on_round=None, progress: Path | None = None, writes: bool = True) -> dict:
     """Race ``strategies`` (k, d; row 0 must be KKBase) named ``names``. Returns a JSON-able record:
     every round's contestants with their race means so far, the winner, and the confirmation of
-    winner against KKBase. ``on_round(round, contestants, matches)`` is called before each round."""
+    winner against KKBase. ``on_round(round, contestants, matches)`` is called before each round
+    played. ``progress``: a file to go on from and (``writes``; under ``jax.distributed``, the
+    primary alone) to keep the finished rounds in (module doc)."""
     strategies = np.asarray(strategies, np.float32)
     if not np.array_equal(strategies[0], np.asarray(arena.home.space.x_seed, np.float32)):
         raise ValueError("row 0 of a race must be the home team's seed (KKBase), the reference")
     k = strategies.shape[0]
-    total = {m: np.zeros((k, len(arena.opponent_names))) for m in ("fitness", "goals_against")}
-    played = np.zeros(k, np.int64)  # matches per opponent
-    alive = np.arange(k)
-    rounds = []
+    identity = _identity(arena, strategies, names, rc, seed, params)
+    saved = _load_progress(None if progress is None else Path(progress), identity)
+    if saved is not None and "result" in saved:
+        return saved["result"]
+    if saved is not None:
+        total, played, alive, rounds = saved["total"], saved["played"], saved["alive"], saved["rounds"]
+    else:
+        total = {m: np.zeros((k, len(arena.opponent_names))) for m in ("fitness", "goals_against")}
+        played = np.zeros(k, np.int64)  # matches per opponent
+        alive = np.arange(k)
+        rounds = []
+
+    def keep(**result):
+        if progress is not None and writes:
+            record = {"identity": identity, "rounds": rounds, "total": {m: v.tolist() for m, v in total.items()},
+                      "played": played.tolist(), "alive": alive.tolist(), **result}
+            atomic_write(Path(progress), json.dumps(record) + "\n")  # NaN kept: Python reads it back
+
     for r, (n, m) in enumerate(rounds_of(k, rc)):
+        if r < len(rounds):
+            continue
         if on_round is not None:
             on_round(r, n, m)
         if n > 1:
@@ -118,6 +172,7 @@ def race(arena: Arena, strategies, names: list[str], rc: RaceConfig, seed: int, 
                              "matches_per_opponent": int(played[alive[j]])} for j in order],
         })
         alive = alive[order[: math.ceil(n / rc.eta)]] if n > 1 else alive
+        keep()
     winner = int(alive[0])
     pair = np.stack([strategies[winner], strategies[0]])
     conf = play_common(arena, pair, rc.confirm_matches, CONFIRM_STREAM, 0, seed, params)
@@ -128,7 +183,7 @@ def race(arena: Arena, strategies, names: list[str], rc: RaceConfig, seed: int, 
             "winner": significance.mean_ci(a), "kkbase": significance.mean_ci(b),
             **significance.compare(a, b), "difference_sd": float(np.std(a - b, ddof=1)),
         }
-    return {
+    result = {
         "opponents": list(arena.opponent_names),
         "seconds": arena.seconds,
         "seed": seed,
@@ -139,6 +194,8 @@ def race(arena: Arena, strategies, names: list[str], rc: RaceConfig, seed: int, 
                    "is_kkbase": winner == 0},
         "confirmation": confirmation,
     }
+    keep(result=result)
+    return result
 
 
 def markdown(result: dict) -> str:

@@ -8,11 +8,13 @@
                       the final race when the config has one, else the best strategy so far
     race.json, .md    the final race (``studies.race``): rounds, winner, and its confirmation
                       against KKBase on fresh matches
+    race-progress.json  the race's finished rounds as it plays them (a resume goes on from there)
     checkpoints/<g>/  the optimizer state after generation g, written by orbax-checkpoint, plus
     checkpoints/<g>.sha256, a digest of the state checked on restore
     plots/            written when the run ends (``feaso_jax.studies.plots``)
 
-A generation is one jitted step, so a crash loses at most the generation in progress. Resuming
+A generation is one jitted step, so a crash loses at most the generation in progress (in the
+race, the round in progress). Resuming
 restores the newest checkpoint whose digest matches (warning about any newer one that does
 not) and replays the same jitted steps from the same state: the history and the best strategy
 are bit-identical to an uninterrupted run.
@@ -40,6 +42,10 @@ from feaso_jax.teams.strategy import save_strategy
 
 VERSION = provenance.version() or "unknown"
 """The installed feaso_jax's version (package metadata)."""
+
+
+RACE_PROGRESS = "race-progress.json"
+"""The final race's finished rounds, kept as it plays (``studies.race``)."""
 
 
 class RunError(UserError):
@@ -405,7 +411,7 @@ def resume_metrics(path: Path, state) -> None:
 
 def write_race(path: Path, result: dict, team) -> None:
     """race.json and race.md, then best.json as the race's winner (in that order: a crash between
-    leaves the race recorded and --resume plays it again)."""
+    leaves the race recorded, and --resume takes its result from race-progress.json)."""
     from feaso_jax.studies import race
     from feaso_jax.studies.benchmark import finite
 

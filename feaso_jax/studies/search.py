@@ -6,11 +6,17 @@ adds KKBase, and races all the points against each opponent on fresh common matc
 the race did not select on). It answers, per opponent, with a paired confidence interval on the
 fitness and on the goals against, and the number of matches per candidate a difference of that
 size needs to be seen (a two-sided paired test at 5 % with 80 % power).
+
+A search directory holds its settings (``search-setup.json``) and each opponent's race progress
+(``race-progress-<i>.json``, kept after every round), so ``feaso search --resume DIR`` goes on
+from the last finished round of a search that was stopped, and ends with the same answer.
 """
 
 from __future__ import annotations
 
+import json
 import warnings
+from pathlib import Path
 
 import numpy as np
 from scipy.stats import qmc
@@ -19,7 +25,7 @@ from feaso_jax.config import EvaluationConfig, RaceConfig
 from feaso_jax.engine.policy import StrategySpace
 from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.evaluation.pfem import make_arena
-from feaso_jax.studies import race, significance
+from feaso_jax.studies import race, run_dir, significance
 from feaso_jax.studies.benchmark_report import format_needed
 from feaso_jax.teams import home_team
 from feaso_jax.teams.home import HOME
@@ -33,21 +39,50 @@ def sobol_points(space: StrategySpace, n: int, seed: int) -> np.ndarray:
     return np.asarray(space.lower) + unit * (np.asarray(space.upper) - np.asarray(space.lower))
 
 
+SETUP = "search-setup.json"
+"""The settings of the search in a directory, for ``--resume``."""
+
+
+def create(out: Path, setup: dict):
+    """Claim a fresh search directory for ``setup`` (its opponents a tuple, as ``open_existing``
+    reads them; refusing a directory that holds a search or anything else) and return its lock,
+    held while the search writes there."""
+    out = Path(out)
+    held = run_dir.claim_locked(out, SETUP, lambda: open_existing(out) == setup, "search")
+    run_dir.atomic_write(out / SETUP, json.dumps(setup, indent=1) + "\n")
+    return held
+
+
+def open_existing(out: Path) -> dict:
+    """The settings of the search in ``out`` (``feaso search --resume``)."""
+    f = Path(out) / SETUP
+    if not f.is_file():
+        raise run_dir.RunError(f"{out}: not a search directory (no {SETUP})")
+    try:
+        setup = json.loads(f.read_text(encoding="utf-8"))
+        setup["opponents"] = tuple(setup["opponents"])
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise run_dir.RunError(f"{f} is unreadable: {type(e).__name__}") from None
+    return setup
+
+
 def search(engine, opponents, points: int, rc: RaceConfig, seconds: float, seed: int, penalty_fraction: float = 0.5,
-           batch_size: int = 0, mesh=None, on_round=None, home: str = HOME.name) -> dict:
+           batch_size: int = 0, mesh=None, on_round=None, home: str = HOME.name, progress_dir: Path | None = None) -> dict:
     """Sobol ``points`` of the ``home`` team's strategy space and its seed (KKBase) raced against
     each opponent alone. Returns a JSON-able record with every opponent's race and its headline
-    (difference, CI, p, matches needed)."""
+    (difference, CI, p, matches needed). ``progress_dir``: where each race keeps its finished
+    rounds and goes on from (``race-progress-<i>.json`` for the i-th opponent)."""
     space = home_team(home).space
     strategies = np.concatenate([np.asarray(space.x_seed, np.float32)[None], sobol_points(space, points, seed).astype(np.float32)])
     names = ["KKBase"] + [f"sobol {i}" for i in range(points)]
     params = FitnessParams(penalty_fraction)
     out = {"home": home, "physics": engine.params.physics, "points": points, "seconds": seconds, "seed": seed, "races": {}}
-    for opp in opponents:
+    for i, opp in enumerate(opponents):
         cfg = EvaluationConfig(home=home, opponents=(opp,), match_seconds=seconds, penalty_fraction=penalty_fraction, batch_size=batch_size)
         arena = make_arena(engine, cfg, mesh)
         result = race.race(arena, strategies, names, rc, seed, params,
-                           on_round=None if on_round is None else (lambda r, n, m, o=opp: on_round(o, r, n, m)))
+                           on_round=None if on_round is None else (lambda r, n, m, o=opp: on_round(o, r, n, m)),
+                           progress=None if progress_dir is None else Path(progress_dir) / f"race-progress-{i}.json")
         f = result["confirmation"]["fitness"]
         g = result["confirmation"]["goals_against"]
         result["headline"] = {
