@@ -65,7 +65,8 @@ COMMANDS = {
                    "feaso benchmark --strategy runs/paper --config paper_benchmark",
                    "feaso benchmark --strategy best.json --opponents direct,champion --matches 1000"]),
     "search": ("The map of the strategy box: scrambled Sobol points and the seed (KKBase) raced by successive halving on fresh "
-               "common matches against each opponent, the winner confirmed against KKBase on new matches. --resume continues a stopped search from its races' last finished rounds.",
+               "common matches against each opponent, the winner confirmed against KKBase on new matches. --resume "
+               "continues a stopped search from its races' last finished rounds.",
                ["feaso search --points 1023 --matches 16 --eta 4 --confirm 2000 --opponents direct",
                 "feaso search --home examples/wall_team.py:WALL --points 64 --seconds 120",
                 "feaso search --resume runs/search-20261217-013000"]),
