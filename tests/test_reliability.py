@@ -103,6 +103,31 @@ def test_a_search_killed_in_its_second_race_resumes_to_the_same_answer(tmp_path)
     assert a["races"] == b["races"] and (cut / "search.md").read_text() == (tmp_path / "whole" / "search.md").read_text()
 
 
+def test_a_benchmark_killed_after_its_first_opponent_goes_on_from_there(tmp_path):
+    """``feaso benchmark`` killed (SIGKILL) once its first opponent is played, then the same
+    command again: that opponent is taken from the partial directory, not played, and the
+    benchmark is an uninterrupted one's; the partial directory is gone at the end."""
+    args = ["benchmark", "--strategy", "docs/results/robust-cpu/best.json", "--matches", "2", "--seconds", "5",
+            "--opponents", "direct,wings", "--seed", "3"]
+    whole = feaso(*args, "--out", str(tmp_path / "whole"))
+    assert whole.returncode == 0, whole.stderr
+    out, partial = tmp_path / "cut", tmp_path / ".cut.partial"
+    p = subprocess.Popen([sys.executable, "-m", "feaso_jax", *args, "--out", str(out)], env=ENV,
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    while not (partial / "opponent-0.json").exists() and p.poll() is None:
+        time.sleep(0.05)
+    p.kill()
+    p.wait(timeout=60)
+    assert not out.exists() and (partial / "opponent-0.json").exists()
+    again = feaso(*args, "--out", str(out))
+    assert again.returncode == 0, again.stderr
+    assert "direct: taken from the interrupted run of this benchmark" in again.stderr and "wings: taken" not in again.stderr
+    assert not partial.exists()
+    a, b = (json.loads((d / "benchmark.json").read_text()) for d in (tmp_path / "whole", out))
+    assert a["tables"] == b["tables"]
+    assert (out / "matches.csv").read_text() == (tmp_path / "whole" / "matches.csv").read_text()
+
+
 def test_a_run_that_died_before_its_first_checkpoint_resumes_from_the_start(tiny, tmp_path, reference):
     out = tmp_path / "fresh"
     run_dir.create(out, config.load(tiny), 3).close()  # what a crash during generation 0 leaves

@@ -6,6 +6,7 @@ import argparse
 import contextlib
 import json
 import os
+import shutil
 import signal
 import sys
 import textwrap
@@ -230,6 +231,11 @@ class _MatchProgress:
     def __init__(self, total: int, stream=sys.stderr):
         self.total, self.done, self.stream = total, 0, stream
         self._rate = Rate()
+
+    def skip(self, matches: int) -> None:
+        """Count ``matches`` as done without playing them (taken from an interrupted run)."""
+        self.done += matches
+        self._rate = Rate()  # the rate is of matches played here
 
     def batches(self, label: str = ""):
         base = self.done
@@ -583,9 +589,12 @@ def cmd_benchmark(args) -> int:
     cfg = config_mod.replace(cfg, "benchmark", "command line", **flags)
     bm = cfg.benchmark
     out = Path(args.out or (run_dir / "benchmark" if run_dir else os.path.join("runs", "benchmark-" + time.strftime("%Y%m%d-%H%M%S"))))
-    from feaso_jax.studies.run_dir import writable_output
+    from feaso_jax.studies.run_dir import lock, writable_output
 
     writable_output(out)
+    partial = out.with_name(f".{out.name}.partial")  # the opponents played so far, until out is written
+    args.lock = lock(partial, "benchmark")
+    args.interrupted_hint = f"the same command with --out {out} goes on from the opponents it finished"
 
     import dataclasses
 
@@ -603,7 +612,9 @@ def cmd_benchmark(args) -> int:
     t0 = time.perf_counter()
     from feaso_jax.evaluation.pfem import engine_for
 
-    result = benchmark.run(engine_for(cfg.evaluation), strategy, bm, FitnessParams(cfg.evaluation.penalty_fraction), progress.batches)
+    result = benchmark.run(engine_for(cfg.evaluation), strategy, bm, FitnessParams(cfg.evaluation.penalty_fraction), progress.batches,
+                           progress_dir=partial, on_kept=lambda o: (progress.skip(dict(plan)[o] * len(benchmark.HOME_TEAMS)), _progress(
+                               f"{o}: taken from the interrupted run of this benchmark ({partial})")))
     result = {
         "strategy_path": strategy_path,
         "strategy": strategy_dict(strategy.x, strategy.team),
@@ -614,6 +625,7 @@ def cmd_benchmark(args) -> int:
         **result,
     }
     benchmark_report.write(out, result)
+    shutil.rmtree(partial, ignore_errors=True)
     if args.json:
         print((out / "benchmark.json").read_text(), end="")
     else:
@@ -1025,6 +1037,7 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         where = getattr(args, "run_dir", None)
         hint = f"; continue with feaso {args.command} --resume {where}" if where else ""
+        hint = f"; {args.interrupted_hint}" if getattr(args, "interrupted_hint", None) else hint
         print(f"{prog}: interrupted{hint}", file=sys.stderr)
         return 130
     except BrokenPipeError:

@@ -11,11 +11,18 @@ benchmark match is one the EA saw: it is a re-evaluation on fresh matches, free 
 curse of the EA's best-so-far.
 
 The three teams' matches against one opponent are one batched rollout (``evaluation.pfem.play_batches``).
+Given a ``progress_dir``, each opponent's per-match measures are kept there as soon as they are
+played, so a benchmark stopped by a crash or a kill and started again goes on from the
+opponents it finished (an opponent played for another strategy or other settings is played
+again).
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
+from pathlib import Path
 
 import jax.numpy as jnp
 import numpy as np
@@ -25,6 +32,7 @@ from feaso_jax.engine import rollout
 from feaso_jax.engine.stats import FitnessParams, fitness_terms, fitness_total
 from feaso_jax.evaluation.pfem import play_batches
 from feaso_jax.studies import significance
+from feaso_jax.studies.run_dir import atomic_write
 from feaso_jax.teams import get_team, home_side, team_index
 
 HOME_TEAMS = {"KKRandom": "random", "KKBase": "base", "KKEvolved": "file"}
@@ -142,17 +150,49 @@ def opponent_plan(cfg: BenchmarkConfig) -> list[tuple[str, int]]:
     return [(o, (cfg.training_matches or cfg.matches) if o == cfg.training_opponent else cfg.matches) for o in order]
 
 
-def run(engine, strategy, cfg: BenchmarkConfig, params: FitnessParams, progress=None) -> dict:
-    """The whole protocol. ``progress(label)`` gives an ``on_batch`` callback per opponent.
+def _identity(engine, strategy, opponent: str, matches: int, seconds: float, seed: int, params: FitnessParams) -> str:
+    """A digest of everything that decides one opponent's benchmark matches."""
+    what = [strategy.team.name, opponent, matches, seconds, seed, repr(params), repr(engine.params)]
+    return hashlib.sha256(np.asarray(strategy.x, np.float32).tobytes() + json.dumps(what).encode()).hexdigest()
+
+
+def _kept(path: Path, identity: str):
+    """The (samples, play seconds) kept in ``path`` for this identity, or None."""
+    try:
+        saved = json.loads(path.read_text(encoding="utf-8"))
+        if saved["identity"] != identity:
+            return None
+        return {t: {m: np.asarray(v, np.float64) for m, v in s.items()} for t, s in saved["samples"].items()}, saved["play_seconds"]
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return None
+
+
+def run(engine, strategy, cfg: BenchmarkConfig, params: FitnessParams, progress=None, progress_dir: Path | None = None,
+        on_kept=None) -> dict:
+    """The whole protocol. ``progress(label)`` gives an ``on_batch`` callback per opponent;
+    ``progress_dir`` keeps each opponent's measures once played and takes back those of this
+    benchmark (module doc), each announced by ``on_kept(opponent)``.
 
     Returns the result (``benchmark.json``'s content, with ``samples``: the per-match measures).
     """
     tables, samples, play_total = [], {}, 0.0
-    for opponent, matches in opponent_plan(cfg):
-        s, play_s = play_opponent(
-            engine, opponent, strategy, matches, cfg.seconds, cfg.seed, params, cfg.batch_size,
-            progress(opponent) if progress else None,
-        )
+    for i, (opponent, matches) in enumerate(opponent_plan(cfg)):
+        identity = _identity(engine, strategy, opponent, matches, cfg.seconds, cfg.seed, params)
+        path = None if progress_dir is None else Path(progress_dir) / f"opponent-{i}.json"
+        kept = None if path is None else _kept(path, identity)
+        if kept is not None:
+            s, play_s = kept
+            if on_kept is not None:
+                on_kept(opponent)
+        else:
+            s, play_s = play_opponent(
+                engine, opponent, strategy, matches, cfg.seconds, cfg.seed, params, cfg.batch_size,
+                progress(opponent) if progress else None,
+            )
+            if path is not None:
+                record = {"identity": identity, "play_seconds": play_s,
+                          "samples": {t: {m: v.tolist() for m, v in x.items()} for t, x in s.items()}}
+                atomic_write(path, json.dumps(record) + "\n")  # NaN kept (no first goal): Python reads it back
         samples[opponent] = s
         play_total += play_s
         tables.append({"opponent": opponent, "training": opponent == cfg.training_opponent, "matches": matches,
