@@ -19,7 +19,6 @@ again).
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 from pathlib import Path
@@ -31,8 +30,7 @@ from feaso_jax.config import BenchmarkConfig
 from feaso_jax.engine import rollout
 from feaso_jax.engine.stats import FitnessParams, fitness_terms, fitness_total
 from feaso_jax.evaluation.pfem import play_batches
-from feaso_jax.studies import significance
-from feaso_jax.studies.run_dir import atomic_write
+from feaso_jax.studies import run_dir, significance
 from feaso_jax.teams import get_team, home_side, team_index
 
 HOME_TEAMS = {"KKRandom": "random", "KKBase": "base", "KKEvolved": "file"}
@@ -152,8 +150,7 @@ def opponent_plan(cfg: BenchmarkConfig) -> list[tuple[str, int]]:
 
 def _identity(engine, strategy, opponent: str, matches: int, seconds: float, seed: int, params: FitnessParams) -> str:
     """A digest of everything that decides one opponent's benchmark matches."""
-    what = [strategy.team.name, opponent, matches, seconds, seed, repr(params), repr(engine.params)]
-    return hashlib.sha256(np.asarray(strategy.x, np.float32).tobytes() + json.dumps(what).encode()).hexdigest()
+    return run_dir.identity(strategy.x, [strategy.team.name, opponent, matches, seconds, seed, repr(params), repr(engine.params)])
 
 
 def _kept(path: Path, identity: str):
@@ -192,7 +189,7 @@ def run(engine, strategy, cfg: BenchmarkConfig, params: FitnessParams, progress=
             if path is not None:
                 record = {"identity": identity, "play_seconds": play_s,
                           "samples": {t: {m: v.tolist() for m, v in x.items()} for t, x in s.items()}}
-                atomic_write(path, json.dumps(record) + "\n")  # NaN kept (no first goal): Python reads it back
+                run_dir.atomic_write(path, json.dumps(record) + "\n")  # NaN kept (no first goal): Python reads it back
         samples[opponent] = s
         play_total += play_s
         tables.append({"opponent": opponent, "training": opponent == cfg.training_opponent, "matches": matches,

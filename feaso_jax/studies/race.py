@@ -21,7 +21,6 @@ and gives the answer an uninterrupted race gives: every round's matches have key
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import warnings
@@ -34,9 +33,8 @@ from feaso_jax.config import RaceConfig
 from feaso_jax.engine import rollout
 from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.evaluation.pfem import Arena, home_space, play
-from feaso_jax.studies import significance
+from feaso_jax.studies import run_dir, significance
 from feaso_jax.studies.benchmark import per_match
-from feaso_jax.studies.run_dir import atomic_write
 
 RACE_STREAM = 0x5ACE_0000
 """First index of every race match key, (seed, RACE_STREAM, round, opponent, i): four indices
@@ -101,9 +99,8 @@ def _identity(arena: Arena, strategies: np.ndarray, names: list[str], rc: RaceCo
               params: FitnessParams) -> str:
     """A digest of everything that decides a race's matches and answer: a progress file written
     for another race is not this one's."""
-    what = [arena.home.name, list(arena.opponent_names), arena.seconds, repr(arena.engine.params), names,
-            [rc.matches, rc.eta, rc.confirm_matches], seed, repr(params)]
-    return hashlib.sha256(strategies.tobytes() + json.dumps(what).encode()).hexdigest()
+    return run_dir.identity(strategies, [arena.home.name, list(arena.opponent_names), arena.seconds, repr(arena.engine.params),
+                                         names, [rc.matches, rc.eta, rc.confirm_matches], seed, repr(params)])
 
 
 def _load_progress(path: Path | None, identity: str) -> dict | None:
@@ -151,7 +148,7 @@ def race(arena: Arena, strategies, names: list[str], rc: RaceConfig, seed: int, 
         if progress is not None and writes:
             record = {"identity": identity, "rounds": rounds, "total": {m: v.tolist() for m, v in total.items()},
                       "played": played.tolist(), "alive": alive.tolist(), **result}
-            atomic_write(Path(progress), json.dumps(record) + "\n")  # NaN kept: Python reads it back
+            run_dir.atomic_write(Path(progress), json.dumps(record) + "\n")  # NaN kept: Python reads it back
 
     for r, (n, m) in enumerate(rounds_of(k, rc)):
         if r < len(rounds):

@@ -75,6 +75,13 @@ def atomic_write(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
+def identity(vectors: np.ndarray, what: list) -> str:
+    """A SHA-256 of ``vectors`` (float32 bytes) and the JSON of ``what``: the identity of a piece
+    of work kept for a resume (a race's rounds, a benchmark's opponent), so that work kept for
+    other strategies or settings is never taken back."""
+    return hashlib.sha256(np.asarray(vectors, np.float32).tobytes() + json.dumps(what).encode()).hexdigest()
+
+
 def _identity(cfg: config_mod.Config, seed: int) -> dict:
     return {"seed": seed, "algorithm": cfg.ea.algorithm, "config": cfg.to_toml().split("\n", 1)[1]}
 
