@@ -68,7 +68,8 @@ class EvaluationConfig:
     penalty_fraction: float = 0.5
     """T_t / T_c of the fitness penalty (docs/design.md §6; the paper gives no value)."""
     batch_size: int = 0
-    """Matches per device call, 0 for all of a generation at once (split only to fit memory)."""
+    """Matches per device call, 0 for all of a generation at once (an initial population bigger
+    than a generation: calls of a generation's size, one compile; split only to fit memory)."""
     common_keys: bool = False
     """Common random numbers: every candidate of a generation plays the same p matches per
     opponent (false: each candidate slot has keys of its own, as the paper's separate runs)."""

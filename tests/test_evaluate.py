@@ -81,3 +81,26 @@ def test_feaso_steady_state_keeps_the_population_size_and_best(engine):
     survivors = np.asarray(s1.fitness[:3])
     assert np.all(np.diff(survivors) <= 0) and survivors[0] >= float(s0.fitness.max())
     assert float(s1.history.best_fitness) == float(s1.history.bsf[1]) >= float(s0.history.bsf[0])
+
+
+def test_an_initial_population_bigger_than_a_generation_shares_its_compiled_call(engine):
+    """The paper's shape (generation 0: the population and X_seed, 33 matches; later: 24) is
+    played as calls of the later size, so the whole run compiles one batched match; the history
+    is the one generation 0 played as a single call gives."""
+    from feaso_jax.ea.generation import call_size
+
+    cfg = config.Config(
+        ea=config.EAConfig(generations=2, population=10, parents=6, random_injections=2),
+        evaluation=config.EvaluationConfig(replicas=3, match_seconds=7.0),
+    )
+    histories = []
+    for batch_size in (0, 1000):
+        arena = make_arena(engine, dataclasses.replace(cfg.evaluation, batch_size=batch_size))
+        run, before = Run(cfg, seed=4), set(rollout._COMPILED)
+        assert call_size([run], arena) == (run.matches_per_generation if batch_size == 0 else 1000)
+        assert run.matches_initial > run.matches_per_generation
+        for _ in range(3):
+            advance([run], arena)
+        assert len(set(rollout._COMPILED) - before) == (1 if batch_size == 0 else 2)
+        histories.append(jax.device_get(run.state.history))
+    jax.tree.map(np.testing.assert_array_equal, *histories)

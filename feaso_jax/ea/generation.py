@@ -69,9 +69,21 @@ class Run:
         return self.matches_initial if self.state is None else self.matches_per_generation
 
 
+def call_size(runs: list[Run], arena: Arena) -> int:
+    """Matches per device call for the next generation of ``runs``: ``evaluation.batch_size``
+    when set; else all at once, except that an initial population bigger than the generations
+    after it is played in calls of their size, so that every generation runs one compiled call
+    (the paper's 33 matches of generation 0 as two calls of 24: one compile instead of two, about
+    8 s less on the 2-core CPU; a match's result does not depend on its call)."""
+    if arena.batch_size:
+        return arena.batch_size
+    later = sum(r.matches_per_generation for r in runs)
+    return later if sum(r.matches_next() for r in runs) > later else 0
+
+
 def advance(runs: list[Run], arena: Arena) -> None:
     """Play the next generation of every run in ``runs`` (unfinished, all with ``arena``'s
-    opponents and match length) in one batch, and store each run's new state."""
+    opponents and match length) in one batch (``call_size``), and store each run's new state."""
     algs = [get(r.cfg.ea.algorithm) for r in runs]
     asked = []
     for r, alg in zip(runs, algs):
@@ -81,7 +93,7 @@ def advance(runs: list[Run], arena: Arena) -> None:
             asked.append((alg.ask(r.cfg, r.state), r.state.generation + 1))
     inputs = [match_inputs(r.cfg.evaluation, np.int32(r.seed), g, c) for r, (c, g) in zip(runs, asked)]
     batch = inputs[0] if len(runs) == 1 else tuple(jnp.concatenate(part) for part in zip(*inputs))
-    stats = play(arena, *batch)
+    stats = play(arena, *batch, batch_size=call_size(runs, arena))
     ends = np.cumsum([int(i[2].shape[0]) for i in inputs])
     for r, alg, (cands, _), a, b in zip(runs, algs, asked, [0, *ends[:-1]], ends):
         mine = stats if len(runs) == 1 else jax.tree.map(lambda x: x[a:b], stats)

@@ -133,12 +133,12 @@ def match_inputs(cfg: EvaluationConfig, seed, generation, candidates):
     return candidates[cand.reshape(-1)], opp.reshape(-1).astype(jnp.int32), keys
 
 
-def play(arena: Arena, home_params, away_params, keys):
+def play(arena: Arena, home_params, away_params, keys, batch_size: int | None = None):
     """Play the matches (home strategies, opponent indices into ``arena.opponent_names``,
     keys) in ``arena``: ``play_batches`` with its home team, opponents, match length, call
-    size and mesh. Returns their ``MatchStats`` on the host."""
+    size (``batch_size``, else the arena's) and mesh. Returns their ``MatchStats`` on the host."""
     return play_batches(arena.engine, arena.home, arena.opponents_team, home_params, away_params, keys, arena.seconds,
-                        arena.batch_size, arena.mesh)[0]
+                        arena.batch_size if batch_size is None else batch_size, arena.mesh)[0]
 
 
 def play_batches(engine: Engine, home: Team, away: Team, home_params, away_params, keys, seconds: float,
