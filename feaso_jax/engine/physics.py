@@ -247,8 +247,10 @@ class BallPhysics:
         def newton(a, _):
             na = jnp.sum(n * a, -1)
             active = weight * (na < aref)
-            hess = m * jnp.eye(3) + jnp.sum(active[:, None, None] * nn, 0)
-            grad = m * (a - a0) + jnp.sum(n * (active * (na - aref))[:, None], 0)
+            # sums over the contacts as contractions: the same sums, bit for bit on the CPU, where
+            # XLA:CPU's reduction of a (K, 3, 3) product over K took half the match's time
+            hess = m * jnp.eye(3) + jnp.einsum("k,kij->ij", active, nn)
+            grad = m * (a - a0) + jnp.einsum("k,ki->i", active * (na - aref), n)
             return a - _solve3(hess, grad), None
 
         a, _ = jax.lax.scan(newton, a0, None, length=NEWTON_ITERATIONS, unroll=True)
