@@ -61,10 +61,17 @@ def move(pos, heading, vel, target, face_point, frozen, dt, p: EngineParams, ski
     return heading, vel
 
 
+def pair_distances(pos):
+    """The (n, n) distances between every two of ``pos`` (n, 2), and their offsets (n, n, 2).
+    Written out for the plane: XLA:CPU reduces a trailing axis of 2 (``linalg.norm``) in a slow
+    loop, and the 22 x 22 pairs of every decision step made that a fifth of a match."""
+    d = pos[:, None, :] - pos[None, :, :]
+    return jnp.sqrt(jnp.einsum("ijk,ijk->ij", d, d)), d
+
+
 def separate(pos, radius):
     """Push apart every pair of players closer than two body radii (one symmetric pass)."""
-    d = pos[:, None, :] - pos[None, :, :]
-    dist = jnp.linalg.norm(d, axis=-1)
+    dist, d = pair_distances(pos)
     n = pos.shape[0]
     overlap = jnp.where(jnp.eye(n, dtype=bool), 0.0, jnp.maximum(2 * radius - dist, 0.0))
     # Coincident players are split along a fixed, antisymmetric per-pair direction.
@@ -72,7 +79,7 @@ def separate(pos, radius):
     angle, sign = (i + j).astype(pos.dtype), jnp.sign(i - j).astype(pos.dtype)
     fallback = sign[..., None] * jnp.stack([jnp.cos(angle), jnp.sin(angle)], -1)
     unit = jnp.where((dist > 1e-6)[..., None], d / jnp.maximum(dist, 1e-6)[..., None], fallback)
-    return pos + 0.5 * jnp.sum(overlap[..., None] * unit, axis=1)
+    return pos + 0.5 * jnp.einsum("ij,ijk->ik", overlap, unit)
 
 
 def update_falls(key, fallen_timer, pos, vel, dt, p: EngineParams):
@@ -84,7 +91,7 @@ def update_falls(key, fallen_timer, pos, vel, dt, p: EngineParams):
     n = pos.shape[0]
     k_fall, k_time = jax.random.split(key)
     team = jnp.arange(n) >= n // 2
-    dist = jnp.linalg.norm(pos[:, None, :] - pos[None, :, :], axis=-1)
+    dist, _ = pair_distances(pos)
     opponents = team[:, None] != team[None, :]
     contact = jnp.any(opponents & (dist < p.contact_distance), axis=1)
     speed = jnp.linalg.norm(vel, axis=-1) / p.max_forward_speed
