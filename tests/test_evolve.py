@@ -47,15 +47,20 @@ def test_same_seed_is_bit_identical_and_other_seeds_differ(reference, tiny, tmp_
     assert (tmp_path / "other" / "history.csv").read_bytes() != (out / "history.csv").read_bytes()
 
 
-def test_sigkill_mid_generation_then_resume_is_identical(reference, tiny, tmp_path):
-    out, _ = reference
+def test_sigkill_mid_generation_then_resume_is_identical(tiny, tmp_path):
+    # 300 s matches: a generation of the tiny config lasts about a second on the 2-core CPU, so
+    # the kill lands inside generation 2 (with 30 s matches the engine played two more
+    # generations in the half second before the kill)
+    args = ("--config", str(tiny), "--set", "evaluation.match_seconds=300.0", "--seed", "3")
+    out = tmp_path / "whole"
+    assert evolve(*args, "--out", str(out)).returncode == 0
     run = tmp_path / "killed"
-    p = subprocess.Popen(cmd("--config", str(tiny), "--out", str(run), "--seed", "3"), env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    p = subprocess.Popen(cmd(*args, "--out", str(run)), env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 600
     while not (run / "checkpoints" / "1.sha256").exists():
         assert p.poll() is None and time.time() < deadline, "the run ended before generation 1 was saved"
-        time.sleep(0.05)
-    time.sleep(0.5)  # generation 2 is being played
+        time.sleep(0.02)
+    time.sleep(0.2)  # generation 2 is being played
     p.send_signal(signal.SIGKILL)
     p.wait()
     assert not (run / "checkpoints" / "3.sha256").exists()

@@ -51,7 +51,9 @@ def test_one_writer_per_run_directory_and_ctrl_c_is_resumable(tiny, tmp_path):
     --resume of the live run is refused; Ctrl-C ends it with one line naming --resume; --resume
     then finishes it."""
     out = tmp_path / "run"
-    args = [sys.executable, "-m", "feaso_jax", "evolve", "--config", str(tiny), "--out", str(out)]
+    # 600 s matches: the run lasts long enough (a few seconds a generation on the 2-core CPU) for
+    # the live --resume and the Ctrl-C to find it running
+    args = [sys.executable, "-m", "feaso_jax", "evolve", "--config", str(tiny), "--set", "evaluation.match_seconds=600.0", "--out", str(out)]
     procs = [subprocess.Popen(args, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)]
     deadline = time.time() + 300
     while all(p.poll() is None for p in procs) and time.time() < deadline:
