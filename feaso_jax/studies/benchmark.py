@@ -19,7 +19,6 @@ again).
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
@@ -154,13 +153,14 @@ def _identity(engine, strategy, opponent: str, matches: int, seconds: float, see
 
 
 def _kept(path: Path, identity: str):
-    """The (samples, play seconds) kept in ``path`` for this identity, or None."""
+    """The (samples, play seconds) kept in ``path`` for this identity, or None (an unreadable
+    file too: the opponent is played again)."""
     try:
-        saved = json.loads(path.read_text(encoding="utf-8"))
-        if saved["identity"] != identity:
+        saved = run_dir.kept(path, identity)
+        if saved is None:
             return None
         return {t: {m: np.asarray(v, np.float64) for m, v in s.items()} for t, s in saved["samples"].items()}, saved["play_seconds"]
-    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+    except (ValueError, KeyError, TypeError, AttributeError):
         return None
 
 
@@ -174,8 +174,8 @@ def run(engine, strategy, cfg: BenchmarkConfig, params: FitnessParams, progress=
     """
     tables, samples, play_total = [], {}, 0.0
     for i, (opponent, matches) in enumerate(opponent_plan(cfg)):
-        identity = _identity(engine, strategy, opponent, matches, cfg.seconds, cfg.seed, params)
         path = None if progress_dir is None else Path(progress_dir) / f"opponent-{i}.json"
+        identity = None if path is None else _identity(engine, strategy, opponent, matches, cfg.seconds, cfg.seed, params)
         kept = None if path is None else _kept(path, identity)
         if kept is not None:
             s, play_s = kept
@@ -186,10 +186,9 @@ def run(engine, strategy, cfg: BenchmarkConfig, params: FitnessParams, progress=
                 engine, opponent, strategy, matches, cfg.seconds, cfg.seed, params, cfg.batch_size,
                 progress(opponent) if progress else None,
             )
-            if path is not None:
-                record = {"identity": identity, "play_seconds": play_s,
-                          "samples": {t: {m: v.tolist() for m, v in x.items()} for t, x in s.items()}}
-                run_dir.atomic_write(path, json.dumps(record) + "\n")  # NaN kept (no first goal): Python reads it back
+            if path is not None:  # NaN first-goal times (no goal) kept as such
+                run_dir.keep(path, identity, {"play_seconds": play_s,
+                                              "samples": {t: {m: v.tolist() for m, v in x.items()} for t, x in s.items()}})
         samples[opponent] = s
         play_total += play_s
         tables.append({"opponent": opponent, "training": opponent == cfg.training_opponent, "matches": matches,

@@ -21,7 +21,6 @@ and gives the answer an uninterrupted race gives: every round's matches have key
 
 from __future__ import annotations
 
-import json
 import math
 import warnings
 from pathlib import Path
@@ -107,16 +106,16 @@ def _load_progress(path: Path | None, identity: str) -> dict | None:
     """The rounds a stopped race finished (and its result if it ended), or None to start afresh:
     no file, a file of another race (its config or candidates differ), or an unreadable one (a
     warning)."""
-    if path is None or not path.exists():
+    if path is None:
         return None
     try:
-        saved = json.loads(path.read_text(encoding="utf-8"))
-        if saved["identity"] != identity:
+        saved = run_dir.kept(path, identity)
+        if saved is None:
             return None
         saved["total"] = {m: np.asarray(saved["total"][m], np.float64) for m in ("fitness", "goals_against")}
         saved["played"], saved["alive"] = np.asarray(saved["played"], np.int64), np.asarray(saved["alive"], np.int64)
         return saved
-    except (OSError, ValueError, KeyError, TypeError) as e:
+    except (ValueError, KeyError, TypeError) as e:
         warnings.warn(f"{path} is unreadable ({type(e).__name__}); the race starts again", stacklevel=2)
         return None
 
@@ -146,9 +145,8 @@ def race(arena: Arena, strategies, names: list[str], rc: RaceConfig, seed: int, 
 
     def keep(**result):
         if progress is not None and writes:
-            record = {"identity": identity, "rounds": rounds, "total": {m: v.tolist() for m, v in total.items()},
-                      "played": played.tolist(), "alive": alive.tolist(), **result}
-            run_dir.atomic_write(Path(progress), json.dumps(record) + "\n")  # NaN kept: Python reads it back
+            run_dir.keep(progress, identity, {"rounds": rounds, "total": {m: v.tolist() for m, v in total.items()},
+                                              "played": played.tolist(), "alive": alive.tolist(), **result})
 
     for r, (n, m) in enumerate(rounds_of(k, rc)):
         if r < len(rounds):

@@ -82,6 +82,27 @@ def identity(vectors: np.ndarray, what: list) -> str:
     return hashlib.sha256(np.asarray(vectors, np.float32).tobytes() + json.dumps(what).encode()).hexdigest()
 
 
+def keep(path: Path, identity: str, record: dict) -> None:
+    """Write ``record`` with its ``identity`` to ``path`` atomically, for ``kept`` to take back
+    (NaN kept as JSON's extension, which Python reads back)."""
+    atomic_write(Path(path), json.dumps({"identity": identity, **record}) + "\n")
+
+
+def kept(path: Path, identity: str) -> dict | None:
+    """The record ``keep`` wrote to ``path`` for ``identity``; None when there is none or it is
+    another identity's; ``ValueError`` when the file is unreadable."""
+    path = Path(path)
+    if not path.exists():
+        return None
+    try:
+        saved = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as e:
+        raise ValueError(str(e)) from None
+    if not isinstance(saved, dict) or "identity" not in saved:
+        raise ValueError("no identity")
+    return saved if saved["identity"] == identity else None
+
+
 def _identity(cfg: config_mod.Config, seed: int) -> dict:
     return {"seed": seed, "algorithm": cfg.ea.algorithm, "config": cfg.to_toml().split("\n", 1)[1]}
 
