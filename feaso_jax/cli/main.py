@@ -612,9 +612,12 @@ def cmd_benchmark(args) -> int:
     t0 = time.perf_counter()
     from feaso_jax.evaluation.pfem import engine_for
 
+    def kept(opponent):
+        progress.skip(dict(plan)[opponent] * len(benchmark.HOME_TEAMS))
+        _progress(f"{opponent}: taken from the interrupted run of this benchmark ({partial})")
+
     result = benchmark.run(engine_for(cfg.evaluation), strategy, bm, FitnessParams(cfg.evaluation.penalty_fraction), progress.batches,
-                           progress_dir=partial, on_kept=lambda o: (progress.skip(dict(plan)[o] * len(benchmark.HOME_TEAMS)), _progress(
-                               f"{o}: taken from the interrupted run of this benchmark ({partial})")))
+                           progress_dir=partial, on_kept=kept)
     result = {
         "strategy_path": strategy_path,
         "strategy": strategy_dict(strategy.x, strategy.team),
@@ -650,15 +653,13 @@ def cmd_search(args) -> int:
             raise UserError(f"--resume DIR continues that search with its own settings; drop {flags}")
         out = Path(args.resume)
         setup = search.open_existing(out)
-        args.lock = run_dir.lock(out, "search")
     else:
         setup = {k: getattr(args, k) if getattr(args, k) is not None else v for k, v in SEARCH_DEFAULTS.items()}
-        config_mod.replace(config_mod.Config(race=config_mod.RaceConfig(matches=setup["matches"], eta=setup["eta"],
-                           confirm_matches=setup["confirm"])), "race", "command line")
         out = Path(args.out or os.path.join("runs", "search-" + time.strftime("%Y%m%d-%H%M%S")))
-        args.lock = search.create(out, {**setup, "opponents": tuple(setup["opponents"])})
-    args.run_dir = out
     rc = config_mod.RaceConfig(matches=setup["matches"], eta=setup["eta"], confirm_matches=setup["confirm"])
+    config_mod.replace(config_mod.Config(race=rc), "race", str(out / search.SETUP) if args.resume else "command line")
+    args.lock = run_dir.lock(out, "search") if args.resume else search.create(out, setup)
+    args.run_dir = out
 
     import jax
 
@@ -1036,9 +1037,8 @@ def main(argv=None) -> int:
         return 2
     except KeyboardInterrupt:
         where = getattr(args, "run_dir", None)
-        hint = f"; continue with feaso {args.command} --resume {where}" if where else ""
-        hint = f"; {args.interrupted_hint}" if getattr(args, "interrupted_hint", None) else hint
-        print(f"{prog}: interrupted{hint}", file=sys.stderr)
+        hint = getattr(args, "interrupted_hint", None) or (f"continue with feaso {args.command} --resume {where}" if where else None)
+        print(f"{prog}: interrupted" + (f"; {hint}" if hint else ""), file=sys.stderr)
         return 130
     except BrokenPipeError:
         # the reader went away: point stdout at nothing so the interpreter's final flush is quiet
