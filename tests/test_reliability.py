@@ -103,6 +103,7 @@ def test_a_search_killed_in_its_second_race_resumes_to_the_same_answer(tmp_path)
     assert "direct:" not in resumed.stderr and "wings: round 0" not in resumed.stderr and "wings: round 1" in resumed.stderr
     a, b = (json.loads((d / "search.json").read_text()) for d in (tmp_path / "whole", cut))
     assert a["races"] == b["races"] and (cut / "search.md").read_text() == (tmp_path / "whole" / "search.md").read_text()
+    assert (cut / "search.png").read_bytes()[:4] == b"\x89PNG" and "](search.png)" in (cut / "search.md").read_text()
 
 
 def test_a_benchmark_killed_after_its_first_opponent_goes_on_from_there(tmp_path):

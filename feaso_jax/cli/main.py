@@ -666,6 +666,8 @@ def cmd_search(args) -> int:
     from feaso_jax.evaluation.pfem import match_mesh
     from feaso_jax.studies import provenance
     from feaso_jax.studies.benchmark import finite
+    from feaso_jax.studies.plots import search_figure
+    from feaso_jax.teams import home_team
 
     device = jax.devices()[0].device_kind
     _on_terminal(f"search of {setup['points']} Sobol points and KKBase against {', '.join(setup['opponents'])} on {device}, dir {out}")
@@ -678,8 +680,9 @@ def cmd_search(args) -> int:
     run_dir.atomic_write(out / "search.json", json.dumps(finite(result), indent=1) + "\n")
     md = search.markdown(result)
     run_dir.atomic_write(out / "search.md", md)
+    search_figure(result["races"], home_team(setup["home"]).space, out / "search.png")
     print(md.split("\n## ")[0], end="")
-    print(f"wrote {out}: search.md, search.json ({result['wall_seconds']:.0f} s on {device})", file=sys.stderr)
+    print(f"wrote {out}: search.md, search.json, search.png ({result['wall_seconds']:.0f} s on {device})", file=sys.stderr)
     return 0
 
 

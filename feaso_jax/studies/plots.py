@@ -1,5 +1,5 @@
 """Figures a person would rather look at than read: the formation (paper Fig. 3), a run's
-curves (Figs. 9, 10, 13) and the benchmark's bars (Tables 10-14).
+curves (Figs. 9, 10, 13), the benchmark's bars (Tables 10-14) and the search's map of the box.
 
 matplotlib is imported inside the functions with the non-interactive Agg backend, so the
 package imports without a display and a headless run can write PNG files.
@@ -176,6 +176,47 @@ def benchmark_figure(tables, path):
                 top = max(scale * t["teams"][h][m]["high"] for h in HOME_TEAMS if math.isfinite(t["teams"][h][m]["high"]))
                 ax.annotate(f"p={c['welch']['p']:.2g}", (i, top), ha="center", va="bottom", fontsize=7)
     axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def search_figure(races: dict, space, path):
+    """The map of the box (``studies.search``): for each opponent's race, the winner's paired
+    difference to KKBase on its fresh confirmation matches, goals against (left) and fitness
+    (middle), with 95 % CIs and the paired p (blue: better than KKBase, red: worse, grey: not
+    resolved); and each winner's strategy next to KKBase's, gene by
+    gene, inside the box's bounds (right), so a person sees where the better defences lie."""
+    plt = _pyplot()
+    opponents = list(races)
+    y = np.arange(len(opponents))[::-1]
+    fig, axes = plt.subplots(1, 3, figsize=(14.0, 0.6 * len(opponents) + 2.6), gridspec_kw={"width_ratios": (1, 1, 1.6)})
+    for ax, (m, label) in zip(axes, (("goals_against", "goals against per match, winner − KKBase"),
+                                      ("fitness", "fitness per match, winner − KKBase"))):
+        for yi, opp in zip(y, opponents):
+            c = races[opp]["confirmation"][m]
+            d, lo, hi = c["mean_difference"], c["difference_low"], c["difference_high"]
+            better, worse = ((hi < 0), (lo > 0)) if m == "goals_against" else ((lo > 0), (hi < 0))
+            colour = "#1f4fd1" if better else "#c0392b" if worse else "#999999"  # CI clear of 0 either way, or not
+            ax.errorbar([d], [yi], xerr=[[d - lo], [hi - d]], fmt="o", capsize=4, color=colour)
+            ax.annotate(f"p={c['paired']['p']:.2g}, n={c['winner']['n']}", (hi, yi), xytext=(4, 4),
+                        textcoords="offset points", fontsize=7)
+        ax.axvline(0, color="black", lw=0.8)
+        ax.set_yticks(y, opponents)
+        ax.set_title(label, fontsize=10)
+        ax.grid(axis="x", alpha=0.3)
+    ax = axes[2]
+    genes = np.arange(space.dim)
+    ax.fill_between(genes, space.lower, space.upper, color="#eeeeee", label="the box")
+    ax.plot(genes, space.seed, "k--o", label="KKBase")
+    for opp in opponents:
+        w = races[opp]["winner"]
+        ax.plot(genes, w["strategy"], "o-", alpha=0.8, label=f"{opp}: {w['name']}")
+    ax.set_xticks(genes, space.names, rotation=30)
+    ax.set_ylabel(_unit_label(space))
+    ax.set_title("each race's winner", fontsize=10)
+    ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)

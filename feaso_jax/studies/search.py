@@ -109,7 +109,7 @@ def markdown(result: dict) -> str:
                      f"{h['fitness_high']:+.3f}] | {significance.format_p(h['fitness_p'], 'nan')} | {h['goals_against_difference']:+.3f} "
                      f"[{h['goals_against_low']:+.3f}, {h['goals_against_high']:+.3f}] | {significance.format_p(h['goals_against_p'], 'nan')} | "
                      f"{format_needed(h['matches_needed'])} |")
-    lines.append("")
+    lines += ["", "![each winner against KKBase, and the winners' strategies](search.png)", ""]
     for opp, r in result["races"].items():
         lines += [f"## {opp}", "", race.markdown(r)]
     return "\n".join(lines)
