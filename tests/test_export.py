@@ -165,6 +165,17 @@ def _test_balls():
     return balls
 
 
+@pytest.mark.parametrize("name", shipped.names("strategy"))
+def test_every_shipped_strategy_is_inside_its_box_and_plays(capsys, name):
+    """A shipped evolved strategy (``--home NAME``) is a point of the home team's box other than
+    KKBase, and plays matches under its name."""
+    x = load_strategy(shipped.resolve(name, "strategy")).x
+    assert np.all(x >= HOME.space.lo) and np.all(x <= HOME.space.hi) and not np.array_equal(x, KKBASE)
+    code, out, err = feaso(capsys, "match", "--home", name, "--matches", "2", "--seconds", "5", "--json")
+    assert code == 0, err
+    assert len(json.loads(out)["per_match"]) == 2
+
+
 @pytest.mark.parametrize("which", ["robust-direct", "other"])
 def test_python_module_reproduces_role_targets_without_jax(capsys, tmp_path, other, which):
     source = which if which == "robust-direct" else other

@@ -114,6 +114,7 @@ def test_a_benchmark_killed_after_its_first_opponent_goes_on_from_there(tmp_path
             "--opponents", "direct,wings", "--seed", "3"]
     whole = feaso(*args, "--out", str(tmp_path / "whole"))
     assert whole.returncode == 0, whole.stderr
+    assert "12/12 matches" in whole.stderr  # a plain progress line although stderr is no terminal
     out, partial = tmp_path / "cut", tmp_path / ".cut.partial"
     p = subprocess.Popen([sys.executable, "-m", "feaso_jax", *args, "--out", str(out)], env=ENV,
                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -190,7 +191,7 @@ def test_unwritable_outputs_are_refused_before_any_match(cmd):
 def test_a_closed_pipe_ends_quietly():
     r = subprocess.run(f"{sys.executable} -m feaso_jax match --home statue --opponent statue --matches 400 --seconds 1 --json | head -c 100",
                        shell=True, capture_output=True, text=True, env=ENV, timeout=300)
-    assert len(r.stdout) == 100 and r.stderr == "", r.stderr
+    assert len(r.stdout) == 100 and [line for line in r.stderr.splitlines() if "/400 matches" not in line] == [], r.stderr
 
 
 def test_an_unusable_cache_directory_is_a_warning(tmp_path):

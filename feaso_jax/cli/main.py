@@ -222,15 +222,20 @@ def _warnings_as_lines(prog: str):
 
 
 class _MatchProgress:
-    """``done/total matches, matches/s, ETA`` on stderr when it is a terminal.
+    """``done/total matches, matches/s, ETA`` on stderr: one line rewritten in place on a
+    terminal; elsewhere (a log file, nohup) a plain line at most every ``PLAIN_EVERY_S`` seconds
+    and at the end, so a long benchmark in a log is not silent.
 
     Several ``play_batches`` calls can share one display (``batches(label)`` gives each its
     callback). The rate is timed from the end of the first device call, which includes a compile.
     """
 
+    PLAIN_EVERY_S = 60.0
+
     def __init__(self, total: int, stream=sys.stderr):
         self.total, self.done, self.stream = total, 0, stream
         self._rate = Rate()
+        self._plain_at = time.monotonic()
 
     def skip(self, matches: int) -> None:
         """Count ``matches`` as done without playing them (taken from an interrupted run)."""
@@ -247,15 +252,15 @@ class _MatchProgress:
         return on_batch
 
     def _show(self, label: str) -> None:
-        if not self.stream.isatty():
-            return
-        line = f"\r{label + ': ' if label else ''}{self.done}/{self.total} matches"
+        line = f"{label + ': ' if label else ''}{self.done}/{self.total} matches"
         rate_eta = self._rate.update(self.done, self.total - self.done)
         if rate_eta:
             line += f", {rate_eta[0]:.1f} matches/s, ETA {_fmt_seconds(rate_eta[1])}"
-        self.stream.write(line + "\033[K")
-        if self.done == self.total:
-            self.stream.write("\n")
+        if self.stream.isatty():
+            self.stream.write("\r" + line + "\033[K" + ("\n" if self.done == self.total else ""))
+        elif self.done == self.total or time.monotonic() - self._plain_at >= self.PLAIN_EVERY_S:
+            self._plain_at = time.monotonic()
+            self.stream.write(line + "\n")
         self.stream.flush()
 
 
