@@ -69,6 +69,22 @@ def test_same_key_same_match_and_replicas_differ(engine, attack_vs_statues):
     assert len({tuple(r) for r in signature}) >= 12  # different replicas play different matches
 
 
+def test_a_match_does_not_depend_on_the_other_matches_of_its_call(engine):
+    """KKBase against ``direct``: the first 16 matches of a call of 32 are bit-identical whatever
+    the other 16 are (only the call's size may change a match's last bits, rollout.LANES)."""
+    from feaso_jax.teams import get_team, home_side
+
+    ours = rollout.match_keys(7, jnp.arange(16))
+    played = []
+    for other_seed in (8, 9):
+        keys = jnp.concatenate([ours, rollout.match_keys(other_seed, jnp.arange(16))])
+        home, hp = home_side("base", keys)
+        played.append(jax.tree.leaves(jax.device_get(rollout.play_matches(engine, home, get_team("direct"), hp, (), keys, 30.0))))
+    for a, b in zip(*played):
+        np.testing.assert_array_equal(a[:16], b[:16])
+    assert any(not np.array_equal(a[16:], b[16:]) for a, b in zip(*played))  # the other matches did differ
+
+
 def test_match_keys_depend_only_on_the_indices():
     k = rollout.match_keys(3, jnp.arange(4)[:, None], jnp.arange(3)[None, :])
     assert k.shape[:2] == (4, 3)
