@@ -23,7 +23,6 @@ import time
 import jax
 import jax.numpy as jnp
 import mujoco
-from mujoco import mjx
 
 from feaso_jax import compile_cache
 from feaso_jax.engine import physics, rollout
@@ -59,7 +58,7 @@ def bare_physics(engine, batch, n_physics, repeats, contacts=True):
     if not contacts:
         m = copy.copy(engine.mj_model)
         m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
-        backend = physics.MjxPhysics(mjx.put_model(m))
+        backend = physics.MjxPhysics(m)
 
     def roll(v):
         s = rollout.init(engine, jax.random.PRNGKey(0), ball_vel=jnp.stack([v, 0.5 * v]))

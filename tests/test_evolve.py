@@ -99,7 +99,7 @@ def test_bad_input_one_line_exit_2_nothing_overwritten(reference, tiny, tmp_path
     for args, msg in cases:
         r = evolve(*args)
         assert r.returncode == 2, (args, r.stderr)
-        lines = [l for l in r.stderr.splitlines() if "warp" not in l]
+        lines = r.stderr.splitlines()
         assert len(lines) == 1 and msg in lines[0], (args, r.stderr)
     assert (out / "history.csv").read_bytes() == before
 

@@ -27,7 +27,8 @@ def test_asset_has_field_goals_ball_and_22_players(engine):
 
 def test_only_ball_contacts_are_built(engine):
     """Player-player and player-ground pairs cost time and are filtered out (docs/design.md §3)."""
-    d = jax.jit(mjx.forward)(engine.model, mjx.make_data(engine.model))
+    model = mjx.put_model(engine.mj_model)
+    d = jax.jit(mjx.forward)(model, mjx.make_data(model))
     ball = mujoco.mj_name2id(engine.mj_model, mujoco.mjtObj.mjOBJ_GEOM, "ball")
     geoms = np.asarray(d._impl.contact.geom)
     assert len(geoms) > 22

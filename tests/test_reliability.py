@@ -25,7 +25,7 @@ def feaso(*args, env=None, timeout=900):
 
 
 def one_line(stderr: str) -> str:
-    lines = [l for l in stderr.strip().splitlines() if "warp" not in l]
+    lines = stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in stderr, stderr
     return lines[0]
 

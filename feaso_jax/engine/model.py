@@ -1,4 +1,4 @@
-"""The MJCF model of the pitch (``assets/soccer_field.xml``, shipped in the package) and its MJX copy.
+"""The MJCF model of the pitch (``assets/soccer_field.xml``, shipped in the package).
 
 ``load_engine`` is the only place that reads the asset; everything else gets an ``Engine``.
 """
@@ -10,9 +10,7 @@ import functools
 import os
 from pathlib import Path
 
-import jax
 import mujoco
-from mujoco import mjx
 
 from feaso_jax import shipped
 from feaso_jax.engine.field import FIELD, Field
@@ -26,14 +24,13 @@ N_PLAYERS = 2 * N_PER_TEAM
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class Engine:
-    """A loaded pitch: the MuJoCo model, its MJX copy and the engine parameters.
+    """A loaded pitch: the MuJoCo model, the engine parameters and the ball's physics backend.
 
     Players ``0..10`` are the left (home) team, ``11..21`` the right team; player ``i`` is
     mocap body ``i`` (``left_1``..``left_11``, ``right_1``..``right_11`` in the asset).
     """
 
     mj_model: mujoco.MjModel
-    model: mjx.Model
     params: EngineParams
     field: Field
     physics: object  # the ball's physics backend (engine.physics, chosen by EngineParams.physics)
@@ -65,12 +62,10 @@ def _check_model(m: mujoco.MjModel, path: Path) -> None:
 
 @functools.lru_cache(maxsize=8)
 def load_engine(params: EngineParams = EngineParams(), path: str | os.PathLike = ASSET_PATH) -> Engine:
-    """Read the pitch model and put it on this process's first device (under jax.distributed,
-    ``jax.devices()[0]`` may belong to another process)."""
+    """Read and check the pitch model and build the physics backend ``params.physics`` on it."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: pitch model not found (set FEASO_ASSET to its path)")
     m = mujoco.MjModel.from_xml_path(str(path))
     _check_model(m, path)
-    model = mjx.put_model(m, device=jax.local_devices()[0])
-    return Engine(mj_model=m, model=model, params=params, field=FIELD, physics=make_physics(params.physics, m, model))
+    return Engine(mj_model=m, params=params, field=FIELD, physics=make_physics(params.physics, m))

@@ -28,13 +28,15 @@ and to the same match statistics as ``mjx`` on 1 000 matches.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import functools
+import io
 
 import jax
 import jax.numpy as jnp
 import mujoco
 import numpy as np
-from mujoco import mjx
 
 from feaso_jax.engine.params import PHYSICS
 
@@ -46,7 +48,7 @@ NEWTON_ITERATIONS = 3  # exact for a fixed set of active contacts; 3 settle the 
 class MjxBall:
     """The ``mjx`` backend's state: MJX's whole ``Data`` (the ball is qpos[0:7], qvel[0:6])."""
 
-    data: mjx.Data
+    data: object  # mjx.Data
 
     @property
     def pos(self) -> jax.Array:
@@ -67,18 +69,28 @@ class Ball:
     vel: jax.Array
 
 
+@functools.cache
+def _mjx():
+    """MuJoCo MJX, imported on first use: the ``ball`` backend never needs it, and importing it
+    costs every process about a second (and a notice on stdout when warp is absent)."""
+    with contextlib.redirect_stdout(io.StringIO()):
+        from mujoco import mjx
+    return mjx
+
+
 def _on_mocap(xy) -> jax.Array:
     return jnp.concatenate([xy, jnp.zeros((xy.shape[0], 1), xy.dtype)], axis=1)
 
 
 class MjxPhysics:
-    """MJX's full pipeline on the pitch model (the reference backend)."""
+    """MJX's full pipeline on the pitch model (the reference backend), put on this process's
+    first device (under jax.distributed, ``jax.devices()[0]`` may belong to another process)."""
 
-    def __init__(self, model: mjx.Model):
-        self.model = model
+    def __init__(self, mj_model: mujoco.MjModel):
+        self.model = _mjx().put_model(mj_model, device=jax.local_devices()[0])
 
     def init(self, ball_xy, z, ball_vel_xy, mocap_xy) -> MjxBall:
-        data = mjx.make_data(self.model)
+        data = _mjx().make_data(self.model)
         b = self.place(MjxBall(data), ball_xy, z)
         data = b.data.replace(qvel=b.data.qvel.at[0:2].set(ball_vel_xy), mocap_pos=_on_mocap(mocap_xy))
         return MjxBall(data)
@@ -98,7 +110,7 @@ class MjxPhysics:
 
     def step(self, b: MjxBall, mocap_xy) -> MjxBall:
         """One physics step with the 22 players' bodies standing at ``mocap_xy`` (22, 2)."""
-        return MjxBall(mjx.step(self.model, b.data.replace(mocap_pos=_on_mocap(mocap_xy))))
+        return MjxBall(_mjx().step(self.model, b.data.replace(mocap_pos=_on_mocap(mocap_xy))))
 
 
 def _impedance(r, solimp):
@@ -258,10 +270,10 @@ class BallPhysics:
         return Ball(b.pos + self.dt * vel, vel)
 
 
-def make_physics(name: str, mj_model: mujoco.MjModel, model: mjx.Model):
+def make_physics(name: str, mj_model: mujoco.MjModel):
     """The backend called ``name`` (``params.PHYSICS``) for the loaded pitch."""
     if name == "mjx":
-        return MjxPhysics(model)
+        return MjxPhysics(mj_model)
     if name == "ball":
         return BallPhysics(mj_model)
     raise ValueError(f"unknown physics {name!r}: one of {', '.join(PHYSICS)}")
