@@ -11,8 +11,9 @@ the baseline are meaningful on a noisy machine:
     a+b               several at once, e.g. mjx+physics_unroll
 
 ``--xla-flags`` runs the whole measurement again in a subprocess per flag set (e.g. XLA's
-command buffers, CUDA graphs of the loop body, on or off), and reports those runs' times as
-ratios to this process's baseline. ``--profile DIR`` traces a few decision steps of the
+command buffers, CUDA graphs of the loop body, on or off; on the CPU, XLA's own defaults
+instead of ``feaso_jax.xla_cpu``'s: "--xla_cpu_experimental_ynn_fusion_type=reduce
+--xla_cpu_max_isa=AVX2"), and reports those runs' times as ratios to this process's baseline. ``--profile DIR`` traces a few decision steps of the
 baseline with ``jax.profiler`` (a Perfetto trace) and reports, per decision step, how many
 device kernels run and which take the time. Prints one JSON document.
 
@@ -28,6 +29,7 @@ import glob
 import gzip
 import json
 import os
+import platform
 import subprocess
 import sys
 import time
@@ -35,6 +37,7 @@ import time
 import jax
 import jax.numpy as jnp
 
+from feaso_jax import xla_cpu
 from feaso_jax.engine import rollout
 from feaso_jax.engine.model import load_engine
 from feaso_jax.engine.params import EngineParams, with_overrides
@@ -133,7 +136,9 @@ def main(argv=None):
         r["speedup"] = base[r["batch"]] / r["ms_per_decision_step"]
     flag_runs = []
     for flags in args.xla_flags:
-        env = {**os.environ, "XLA_FLAGS": (os.environ.get("XLA_FLAGS", "") + " " + flags).strip()}
+        # this process's flags less feaso_jax's CPU flags, which the subprocess adds again unless ``flags`` set them
+        ours = set(xla_cpu.flags_for(platform.machine()))
+        env = {**os.environ, "XLA_FLAGS": " ".join([t for t in os.environ.get("XLA_FLAGS", "").split() if t not in ours] + [flags]).strip()}
         cmd = [sys.executable, __file__, "--batch", *map(str, args.batch), "--seconds", str(args.seconds),
                "--variants", *args.variants, "--repeats", str(args.repeats), "--opponent", args.opponent]
         r = subprocess.run(cmd, capture_output=True, text=True, env=env)

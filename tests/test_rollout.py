@@ -69,9 +69,48 @@ def test_same_key_same_match_and_replicas_differ(engine, attack_vs_statues):
     assert len({tuple(r) for r in signature}) >= 12  # different replicas play different matches
 
 
+def test_a_match_is_the_same_at_every_call_size(engine):
+    """KKBase against ``direct``, 30 s: the first 16 matches, frame by frame (the ball, every
+    player, every decision step), are bit-identical in calls of 16, 64 and 256 (whole
+    ``rollout.LANES``). With XLA's default CPU code (YNNPACK fusions and FMA, see
+    ``feaso_jax.xla_cpu``) the call of 16 played them otherwise in the last bits."""
+    import os
+    import platform
+
+    from feaso_jax import xla_cpu
+    from feaso_jax.teams import get_team, home_side
+
+    assert set(xla_cpu.flags_for(platform.machine())) <= set(os.environ["XLA_FLAGS"].split())
+    keys = rollout.match_keys(5, jnp.arange(256))
+    home, hp = home_side("base", keys)
+    played = [jax.tree.leaves(jax.device_get(rollout.play_matches(engine, home, get_team("direct"), jax.tree.map(lambda a: a[:n], hp), (),
+                                                                  keys[:n], 30.0, record=True)))
+              for n in (16, 64, 256)]
+    for other in played[1:]:
+        for a, b in zip(played[0], other):
+            np.testing.assert_array_equal(a[:16], b[:16])
+
+
+@pytest.mark.filterwarnings("ignore:JAX's backends started")
+def test_cpu_flags_respect_the_user_the_architecture_and_untested_versions(monkeypatch):
+    from feaso_jax import xla_cpu
+
+    env = {"XLA_FLAGS": "--xla_force_host_platform_device_count=2"}
+    assert xla_cpu.configure(env, "x86_64") == (xla_cpu.YNN_OFF, xla_cpu.NO_FMA)
+    assert env["XLA_FLAGS"] == f"--xla_force_host_platform_device_count=2 {xla_cpu.YNN_OFF} {xla_cpu.NO_FMA}"
+    assert xla_cpu.configure(env, "x86_64") == ()  # set once
+    mine = {"XLA_FLAGS": "--xla_cpu_max_isa=AVX2"}
+    assert xla_cpu.configure(mine, "x86_64") == (xla_cpu.YNN_OFF,) and "AVX2" in mine["XLA_FLAGS"] and "=AVX " not in mine["XLA_FLAGS"] + " "
+    arm = {}
+    assert xla_cpu.configure(arm, "aarch64") == (xla_cpu.YNN_OFF,) and arm["XLA_FLAGS"] == xla_cpu.YNN_OFF
+    monkeypatch.setattr(xla_cpu, "TESTED_JAXLIB", ())
+    other = {}
+    assert xla_cpu.configure(other, "x86_64") == () and "XLA_FLAGS" not in other
+
+
 def test_a_match_does_not_depend_on_the_other_matches_of_its_call(engine):
     """KKBase against ``direct``: the first 16 matches of a call of 32 are bit-identical whatever
-    the other 16 are (only the call's size may change a match's last bits, rollout.LANES)."""
+    the other 16 are."""
     from feaso_jax.teams import get_team, home_side
 
     ours = rollout.match_keys(7, jnp.arange(16))

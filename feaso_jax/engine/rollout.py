@@ -427,15 +427,13 @@ _COMPILED: dict = {}
 LANES = 16
 """Every device's share of a call is padded to a multiple of this many matches. XLA's CPU code
 runs an elementwise loop in SIMD vectors (up to 16 float32 lanes with AVX-512) and the last
-(size mod width) elements in scalar code, whose transcendental functions round differently in
-the last bit; a match in that scalar tail of a batch of 6 and in a vector of a batch of 24 can
-then end one possession count apart (seen in tests/test_sweep.py before this padding). With
-whole vectors only, a match's result is the same in any call of up to 48 matches per device:
-alone, packed with other runs, or on any number of devices. Larger calls are compiled to other
-code whose last bits differ (2-core CPU, jax 0.10.2, 30 s matches: 1 of the first 32 differs
-between calls of 32 and 64, 5 of the first 64 between 64 and 256), so there a match is
-reproduced by the same call size (a rerun, a resume), and otherwise in distribution only. A
-match never depends on the other matches of its call (tests/test_rollout.py)."""
+(size mod width) elements in scalar code, which rounds differently in the last bit (fused
+multiply-adds in one and not the other); a match in that scalar tail of a batch of 6 and in a
+vector of a batch of 24 could then end one possession count apart (seen in tests/test_sweep.py
+before this padding). With whole vectors only and ``feaso_jax.xla_cpu``'s flags, a match's
+result is the same in a call of any size, alone, packed with other runs, or on any number of
+devices (tests/test_rollout.py: calls of 16, 64 and 256, frame by frame); it never depends on
+the other matches of its call."""
 
 
 CPU_CALL_LIMIT = 1024

@@ -19,9 +19,8 @@ Over several devices (all of this process's, or all of several processes' after
 is padded with copies of its last match to a multiple of ``rollout.LANES`` per device, each device plays
 its slice, and every process gets every result (``play_batches``, the one batching routine, also
 used by the benchmark, the landscape and ``feaso match``). A match's result does not
-depend on the device that plays it or on the other matches of its call, so the EA's history is
-the same on one device or many while each device's call stays within the sizes
-``rollout.LANES`` names.
+depend on the device that plays it, on the other matches of its call or on the call's size
+(``rollout.LANES``, ``feaso_jax.xla_cpu``), so the EA's history is the same on one device or many.
 """
 
 from __future__ import annotations
