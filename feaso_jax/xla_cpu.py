@@ -10,7 +10,7 @@ Two things made a match's last bits depend on how many matches its call played (
 - LLVM contracts ``a*b + c`` into one fused multiply-add in some of the generated loops and not
   in others, which ones depending on the sizes (a call of 16 differed from one of 32).
 
-``FLAGS`` turn both off: no YNNPACK fusions, and code for AVX (no FMA instructions). Every match
+The flags of ``flags_for`` turn both off: no YNNPACK fusions, and code for AVX (no FMA instructions). Every match
 of a call padded to whole SIMD vectors (``rollout.LANES``) is then bit-identical, frame by
 frame, at every call size from 16 to 1 024 (``tests/test_rollout.py``), and the full match runs
 about 2x faster at 256 and 1 024 matches per call than with the library (its call overhead
@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import os
 import platform
+import sys
 import warnings
 
 YNN_OFF = "--xla_cpu_experimental_ynn_fusion_type="
@@ -60,6 +61,8 @@ def configure(environ=os.environ, machine: str | None = None) -> tuple[str, ...]
     if not added:
         return ()
     environ["XLA_FLAGS"] = " ".join([present, *added]).strip()
+    if "jax" not in sys.modules:  # no backend can have started, and importing JAX here would cost every process 2-3 s
+        return added
     from jax._src import xla_bridge
 
     if xla_bridge.backends_are_initialized():

@@ -135,9 +135,8 @@ def main(argv=None):
     for r in rows:
         r["speedup"] = base[r["batch"]] / r["ms_per_decision_step"]
     flag_runs = []
+    ours = set(xla_cpu.flags_for(platform.machine()))  # the subprocess adds them again unless ``flags`` set them
     for flags in args.xla_flags:
-        # this process's flags less feaso_jax's CPU flags, which the subprocess adds again unless ``flags`` set them
-        ours = set(xla_cpu.flags_for(platform.machine()))
         env = {**os.environ, "XLA_FLAGS": " ".join([t for t in os.environ.get("XLA_FLAGS", "").split() if t not in ours] + [flags]).strip()}
         cmd = [sys.executable, __file__, "--batch", *map(str, args.batch), "--seconds", str(args.seconds),
                "--variants", *args.variants, "--repeats", str(args.repeats), "--opponent", args.opponent]
