@@ -43,15 +43,17 @@ def formation_figure(team, strategy, balls, path, title="KKBase"):
     ``team``: the home team; ``strategy``: (d,) a vector of its strategy space; ``balls``: list
     of (x, y) ball positions, one panel each; ``path``: the PNG to write. Returns the path.
     """
+    import jax
     import jax.numpy as jnp
 
     from feaso_jax.engine.policy import ROLE_NAMES, formation_targets
 
+    x = jnp.asarray(strategy, jnp.float32)  # one jitted call for every panel: op by op it took seconds
+    every = np.asarray(jax.jit(jax.vmap(lambda b: formation_targets(team, x, b)))(jnp.asarray(balls, jnp.float32)))
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(balls), figsize=(5.2 * len(balls), 3.9), squeeze=False)
-    for ax, ball in zip(axes[0], balls):
+    for ax, ball, targets in zip(axes[0], balls, every):
         _pitch(ax)
-        targets = np.asarray(formation_targets(team, jnp.asarray(strategy, jnp.float32), ball))
         ax.scatter(targets[:, 0], targets[:, 1], s=90, c="#1f4fd1", edgecolors="white", zorder=3)
         for name, (x, y) in zip(ROLE_NAMES, targets):
             ax.annotate(name, (x, y), xytext=(4, 4), textcoords="offset points", color="white", fontsize=8, zorder=4)
