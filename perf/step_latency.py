@@ -15,7 +15,9 @@ command buffers, CUDA graphs of the loop body, on or off; on the CPU, XLA's own 
 instead of ``feaso_jax.xla_cpu``'s: "--xla_cpu_experimental_ynn_fusion_type=reduce
 --xla_cpu_max_isa=AVX2"), and reports those runs' times as ratios to this process's baseline. ``--profile DIR`` traces a few decision steps of the
 baseline with ``jax.profiler`` (a Perfetto trace) and reports, per decision step, how many
-device kernels run and which take the time. Prints one JSON document.
+device kernels run, which take the time, and to which of ``rollout.step``'s named phases
+(decide, kick, move, physics, fall_and_touch, judge, count) they belong. Prints one JSON
+document.
 
     python perf/step_latency.py --batch 24 32768 --seconds 10 --variants baseline unroll4 unroll10 physics_unroll \
         --xla-flags "--xla_gpu_enable_command_buffer=" --profile /tmp/prof
@@ -30,6 +32,7 @@ import gzip
 import json
 import os
 import platform
+import re
 import subprocess
 import sys
 import time
@@ -105,16 +108,47 @@ def profile(batch: int, steps: int, opponent: str, out_dir: str, variant: str = 
     events = events["traceEvents"] if isinstance(events, dict) else events
     names = {e["pid"]: e["args"].get("name", "") for e in events if e.get("ph") == "M" and e.get("name") == "process_name"}
     device = {pid for pid, n in names.items() if "/device:" in n and "CPU" not in n.upper()}
-    if not device:  # a CPU trace: XLA's thunks run on host threads
-        device = {pid for pid, n in names.items() if "/host:CPU" in n or "python" not in n.lower()}
     kernels = [e for e in events if e.get("ph") == "X" and e.get("pid") in device and not e.get("name", "").startswith("$")]
-    by_name = collections.Counter()
+    if not device:  # a CPU trace: XLA's thunks (those naming their HLO op) run on host threads
+        kernels = [e for e in events if e.get("ph") == "X" and "hlo_op" in e.get("args", {})]
+    op_names = _op_names(compiled.as_text())
+    by_name, by_phase, count = collections.Counter(), collections.Counter(), collections.Counter()
     for e in kernels:
         by_name[e["name"]] += float(e.get("dur", 0.0))
+        phase = _phase(e, op_names)
+        by_phase[phase] += float(e.get("dur", 0.0))
+        count[phase] += 1
     total = sum(by_name.values())
     return {"variant": variant, "batch": batch, "decision_steps": steps, "trace": traces[-1], "device_processes": sorted(names[p] for p in device),
             "kernels_per_decision_step": len(kernels) / steps, "device_us_per_decision_step": total / steps,
+            "phases": {ph: {"kernels_per_decision_step": count[ph] / steps, "share": round(t / max(total, 1e-9), 4)}
+                       for ph, t in by_phase.most_common()},
             "top": [{"name": n[:120], "share": round(t / max(total, 1e-9), 4)} for n, t in by_name.most_common(10)]}
+
+
+PHASES = ("physics", "decide", "kick", "move", "fall_and_touch", "judge", "count")
+"""``rollout.step``'s named scopes, the innermost first (``physics`` runs within ``move``)."""
+
+
+def _key(name: str) -> str:
+    return re.sub(r"[^0-9A-Za-z]", "_", name)
+
+
+def _op_names(hlo: str) -> dict:
+    """Every instruction of the optimized HLO text (its name as a kernel would be named, with
+    "." as "_") -> the JAX op name of its metadata (the named scopes it was traced in)."""
+    return {_key(m.group(1)): m.group(2) for m in re.finditer(r'%?([\w.\-]+) = .*?op_name="([^"]*)"', hlo)}
+
+
+def _phase(event: dict, op_names: dict) -> str:
+    """The step phase a traced kernel belongs to: the innermost of ``PHASES`` among the named
+    scopes of its HLO instruction (found by the kernel's name or its ``hlo_op`` argument), or
+    of any op name the trace's own arguments carry; "other" for the loop's own work."""
+    args = event.get("args", {})
+    texts = [op_names.get(_key(str(n)), "") for n in (event.get("name", ""), args.get("hlo_op", ""))]
+    texts += [str(v) for v in args.values()]
+    scopes = {part for t in texts for part in re.split(r"[/\s]", t)}
+    return next((ph for ph in PHASES if ph in scopes), "other")
 
 
 def main(argv=None):
@@ -125,8 +159,9 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--opponent", default="direct")
     ap.add_argument("--xla-flags", nargs="*", default=[], help="XLA_FLAGS sets to measure in subprocesses")
-    ap.add_argument("--profile", default=None, metavar="DIR", help="trace the baseline and mjx into DIR and count kernels")
+    ap.add_argument("--profile", default=None, metavar="DIR", help="trace --profile-variants into DIR and count kernels")
     ap.add_argument("--profile-steps", type=int, default=20, help="decision steps of the traced match")
+    ap.add_argument("--profile-variants", nargs="+", default=["baseline", "mjx"], help="the variants to trace")
     args = ap.parse_args(argv)
     if "baseline" not in args.variants:
         args.variants.insert(0, "baseline")
@@ -154,7 +189,7 @@ def main(argv=None):
     if flag_runs:
         out["xla_flag_runs"] = flag_runs
     if args.profile:
-        out["profile"] = [profile(b, args.profile_steps, args.opponent, args.profile, v) for v in ("baseline", "mjx") for b in args.batch]
+        out["profile"] = [profile(b, args.profile_steps, args.opponent, args.profile, v) for v in args.profile_variants for b in args.batch]
     print(json.dumps(out, indent=1))
 
 

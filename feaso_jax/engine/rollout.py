@@ -226,6 +226,7 @@ def _move(engine: Engine, s: MatchState, intent: Intent, speed):
     heading, vel = players.move(s.pos, s.heading, s.vel, intent.target, face, frozen, dt, p, jnp.where(TEAM_OF, speed[1], speed[0]))
     play_on = s.mode == pm.PLAY_ON
 
+    @jax.named_scope("physics")
     def physics(carry, j):
         b, event, event_pos = carry
         b = engine.physics.step(b, s.pos + vel * (dt_phys * (j + 1)))
@@ -328,16 +329,24 @@ def _count_events(stats: MatchStats, mode, new_mode, time, kick_pos, field) -> M
 
 def step(engine: Engine, home: Team, away: Team, home_params, away_params, s: MatchState) -> MatchState:
     """Advance one match by one decision step: decide, kick, move (with the physics), fall and
-    touch, judge, then count the cycle's statistics (possession, the ball's region)."""
-    key, k_home, k_away, k_kick, k_fall = jax.random.split(s.key, 5)
-    (home_speed, home_noise), (away_speed, away_noise) = home.skill(home_params), away.skill(away_params)
-    intent = _decide(home, away, home_params, away_params, s, k_home, k_away)
-    s, released = _kick(engine, s, intent, (home_noise, away_noise), k_kick)
-    s, (event, event_pos) = _move(engine, s, intent, (home_speed, away_speed))
-    s = _fall_and_touch(engine, s, released, k_fall)
-    s = _judge(engine, s, event, event_pos)
-    counted = ~referee.mode_in(s.mode, pm.STOPPED)
-    stats = count_cycle(s.stats, s.ball.pos[0:2], s.pos[:N_PER_TEAM], s.pos[N_PER_TEAM:], counted, engine.field.region_edges)
+    touch, judge, then count the cycle's statistics (possession, the ball's region). Each phase
+    is a ``jax.named_scope`` of that name (``physics`` within ``move``), so that a profile can
+    say which phase a device kernel belongs to (``perf/step_latency.py --profile``)."""
+    with jax.named_scope("decide"):
+        key, k_home, k_away, k_kick, k_fall = jax.random.split(s.key, 5)
+        (home_speed, home_noise), (away_speed, away_noise) = home.skill(home_params), away.skill(away_params)
+        intent = _decide(home, away, home_params, away_params, s, k_home, k_away)
+    with jax.named_scope("kick"):
+        s, released = _kick(engine, s, intent, (home_noise, away_noise), k_kick)
+    with jax.named_scope("move"):
+        s, (event, event_pos) = _move(engine, s, intent, (home_speed, away_speed))
+    with jax.named_scope("fall_and_touch"):
+        s = _fall_and_touch(engine, s, released, k_fall)
+    with jax.named_scope("judge"):
+        s = _judge(engine, s, event, event_pos)
+    with jax.named_scope("count"):
+        counted = ~referee.mode_in(s.mode, pm.STOPPED)
+        stats = count_cycle(s.stats, s.ball.pos[0:2], s.pos[:N_PER_TEAM], s.pos[N_PER_TEAM:], counted, engine.field.region_edges)
     return dataclasses.replace(s, key=key, stats=stats)
 
 
