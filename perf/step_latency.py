@@ -109,8 +109,10 @@ def profile(batch: int, steps: int, opponent: str, out_dir: str, variant: str = 
     names = {e["pid"]: e["args"].get("name", "") for e in events if e.get("ph") == "M" and e.get("name") == "process_name"}
     device = {pid for pid, n in names.items() if "/device:" in n and "CPU" not in n.upper()}
     kernels = [e for e in events if e.get("ph") == "X" and e.get("pid") in device and not e.get("name", "").startswith("$")]
-    if not device:  # a CPU trace: XLA's thunks (those naming their HLO op) run on host threads
-        kernels = [e for e in events if e.get("ph") == "X" and "hlo_op" in e.get("args", {})]
+    if not device:  # a CPU trace: XLA's thunks (those naming their HLO op) on host threads, less the
+        # loops and conditionals, whose time is their body's thunks'
+        kernels = [e for e in events if e.get("ph") == "X" and "hlo_op" in e.get("args", {})
+                   and not re.match(r"(while|conditional|call)\b", e["args"]["hlo_op"])]
     op_names = _op_names(compiled.as_text())
     by_name, by_phase, count = collections.Counter(), collections.Counter(), collections.Counter()
     for e in kernels:
@@ -136,8 +138,22 @@ def _key(name: str) -> str:
 
 def _op_names(hlo: str) -> dict:
     """Every instruction of the optimized HLO text (its name as a kernel would be named, with
-    "." as "_") -> the JAX op name of its metadata (the named scopes it was traced in)."""
-    return {_key(m.group(1)): m.group(2) for m in re.finditer(r'%?([\w.\-]+) = .*?op_name="([^"]*)"', hlo)}
+    "." as "_") -> the JAX op name of its metadata (the named scopes it was traced in); one
+    that XLA made without metadata (a dot it rewrote, a copy of the loop's state) borrows its
+    first operand's that has one."""
+    own, operands = {}, {}
+    for m in re.finditer(r"^\s*(?:ROOT )?%?([\w.\-]+) = \S+ [\w\-]+\(([^)]*)\)(.*)$", hlo, re.M):
+        name = _key(m.group(1))
+        operands[name] = [_key(o) for o in re.findall(r"%([\w.\-]+)", m.group(2))]
+        meta = re.search(r'op_name="([^"]*)"', m.group(3))
+        if meta:
+            own[name] = meta.group(1)
+    for _ in range(4):  # through a few metadata-less steps (a copy of a bitcast of a fusion)
+        for name, ops in operands.items():
+            known = [own[o] for o in ops if o in own]
+            if name not in own and known:
+                own[name] = known[0]
+    return own
 
 
 def _phase(event: dict, op_names: dict) -> str:
