@@ -126,6 +126,20 @@ def test_engine_variants_are_spelled_as_field_overrides():
         with_overrides(EngineParams(), "scan_unroll=four")
 
 
+def test_unrolled_physics_steps_play_the_same_matches():
+    """``physics_unroll`` (the decision step's 5 physics steps as straight-line code, a GPU
+    latency knob) changes nothing on the CPU: 16 matches of 20 s, every frame, bit for bit."""
+    from feaso_jax.teams import get_team, home_side
+
+    keys = rollout.match_keys(3, jnp.arange(16))
+    home, hp = home_side("base", keys)
+    played = [jax.tree.leaves(jax.device_get(rollout.play_matches(load_engine(with_overrides(EngineParams(), spec)), home,
+                                                                  get_team("direct"), hp, (), keys, 20.0, record=True)))
+              for spec in ("", "physics_unroll=true")]
+    for a, b in zip(*played):
+        np.testing.assert_array_equal(a, b)
+
+
 def test_ball_backend_refuses_a_model_it_cannot_play():
     """A pitch with an obstacle the backend has no contact for (an ellipsoid) is refused."""
     spec = mujoco.MjSpec.from_file(str(ASSET_PATH))

@@ -36,7 +36,8 @@ class EngineParams:
     within noise on >= 1 000 matches must be shown before it becomes a default)."""
     physics_unroll: bool = False
     """Unroll the ``decision_steps`` physics steps inside a decision step into straight-line code
-    (another latency knob; on the CPU it left 16 recorded matches bit-identical)."""
+    (another latency knob; on the CPU it leaves every match bit-identical under both backends,
+    tests/test_physics.py for ``ball``)."""
 
     # --- players (NAO, docs/engine-parameters.md §3.3) -----------------------------------------------
     max_forward_speed: float = 0.7  # m/s, UT Austin Villa 2011 sprint 0.64 -> 0.71 m/s
