@@ -140,19 +140,14 @@ def _op_names(hlo: str) -> dict:
     """Every instruction of the optimized HLO text (its name as a kernel would be named, with
     "." as "_") -> the JAX op name of its metadata (the named scopes it was traced in); one
     that XLA made without metadata (a dot it rewrote, a copy of the loop's state) borrows its
-    first operand's that has one."""
-    own, operands = {}, {}
+    first operand's that has one (HLO text lists an instruction after its operands, so one pass
+    in order follows chains of them: a copy of a bitcast of a fusion)."""
+    own = {}
     for m in re.finditer(r"^\s*(?:ROOT )?%?([\w.\-]+) = \S+ [\w\-]+\(([^)]*)\)(.*)$", hlo, re.M):
-        name = _key(m.group(1))
-        operands[name] = [_key(o) for o in re.findall(r"%([\w.\-]+)", m.group(2))]
         meta = re.search(r'op_name="([^"]*)"', m.group(3))
-        if meta:
-            own[name] = meta.group(1)
-    for _ in range(4):  # through a few metadata-less steps (a copy of a bitcast of a fusion)
-        for name, ops in operands.items():
-            known = [own[o] for o in ops if o in own]
-            if name not in own and known:
-                own[name] = known[0]
+        known = [own[o] for o in map(_key, re.findall(r"%([\w.\-]+)", m.group(2))) if o in own]
+        if meta or known:
+            own[_key(m.group(1))] = meta.group(1) if meta else known[0]
     return own
 
 

@@ -48,8 +48,8 @@ def formation_figure(team, strategy, balls, path, title="KKBase"):
 
     from feaso_jax.engine.policy import ROLE_NAMES, formation_targets
 
-    x = jnp.asarray(strategy, jnp.float32)  # one jitted call for every panel: op by op it took seconds
-    every = np.asarray(jax.jit(jax.vmap(lambda b: formation_targets(team, x, b)))(jnp.asarray(balls, jnp.float32)))
+    vector = jnp.asarray(strategy, jnp.float32)  # one jitted call for every panel: op by op it took seconds
+    every = np.asarray(jax.jit(jax.vmap(lambda b: formation_targets(team, vector, b)))(jnp.asarray(balls, jnp.float32)))
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(balls), figsize=(5.2 * len(balls), 3.9), squeeze=False)
     for ax, ball, targets in zip(axes[0], balls, every):
