@@ -20,6 +20,9 @@ outweighed its work on arrays of 2, 3 or 35 numbers); the FMA-free code costs 5-
 XLA reads ``XLA_FLAGS`` once, when the first backend starts, so ``feaso_jax`` sets them on
 import: each flag unless the user set it, only with a jaxlib they were tested with (XLA aborts
 on a flag it does not know), the ISA flag only on x86-64. They change nothing on a GPU.
+
+A third setting is JAX's, not XLA's: ``unroll_threefry`` (run by ``feaso_jax.engine`` on import)
+lowers the threefry hash behind every random draw as straight-line code on the CPU too.
 """
 
 from __future__ import annotations
@@ -69,3 +72,23 @@ def configure(environ=os.environ, machine: str | None = None) -> tuple[str, ...]
         warnings.warn("JAX's backends started before feaso_jax was imported, so XLA's CPU code keeps its defaults: matches "
                       "are slower and bit-identical only at the same call size (import feaso_jax before using JAX)", stacklevel=3)
     return added
+
+
+def unroll_threefry() -> bool:
+    """Lower JAX's threefry-2x32 hash for the CPU as straight-line code, JAX's own rule for every
+    other platform, instead of its CPU rule: a loop over the hash's five groups of rounds. The
+    bits are the same (the same hash: ``tests/test_rollout.py`` compares draws with plain JAX's),
+    so every match is too; what changes is the code. A decision step draws from six keys (the
+    step's split, the kick's direction and power, the falls and get-up times), and each loop
+    brought its own loop thunks and copies of its state: the 2-core CPU ran 1 031 thunks per
+    decision step with them and 415 without (``perf/step_latency.py --profile``, jax 0.10.2,
+    docs/engine.md). Returns whether the rule was registered (False where this JAX no longer
+    has it: then draws keep JAX's CPU loop, the same bits, slower)."""
+    try:  # JAX's internals as of jax 0.10.2: a JAX that moved them keeps its own CPU rule
+        from jax._src.random.threefry2x32 import _threefry2x32_lowering_rule as straight_line
+        from jax.extend.core.primitives import threefry2x32_p
+        from jax.interpreters import mlir
+    except ImportError:
+        return False
+    mlir.register_lowering(threefry2x32_p, straight_line, platform="cpu")
+    return True

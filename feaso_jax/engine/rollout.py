@@ -383,7 +383,9 @@ def match_keys(seed: int, *index_arrays) -> jax.Array:
     def one(*idx):
         k = jax.random.PRNGKey(seed)
         for i in idx:
-            k = jax.random.fold_in(k, i)
+            # a barrier between the hashes: XLA's simplifier otherwise circles for ~10 s over the
+            # chain of straight-line threefry rounds (``xla_cpu.unroll_threefry``); same keys
+            k = jax.lax.optimization_barrier(jax.random.fold_in(k, i))
         return k
 
     fn = one
