@@ -149,29 +149,33 @@ def test_full_300_second_match_has_nothing_nan(engine):
     assert np.all(final.stats.kicks.sum(1) > 20)
 
 
+DRAWS = """
+import jax
+def draws():
+    k = jax.random.PRNGKey(11)
+    k1, k2 = jax.random.split(k)
+    return jax.random.uniform(k1, (1000,)), jax.random.normal(k2, (1000,)), jax.random.key_data(jax.random.split(k, 5))
+def loops():
+    return "while" in jax.jit(lambda k: jax.random.uniform(k, (5,))).lower(jax.random.PRNGKey(0)).compile().as_text()
+"""
+"""The uniforms, normals and key splits a decision step draws, and whether a draw compiles to a loop."""
+
+
 def test_random_draws_are_straight_line_code_with_plain_jaxs_bits(tmp_path):
     """``xla_cpu.unroll_threefry`` (run on importing the engine): a draw compiles for the CPU
     without a loop, and its bits are those plain JAX draws with its CPU loop (and feaso's XLA
-    flags) in a process that never imported feaso_jax: the uniforms, normals and key splits a
-    decision step draws."""
+    flags) in a process that never imported feaso_jax."""
     import os
     import subprocess
     import sys
 
-    def draws(k):
-        k1, k2 = jax.random.split(k)
-        return jax.random.uniform(k1, (1000,)), jax.random.normal(k2, (1000,)), jax.random.key_data(jax.random.split(k, 5))
-
-    src = ("import jax, numpy as np, sys\n"
-           "k = jax.random.PRNGKey(11)\n"
-           "k1, k2 = jax.random.split(k)\n"
-           "f = jax.jit(lambda k: jax.random.uniform(k, (5,))).lower(k).compile().as_text()\n"
-           "np.savez(sys.argv[1], loop='while' in f, u=jax.random.uniform(k1, (1000,)), n=jax.random.normal(k2, (1000,)),\n"
-           "         s=jax.random.key_data(jax.random.split(k, 5)))\n")
-    subprocess.run([sys.executable, "-c", src, str(tmp_path / "plain.npz")], check=True,
+    save = "\nimport numpy as np, sys\nnp.savez(sys.argv[1], *draws(), loop=loops())\n"
+    subprocess.run([sys.executable, "-c", DRAWS + save, str(tmp_path / "plain.npz")], check=True,
                    env={"JAX_PLATFORMS": "cpu", "XLA_FLAGS": os.environ["XLA_FLAGS"]})  # the same XLA code for the normals' erf_inv
     plain = np.load(tmp_path / "plain.npz")
     assert plain["loop"]  # plain JAX loops on the CPU, so the check below can fail
-    assert "while" not in jax.jit(lambda k: jax.random.uniform(k, (5,))).lower(jax.random.PRNGKey(0)).compile().as_text()
-    for mine, theirs in zip(jax.jit(draws)(jax.random.PRNGKey(11)), (plain["u"], plain["n"], plain["s"])):
-        np.testing.assert_array_equal(np.asarray(mine), theirs)
+    here = {}
+    exec(DRAWS, here)
+    assert not here["loops"]()
+    for i, mine in enumerate(here["draws"]()):
+        np.testing.assert_array_equal(np.asarray(mine), plain[f"arr_{i}"])
