@@ -112,3 +112,17 @@ def test_bad_engine_parameters_are_refused():
         EngineParams(decision_steps=0)
     with pytest.raises(ValueError, match="max_forward_speed"):
         EngineParams(max_forward_speed=-1.0)
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_small_vector_sums_are_jax_numbers_without_a_reduction(n):
+    """vectors.dot and norm give jnp's numbers bit for bit on the CPU (no FMA there), for the
+    pitch's (2,) and the ball's (3,) vectors, broadcast over a batch, as element-wise code."""
+    from feaso_jax.engine import vectors
+
+    a, b = jax.random.normal(jax.random.PRNGKey(n), (2, 64, 22, n))
+    np.testing.assert_array_equal(jax.jit(vectors.norm)(a), jax.jit(lambda v: jnp.linalg.norm(v, axis=-1))(a))
+    np.testing.assert_array_equal(jax.jit(vectors.dot)(a, b[0]), jax.jit(lambda x, y: jnp.sum(x * y, -1))(a, b[0]))
+    hlo = jax.jit(vectors.norm).lower(a).compile().as_text()
+    assert " reduce(" not in hlo and "dot(" not in hlo
+    assert " reduce(" in jax.jit(lambda v: jnp.linalg.norm(v, axis=-1)).lower(a).compile().as_text()

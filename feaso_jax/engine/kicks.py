@@ -17,11 +17,12 @@ import jax.numpy as jnp
 
 from feaso_jax.engine.params import EngineParams
 from feaso_jax.engine.players import wrap_angle
+from feaso_jax.engine.vectors import norm
 
 
 def reach(pos, ball, p: EngineParams, ball_radius: float):
     """Distance from each body's edge to the ball's edge (m); <= kick_margin is kickable."""
-    return jnp.linalg.norm(ball - pos, axis=-1) - p.body_radius - ball_radius
+    return norm(ball - pos) - p.body_radius - ball_radius
 
 
 def kickable(pos, heading, ball, p: EngineParams, ball_radius: float):
@@ -35,7 +36,7 @@ def kick_velocity(key, pos, heading, ball, aim, p: EngineParams, ball_radius: fl
     the direction and power errors (the kicking team's skill)."""
     k_dir, k_pow = jax.random.split(key)
     to_aim = aim - ball
-    distance = jnp.linalg.norm(to_aim)
+    distance = norm(to_aim)
     aim_dir = jnp.arctan2(to_aim[1], to_aim[0])
     angle_loss = p.kick_angle_loss * jnp.abs(wrap_angle(aim_dir - heading)) / jnp.pi
     margin = jnp.clip(reach(pos, ball, p, ball_radius) / jnp.maximum(p.kick_margin, 1e-6), 0.0, 1.0)

@@ -39,6 +39,7 @@ import mujoco
 import numpy as np
 
 from feaso_jax.engine.params import PHYSICS
+from feaso_jax.engine.vectors import dot
 
 NEWTON_ITERATIONS = 3  # exact for a fixed set of active contacts; 3 settle the set for the ground + 2 obstacles
 
@@ -128,8 +129,8 @@ def _solve3(h, g):
     A, B, C = d * f - e * e, c * e - b * f, b * e - c * d
     D, E, F = a * f - c * c, b * c - a * e, a * d - b * b
     det = a * A + b * B + c * C
-    inv = jnp.stack([jnp.stack([A, B, C], -1), jnp.stack([B, D, E], -1), jnp.stack([C, E, F], -1)], -2)
-    return jnp.sum(inv * g[..., None, :], -1) / det[..., None]
+    g0, g1, g2 = g[..., 0], g[..., 1], g[..., 2]
+    return jnp.stack([A * g0 + B * g1 + C * g2, B * g0 + D * g1 + E * g2, C * g0 + E * g1 + F * g2], -1) / det[..., None]
 
 
 def _frame(m: mujoco.MjModel, g: int):
@@ -218,7 +219,7 @@ class BallPhysics:
         """Signed distances r (K,) (negative: penetrating) and normals n (K, 3), pointing from the
         geom to the ball, of the ball centred at ``c`` against every geom it can touch."""
         R = self.radius
-        r_plane = jnp.sum(self.planes * c, -1) - self.plane_offsets - R
+        r_plane = dot(self.planes, c) - self.plane_offsets - R
         n_plane = jnp.asarray(self.planes)
         # capsules: the world's, then the players' at their spots
         shift = _on_mocap(mocap_xy)
@@ -226,16 +227,16 @@ class BallPhysics:
         b = jnp.concatenate([jnp.asarray(self.cap_b), self.player_b + shift])
         rad = np.concatenate([self.cap_r, self.player_r])
         ab = b - a
-        t = jnp.clip(jnp.sum((c - a) * ab, -1) / jnp.maximum(jnp.sum(ab * ab, -1), 1e-12), 0.0, 1.0)
+        t = jnp.clip(dot(c - a, ab) / jnp.maximum(dot(ab, ab), 1e-12), 0.0, 1.0)
         d = c - (a + t[:, None] * ab)
-        dist = jnp.sqrt(jnp.maximum(jnp.sum(d * d, -1), 1e-12))
+        dist = jnp.sqrt(jnp.maximum(dot(d, d), 1e-12))
         r_cap = dist - rad - R
         n_cap = d / dist[:, None]
         # axis-aligned boxes: outside, from the nearest point; inside, through the nearest face
         local = c - self.box_centre
         q = jnp.clip(local, -self.box_half, self.box_half)
         out = local - q
-        out_d = jnp.sqrt(jnp.maximum(jnp.sum(out * out, -1), 1e-12))
+        out_d = jnp.sqrt(jnp.maximum(dot(out, out), 1e-12))
         depth = self.box_half - jnp.abs(local)  # (B, 3) distance to each face pair, inside
         axis = jnp.argmin(depth, -1)
         inside = jnp.all(depth > 0, -1)
@@ -250,14 +251,14 @@ class BallPhysics:
         r, n = self.contacts(b.pos, mocap_xy)
         touching = r < 0
         imp = _impedance(r, self.solimp)
-        aref = -self.b * jnp.sum(n * b.vel, -1) - self.k * imp * r
+        aref = -self.b * dot(n, b.vel) - self.k * imp * r
         weight = jnp.where(touching, imp / ((1.0 - imp) * self.invweight), 0.0)  # 1/R_i
         a0 = self.gravity - self.gamma * b.vel
         m = self.mass
         nn = n[:, :, None] * n[:, None, :]
 
         def newton(a, _):
-            na = jnp.sum(n * a, -1)
+            na = dot(n, a)
             active = weight * (na < aref)
             # sums over the contacts as contractions: the same sums, bit for bit on the CPU, where
             # XLA:CPU's reduction of a (K, 3, 3) product over K took half the match's time

@@ -13,6 +13,7 @@ import jax
 import jax.numpy as jnp
 
 from feaso_jax.engine.params import EngineParams
+from feaso_jax.engine.vectors import norm
 
 
 def wrap_angle(a):
@@ -42,7 +43,7 @@ def move(pos, heading, vel, target, face_point, frozen, dt, p: EngineParams, ski
     """
     skill = jnp.ones(pos.shape[0]) if skill is None else skill
     to_target = target - pos
-    dist = jnp.linalg.norm(to_target, axis=-1)
+    dist = norm(to_target)
     to_face = face_point - pos
     walk_dir = jnp.arctan2(to_target[:, 1], to_target[:, 0])
     face_dir = jnp.arctan2(to_face[:, 1], to_face[:, 0])
@@ -55,18 +56,16 @@ def move(pos, heading, vel, target, face_point, frozen, dt, p: EngineParams, ski
     v_body = limit_body_velocity(_rotate(desired, -heading), p, skill)
     desired = _rotate(v_body, heading)
     dv = desired - vel
-    dv_norm = jnp.linalg.norm(dv, axis=-1, keepdims=True)
+    dv_norm = norm(dv)[..., None]
     vel = vel + dv * jnp.minimum(1.0, p.max_accel * skill[:, None] * dt / jnp.maximum(dv_norm, 1e-9))
     vel = jnp.where(frozen[:, None], 0.0, vel)
     return heading, vel
 
 
 def pair_distances(pos):
-    """The (n, n) distances between every two of ``pos`` (n, 2), and their offsets (n, n, 2).
-    Written out for the plane: XLA:CPU reduces a trailing axis of 2 (``linalg.norm``) in a slow
-    loop, and the 22 x 22 pairs of every decision step made that a fifth of a match."""
+    """The (n, n) distances between every two of ``pos`` (n, 2), and their offsets (n, n, 2)."""
     d = pos[:, None, :] - pos[None, :, :]
-    return jnp.sqrt(jnp.einsum("ijk,ijk->ij", d, d)), d
+    return norm(d), d
 
 
 def separate(pos, radius):
@@ -94,7 +93,7 @@ def update_falls(key, fallen_timer, pos, vel, dt, p: EngineParams):
     dist, _ = pair_distances(pos)
     opponents = team[:, None] != team[None, :]
     contact = jnp.any(opponents & (dist < p.contact_distance), axis=1)
-    speed = jnp.linalg.norm(vel, axis=-1) / p.max_forward_speed
+    speed = norm(vel) / p.max_forward_speed
     rate = p.fall_rate_moving * speed + p.fall_rate_contact * contact
     standing = fallen_timer <= 0
     falls = standing & (jax.random.uniform(k_fall, (n,)) < 1.0 - jnp.exp(-rate * dt))

@@ -5,6 +5,9 @@ the log reader and the log writer share one table. ``_LEFT`` modes belong to the
 team: ``GOAL_LEFT`` is a goal *scored by* the left team, ``KICK_IN_LEFT`` a kick-in taken by it.
 """
 
+import functools
+import operator
+
 PLAY_MODE_NAMES = (
     "BeforeKickOff",
     "KickOff_Left",
@@ -47,3 +50,10 @@ RESTARTS_LEFT = (KICK_OFF_LEFT, KICK_IN_LEFT, CORNER_KICK_LEFT, GOAL_KICK_LEFT)
 RESTARTS_RIGHT = (KICK_OFF_RIGHT, KICK_IN_RIGHT, CORNER_KICK_RIGHT, GOAL_KICK_RIGHT)
 STOPPED = (BEFORE_KICK_OFF, GAME_OVER, GOAL_LEFT, GOAL_RIGHT)
 """Modes in which the ball is dead and nobody may touch it; statistics are not counted."""
+
+
+def mode_in(mode, modes):
+    """Whether the play mode ``mode`` (an integer array) is one of ``modes``: an OR of
+    equalities, element-wise code that fuses into whatever uses it (``jnp.any`` over an array of
+    the modes was a reduction, a kernel of its own on every decision step)."""
+    return functools.reduce(operator.or_, [mode == m for m in modes])

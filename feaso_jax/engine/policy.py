@@ -19,6 +19,7 @@ import jax
 import jax.numpy as jnp
 
 from feaso_jax.engine import playmodes as pm
+from feaso_jax.engine.vectors import norm
 
 # The restart situation from the team's point of view.
 LIVE_BALL = 0
@@ -213,19 +214,18 @@ def formation_targets(team: Team, params, ball):
 def situation_for(mode, left: bool):
     """Map a SimSpark play mode to LIVE_BALL / OUR_RESTART / THEIR_RESTART / DEAD_BALL."""
     ours, theirs = (pm.RESTARTS_LEFT, pm.RESTARTS_RIGHT) if left else (pm.RESTARTS_RIGHT, pm.RESTARTS_LEFT)
-    is_in = lambda modes: jnp.any(mode == jnp.array(modes))
     return jnp.where(
-        mode == pm.PLAY_ON, LIVE_BALL, jnp.where(is_in(ours), OUR_RESTART, jnp.where(is_in(theirs), THEIR_RESTART, DEAD_BALL))
+        mode == pm.PLAY_ON, LIVE_BALL, jnp.where(pm.mode_in(mode, ours), OUR_RESTART, jnp.where(pm.mode_in(mode, theirs), THEIR_RESTART, DEAD_BALL))
     )
 
 
 def nearest_player(pos, point, available):
     """Index of the available player nearest to ``point`` (the first player if none is)."""
-    d = jnp.linalg.norm(pos - point, axis=-1)
+    d = norm(pos - point)
     return jnp.argmin(jnp.where(available, d, jnp.inf))
 
 
 def behind_ball(ball, aim, distance):
     """The point ``distance`` behind the ball on the line from ``aim`` through the ball."""
     u = aim - ball
-    return ball - distance * u / jnp.maximum(jnp.linalg.norm(u), 1e-6)
+    return ball - distance * u / jnp.maximum(norm(u), 1e-6)

@@ -21,6 +21,7 @@ import jax.numpy as jnp
 
 from feaso_jax.engine import playmodes as pm
 from feaso_jax.engine.field import Field
+from feaso_jax.engine.vectors import norm
 
 NO_EVENT = 0
 BALL_IN_LEFT_GOAL = 1  # right team scores
@@ -30,10 +31,6 @@ OUT_OVER_LEFT_GOAL_LINE = 4
 OUT_OVER_RIGHT_GOAL_LINE = 5
 
 RESTART_MODES = pm.RESTARTS_LEFT + pm.RESTARTS_RIGHT
-
-
-def mode_in(mode, modes):
-    return jnp.any(mode == jnp.array(modes))
 
 
 def detect(ball_xyz, field: Field):
@@ -82,7 +79,7 @@ def judge(event, event_pos, last_touch, field: Field):
 
 def restart_side(mode):
     """0 if the left team takes the restart ``mode``, 1 if the right team does, -1 otherwise."""
-    return jnp.where(mode_in(mode, pm.RESTARTS_LEFT), 0, jnp.where(mode_in(mode, pm.RESTARTS_RIGHT), 1, -1))
+    return jnp.where(pm.mode_in(mode, pm.RESTARTS_LEFT), 0, jnp.where(pm.mode_in(mode, pm.RESTARTS_RIGHT), 1, -1))
 
 
 def clear_players(pos, mode, ball_xy, field: Field, body_radius: float):
@@ -96,7 +93,7 @@ def clear_players(pos, mode, ball_xy, field: Field, body_radius: float):
 
     def push_out(pos, who, within, to):
         d = pos - ball_xy
-        dist = jnp.linalg.norm(d, axis=-1)
+        dist = norm(d)
         unit = jnp.where((dist > 1e-6)[:, None], d / jnp.maximum(dist, 1e-6)[:, None], on_spot_dir)
         return jnp.where((who & (dist < within))[:, None], ball_xy + unit * to, pos)
 
@@ -104,6 +101,6 @@ def clear_players(pos, mode, ball_xy, field: Field, body_radius: float):
     # nobody, of either team, may stand on the ball's spot (it would be pressed into the ground)
     spot = body_radius + field.ball_radius + 0.05
     pos = push_out(pos, jnp.broadcast_to(side >= 0, team.shape), spot, spot)
-    kickoff = mode_in(mode, (pm.KICK_OFF_LEFT, pm.KICK_OFF_RIGHT))
+    kickoff = pm.mode_in(mode, (pm.KICK_OFF_LEFT, pm.KICK_OFF_RIGHT))
     own_half_x = jnp.where(team == 0, jnp.minimum(pos[:, 0], -body_radius * (team != side)), jnp.maximum(pos[:, 0], body_radius * (team != side)))
     return pos.at[:, 0].set(jnp.where(kickoff, own_half_x, pos[:, 0]))

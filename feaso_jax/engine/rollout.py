@@ -36,6 +36,7 @@ from feaso_jax.engine.field import clip_to_field
 from feaso_jax.engine.model import N_PER_TEAM, N_PLAYERS, Engine
 from feaso_jax.engine.policy import KICKOFF_FORMATION, LIVE_BALL, OUR_RESTART, Team, TeamObservation, situation_for
 from feaso_jax.engine.stats import PASS_METRES, MatchStats, count_cycle
+from feaso_jax.engine.vectors import norm
 
 TEAM_OF = jnp.arange(N_PLAYERS) >= N_PER_TEAM  # False: left (home), True: right
 
@@ -143,7 +144,7 @@ def _on_ball(last_player, last_pos, passes, happened, player, where):
         & (last_player >= 0)
         & (player != last_player)
         & (TEAM_OF[player] == TEAM_OF[jnp.maximum(last_player, 0)])
-        & (jnp.linalg.norm(where - last_pos) >= PASS_METRES)
+        & (norm(where - last_pos) >= PASS_METRES)
     )
     passes = _count(passes, TEAM_OF[player], is_pass)
     return jnp.where(happened, player, last_player), jnp.where(happened, where, last_pos), passes
@@ -185,18 +186,18 @@ def _kick(engine: Engine, s: MatchState, intent: Intent, kick_noise, key):
     kick_aim = jnp.where(start[:, None], intent.aim, s.kick_aim)
     timer_left = jnp.maximum(timer - dt, 0.0)
     release = (timer > 0) & (timer_left <= 1e-6) & standing & may_touch & (kicks.reach(s.pos, ball, p, field.ball_radius) <= p.kick_margin)
-    kicker = jnp.argmin(jnp.where(release, jnp.linalg.norm(s.pos - ball, axis=-1), jnp.inf))
+    kicker = jnp.argmin(jnp.where(release, norm(s.pos - ball), jnp.inf))
     kicked = jnp.any(release)
     kicker_right = TEAM_OF[kicker]
     noise = jnp.where(kicker_right, kick_noise[1], kick_noise[0])
     kick_v = kicks.kick_velocity(key, s.pos[kicker], s.heading[kicker], ball, kick_aim[kicker], p, field.ball_radius, noise)
-    mode = jnp.where(kicked & referee.mode_in(s.mode, referee.RESTART_MODES), pm.PLAY_ON, s.mode)
+    mode = jnp.where(kicked & pm.mode_in(s.mode, referee.RESTART_MODES), pm.PLAY_ON, s.mode)
     last_player, last_player_pos, passes = _on_ball(s.last_player, s.last_player_pos, s.stats.passes, kicked, kicker, ball)
 
-    b = jax.lax.cond(referee.mode_in(mode, referee.RESTART_MODES),
+    b = jax.lax.cond(pm.mode_in(mode, referee.RESTART_MODES),
                      lambda b: physics.place(b, s.restart_pos, field.ball_radius), lambda b: b, s.ball)
     b = physics.set_velocity(b, jnp.where(kicked, jnp.append(kick_v, 0.0), b.vel))
-    b = physics.halt(b, referee.mode_in(mode, pm.STOPPED))
+    b = physics.halt(b, pm.mode_in(mode, pm.STOPPED))
     return dataclasses.replace(
         s,
         ball=b,
@@ -249,7 +250,7 @@ def _fall_and_touch(engine: Engine, s: MatchState, released, key) -> MatchState:
     fallen_timer, fell = players.update_falls(key, s.fallen_timer, s.pos, s.vel, engine.decision_dt, p)
     falls = s.stats.falls + jnp.stack([jnp.sum(fell & ~TEAM_OF), jnp.sum(fell & TEAM_OF)]).astype(jnp.int32)
     ball = s.ball.pos[0:2]
-    touch_d = jnp.linalg.norm(s.pos - ball, axis=-1)
+    touch_d = norm(s.pos - ball)
     toucher = jnp.argmin(touch_d)
     touched = (s.mode == pm.PLAY_ON) & (touch_d[toucher] < p.touch_distance)
     last_player, last_player_pos, passes = _on_ball(s.last_player, s.last_player_pos, s.stats.passes, touched, toucher, ball)
@@ -276,13 +277,13 @@ def _judge(engine: Engine, s: MatchState, event, event_pos) -> MatchState:
     mode_time = s.mode_time + dt
     judged, spot = referee.judge(event, event_pos, s.last_touch, field)
     new_mode = jnp.where(mode == pm.PLAY_ON, judged, mode)
-    goal_over = referee.mode_in(mode, (pm.GOAL_LEFT, pm.GOAL_RIGHT)) & (mode_time >= p.goal_pause - 0.5 * dt)
+    goal_over = pm.mode_in(mode, (pm.GOAL_LEFT, pm.GOAL_RIGHT)) & (mode_time >= p.goal_pause - 0.5 * dt)
     new_mode = jnp.where(goal_over, jnp.where(mode == pm.GOAL_LEFT, pm.KICK_OFF_RIGHT, pm.KICK_OFF_LEFT), new_mode)
-    timeout = referee.mode_in(mode, referee.RESTART_MODES) & (mode_time >= p.set_piece_timeout - 0.5 * dt)
+    timeout = pm.mode_in(mode, referee.RESTART_MODES) & (mode_time >= p.set_piece_timeout - 0.5 * dt)
     new_mode = jnp.where(timeout, pm.PLAY_ON, new_mode)
     changed = new_mode != mode
     spot = jnp.where(goal_over, jnp.zeros(2), spot)
-    new_restart = changed & referee.mode_in(new_mode, referee.RESTART_MODES)
+    new_restart = changed & pm.mode_in(new_mode, referee.RESTART_MODES)
     restart_pos = jnp.where(new_restart, spot, s.restart_pos)
     stats = _count_events(s.stats, mode, new_mode, time, s.kick_pos, field)
     b = jax.lax.cond(new_restart, lambda b: engine.physics.place(b, restart_pos, field.ball_radius), lambda b: b, s.ball)
@@ -310,11 +311,11 @@ def _count_events(stats: MatchStats, mode, new_mode, time, kick_pos, field) -> M
     changed = new_mode != mode
     scored_right = changed & (new_mode == pm.GOAL_RIGHT)
     scored_left = changed & (new_mode == pm.GOAL_LEFT)
-    to_goal = jnp.stack([jnp.linalg.norm(kick_pos[0] - jnp.array([field.half_length, 0.0])),
-                         jnp.linalg.norm(kick_pos[1] + jnp.array([field.half_length, 0.0]))])
+    to_goal = jnp.stack([norm(kick_pos[0] - jnp.array([field.half_length, 0.0])),
+                         norm(kick_pos[1] + jnp.array([field.half_length, 0.0]))])
 
     def awarded(counts, left, right):
-        return _count(counts, new_mode == right, changed & referee.mode_in(new_mode, (left, right)))
+        return _count(counts, new_mode == right, changed & pm.mode_in(new_mode, (left, right)))
 
     return dataclasses.replace(
         stats,
@@ -345,7 +346,7 @@ def step(engine: Engine, home: Team, away: Team, home_params, away_params, s: Ma
     with jax.named_scope("judge"):
         s = _judge(engine, s, event, event_pos)
     with jax.named_scope("count"):
-        counted = ~referee.mode_in(s.mode, pm.STOPPED)
+        counted = ~pm.mode_in(s.mode, pm.STOPPED)
         stats = count_cycle(s.stats, s.ball.pos[0:2], s.pos[:N_PER_TEAM], s.pos[N_PER_TEAM:], counted, engine.field.region_edges)
     return dataclasses.replace(s, key=key, stats=stats)
 

@@ -13,6 +13,7 @@ import jax
 import jax.numpy as jnp
 
 from feaso_jax.engine.field import FIELD, REGION_NAMES, region_index
+from feaso_jax.engine.vectors import norm
 
 
 @jax.tree_util.register_dataclass
@@ -61,8 +62,8 @@ def count_cycle(stats: MatchStats, ball_xy, home_xy, away_xy, counted, edges=FIE
     ``home_xy``/``away_xy``: (n, 2) player positions; ``counted``: False while the ball is dead
     (before kick-off, goal pause, game over), when nothing is counted.
     """
-    d_home = jnp.min(jnp.linalg.norm(home_xy - ball_xy, axis=-1))
-    d_away = jnp.min(jnp.linalg.norm(away_xy - ball_xy, axis=-1))
+    d_home = jnp.min(norm(home_xy - ball_xy))
+    d_away = jnp.min(norm(away_xy - ball_xy))
     c = jnp.asarray(counted, jnp.int32)
     region = jax.nn.one_hot(region_index(ball_xy[0], edges), 4, dtype=jnp.int32)
     return dataclasses.replace(

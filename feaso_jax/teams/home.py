@@ -28,6 +28,7 @@ import jax.numpy as jnp
 
 from feaso_jax.engine.field import FIELD, clip_to_field, in_penalty_area
 from feaso_jax.engine.policy import LIVE_BALL, OUR_RESTART, StrategySpace, Team, TeamAction, behind_ball, nearest_player
+from feaso_jax.engine.vectors import norm
 from feaso_jax.teams.scripted import SHOT_AIM
 
 STRATEGY_NAMES = ("lm_x", "rm_x", "ld_x", "rd_x", "ld_dy", "rd_dy", "cd_ball", "ls_ball", "rs_ball")
@@ -57,7 +58,7 @@ def role_targets(x, ball):
     hl, hw = FIELD.half_length, FIELD.half_width
     bx, by = ball[0], ball[1]
     to_goal = OWN_GOAL - ball
-    dist_goal = jnp.linalg.norm(to_goal)
+    dist_goal = norm(to_goal)
     u = to_goal / jnp.maximum(dist_goal, 1e-6)
     cd = ball + jnp.minimum(d7, dist_goal) * u
     # facing from B toward G (toward -x), the home team's left (+y) is a clockwise turn

@@ -36,6 +36,7 @@ from feaso_jax.engine.policy import (
     behind_ball,
     nearest_player,
 )
+from feaso_jax.engine.vectors import dot, norm
 
 HL, HW = FIELD.half_length, FIELD.half_width
 POST_Y = 0.5 * FIELD.goal_width
@@ -47,17 +48,17 @@ def _beyond(ball, point, extra):
     """A point ``extra`` metres past ``point`` on the line from the ball: a kick aimed there
     still has pace when it reaches ``point`` (the kick's speed grows with the aimed distance)."""
     u = point - ball
-    return point + extra * u / jnp.maximum(jnp.linalg.norm(u), 1e-6)
+    return point + extra * u / jnp.maximum(norm(u), 1e-6)
 
 
 def lane_clearance(ball, points, opp_pos):
     """For each of ``points`` (k, 2): how close (m) an opponent comes to the segment from the
     ball to that point, counting only opponents between the two (the pass or shot lane)."""
     u = points - ball
-    length = jnp.maximum(jnp.linalg.norm(u, axis=-1), 1e-6)
+    length = jnp.maximum(norm(u), 1e-6)
     u = u / length[:, None]
     rel = opp_pos[None] - ball  # (1, 11, 2)
-    along = jnp.sum(rel * u[:, None], axis=-1)  # (k, 11)
+    along = dot(rel, u[:, None])  # (k, 11)
     across = jnp.abs(rel[..., 0] * u[:, None, 1] - rel[..., 1] * u[:, None, 0])
     between = (along > 0) & (along < length[:, None] + 0.5)
     return jnp.min(jnp.where(between, across, jnp.inf), axis=1)
@@ -86,7 +87,7 @@ def best_dribble(ball, opp_pos, length=3.5):
 
 
 def distance_to_goal(ball):
-    return jnp.linalg.norm(jnp.array([HL, 0.0]) - ball)
+    return norm(jnp.array([HL, 0.0]) - ball)
 
 
 def formation(base, ball, shift):
@@ -136,7 +137,7 @@ DIRECT_BASE = jnp.array(
 def _cover_point(ball, distance):
     """A point ``distance`` from the ball on the way to our own goal (where a defender blocks)."""
     own_goal = jnp.array([-HL, 0.0])
-    return ball + distance * (own_goal - ball) / jnp.maximum(jnp.linalg.norm(own_goal - ball), 1e-6)
+    return ball + distance * (own_goal - ball) / jnp.maximum(norm(own_goal - ball), 1e-6)
 
 
 def shoot_or_dribble(ball, opp_pos, shoot_from):
@@ -145,7 +146,7 @@ def shoot_or_dribble(ball, opp_pos, shoot_from):
     own half; in theirs a 6 m ball, or a 3.5 m dribble when an opponent is within 2 m."""
     aim, clear = best_shot(ball, opp_pos)
     shoot = (distance_to_goal(ball) < shoot_from) & ((clear > 0.3) | (distance_to_goal(ball) < 4.0))
-    pressed = jnp.min(jnp.linalg.norm(opp_pos - ball, axis=-1)) < 2.0
+    pressed = jnp.min(norm(opp_pos - ball)) < 2.0
     length = jnp.where(ball[0] < 0, 10.0, jnp.where(pressed, 3.5, 6.0))
     return jnp.where(shoot, aim, best_dribble(ball, opp_pos, length))
 
@@ -162,8 +163,8 @@ def _direct_plan(obs, shoot_from, press):
     run = ball + jnp.array([3.5, -1.5 * jnp.sign(ball[1])])
     if press:
         # ... or, while the opponent is nearer the ball, covers the way to our goal
-        ours = jnp.min(jnp.linalg.norm(obs.own_pos - ball, axis=-1))
-        theirs = jnp.min(jnp.linalg.norm(obs.opp_pos - ball, axis=-1))
+        ours = jnp.min(norm(obs.own_pos - ball))
+        theirs = jnp.min(norm(obs.opp_pos - ball))
         pressing = (theirs < ours) | (obs.situation == THEIR_RESTART)
         run = jnp.where(pressing, _cover_point(ball, 1.5), run)
     return _act(obs, target, aim, [(_second(obs, taker(obs)), run)])
@@ -259,9 +260,9 @@ def pass_target(obs, passer):
     every opponent and from the pass line. Returns (index, score)."""
     ball = obs.ball_pos
     mates = obs.own_pos
-    d = jnp.linalg.norm(mates - ball, axis=-1)
+    d = norm(mates - ball)
     # how free each teammate is: distance from its nearest opponent, and an open pass lane
-    free = jnp.min(jnp.linalg.norm(mates[:, None] - obs.opp_pos[None], axis=-1), axis=1)
+    free = jnp.min(norm(mates[:, None] - obs.opp_pos[None]), axis=1)
     blocked = lane_clearance(ball, mates, obs.opp_pos) < 1.0
     progress = mates[:, 0] - ball[0]
     score = progress + 1.5 * jnp.minimum(free, 4.0) - 6.0 * blocked
