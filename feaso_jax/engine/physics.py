@@ -238,10 +238,13 @@ class BallPhysics:
         out = local - q
         out_d = jnp.sqrt(jnp.maximum(dot(out, out), 1e-12))
         depth = self.box_half - jnp.abs(local)  # (B, 3) distance to each face pair, inside
-        axis = jnp.argmin(depth, -1)
-        inside = jnp.all(depth > 0, -1)
-        face_n = jax.nn.one_hot(axis, 3) * jnp.sign(jnp.take_along_axis(local, axis[:, None], -1))
-        r_box = jnp.where(inside, -jnp.min(depth, -1), out_d) - R
+        # the nearest face pair (the first of equals, as argmin would), axis by axis (vectors.py)
+        d0, d1, d2 = depth[:, 0], depth[:, 1], depth[:, 2]
+        axis = jnp.where((d0 <= d1) & (d0 <= d2), 0, jnp.where(d1 <= d2, 1, 2))
+        inside = (d0 > 0) & (d1 > 0) & (d2 > 0)
+        toward = jnp.sign(jnp.where(axis == 0, local[:, 0], jnp.where(axis == 1, local[:, 1], local[:, 2])))
+        face_n = jnp.stack([(axis == i) * toward for i in range(3)], -1)
+        r_box = jnp.where(inside, -jnp.minimum(jnp.minimum(d0, d1), d2), out_d) - R
         n_box = jnp.where(inside[:, None], face_n, out / out_d[:, None])
         return jnp.concatenate([r_plane, r_cap, r_box]), jnp.concatenate([n_plane, n_cap, n_box])
 
