@@ -21,6 +21,7 @@ from feaso_jax.engine.policy import (
     TeamAction,
     behind_ball,
     nearest_player,
+    with_player,
 )
 
 HALF_LENGTH, HALF_WIDTH = 15.0, 10.0
@@ -56,7 +57,7 @@ def wall_act(params, obs, key):
     may_take = (obs.situation == LIVE_BALL) | (obs.situation == OUR_RESTART)
     i = nearest_player(obs.own_pos, ball, ~obs.own_fallen)
     aim = jnp.where(ball[0] < 0.0, jnp.array([ball[0] + 10.0, jnp.sign(ball[1] + 1e-3) * (HALF_WIDTH - 1.0)]), FAR_POST)
-    target = jnp.where(may_take, target.at[i].set(behind_ball(ball, aim, 0.3)), target)
+    target = jnp.where(may_take, with_player(target, i, behind_ball(ball, aim, 0.3)), target)
     kick = (jnp.arange(11) == i) & may_take
     return TeamAction(target=target, kick=kick, aim=jnp.broadcast_to(aim, (11, 2)))
 

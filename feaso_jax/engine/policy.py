@@ -225,6 +225,13 @@ def nearest_player(pos, point, available):
     return jnp.argmin(jnp.where(available, d, jnp.inf))
 
 
+def with_player(target, i, point):
+    """``target`` (11, 2) with player ``i``'s row set to ``point`` (2,), for an ``i`` computed
+    in the policy (``nearest_player``): a select, which fuses with the code around it, where
+    ``target.at[i].set(point)`` with such an ``i`` is a scatter, a kernel of its own."""
+    return jnp.where((jnp.arange(target.shape[0]) == i)[:, None], point, target)
+
+
 def behind_ball(ball, aim, distance):
     """The point ``distance`` behind the ball on the line from ``aim`` through the ball."""
     u = aim - ball

@@ -34,7 +34,7 @@ from feaso_jax.engine import kicks, players, referee
 from feaso_jax.engine import playmodes as pm
 from feaso_jax.engine.field import clip_to_field
 from feaso_jax.engine.model import N_PER_TEAM, N_PLAYERS, Engine
-from feaso_jax.engine.policy import KICKOFF_FORMATION, LIVE_BALL, OUR_RESTART, Team, TeamObservation, situation_for
+from feaso_jax.engine.policy import KICKOFF_FORMATION, LIVE_BALL, OUR_RESTART, Team, TeamObservation, situation_for, with_player
 from feaso_jax.engine.stats import PASS_METRES, MatchStats, count_cycle
 from feaso_jax.engine.vectors import norm
 
@@ -208,7 +208,7 @@ def _kick(engine: Engine, s: MatchState, intent: Intent, kick_noise, key):
         last_touch=jnp.where(kicked, kicker_right.astype(jnp.int32), s.last_touch),
         last_player=last_player,
         last_player_pos=last_player_pos,
-        kick_pos=jnp.where(kicked, s.kick_pos.at[kicker_right.astype(jnp.int32)].set(ball), s.kick_pos),
+        kick_pos=jnp.where(kicked, with_player(s.kick_pos, kicker_right, ball), s.kick_pos),
         stats=dataclasses.replace(s.stats, kicks=_count(s.stats.kicks, kicker_right, kicked), passes=passes),
     ), release
 

@@ -27,7 +27,7 @@ from __future__ import annotations
 import jax.numpy as jnp
 
 from feaso_jax.engine.field import FIELD, clip_to_field, in_penalty_area
-from feaso_jax.engine.policy import LIVE_BALL, OUR_RESTART, StrategySpace, Team, TeamAction, behind_ball, nearest_player
+from feaso_jax.engine.policy import LIVE_BALL, OUR_RESTART, StrategySpace, Team, TeamAction, behind_ball, nearest_player, with_player
 from feaso_jax.engine.vectors import norm
 from feaso_jax.teams.scripted import SHOT_AIM
 
@@ -99,7 +99,7 @@ def home_act(x, obs, key):
     taker = nearest_player(obs.own_pos, obs.ball_pos, available)
     aim = clearance_aim(obs.ball_pos)
     takes = (obs.situation == LIVE_BALL) | (obs.situation == OUR_RESTART)
-    target = jnp.where(takes, target.at[taker].set(behind_ball(obs.ball_pos, aim, 0.3)), target)
+    target = jnp.where(takes, with_player(target, taker, behind_ball(obs.ball_pos, aim, 0.3)), target)
     kick = (jnp.arange(11) == taker) & takes
     return TeamAction(target=target, kick=kick, aim=jnp.broadcast_to(aim, (11, 2)))
 

@@ -35,6 +35,7 @@ from feaso_jax.engine.policy import (
     TeamAction,
     behind_ball,
     nearest_player,
+    with_player,
 )
 from feaso_jax.engine.vectors import dot, norm
 
@@ -109,8 +110,8 @@ def _act(obs, target, aim, runners=None):
     i = taker(obs)
     takes = (obs.situation == LIVE_BALL) | (obs.situation == OUR_RESTART)
     for j, point in runners or ():
-        target = target.at[j].set(point)
-    target = jnp.where(takes, target.at[i].set(behind_ball(obs.ball_pos, aim, 0.3)), target)
+        target = with_player(target, j, point)
+    target = jnp.where(takes, with_player(target, i, behind_ball(obs.ball_pos, aim, 0.3)), target)
     kick = (jnp.arange(N) == i) & takes
     return TeamAction(target=clip_to_field(target), kick=kick, aim=jnp.broadcast_to(aim, (N, 2)))
 

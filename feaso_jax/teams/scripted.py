@@ -17,6 +17,7 @@ from feaso_jax.engine.policy import (
     TeamAction,
     behind_ball,
     nearest_player,
+    with_player,
 )
 
 GOAL = jnp.array([FIELD.half_length, 0.0])
@@ -29,7 +30,7 @@ def chaser_act(params, obs, key):
     target = clip_to_field(KICKOFF_FORMATION + shift, margin=-0.3)
     i = nearest_player(obs.own_pos, obs.ball_pos, ~obs.own_fallen)
     chase = obs.situation != THEIR_RESTART
-    target = jnp.where(chase, target.at[i].set(behind_ball(obs.ball_pos, SHOT_AIM, 0.3)), target)
+    target = jnp.where(chase, with_player(target, i, behind_ball(obs.ball_pos, SHOT_AIM, 0.3)), target)
     kick = (jnp.arange(11) == i) & chase
     return TeamAction(target=target, kick=kick, aim=jnp.broadcast_to(SHOT_AIM, (11, 2)))
 
