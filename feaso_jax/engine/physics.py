@@ -207,7 +207,7 @@ class BallPhysics:
         return Ball(b.pos, b.vel.at[0:2].set(ball_vel_xy))
 
     def place(self, b: Ball, xy, z) -> Ball:
-        return Ball(b.pos.at[0:2].set(xy).at[2].set(z), jnp.zeros_like(b.vel))
+        return Ball(jnp.append(jnp.asarray(xy, b.pos.dtype), jnp.asarray(z, b.pos.dtype)), jnp.zeros_like(b.vel))
 
     def set_velocity(self, b: Ball, vel) -> Ball:
         return Ball(b.pos, jnp.asarray(vel, b.vel.dtype))

@@ -103,4 +103,4 @@ def clear_players(pos, mode, ball_xy, field: Field, body_radius: float):
     pos = push_out(pos, jnp.broadcast_to(side >= 0, team.shape), spot, spot)
     kickoff = pm.mode_in(mode, (pm.KICK_OFF_LEFT, pm.KICK_OFF_RIGHT))
     own_half_x = jnp.where(team == 0, jnp.minimum(pos[:, 0], -body_radius * (team != side)), jnp.maximum(pos[:, 0], body_radius * (team != side)))
-    return pos.at[:, 0].set(jnp.where(kickoff, own_half_x, pos[:, 0]))
+    return jnp.stack([jnp.where(kickoff, own_half_x, pos[:, 0]), pos[:, 1]], -1)
