@@ -126,3 +126,18 @@ def test_small_vector_sums_are_jax_numbers_without_a_reduction(n):
     hlo = jax.jit(vectors.norm).lower(a).compile().as_text()
     assert " reduce(" not in hlo and "dot(" not in hlo
     assert " reduce(" in jax.jit(lambda v: jnp.linalg.norm(v, axis=-1)).lower(a).compile().as_text()
+
+
+def test_with_player_sets_one_players_target_without_a_scatter():
+    """policy.with_player is target.at[i].set(point) for every player i; over a batch of matches
+    (the engine's vmap, where the taker differs per match) it compiles to a select, not a scatter."""
+    from feaso_jax.engine.policy import with_player
+
+    target, point = jax.random.normal(jax.random.PRNGKey(0), (11, 2)), jnp.array([1.5, -2.0])
+    for i in range(11):
+        np.testing.assert_array_equal(jax.jit(with_player)(target, jnp.int32(i), point), target.at[i].set(point))
+    batch = (jnp.broadcast_to(target, (24, 11, 2)), jnp.arange(24) % 11, jnp.broadcast_to(point, (24, 2)))
+    at_set = jax.vmap(lambda t, i, p: t.at[i].set(p))
+    np.testing.assert_array_equal(jax.vmap(with_player)(*batch), at_set(*batch))
+    assert " scatter(" not in jax.jit(jax.vmap(with_player)).lower(*batch).compile().as_text()
+    assert " scatter(" in jax.jit(at_set).lower(*batch).compile().as_text()
