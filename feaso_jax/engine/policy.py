@@ -228,7 +228,8 @@ def nearest_player(pos, point, available):
 def with_player(target, i, point):
     """``target`` (11, 2) with player ``i``'s row set to ``point`` (2,), for an ``i`` computed
     in the policy (``nearest_player``): a select, which fuses with the code around it, where
-    ``target.at[i].set(point)`` with such an ``i`` is a scatter, a kernel of its own."""
+    ``target.at[i].set(point)`` with such an ``i`` is a scatter over a batch of matches, a kernel
+    of its own. (The engine uses it for any row of a small table, e.g. a team's kick position.)"""
     return jnp.where((jnp.arange(target.shape[0]) == i)[:, None], point, target)
 
 

@@ -208,7 +208,7 @@ def _kick(engine: Engine, s: MatchState, intent: Intent, kick_noise, key):
         last_touch=jnp.where(kicked, kicker_right.astype(jnp.int32), s.last_touch),
         last_player=last_player,
         last_player_pos=last_player_pos,
-        kick_pos=jnp.where(kicked, with_player(s.kick_pos, kicker_right, ball), s.kick_pos),
+        kick_pos=jnp.where(kicked, with_player(s.kick_pos, kicker_right.astype(jnp.int32), ball), s.kick_pos),  # the kicking team's row
         stats=dataclasses.replace(s.stats, kicks=_count(s.stats.kicks, kicker_right, kicked), passes=passes),
     ), release
 
