@@ -20,9 +20,9 @@ import jax.numpy as jnp
 
 
 def dot(a, b):
-    """The dot products of ``a`` and ``b`` over their last axis (broadcast over the others)."""
-    na, nb = jnp.shape(a)[-1], jnp.shape(b)[-1]
-    return functools.reduce(operator.add, [a[..., min(i, na - 1)] * b[..., min(i, nb - 1)] for i in range(max(na, nb))])
+    """The dot products of ``a`` and ``b`` over their last axis, of one length (the others
+    broadcast)."""
+    return functools.reduce(operator.add, [a[..., i] * b[..., i] for i in range(jnp.shape(a)[-1])])
 
 
 def norm(v):
