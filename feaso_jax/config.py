@@ -73,9 +73,19 @@ class EvaluationConfig:
     common_keys: bool = False
     """Common random numbers: every candidate of a generation plays the same p matches per
     opponent (false: each candidate slot has keys of its own, as the paper's separate runs)."""
+    styles: int = 0
+    """Attack styles per generation: this many fresh draws from the attack-style space
+    (``styles``, docs/teams.md), common to all candidates of the generation, each played on p
+    matches beside the named opponents (0: the named opponents alone)."""
     aggregate: str = "pfem"
-    """What selection ranks: "pfem" (mean - variance over the replicas, Table 4) or "mean" (the
-    mean fitness per match, what a fresh benchmark measures)."""
+    """What selection ranks: "pfem" (mean - variance over the replicas, Table 4), "mean" (the
+    mean fitness per match, what a fresh benchmark measures) or "tail" (the mean, blended with
+    the mean of the worst of the named opponents: a risk-aware score)."""
+    tail_fraction: float = 0.25
+    """"tail": the share of the named opponents (the worst ones, at least one) whose mean
+    fitness is the tail term."""
+    tail_weight: float = 0.5
+    """"tail": the tail term's weight against the mean over every opponent and style."""
     physics: str = EngineParams.physics
     """The ball's physics (docs/engine.md): "ball", MuJoCo's soft-contact model for the one free
     body, or "mjx", MJX's full pipeline on the pitch model (the engine of the runs before
@@ -254,7 +264,10 @@ def _check(cfg: Config, src: str) -> None:
             need(problem is None, key, problem)
         need(len(set(names)) == len(names), key, "lists a team twice")
     need(1 <= ev.replicas <= 10_000, "evaluation.replicas", f"p must be in [1, 10000], got {ev.replicas}")
-    need(ev.aggregate in ("pfem", "mean"), "evaluation.aggregate", f'must be "pfem" or "mean", got {ev.aggregate!r}')
+    need(ev.aggregate in ("pfem", "mean", "tail"), "evaluation.aggregate", f'must be "pfem", "mean" or "tail", got {ev.aggregate!r}')
+    need(0 <= ev.styles <= 10_000, "evaluation.styles", f"must be in [0, 10000], got {ev.styles}")
+    need(0 < ev.tail_fraction <= 1, "evaluation.tail_fraction", f"must be in (0, 1], got {ev.tail_fraction}")
+    need(0 <= ev.tail_weight <= 1, "evaluation.tail_weight", f"must be in [0, 1], got {ev.tail_weight}")
     need(0 < ev.match_seconds <= 3600, "evaluation.match_seconds", f"must be in (0, 3600] s, got {ev.match_seconds}")
     need(0 <= ev.penalty_fraction <= 1, "evaluation.penalty_fraction", f"must be in [0, 1], got {ev.penalty_fraction}")
     need(0 <= ev.batch_size <= 10_000_000, "evaluation.batch_size", f"must be in [0, 10000000], got {ev.batch_size}")

@@ -19,7 +19,7 @@ import jax
 import jax.numpy as jnp
 
 from feaso_jax.config import Config
-from feaso_jax.ea.estimates import Estimates
+from feaso_jax.ea.estimates import Estimates, aggregate_of
 from feaso_jax.ea.history import History
 from feaso_jax.evaluation.pfem import home_space, matches_per_candidate
 
@@ -97,7 +97,7 @@ def tell_initial(cfg: Config, key, candidates, match_fitness) -> CMAState:
     k_main, k_gen = jax.random.split(key)
     k_init, k_ask = jax.random.split(k_gen)
     z, es_state = _sample(cfg, k_ask, _first_state(cfg, k_init))
-    f = Estimates.of(match_fitness).score(cfg.evaluation.aggregate)
+    f = Estimates.of(match_fitness).score(*aggregate_of(cfg.evaluation))
     k_main, k_tell = jax.random.split(k_main)
     es_state = _told(cfg, k_tell, es_state, z, f[1:])
     history = History.start(cfg.ea.generations, candidates[1:], f[1:], f[0], n * matches_per_candidate(cfg.evaluation))
@@ -119,7 +119,7 @@ def ask(cfg: Config, s: CMAState):
 def tell(cfg: Config, s: CMAState, candidates, match_fitness) -> CMAState:
     key, k_ask, k_tell = _draws(s)
     z, es_state = _sample(cfg, k_ask, s.es_state)  # the samples ``ask`` turned into candidates
-    f = Estimates.of(match_fitness).score(cfg.evaluation.aggregate)
+    f = Estimates.of(match_fitness).score(*aggregate_of(cfg.evaluation))
     es_state = _told(cfg, k_tell, es_state, z, f)
     generation = s.generation + 1
     matches = candidates.shape[0] * matches_per_candidate(cfg.evaluation)

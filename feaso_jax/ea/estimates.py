@@ -15,6 +15,7 @@ matches' fitness, so merging two is an addition and the PFEM aggregate over the 
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import jax
 import jax.numpy as jnp
@@ -57,10 +58,24 @@ class Estimates:
         sample_var = var * self.count / jnp.maximum(self.count - 1, 1)
         return jnp.sqrt(jnp.sum(sample_var / self.count, axis=-1)) / self.count.shape[-1]
 
-    def score(self, aggregate: str):
+    def score(self, aggregate: str, named: int = 0, tail_fraction: float = 0.25, tail_weight: float = 0.5):
         """(n,) what selection ranks: "pfem", the mean over opponents of mean - variance over the
-        pooled matches (Table 4: with p matches of one generation, exactly PFEM), or "mean"."""
+        pooled matches (Table 4: with p matches of one generation, exactly PFEM); "mean"; or
+        "tail", the risk-aware aggregate: (1 - tail_weight) x the mean + tail_weight x the mean
+        of the worst ``tail_fraction`` of the first ``named`` columns (the named opponents, whose
+        identity is the same every generation; a column of fresh styles pools a new style each
+        generation, so its pooled mean says nothing of a worst case)."""
         if aggregate == "mean":
             return self.mean()
         mean, var = self._per_opponent()
+        if aggregate == "tail":
+            worst = max(1, math.ceil(tail_fraction * named))
+            tail = jnp.mean(jnp.sort(mean[:, :named], axis=-1)[:, :worst], axis=-1)
+            return (1.0 - tail_weight) * jnp.mean(mean, axis=-1) + tail_weight * tail
         return jnp.mean(mean - var, axis=-1)
+
+
+def aggregate_of(ev) -> tuple:
+    """``Estimates.score``'s arguments for the evaluation config ``ev`` (``evaluation.aggregate``
+    and its tail settings, the named opponents being ``evaluation.opponents``)."""
+    return ev.aggregate, len(ev.opponents), ev.tail_fraction, ev.tail_weight

@@ -28,7 +28,7 @@ import jax.numpy as jnp
 
 from feaso_jax.config import Config
 from feaso_jax.ea import operators as op
-from feaso_jax.ea.estimates import Estimates
+from feaso_jax.ea.estimates import Estimates, aggregate_of
 from feaso_jax.ea.history import History
 from feaso_jax.evaluation.pfem import home_space, matches_per_candidate
 
@@ -68,7 +68,7 @@ def tell_initial(cfg: Config, key, candidates, match_fitness) -> FeasoState:
     """The initial population's state from its matches' fitness (n, opponents, p)."""
     n = candidates.shape[0]
     est = Estimates.of(match_fitness)
-    f = est.score(cfg.evaluation.aggregate)
+    f = est.score(*aggregate_of(cfg.evaluation))
     key, _ = jax.random.split(key)
     population = candidates[1:]
     return FeasoState(
@@ -101,19 +101,19 @@ def ask(cfg: Config, s: FeasoState):
 @functools.partial(jax.jit, static_argnums=0)
 def tell(cfg: Config, s: FeasoState, candidates, match_fitness) -> FeasoState:
     """Step 4 with the candidates' matches: steady-state truncation plus the random individuals."""
-    ea, agg = cfg.ea, cfg.evaluation.aggregate
+    ea, agg = cfg.ea, aggregate_of(cfg.evaluation)
     r, n_new = ea.parents, ea.parents + ea.random_injections
     key = _draws(s)[0]
     est = Estimates.of(match_fitness)
-    new_f = est.score(agg)[:n_new]
+    new_f = est.score(*agg)[:n_new]
     children, randoms = candidates[:r], candidates[r:n_new]
     pop_est = s.estimates.merge(est.take(slice(n_new, None))) if ea.reevaluate else s.estimates
     pool = jnp.concatenate([s.population, children])
     pool_est = pop_est.concat(est.take(slice(0, r)))
-    order = op.survivors(pool_est.score(agg), ea.population - ea.random_injections)
+    order = op.survivors(pool_est.score(*agg), ea.population - ea.random_injections)
     population = jnp.concatenate([pool[order], randoms])
     estimates = pool_est.take(order).concat(est.take(slice(r, n_new)))
-    fitness = estimates.score(agg)
+    fitness = estimates.score(*agg)
     generation = s.generation + 1
     matches = candidates.shape[0] * matches_per_candidate(cfg.evaluation)
     history = s.history.record(generation, population, fitness, candidates[:n_new], new_f, matches)

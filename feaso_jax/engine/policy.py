@@ -178,28 +178,48 @@ class Mixture(Team):
 
     A batch of matches against different opponents is then one ``vmap`` (each match switches
     to its own opponent's policy and skill), so a generation evaluated against a list of
-    opponents is still one batched rollout (paper section 5.1, generalisation)."""
+    opponents is still one batched rollout (paper section 5.1, generalisation).
+
+    A member with a strategy space (the attack-style space ``styles``) plays the vector that
+    each match carries: the parameter is then (index, vector of ``vector_dim``), and the other
+    members ignore the vector."""
 
     members: tuple = ()
+    vector_dim: int = 0  # the one space's dimension among the members, 0 if none has a space
+
+    def member_params(self, params):
+        """(index, the vector for the members with a space, or None)."""
+        return params if self.vector_dim else (params, None)
 
     def skill(self, params):
-        speeds = jnp.array([t.speed for t in self.members], jnp.float32)
-        noises = jnp.array([t.kick_noise for t in self.members], jnp.float32)
-        return speeds[params], noises[params]
+        index, vector = self.member_params(params)
+        if vector is None:
+            speeds = jnp.array([t.speed for t in self.members], jnp.float32)
+            noises = jnp.array([t.kick_noise for t in self.members], jnp.float32)
+            return speeds[index], noises[index]
+        skills = [t.skill(vector if t.space is not None else ()) for t in self.members]
+        return jnp.stack([s[0] for s in skills])[index], jnp.stack([s[1] for s in skills])[index]
 
 
 def mixture(teams) -> Mixture:
-    """One ``Mixture`` of ``teams`` (each with its own default parameters)."""
+    """One ``Mixture`` of ``teams`` (each with its own default parameters, or a vector per match
+    for the one space among them)."""
     teams = tuple(teams)
     if not teams:
         raise ValueError("a mixture needs at least one team")
+    dims = {t.space.dim for t in teams if t.space is not None}
+    if len(dims) > 1:
+        raise ValueError("the teams of a mixture may have one strategy space among them")
+    dim = dims.pop() if dims else 0
 
-    def act(index, obs, key):
-        branches = [lambda o, k, t=t: t.act(t.default_params, o, k) for t in teams]
+    def act(params, obs, key):
+        index, vector = (params if dim else (params, None))
+        branches = [lambda o, k, t=t: t.act(vector if t.space is not None else t.default_params, o, k) for t in teams]
         return jax.lax.switch(index, branches, obs, key)
 
     names = "+".join(t.name for t in teams)
-    return Mixture(names, f"one of {', '.join(t.name for t in teams)} per match", act, jnp.int32(0), members=teams)
+    default = (jnp.int32(0), jnp.zeros(dim, jnp.float32)) if dim else jnp.int32(0)
+    return Mixture(names, f"one of {', '.join(t.name for t in teams)} per match", act, default, members=teams, vector_dim=dim)
 
 
 def formation_targets(team: Team, params, ball):

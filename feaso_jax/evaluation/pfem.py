@@ -41,6 +41,7 @@ from feaso_jax.engine.params import EngineParams
 from feaso_jax.engine.policy import StrategySpace, Team, mixture
 from feaso_jax.engine.stats import FitnessParams, fitness
 from feaso_jax.teams import get_team, home_team
+from feaso_jax.teams.styles import STYLES
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -58,6 +59,12 @@ class Arena:
     seconds: float
     batch_size: int = 0  # matches per device call, 0 for all at once
     mesh: Mesh | None = None  # the devices the matches are sharded over (None: one device)
+    styles: int = 0  # columns of attack styles after the named opponents (evaluation.styles)
+
+    @property
+    def columns(self) -> int:
+        """The opponent columns a candidate plays: the named opponents, then the styles."""
+        return len(self.opponent_names) + self.styles
 
     @property
     def devices(self) -> int:
@@ -88,11 +95,41 @@ def make_arena(engine: Engine, cfg: EvaluationConfig, mesh: Mesh | None = None, 
         engine=engine,
         home=home_team(cfg.home),
         opponent_names=tuple(cfg.opponents),
-        opponents_team=mixture([get_team(n) for n in cfg.opponents]),
+        opponents_team=_opponents_team(tuple(cfg.opponents), cfg.styles > 0),
         seconds=cfg.match_seconds,
         batch_size=cfg.batch_size if batch_size is None else batch_size,
         mesh=mesh,
+        styles=cfg.styles,
     )
+
+
+@functools.lru_cache(maxsize=64)
+def _opponents_team(names: tuple[str, ...], styles: bool) -> Team:
+    """One ``Mixture`` of the named opponents, and the attack-style space last when ``styles``
+    (the same object for the same list: it keys compiled kernels)."""
+    return mixture([*(get_team(n) for n in names), *([STYLES] if styles else [])])
+
+
+STYLE_DRAW = 0x57E1
+"""The fold-in of a match key that draws a style from it (``style_of``)."""
+
+
+def style_of(keys):
+    """A style of the attack-style space per key (M, 2), drawn uniformly in its box."""
+    return jax.vmap(lambda k: STYLES.space.random(jax.random.fold_in(k, STYLE_DRAW), 1)[0])(keys)
+
+
+def away_params(named: int, styles: int, column, style_keys):
+    """The opponents' ``Mixture`` parameter of matches against ``column`` (M,), of ``named``
+    opponents then ``styles`` style columns: the column itself without styles; else (the
+    member's index, the style vector: for a style column the draw of its ``style_keys`` (M, 2),
+    zeros for the named ones)."""
+    column = jnp.asarray(column, jnp.int32)
+    if not styles:
+        return column
+    is_style = column >= named
+    vector = jnp.where(is_style[:, None], style_of(style_keys), 0.0)
+    return jnp.where(is_style, named, column), vector
 
 
 def home_space(cfg: EvaluationConfig) -> StrategySpace:
@@ -101,7 +138,7 @@ def home_space(cfg: EvaluationConfig) -> StrategySpace:
 
 
 def matches_per_candidate(cfg: EvaluationConfig) -> int:
-    return len(cfg.opponents) * cfg.replicas
+    return (len(cfg.opponents) + cfg.styles) * cfg.replicas
 
 
 def _constrain(mesh: Mesh | None, tree, spec):
@@ -119,19 +156,27 @@ def replicated(mesh: Mesh | None, tree):
 COMMON_SLOT = 0xC0DE_0000
 """The candidate index of every match key under ``evaluation.common_keys``: all candidates of a
 generation play the keys of this one slot (above any slot a generation can have)."""
+STYLE_SLOT = 0x57E1_0000
+"""The candidate index of the keys that draw a generation's styles (one per style column, the
+same for every candidate and replica: ``match_inputs``)."""
 
 
 @functools.partial(jax.jit, static_argnums=0)
 def match_inputs(cfg: EvaluationConfig, seed, generation, candidates):
     """The matches that score ``candidates`` (n, d) in ``generation`` of the run ``seed``,
-    candidate-major: (home strategies (M, d), opponent indices (M,), keys (M, 2)) with
-    M = n x opponents x replicas. The candidate in row i is slot i of the generation; under
-    ``common_keys`` every slot plays the same keys (common random numbers)."""
-    n, n_opp, p = candidates.shape[0], len(cfg.opponents), cfg.replicas
+    candidate-major: (home strategies (M, d), the opponents' parameters (``away_params``: their
+    indices, with the styles' vectors under ``evaluation.styles``), keys (M, 2)) with
+    M = n x columns x replicas. The candidate in row i is slot i of the generation; under
+    ``common_keys`` every slot plays the same keys (common random numbers). Style column j
+    plays the style drawn from the key (seed, generation, STYLE_SLOT, 0, j): fresh every
+    generation, common to every candidate and replica."""
+    n, n_opp, p = candidates.shape[0], len(cfg.opponents) + cfg.styles, cfg.replicas
     cand, opp, rep = jnp.meshgrid(jnp.arange(n), jnp.arange(n_opp), jnp.arange(p), indexing="ij")
     slot = jnp.full_like(cand, COMMON_SLOT) if cfg.common_keys else cand
     keys = rollout.match_keys(seed, generation, slot, rep, opp).reshape(-1, 2)
-    return candidates[cand.reshape(-1)], opp.reshape(-1).astype(jnp.int32), keys
+    opp = opp.reshape(-1)
+    style_keys = rollout.match_keys(seed, generation, STYLE_SLOT, 0, opp) if cfg.styles else None
+    return candidates[cand.reshape(-1)], away_params(len(cfg.opponents), cfg.styles, opp, style_keys), keys
 
 
 def play(arena: Arena, home_params, away_params, keys, batch_size: int | None = None):
@@ -197,4 +242,4 @@ def _on_host(tree):
 def match_fitness(cfg: EvaluationConfig, stats, n: int):
     """The fitness of every match (Eq. 4) of n candidates laid out by ``match_inputs``, shaped
     (n, opponents, replicas): what the optimizers receive (``ea.estimates`` pools them)."""
-    return fitness(stats, FitnessParams(cfg.penalty_fraction)).reshape(n, len(cfg.opponents), cfg.replicas)
+    return fitness(stats, FitnessParams(cfg.penalty_fraction)).reshape(n, len(cfg.opponents) + cfg.styles, cfg.replicas)

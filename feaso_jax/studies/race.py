@@ -31,7 +31,7 @@ import numpy as np
 from feaso_jax.config import RaceConfig
 from feaso_jax.engine import rollout
 from feaso_jax.engine.stats import FitnessParams
-from feaso_jax.evaluation.pfem import Arena, home_space, play
+from feaso_jax.evaluation.pfem import Arena, away_params, home_space, play
 from feaso_jax.studies import run_dir, significance
 from feaso_jax.studies.benchmark import per_match
 
@@ -45,14 +45,20 @@ CONFIRM_STREAM = 0xC0F1_0000
 
 def play_common(arena: Arena, strategies, matches: int, stream: int, index: int, seed: int,
                 params: FitnessParams) -> dict[str, np.ndarray]:
-    """Every strategy (k, d) on the same ``matches`` keys per opponent of ``arena``, as one batch.
-    Returns per-match "fitness" and "goals_against" shaped (k, opponents, matches)."""
-    k, n_opp = strategies.shape[0], len(arena.opponent_names)
+    """Every strategy (k, d) on the same ``matches`` keys per opponent column of ``arena``, as one
+    batch (a style column's every match a fresh style, drawn from its key). Returns per-match
+    ``RACED`` measures shaped (k, columns, matches)."""
+    k, n_opp = strategies.shape[0], arena.columns
     cand, opp, i = np.meshgrid(np.arange(k), np.arange(n_opp), np.arange(matches), indexing="ij")
     keys = rollout.match_keys(seed, stream, index, opp.reshape(-1), i.reshape(-1))
-    stats = play(arena, jnp.asarray(strategies)[cand.reshape(-1)], jnp.asarray(opp.reshape(-1), jnp.int32), keys)
+    away = away_params(len(arena.opponent_names), arena.styles, opp.reshape(-1), keys)
+    stats = play(arena, jnp.asarray(strategies)[cand.reshape(-1)], away, keys)
     measures = per_match(stats, params)
-    return {m: measures[m].reshape(k, n_opp, matches) for m in ("fitness", "goals_against")}
+    return {m: measures[m].reshape(k, n_opp, matches) for m in RACED}
+
+
+RACED = ("fitness", "goals_against", "goals_for")
+"""The measures a race keeps per match: it ranks by the fitness, reports the goals both ways."""
 
 
 def run_contestants(alg, cfg, state, k: int) -> tuple[np.ndarray, list[str]]:
@@ -98,7 +104,8 @@ def _identity(arena: Arena, strategies: np.ndarray, names: list[str], rc: RaceCo
               params: FitnessParams) -> str:
     """A digest of everything that decides a race's matches and answer: a progress file written
     for another race is not this one's."""
-    return run_dir.identity(strategies, [arena.home.name, list(arena.opponent_names), arena.seconds, repr(arena.engine.params),
+    return run_dir.identity(strategies, [arena.home.name, list(arena.opponent_names), arena.styles, list(RACED), arena.seconds,
+                                         repr(arena.engine.params),
                                          names, [rc.matches, rc.eta, rc.confirm_matches], seed, repr(params)])
 
 
@@ -112,7 +119,7 @@ def _load_progress(path: Path | None, identity: str) -> dict | None:
         saved = run_dir.kept(path, identity)
         if saved is None:
             return None
-        saved["total"] = {m: np.asarray(saved["total"][m], np.float64) for m in ("fitness", "goals_against")}
+        saved["total"] = {m: np.asarray(saved["total"][m], np.float64) for m in RACED}
         saved["played"], saved["alive"] = np.asarray(saved["played"], np.int64), np.asarray(saved["alive"], np.int64)
         return saved
     except (ValueError, KeyError, TypeError) as e:
@@ -138,7 +145,7 @@ def race(arena: Arena, strategies, names: list[str], rc: RaceConfig, seed: int, 
     if saved is not None:
         total, played, alive, rounds = saved["total"], saved["played"], saved["alive"], saved["rounds"]
     else:
-        total = {m: np.zeros((k, len(arena.opponent_names))) for m in ("fitness", "goals_against")}
+        total = {m: np.zeros((k, arena.columns)) for m in RACED}
         played = np.zeros(k, np.int64)  # matches per opponent
         alive = np.arange(k)
         rounds = []
@@ -172,7 +179,7 @@ def race(arena: Arena, strategies, names: list[str], rc: RaceConfig, seed: int, 
     pair = np.stack([strategies[winner], strategies[0]])
     conf = play_common(arena, pair, rc.confirm_matches, CONFIRM_STREAM, 0, seed, params)
     confirmation = {}
-    for key in ("fitness", "goals_against"):
+    for key in RACED:
         a, b = conf[key][0].reshape(-1), conf[key][1].reshape(-1)
         confirmation[key] = {
             "winner": significance.mean_ci(a), "kkbase": significance.mean_ci(b),
@@ -180,10 +187,11 @@ def race(arena: Arena, strategies, names: list[str], rc: RaceConfig, seed: int, 
         }
     result = {
         "opponents": list(arena.opponent_names),
+        "styles": arena.styles,
         "seconds": arena.seconds,
         "seed": seed,
         "config": {"candidates": k, "matches": rc.matches, "eta": rc.eta, "confirm_matches": rc.confirm_matches},
-        "matches_played": int(played.sum() * len(arena.opponent_names) + 2 * rc.confirm_matches * len(arena.opponent_names)),
+        "matches_played": int(played.sum() * arena.columns + 2 * rc.confirm_matches * arena.columns),
         "rounds": rounds,
         "winner": {"name": names[winner], "index": winner, "strategy": strategies[winner].tolist(),
                    "is_kkbase": winner == 0},
@@ -199,7 +207,8 @@ def markdown(result: dict) -> str:
     f, g = c["fitness"], c["goals_against"]
     n = f["winner"]["n"]
     lines = [
-        f"# Race of {result['config']['candidates']} candidates against {', '.join(result['opponents'])}",
+        f"# Race of {result['config']['candidates']} candidates against {', '.join(result['opponents'])}"
+        + (f" and {result['styles']} columns of fresh styles" if result.get("styles") else ""),
         "",
         f"Winner: **{w['name']}**" + (" (KKBase itself: no candidate beat the seed)" if w["is_kkbase"] else ""),
         "",
@@ -208,7 +217,10 @@ def markdown(result: dict) -> str:
         "| | winner | KKBase | difference [95 % CI] | paired p |",
         "| --- | --- | --- | --- | --- |",
     ]
-    for label, x in (("fitness per match", f), ("goals against per match", g)):
+    rows = [("fitness per match", f), ("goals against per match", g)]
+    if "goals_for" in c:
+        rows.append(("goals for per match", c["goals_for"]))
+    for label, x in rows:
         lines.append(f"| {label} | {x['winner']['mean']:.3f} | {x['kkbase']['mean']:.3f} | "
                      f"{x['mean_difference']:+.3f} [{x['difference_low']:+.3f}, {x['difference_high']:+.3f}] | "
                      f"{significance.format_p(x['paired']['p'], 'nan')} |")

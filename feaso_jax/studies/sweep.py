@@ -47,7 +47,7 @@ import numpy as np
 from feaso_jax import config as config_mod
 from feaso_jax.ea.generation import Run, advance, state_shape
 from feaso_jax.errors import UserError
-from feaso_jax.evaluation.pfem import engine_for, make_arena, play
+from feaso_jax.evaluation.pfem import away_params, engine_for, make_arena, play
 from feaso_jax.studies import run_dir as run_mod
 
 SWEPT_TABLES = ("ea", "evaluation", "es", "cmaes")
@@ -285,7 +285,7 @@ class Cell:
 
 
 def _arena_key(cfg: config_mod.Config):
-    return (cfg.evaluation.home, tuple(cfg.evaluation.opponents), cfg.evaluation.match_seconds, cfg.evaluation.physics)
+    return (cfg.evaluation.home, tuple(cfg.evaluation.opponents), cfg.evaluation.styles, cfg.evaluation.match_seconds, cfg.evaluation.physics)
 
 
 def open_cells(root: Path, sw: Sweep, mesh=None) -> tuple[list[Cell], dict]:
@@ -382,10 +382,12 @@ def reevaluate(sw: Sweep, cells: list[Cell], arenas: dict) -> dict:
     for k, arena in arenas.items():
         group = [c for c in cells if _arena_key(c.setting.cfg) == k]
         keys = jnp.concatenate([match_keys(sw.reevaluate_seed, o, n) for o in arena.opponent_names])
-        away = jnp.repeat(jnp.arange(len(arena.opponent_names), dtype=jnp.int32), n)
+        column = jnp.repeat(jnp.arange(len(arena.opponent_names), dtype=jnp.int32), n)
+        away = away_params(len(arena.opponent_names), arena.styles, column, keys)  # the named opponents only
         strategies = jnp.stack([arena.home.space.x_seed] + [jnp.asarray(c.run.state.history.best) for c in group])
-        m = keys.shape[0]
-        stats = jax.device_get(play(arena, jnp.repeat(strategies, m, axis=0), jnp.tile(away, len(strategies)), jnp.tile(keys, (len(strategies), 1))))
+        m, tiles = keys.shape[0], len(strategies)
+        away = jax.tree.map(lambda a: jnp.tile(a, (tiles,) + (1,) * (a.ndim - 1)), away)
+        stats = jax.device_get(play(arena, jnp.repeat(strategies, m, axis=0), away, jnp.tile(keys, (tiles, 1))))
         for i, c in enumerate(group):
             values = per_match(stats, FitnessParams(c.setting.cfg.evaluation.penalty_fraction))
             out[str(c.path)] = {"kkbase": {q: v[:m] for q, v in values.items()},

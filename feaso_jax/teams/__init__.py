@@ -1,4 +1,6 @@
-"""Team policies: the FEASO home team, the five opponents and two scripted test teams."""
+"""Team policies: the FEASO home team, the five opponents, the attack-style space and two
+scripted test teams; a team file (``PATH.py:NAME``) or a strategy file (``PATH.json``) names a
+team too."""
 
 from feaso_jax.engine.policy import Team
 from feaso_jax.errors import UserError
@@ -6,26 +8,39 @@ from feaso_jax.teams.from_file import is_file_spec, key_index, load_team
 from feaso_jax.teams.home import HOME
 from feaso_jax.teams.opponents import OPPONENTS
 from feaso_jax.teams.scripted import CHASER, STATUE
+from feaso_jax.teams.styles import STYLES
 
-TEAMS: dict[str, Team] = {t.name: t for t in (*OPPONENTS, CHASER, STATUE, HOME)}
+TEAMS: dict[str, Team] = {t.name: t for t in (*OPPONENTS, CHASER, STATUE, HOME, STYLES)}
 """Every built-in team by name (opponents first, in docs/design.md §5 order; the order numbers
 the teams in match keys, so a new team goes last)."""
 
 
 def get_team(name: str) -> Team:
-    """A built-in team by name, or a team from a user's file (``path/to/file.py:NAME``,
-    ``teams.from_file``); anything else is a ``UnknownTeamError``."""
+    """A built-in team by name, a team from a user's file (``path/to/file.py:NAME``,
+    ``teams.from_file``) or a strategy file (``path/to/style.json``: its team playing that
+    strategy, ``teams.strategy.strategy_team``); anything else is a ``UnknownTeamError``."""
     if name in TEAMS:
         return TEAMS[name]
     if is_file_spec(name):
         return load_team(name)
-    raise UnknownTeamError(f"unknown team {name!r} (choose from {', '.join(TEAMS)}, or PATH.py:NAME for a team file)")
+    if name.endswith(".json"):
+        from feaso_jax.teams.strategy import strategy_team
+
+        return strategy_team(name)
+    raise UnknownTeamError(f"unknown team {name!r} (choose from {', '.join(TEAMS)}, PATH.py:NAME for a team file "
+                           "or PATH.json for a strategy file)")
 
 
 def team_index(name: str) -> int:
     """A number that identifies the team in match keys: its place in ``TEAMS``, or a stable
     number for a team file."""
     return list(TEAMS).index(name) if name in TEAMS else key_index(name)
+
+
+def names_team(name: str) -> bool:
+    """Whether ``name`` has the form of a team (built in, ``PATH.py:NAME`` or ``PATH.json``),
+    before any file is read."""
+    return name in TEAMS or is_file_spec(name) or name.endswith(".json")
 
 
 class UnknownTeamError(UserError):
@@ -52,7 +67,7 @@ def home_side(spec: str, keys, strategy=None, team: Team = HOME):
     import jax
     import jax.numpy as jnp
 
-    if spec in TEAMS or is_file_spec(spec):
+    if names_team(spec):
         team = get_team(spec)
         if team.space is None:
             return team, ()

@@ -135,7 +135,7 @@ DIRECT_BASE = jnp.array(
 )
 
 
-def _cover_point(ball, distance):
+def cover_point(ball, distance):
     """A point ``distance`` from the ball on the way to our own goal (where a defender blocks)."""
     own_goal = jnp.array([-HL, 0.0])
     return ball + distance * (own_goal - ball) / jnp.maximum(norm(own_goal - ball), 1e-6)
@@ -158,7 +158,7 @@ DIRECT_COVER = 3  # the defender who stands between the ball and our goal
 def _direct_plan(obs, shoot_from, press):
     ball = obs.ball_pos
     target = formation(DIRECT_BASE, ball, jnp.array([0.8, 0.4]))
-    target = target.at[DIRECT_COVER].set(jnp.where(ball[0] < 0, _cover_point(ball, 3.0), target[DIRECT_COVER]))
+    target = target.at[DIRECT_COVER].set(jnp.where(ball[0] < 0, cover_point(ball, 3.0), target[DIRECT_COVER]))
     aim = shoot_or_dribble(ball, obs.opp_pos, shoot_from)
     # the second player runs ahead of the ball to collect the dribble
     run = ball + jnp.array([3.5, -1.5 * jnp.sign(ball[1])])
@@ -167,7 +167,7 @@ def _direct_plan(obs, shoot_from, press):
         ours = jnp.min(norm(obs.own_pos - ball))
         theirs = jnp.min(norm(obs.opp_pos - ball))
         pressing = (theirs < ours) | (obs.situation == THEIR_RESTART)
-        run = jnp.where(pressing, _cover_point(ball, 1.5), run)
+        run = jnp.where(pressing, cover_point(ball, 1.5), run)
     return _act(obs, target, aim, [(_second(obs, taker(obs)), run)])
 
 

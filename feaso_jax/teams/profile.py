@@ -32,7 +32,7 @@ def profile(engine, opponents: list[Team], sides=HOME_SIDES, matches=256, second
         against = {}
         for side in sides:
             h, hp = home_side(HOME_SIDES[side], keys)
-            st = jax.device_get(rollout.play_matches(engine, h, team, hp, jnp.zeros(matches), keys, seconds))
+            st = jax.device_get(rollout.play_matches(engine, h, team, hp, (), keys, seconds))
             goals = st.goals[:, 1].astype(float)
             against[side] = goals
             scored = st.goals[:, 1].sum()

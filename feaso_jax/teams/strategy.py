@@ -13,6 +13,7 @@ the field.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 import os
@@ -77,7 +78,7 @@ def _vector(path: Path, data: dict, space: StrategySpace) -> np.ndarray:
         v = data[name]
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
             raise StrategyFileError(f"{path}: field {name!r}: expected a number ({unit}), got {json.dumps(v)}")
-        if not lo <= v <= hi:
+        if not lo <= np.float32(v) <= hi:  # the bounds are float32 numbers (0.3 is a little above 0.3)
             raise StrategyFileError(f"{path}: field {name!r}: {v} is outside the bounds [{lo:g}, {hi:g}] {unit}")
         x.append(float(v))
     return np.array(x, np.float32)
@@ -95,6 +96,20 @@ def _unique_keys(path):
         return dict(pairs)
 
     return hook
+
+
+def strategy_team(path: str) -> Team:
+    """The team of the strategy file ``path`` playing that strategy, as a fixed team (no space:
+    a style of ``styles`` is an opponent, a koalas strategy an away side), named ``path``; the
+    same object while the file is unchanged (a team keys the compiled match kernels)."""
+    strategy = load_strategy(path)
+    return _fixed(path, strategy.team, strategy.x.tobytes())
+
+
+@functools.lru_cache(maxsize=256)
+def _fixed(path: str, team: Team, x: bytes) -> Team:
+    vector = np.frombuffer(x, np.float32).copy()
+    return dataclasses.replace(team, name=path, description=f"{team.name} playing {path}", default_params=vector, space=None)
 
 
 def strategy_dict(x, team: Team = HOME) -> dict:
