@@ -147,6 +147,12 @@ class BenchmarkConfig:
     """Significance level of the "significant" column (Table 11)."""
     batch_size: int = 0
     """Matches per device call, 0 for each opponent's 3 x matches at once."""
+    styles: int = 0
+    """The generalisation benchmark: KKBase and the strategy against this many fresh styles of
+    the attack-style space, drawn from the benchmark's seed in a stream no run trains on (0:
+    none)."""
+    style_matches: int = 32
+    """Matches per home team against each fresh style."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -291,6 +297,8 @@ def _check(cfg: Config, src: str) -> None:
     need(0 <= bm.batch_size <= 10_000_000, "benchmark.batch_size", f"must be in [0, 10000000], got {bm.batch_size}")
     need(bm.matches <= 1_000_000 and bm.training_matches <= 1_000_000, "benchmark.matches", "must be <= 1000000")
     need(-2**31 <= bm.seed < 2**31, "benchmark.seed", f"must be in [-2^31, 2^31), got {bm.seed}")
+    need(0 <= bm.styles <= 100_000, "benchmark.styles", f"must be in [0, 100000], got {bm.styles}")
+    need(2 <= bm.style_matches <= 1_000_000, "benchmark.style_matches", f"must be in [2, 1000000], got {bm.style_matches}")
 
 
 def from_dict(data: dict, source: str = "<dict>", required=()) -> Config:

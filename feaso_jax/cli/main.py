@@ -586,7 +586,8 @@ def cmd_benchmark(args) -> int:
 
     strategy_path, strategy, run_dir = args.strategy
     flags = {k: v for k, v in (("opponents", args.opponents), ("matches", args.matches), ("seconds", args.seconds),
-                               ("seed", args.seed), ("batch_size", args.batch_size)) if v is not None}
+                               ("seed", args.seed), ("batch_size", args.batch_size), ("styles", args.styles),
+                               ("style_matches", args.style_matches)) if v is not None}
     if args.matches is not None:
         flags["training_matches"] = 0  # --matches N: N against every opponent
     cfg = (config_mod.load(args.config, required=(), overrides=args.set) if args.config
@@ -611,14 +612,16 @@ def cmd_benchmark(args) -> int:
 
     plan = benchmark.opponent_plan(bm)
     device = jax.devices()[0].device_kind
+    styles = [(f"{bm.styles} styles", 2 * bm.styles * bm.style_matches)] if bm.styles else []
     _on_terminal(f"benchmark of {strategy_path} on {device}: " + ", ".join(f"{o} x {n}" for o, n in plan)
-                 + f" matches of {bm.seconds:g} s per home team")
-    progress = _MatchProgress(len(benchmark.HOME_TEAMS) * sum(n for _, n in plan))
+                 + f" matches of {bm.seconds:g} s per home team"
+                 + (f", then {bm.styles} fresh styles x {bm.style_matches} for KKBase and the strategy" if bm.styles else ""))
+    progress = _MatchProgress(len(benchmark.HOME_TEAMS) * sum(n for _, n in plan) + sum(n for _, n in styles))
     t0 = time.perf_counter()
     from feaso_jax.evaluation.pfem import engine_for
 
     def kept(opponent):
-        progress.skip(dict(plan)[opponent] * len(benchmark.HOME_TEAMS))
+        progress.skip(dict(styles)[opponent] if opponent in dict(styles) else dict(plan)[opponent] * len(benchmark.HOME_TEAMS))
         _progress(f"{opponent}: taken from the interrupted run of this benchmark ({partial})")
 
     result = benchmark.run(engine_for(cfg.evaluation), strategy, bm, FitnessParams(cfg.evaluation.penalty_fraction), progress.batches,
@@ -638,7 +641,8 @@ def cmd_benchmark(args) -> int:
         print((out / "benchmark.json").read_text(), end="")
     else:
         print(benchmark_report.markdown(result), end="")
-    print(f"wrote {out}: benchmark.md, benchmark.json, benchmark.csv, matches.csv, benchmark.png", file=sys.stderr)
+    print(f"wrote {out}: benchmark.md, benchmark.json, benchmark.csv, matches.csv, benchmark.png"
+          + (", styles.csv, styles.png" if bm.styles else ""), file=sys.stderr)
     return 0
 
 
@@ -952,6 +956,9 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--matches", type=_positive_int, default=None, help="matches per home team against every opponent")
     b.add_argument("--seconds", type=_positive_float, default=None, help="game time per match, s")
     b.add_argument("--seed", type=_seed, default=None, help="seed of the benchmark's match keys")
+    b.add_argument("--styles", type=_positive_int, default=None,
+                   help="also the generalisation benchmark: KKBase and the strategy against N fresh styles of the attack-style space")
+    b.add_argument("--style-matches", type=_positive_int, default=None, help="matches per home team against each fresh style (default 32)")
     b.add_argument("--batch-size", type=_positive_int, default=None, help="matches per device call (default: an opponent's all)")
     b.add_argument("--out", default=None, help="output directory (default RUN/benchmark for a run directory, else runs/benchmark-<time>)")
     b.add_argument("--json", action="store_true", help="print benchmark.json instead of the tables")

@@ -48,8 +48,9 @@ MEASURES = {
 }
 """Per-match measures (docs/design.md §6), each summarised by its mean and confidence interval."""
 
-TESTED = ("goals_against", "fitness")
-"""Measures compared between the home teams by t-tests (Table 11 tests the goals against)."""
+TESTED = ("goals_against", "goals_for", "fitness")
+"""Measures compared between the home teams by t-tests (Table 11 tests the goals against; the
+goals for say what a defence costs the attack)."""
 
 POWER = 0.8
 """The chance of detection behind each comparison's ``matches_needed``."""
@@ -166,34 +167,55 @@ def _kept(path: Path, identity: str):
 
 def run(engine, strategy, cfg: BenchmarkConfig, params: FitnessParams, progress=None, progress_dir: Path | None = None,
         on_kept=None) -> dict:
-    """The whole protocol. ``progress(label)`` gives an ``on_batch`` callback per opponent;
-    ``progress_dir`` keeps each opponent's measures once played and takes back those of this
-    benchmark (module doc), each announced by ``on_kept(opponent)``.
+    """The whole protocol, then (``cfg.styles``) the generalisation benchmark
+    (``studies.generalisation``). ``progress(label)`` gives an ``on_batch`` callback per
+    opponent; ``progress_dir`` keeps each opponent's measures once played and takes back those
+    of this benchmark (module doc), each announced by ``on_kept(opponent)``.
 
     Returns the result (``benchmark.json``'s content, with ``samples``: the per-match measures).
     """
     tables, samples, play_total = [], {}, 0.0
     for i, (opponent, matches) in enumerate(opponent_plan(cfg)):
         path = None if progress_dir is None else Path(progress_dir) / f"opponent-{i}.json"
-        identity = None if path is None else _identity(engine, strategy, opponent, matches, cfg.seconds, cfg.seed, params)
-        kept = None if path is None else _kept(path, identity)
-        if kept is not None:
-            s, play_s = kept
-            if on_kept is not None:
-                on_kept(opponent)
-        else:
-            s, play_s = play_opponent(
-                engine, opponent, strategy, matches, cfg.seconds, cfg.seed, params, cfg.batch_size,
-                progress(opponent) if progress else None,
-            )
-            if path is not None:  # NaN first-goal times (no goal) kept as such
-                run_dir.keep(path, identity, {"play_seconds": play_s,
-                                              "samples": {t: {m: v.tolist() for m, v in x.items()} for t, x in s.items()}})
+        identity = _identity(engine, strategy, opponent, matches, cfg.seconds, cfg.seed, params)
+        s, play_s, was_kept = _played(path, identity, lambda o=opponent, m=matches: play_opponent(
+            engine, o, strategy, m, cfg.seconds, cfg.seed, params, cfg.batch_size, progress(o) if progress else None))
+        if was_kept and on_kept is not None:
+            on_kept(opponent)
         samples[opponent] = s
         play_total += play_s
         tables.append({"opponent": opponent, "training": opponent == cfg.training_opponent, "matches": matches,
                        **summarise(s, cfg.confidence, cfg.alpha)})
-    return {"tables": holm_correct(tables, cfg.alpha), "samples": samples, "play_seconds": play_total}
+    result = {"tables": holm_correct(tables, cfg.alpha), "samples": samples}
+    if cfg.styles:
+        from feaso_jax.studies import generalisation
+
+        styles = generalisation.draw_styles(cfg.seed, cfg.styles)
+        path = None if progress_dir is None else Path(progress_dir) / "styles.json"
+        identity = _identity(engine, strategy, f"styles {cfg.styles}", cfg.style_matches, cfg.seconds, cfg.seed, params)
+        label = f"{cfg.styles} styles"
+        s, play_s, was_kept = _played(path, identity, lambda: generalisation.play(
+            engine, strategy, styles, cfg.style_matches, cfg.seconds, cfg.seed, params, cfg.batch_size,
+            progress(label) if progress else None))
+        if was_kept and on_kept is not None:
+            on_kept(label)
+        play_total += play_s
+        result["generalisation"] = generalisation.summarise(styles, s, cfg.confidence, cfg.alpha)
+        result["style_samples"] = s
+    return {**result, "play_seconds": play_total}
+
+
+def _played(path: Path | None, identity: str, play):
+    """(samples, play seconds, True) kept in ``path`` under ``identity``, else ``play()``'s (kept
+    there) and False."""
+    kept = None if path is None else _kept(path, identity)
+    if kept is not None:
+        return (*kept, True)
+    s, play_s = play()
+    if path is not None:  # NaN first-goal times (no goal) kept as such
+        run_dir.keep(path, identity, {"play_seconds": play_s, "samples": {t: {m: np.asarray(v).tolist() for m, v in x.items()}
+                                                                             for t, x in s.items()}})
+    return s, play_s, False
 
 
 def finite(x):

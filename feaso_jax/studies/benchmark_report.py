@@ -1,6 +1,8 @@
 """The benchmark's files: ``benchmark.json``, ``benchmark.md`` (laid out like the paper's Tables
 10-14), ``benchmark.csv`` (one row per opponent and team), ``matches.csv`` (every match) and
-``benchmark.png`` (bars with confidence intervals).
+``benchmark.png`` (bars with confidence intervals); with fresh styles (``--styles``) also
+``styles.csv`` (one row per style: its vector, both teams' goals against and for, the paired
+test) and ``styles.png`` (the styles on the dimensions that matter).
 
 They are written into a temporary directory renamed into place at the end, so a benchmark
 directory is complete or absent (docs/design.md §11).
@@ -17,7 +19,7 @@ import shutil
 from pathlib import Path
 
 from feaso_jax.studies.benchmark import HOME_TEAMS, MEASURES, POWER, finite
-from feaso_jax.studies.plots import benchmark_figure
+from feaso_jax.studies.plots import benchmark_figure, generalisation_figure
 from feaso_jax.studies.significance import format_p
 
 ROW_LABELS = {
@@ -88,7 +90,42 @@ def markdown(result: dict) -> str:
         out += ["", f"Holm p: the paired p after Holm-Bonferroni step-down correction over all {tests} paired tests of this "
                 f"benchmark (every opponent, comparison and measure). Matches needed: paired matches per team at which a paired t-test at "
                 f"{cfg['alpha']:g} sees the observed difference with power {POWER:g}."]
+        out += _trade_off(t)
+    if "generalisation" in result:
+        from feaso_jax.studies.generalisation import markdown as styles_markdown
+
+        out += ["", styles_markdown(result["generalisation"], cfg["alpha"]).rstrip()]
     return "\n".join(out) + "\n"
+
+
+def _trade_off(table: dict) -> list[str]:
+    """A line where KKEvolved concedes significantly fewer goals than KKBase and also scores
+    significantly fewer: the defence was bought with attack."""
+    c = {(x["a"], x["b"], x["measure"]): x for x in table["comparisons"]}
+    against, scored = c.get(("KKEvolved", "KKBase", "goals_against")), c.get(("KKEvolved", "KKBase", "goals_for"))
+    if against and scored and scored["significant"] and scored["mean_difference"] < 0:
+        how = "concedes fewer goals but " if against["significant"] and against["mean_difference"] < 0 else ""
+        return ["", f"Against {table['opponent']} KKEvolved {how}scores fewer goals than KKBase "
+                f"({_num(scored['mean_difference'], 3)} per match, Holm p = {format_p(scored['p_holm'])}): its defence costs "
+                "it attack."]
+    return []
+
+
+def styles_csv(summary: dict) -> str:
+    """One row per fresh style: its vector, each team's goals against and for, the paired test."""
+    from feaso_jax.teams.styles import STYLES
+
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    names = list(STYLES.space.names)
+    w.writerow(["style", *names, "kkbase_goals_against", "evolved_goals_against", "difference", "low", "high", "p", "p_holm",
+                "verdict", "kkbase_goals_for", "evolved_goals_for"])
+    for j, r in enumerate(summary["per_style"]):
+        ga, gf = r["goals_against"], r["goals_for"]
+        w.writerow([j, *(r["style"][n] for n in names), _csv(ga["kkbase"]), _csv(ga["evolved"]), _csv(ga["mean_difference"]),
+                    _csv(ga["difference_low"]), _csv(ga["difference_high"]), _csv(ga["paired"]["p"]), _csv(r["p_holm"]),
+                    r["verdict"], _csv(gf["kkbase"]), _csv(gf["evolved"])])
+    return buf.getvalue()
 
 
 def summary_csv(result: dict) -> str:
@@ -128,13 +165,18 @@ def write(out: Path, result: dict) -> Path:
     tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
-    samples = result.pop("samples")
+    samples, style_samples = result.pop("samples"), result.pop("style_samples", None)
     (tmp / "benchmark.json").write_text(json.dumps(finite(result), indent=1) + "\n")
     (tmp / "benchmark.md").write_text(markdown(result))
     (tmp / "benchmark.csv").write_text(summary_csv(result))
     (tmp / "matches.csv").write_text(matches_csv(samples))
     benchmark_figure(result["tables"], tmp / "benchmark.png")
+    if "generalisation" in result:
+        (tmp / "styles.csv").write_text(styles_csv(result["generalisation"]))
+        generalisation_figure(result["generalisation"], tmp / "styles.png")
     result["samples"] = samples
+    if style_samples is not None:
+        result["style_samples"] = style_samples
     if out.exists():
         out.rmdir()  # checked empty by the caller
     os.replace(tmp, out)

@@ -160,9 +160,9 @@ def benchmark_figure(tables, path):
     x = np.arange(len(opponents))
     width = 0.8 / len(HOME_TEAMS)
     colours = {"KKRandom": "#999999", "KKBase": "#d1701f", "KKEvolved": "#1f4fd1"}
-    panels = (("goals_against", "goals against per match", 1.0), ("possession_against", "% possession against", 100.0),
-              ("fitness", "fitness f(x) per match", 1.0))
-    fig, axes = plt.subplots(1, len(panels), figsize=(4.6 * len(panels), 3.8))
+    panels = (("goals_against", "goals against per match", 1.0), ("goals_for", "goals for per match", 1.0),
+              ("possession_against", "% possession against", 100.0), ("fitness", "fitness f(x) per match", 1.0))
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.8))
     for ax, (m, label, scale) in zip(axes, panels):
         for j, h in enumerate(HOME_TEAMS):
             s = [t["teams"][h][m] for t in tables]
@@ -178,6 +178,37 @@ def benchmark_figure(tables, path):
                 top = max(scale * t["teams"][h][m]["high"] for h in HOME_TEAMS if math.isfinite(t["teams"][h][m]["high"]))
                 ax.annotate(f"p={c['welch']['p']:.2g}", (i, top), ha="center", va="bottom", fontsize=7)
     axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def generalisation_figure(summary: dict, path):
+    """The generalisation benchmark's styles (``studies.generalisation``) on the two style
+    dimensions the difference follows most, coloured by the difference in goals against
+    (KKEvolved - KKBase), ringed where it is significant after Holm."""
+    from feaso_jax.studies.generalisation import axes_that_matter
+    from feaso_jax.teams.styles import STYLES
+
+    plt = _pyplot()
+    a, b = axes_that_matter(summary)
+    rows = summary["per_style"]
+    x = np.array([r["style"][a] for r in rows])
+    y = np.array([r["style"][b] for r in rows])
+    d = np.array([r["goals_against"]["mean_difference"] for r in rows])
+    sig = np.array([r["verdict"] != "no difference" for r in rows])
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    lim = max(float(np.max(np.abs(d))), 1e-3)
+    sc = ax.scatter(x, y, c=d, cmap="RdBu_r", vmin=-lim, vmax=lim, s=60, edgecolors="none")
+    if sig.any():
+        ax.scatter(x[sig], y[sig], s=140, facecolors="none", edgecolors="black", linewidths=1.2, label="significant (Holm)")
+        ax.legend(loc="best", fontsize=8)
+    fig.colorbar(sc, ax=ax, label="goals against per match, evolved - KKBase")
+    units = dict(zip(STYLES.space.names, STYLES.space.units))
+    ax.set_xlabel(f"{a} ({units[a]})")
+    ax.set_ylabel(f"{b} ({units[b]})")
+    ax.set_title(f"{summary['styles']} fresh styles, {summary['matches_per_style']} matches each per team", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
