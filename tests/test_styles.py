@@ -1,0 +1,136 @@
+"""The attack-style space (``teams.styles``), style files as teams, mixtures that carry a style
+per match, evolution against fresh styles and the generalisation benchmark: real matches."""
+
+import json
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from feaso_jax import config
+from feaso_jax.ea.estimates import Estimates
+from feaso_jax.engine import rollout
+from feaso_jax.engine.policy import mixture
+from feaso_jax.evaluation import pfem
+from feaso_jax.studies import generalisation
+from feaso_jax.teams import get_team, home_side, names_team
+from feaso_jax.teams.strategy import StrategyFileError, strategy_team
+from feaso_jax.teams.styles import IMITATIONS, SPACE, STYLES, imitation
+
+
+def _style_file(tmp_path, name, values):
+    path = tmp_path / f"{name}.json"
+    path.write_text(json.dumps({"team": "styles", **values}))
+    return str(path)
+
+
+def _play(engine, away, away_params, n=16, seconds=20.0, seed=3):
+    keys = rollout.match_keys(seed, jnp.arange(n))
+    home, hp = home_side("base", keys)
+    return jax.device_get(rollout.play_matches(engine, home, away, hp, away_params, keys, seconds))
+
+
+def test_the_space_has_eight_or_more_dimensions_and_every_imitation_is_inside_it():
+    assert SPACE.dim >= 8 and set(IMITATIONS) == {"direct", "swarm", "wings", "passing", "champion"}
+    for name in IMITATIONS:
+        x = np.asarray(imitation(name))
+        assert np.all(x >= np.asarray(SPACE.lo)) and np.all(x <= np.asarray(SPACE.hi)), name
+    assert np.array_equal(np.asarray(imitation("direct")), np.asarray(SPACE.x_seed))
+
+
+def test_skills_are_dimensions_of_the_style():
+    speed, noise = STYLES.skill(imitation("wings"))
+    assert float(speed) == pytest.approx(1.5) and float(noise) == pytest.approx(0.3)
+
+
+def test_a_style_file_is_a_team_and_plays_what_the_style_space_plays(engine, tmp_path):
+    """A style file names a fixed team (no space, the same object while the file is unchanged);
+    its matches are bit-identical to the style space's with that vector, and a mixture of a
+    built-in and the space plays each member exactly as it plays alone."""
+    path = _style_file(tmp_path, "wingy", IMITATIONS["wings"])
+    team = get_team(path)
+    assert names_team(path) and team.space is None and team is get_team(path) and team.name == path
+    n = 16
+    alone = _play(engine, team, ())
+    x = jnp.broadcast_to(imitation("wings"), (n, SPACE.dim))
+    spaced = _play(engine, STYLES, x)
+    mixed = _play(engine, mixture([get_team("direct"), STYLES]), (jnp.ones(n, jnp.int32), x))
+    direct_mixed = _play(engine, mixture([get_team("direct"), STYLES]), (jnp.zeros(n, jnp.int32), jnp.zeros((n, SPACE.dim))))
+    direct = _play(engine, get_team("direct"), ())
+    for a, b in ((alone, spaced), (spaced, mixed), (direct, direct_mixed)):
+        jax.tree.map(np.testing.assert_array_equal, a, b)
+    assert not np.array_equal(alone.goals, direct.goals) or not np.array_equal(alone.kicks, direct.kicks)
+
+
+def test_a_style_file_outside_the_box_is_one_line(tmp_path):
+    path = _style_file(tmp_path, "bad", {**IMITATIONS["direct"], "speed": 3.0})
+    with pytest.raises(StrategyFileError, match="'speed': 3.0 is outside the bounds"):
+        strategy_team(path)
+
+
+def test_style_dimensions_change_the_football(engine):
+    """The passing dimension: the same style with passing = 1 passes more than with passing = 0
+    (the ball moves between teammates more often) on the same keys."""
+    n, d = 16, SPACE.names.index("passing")
+    carry = jnp.broadcast_to(imitation("direct"), (n, SPACE.dim))
+    passes = carry.at[:, d].set(1.0)
+    a, b = _play(engine, STYLES, carry, seconds=60.0), _play(engine, STYLES, passes, seconds=60.0)
+    assert b.passes[:, 1].mean() > 1.2 * a.passes[:, 1].mean()
+
+
+def _cfg(**evaluation):
+    return config.from_dict({"ea": {"generations": 2, "population": 4, "parents": 2, "random_injections": 1},
+                             "evaluation": {"opponents": ["direct", "wings"], "replicas": 2, **evaluation}})
+
+
+def test_fresh_styles_are_common_to_a_generation_and_new_every_generation():
+    cfg = _cfg(styles=3, common_keys=False)
+    cands = jnp.tile(jnp.asarray(SPACE.x_seed[:0].tolist() + [9.0, 9.0, 4.0, 4.0, 3.0, 3.0, 3.0, 3.0, 3.0]), (4, 1))
+    _, (index, vectors), keys = pfem.match_inputs(cfg.evaluation, np.int32(7), 1, cands)
+    index, vectors = np.asarray(index).reshape(4, 5, 2), np.asarray(vectors).reshape(4, 5, 2, SPACE.dim)
+    assert np.array_equal(index[0, :, 0], [0, 1, 2, 2, 2])
+    assert np.all(vectors[:, :2] == 0)  # the named opponents carry no style
+    assert np.all(vectors[:, 2:] == vectors[:1, 2:, :1])  # every candidate and replica plays the column's style
+    assert len({vectors[0, c, 0].tobytes() for c in range(2, 5)}) == 3  # three different styles
+    _, (_, later), _ = pfem.match_inputs(cfg.evaluation, np.int32(7), 2, cands)
+    assert not np.array_equal(np.asarray(later).reshape(4, 5, 2, -1)[0, 2:], vectors[0, 2:])
+    assert pfem.matches_per_candidate(cfg.evaluation) == 10
+    lo, hi = np.asarray(SPACE.lo), np.asarray(SPACE.hi)
+    assert np.all(vectors[0, 2:, 0] >= lo) and np.all(vectors[0, 2:, 0] <= hi)
+
+
+def test_the_tail_aggregate_blends_the_mean_with_the_worst_named_opponents():
+    # two candidates, columns: 3 named opponents then 2 styles; one match each
+    f = jnp.array([[[1.0], [0.2], [0.8], [0.0], [0.0]], [[0.6], [0.5], [0.6], [0.0], [0.0]]])
+    est = Estimates.of(f)
+    score = np.asarray(est.score("tail", named=3, tail_fraction=0.34, tail_weight=0.5))
+    mean = np.asarray(est.mean())
+    # the worst 2 of 3 named: (0.2, 0.8) and (0.5, 0.6)
+    np.testing.assert_allclose(score, 0.5 * mean + 0.5 * np.array([0.5, 0.55]), rtol=1e-6)
+    np.testing.assert_allclose(np.asarray(est.score("tail", named=3, tail_weight=0.0)), mean, rtol=1e-6)
+    with pytest.raises(config.ConfigError, match="evaluation.tail_weight"):
+        _cfg(aggregate="tail", tail_weight=1.5)
+
+
+def test_benchmark_styles_are_a_stream_of_their_own_and_prefix_stable():
+    a, b = generalisation.draw_styles(0, 4), generalisation.draw_styles(0, 9)
+    assert np.array_equal(a, b[:4]) and not np.array_equal(a, generalisation.draw_styles(1, 4))
+
+
+def test_generalisation_summary_counts_styles_worse_and_better():
+    """Synthetic per-match samples: style 0 the strategy concedes 1 more every match (worse),
+    style 1 one fewer (better), style 2 the same."""
+    rng = np.random.default_rng(0)
+    m = 40
+    base = rng.poisson(1.0, (3, m)).astype(float) + 1.0
+    evolved = base + np.array([[1.0], [-1.0], [0.0]]) + np.where(rng.random((3, m)) < 0.1, 1.0, 0.0) * np.array([[1], [0], [0]])
+    s = {"KKBase": {"goals_against": base, "goals_for": base * 0, "fitness": -base},
+         "KKEvolved": {"goals_against": evolved, "goals_for": base * 0, "fitness": -evolved}}
+    styles = generalisation.draw_styles(0, 3)
+    out = generalisation.summarise(styles, s, 0.95, 0.05)
+    assert [r["verdict"] for r in out["per_style"]] == ["worse", "better", "no difference"]
+    assert out["share_worse"] == pytest.approx(1 / 3) and out["share_better"] == pytest.approx(1 / 3)
+    assert out["worst"]["largest_loss"]["style"] == 0
+    assert out["worst"]["evolved"]["goals_against"] == pytest.approx(evolved.mean(-1).max())
+    assert "concedes significantly more" in generalisation.markdown(out, 0.05)
