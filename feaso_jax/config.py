@@ -8,6 +8,8 @@ with a unit and a default (the paper's Table 9 where it gives one).
     [es]          the evolution strategy's own settings (used when ea.algorithm = "es")
     [cmaes]       CMA-ES's own settings (used when ea.algorithm = "cmaes")
     [race]        the final race of a run's best candidates on fresh matches (its answer)
+    [adversary]   co-evolution: an attack population on the attack-style space that searches
+                  for what beats the current defences, and its hall of fame
     [benchmark]   ``feaso benchmark``: the paper's section 5.3 protocol (opponents, matches)
 
 An unknown table or key, a missing required key, a value of the wrong type or out of range is a
@@ -112,6 +114,26 @@ class CMAESConfig:
 
 
 @dataclasses.dataclass(frozen=True)
+class AdversaryConfig:
+    population: int = 0
+    """Attack styles the adversary tries each generation: CMA-ES on the attack-style space
+    (``styles``), each attack scored by the goals it scores against the current best defences;
+    0: no adversary."""
+    sigma: float = 0.3
+    """The adversary's initial CMA-ES step, as a fraction of each style dimension's range."""
+    defences: int = 4
+    """The current defences every attack plays: the defence population's best by fitness."""
+    replicas: int = 2
+    """Matches per attack and defence."""
+    archive: int = 4
+    """The hall of fame: the best attack of each of the last this-many generations, a column that
+    every defence candidate plays (at the start, fresh styles of the run's seed)."""
+    report_matches: int = 32
+    """At the end of the run: KKBase's matches against each archived attack and each of as many
+    fresh styles (at least 16), to show whether the adversary found what beats it."""
+
+
+@dataclasses.dataclass(frozen=True)
 class RaceConfig:
     candidates: int = 0
     """The run's top candidates (by their pooled estimates) that race on fresh matches at the
@@ -162,6 +184,7 @@ class Config:
     es: ESConfig = ESConfig()
     cmaes: CMAESConfig = CMAESConfig()
     race: RaceConfig = RaceConfig()
+    adversary: AdversaryConfig = AdversaryConfig()
     benchmark: BenchmarkConfig = BenchmarkConfig()
     source: str = "<defaults>"
 
@@ -169,7 +192,7 @@ class Config:
         """The resolved evolution config as TOML (written into each run directory; the
         [benchmark] table is not part of a run, ``feaso benchmark`` records it in its output)."""
         lines = [f"# resolved from {self.source}"]
-        for table in ("ea", "evaluation", "es", "cmaes", "race"):
+        for table in ("ea", "evaluation", "es", "cmaes", "race", "adversary"):
             lines.append(f"\n[{table}]")
             for f in dataclasses.fields(getattr(self, table)):
                 lines.append(f"{f.name} = {_toml_value(getattr(getattr(self, table), f.name))}")
@@ -187,7 +210,7 @@ def _toml_value(v) -> str:
 
 
 TABLES = {"ea": EAConfig, "evaluation": EvaluationConfig, "es": ESConfig, "cmaes": CMAESConfig, "race": RaceConfig,
-          "benchmark": BenchmarkConfig}
+          "adversary": AdversaryConfig, "benchmark": BenchmarkConfig}
 
 
 def _coerce(where: str, f: dataclasses.Field, value: Any):
@@ -243,7 +266,7 @@ def _check(cfg: Config, src: str) -> None:
             return str(e)
         return None
 
-    ea, ev, es, cm, rc, bm = cfg.ea, cfg.evaluation, cfg.es, cfg.cmaes, cfg.race, cfg.benchmark
+    ea, ev, es, cm, rc, bm, ad = cfg.ea, cfg.evaluation, cfg.es, cfg.cmaes, cfg.race, cfg.benchmark, cfg.adversary
 
     def need(ok: bool, key: str, what: str):
         if not ok:
@@ -286,6 +309,15 @@ def _check(cfg: Config, src: str) -> None:
     need(2 <= rc.matches <= 1_000_000, "race.matches", f"must be in [2, 1000000], got {rc.matches}")
     need(2 <= rc.eta <= 100, "race.eta", f"must be in [2, 100], got {rc.eta}")
     need(2 <= rc.confirm_matches <= 1_000_000, "race.confirm_matches", f"must be in [2, 1000000], got {rc.confirm_matches}")
+    need(ad.population == 0 or 4 <= ad.population <= 100_000, "adversary.population",
+         f"must be 0 (no adversary) or in [4, 100000], got {ad.population}")
+    need(0 < ad.sigma <= 1, "adversary.sigma", f"must be in (0, 1] (a fraction of each style dimension's range), got {ad.sigma}")
+    need(1 <= ad.replicas <= 10_000, "adversary.replicas", f"must be in [1, 10000], got {ad.replicas}")
+    need(1 <= ad.archive <= 10_000, "adversary.archive", f"must be in [1, 10000], got {ad.archive}")
+    need(2 <= ad.report_matches <= 1_000_000, "adversary.report_matches", f"must be in [2, 1000000], got {ad.report_matches}")
+    survivors = {"feaso": ea.population, "es": es.population, "cmaes": cm.population}.get(ea.algorithm, 1)
+    need(1 <= ad.defences <= survivors, "adversary.defences",
+         f"must be in [1, {survivors}] (the defences of the population), got {ad.defences}")
     problem = team_error(bm.training_opponent)
     need(problem is None, "benchmark.training_opponent", problem)
     need(bm.matches >= 2, "benchmark.matches", f"must be >= 2 (a confidence interval needs two), got {bm.matches}")

@@ -21,7 +21,7 @@ import jax.numpy as jnp
 from feaso_jax.config import Config
 from feaso_jax.ea.estimates import Estimates, aggregate_of
 from feaso_jax.ea.history import History
-from feaso_jax.evaluation.pfem import home_space, matches_per_candidate
+from feaso_jax.evaluation.pfem import home_space
 
 OUTSIDE_PENALTY = 10.0
 """Fitness lost per squared unit (scaled box) that a sample lies outside the box."""
@@ -93,14 +93,13 @@ def _told(cfg: Config, key, es_state, z, f):
 
 @functools.partial(jax.jit, static_argnums=0)
 def tell_initial(cfg: Config, key, candidates, match_fitness) -> CMAState:
-    n = candidates.shape[0]
     k_main, k_gen = jax.random.split(key)
     k_init, k_ask = jax.random.split(k_gen)
     z, es_state = _sample(cfg, k_ask, _first_state(cfg, k_init))
     f = Estimates.of(match_fitness).score(*aggregate_of(cfg.evaluation))
     k_main, k_tell = jax.random.split(k_main)
     es_state = _told(cfg, k_tell, es_state, z, f[1:])
-    history = History.start(cfg.ea.generations, candidates[1:], f[1:], f[0], n * matches_per_candidate(cfg.evaluation))
+    history = History.start(cfg.ea.generations, candidates[1:], f[1:], f[0], match_fitness.size)
     return CMAState(es_state, candidates[1:], f[1:], k_main, jnp.int32(0), history)
 
 
@@ -122,7 +121,7 @@ def tell(cfg: Config, s: CMAState, candidates, match_fitness) -> CMAState:
     f = Estimates.of(match_fitness).score(*aggregate_of(cfg.evaluation))
     es_state = _told(cfg, k_tell, es_state, z, f)
     generation = s.generation + 1
-    matches = candidates.shape[0] * matches_per_candidate(cfg.evaluation)
+    matches = match_fitness.size
     history = s.history.record(generation, candidates, f, candidates, f, matches)
     return CMAState(es_state, candidates, f, key, generation, history)
 

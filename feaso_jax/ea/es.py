@@ -18,9 +18,9 @@ import jax.numpy as jnp
 import optax
 
 from feaso_jax.config import Config
-from feaso_jax.ea.estimates import Estimates
+from feaso_jax.ea.estimates import Estimates, aggregate_of
 from feaso_jax.ea.history import History
-from feaso_jax.evaluation.pfem import home_space, matches_per_candidate
+from feaso_jax.evaluation.pfem import home_space
 
 
 @jax.tree_util.register_dataclass
@@ -70,10 +70,9 @@ def ask_initial(cfg: Config, key):
 
 @functools.partial(jax.jit, static_argnums=0)
 def tell_initial(cfg: Config, key, candidates, match_fitness) -> ESState:
-    n = candidates.shape[0]
-    f = Estimates.of(match_fitness).score(cfg.evaluation.aggregate)
+    f = Estimates.of(match_fitness).score(*aggregate_of(cfg.evaluation))
     cands = candidates[1:]
-    history = History.start(cfg.ea.generations, cands, f[1:], f[0], n * matches_per_candidate(cfg.evaluation))
+    history = History.start(cfg.ea.generations, cands, f[1:], f[0], match_fitness.size)
     seed = home_space(cfg.evaluation).x_seed
     return ESState(seed, _optimizer(cfg).init(seed), cands, f[1:], jax.random.split(key)[0], jnp.int32(0), history)
 
@@ -95,9 +94,9 @@ def ask(cfg: Config, s: ESState):
 @functools.partial(jax.jit, static_argnums=0)
 def tell(cfg: Config, s: ESState, candidates, match_fitness) -> ESState:
     mean, opt_state = _moved_mean(cfg, s)
-    f = Estimates.of(match_fitness).score(cfg.evaluation.aggregate)
+    f = Estimates.of(match_fitness).score(*aggregate_of(cfg.evaluation))
     generation = s.generation + 1
-    matches = candidates.shape[0] * matches_per_candidate(cfg.evaluation)
+    matches = match_fitness.size
     history = s.history.record(generation, candidates, f, candidates, f, matches)
     return ESState(mean, opt_state, candidates, f, jax.random.split(s.key)[0], generation, history)
 

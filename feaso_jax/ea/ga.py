@@ -30,7 +30,7 @@ from feaso_jax.config import Config
 from feaso_jax.ea import operators as op
 from feaso_jax.ea.estimates import Estimates, aggregate_of
 from feaso_jax.ea.history import History
-from feaso_jax.evaluation.pfem import home_space, matches_per_candidate
+from feaso_jax.evaluation.pfem import home_space
 
 
 @jax.tree_util.register_dataclass
@@ -66,7 +66,6 @@ def ask_initial(cfg: Config, key):
 @functools.partial(jax.jit, static_argnums=0)
 def tell_initial(cfg: Config, key, candidates, match_fitness) -> FeasoState:
     """The initial population's state from its matches' fitness (n, opponents, p)."""
-    n = candidates.shape[0]
     est = Estimates.of(match_fitness)
     f = est.score(*aggregate_of(cfg.evaluation))
     key, _ = jax.random.split(key)
@@ -77,7 +76,7 @@ def tell_initial(cfg: Config, key, candidates, match_fitness) -> FeasoState:
         estimates=est.take(slice(1, None)),
         key=key,
         generation=jnp.int32(0),
-        history=History.start(cfg.ea.generations, population, f[1:], f[0], n * matches_per_candidate(cfg.evaluation)),
+        history=History.start(cfg.ea.generations, population, f[1:], f[0], match_fitness.size),
     )
 
 
@@ -115,7 +114,7 @@ def tell(cfg: Config, s: FeasoState, candidates, match_fitness) -> FeasoState:
     estimates = pool_est.take(order).concat(est.take(slice(r, n_new)))
     fitness = estimates.score(*agg)
     generation = s.generation + 1
-    matches = candidates.shape[0] * matches_per_candidate(cfg.evaluation)
+    matches = match_fitness.size
     history = s.history.record(generation, population, fitness, candidates[:n_new], new_f, matches)
     return FeasoState(population, fitness, estimates, key, generation, history)
 

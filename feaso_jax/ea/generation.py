@@ -57,13 +57,23 @@ class Run:
 
     @property
     def matches_per_generation(self) -> int:
-        """Matches of each generation after the initial population."""
-        return get(self.cfg.ea.algorithm).candidates_per_generation(self.cfg) * matches_per_candidate(self.cfg.evaluation)
+        """Matches of each generation after the initial population (the adversary's too)."""
+        ad = self.cfg.adversary
+        return (get(self.cfg.ea.algorithm).candidates_per_generation(self.cfg) * self._per_candidate
+                + ad.population * ad.defences * ad.replicas)
 
     @property
     def matches_initial(self) -> int:
-        """Matches of generation 0: the initial population and X_seed."""
-        return get(self.cfg.ea.algorithm).candidates_initial(self.cfg) * matches_per_candidate(self.cfg.evaluation)
+        """Matches of generation 0: the initial population and X_seed (and the adversary's first
+        attacks, with its seed style)."""
+        ad = self.cfg.adversary
+        return (get(self.cfg.ea.algorithm).candidates_initial(self.cfg) * self._per_candidate
+                + (ad.population + 1 if ad.population else 0) * ad.defences * ad.replicas)
+
+    @property
+    def _per_candidate(self) -> int:
+        ad = self.cfg.adversary
+        return matches_per_candidate(self.cfg.evaluation, ad.archive if ad.population else 0)
 
     def matches_next(self) -> int:
         return self.matches_initial if self.state is None else self.matches_per_generation
@@ -83,28 +93,35 @@ def call_size(runs: list[Run], arena: Arena) -> int:
 
 def advance(runs: list[Run], arena: Arena) -> None:
     """Play the next generation of every run in ``runs`` (unfinished, all with ``arena``'s
-    opponents and match length) in one batch (``call_size``), and store each run's new state."""
-    algs = [get(r.cfg.ea.algorithm) for r in runs]
-    asked = []
-    for r, alg in zip(runs, algs):
-        if r.state is None:
-            asked.append((alg.ask_initial(r.cfg, r.key), 0))
-        else:
-            asked.append((alg.ask(r.cfg, r.state), r.state.generation + 1))
-    inputs = [match_inputs(r.cfg.evaluation, np.int32(r.seed), g, c) for r, (c, g) in zip(runs, asked)]
-    batch = inputs[0] if len(runs) == 1 else tuple(jnp.concatenate(part) for part in zip(*inputs))
+    opponents and match length) in one batch (``call_size``), and store each run's new state:
+    each run's ``plan`` gives its matches and what to do with their statistics."""
+    plans = [plan(r, arena) for r in runs]
+    batch = plans[0][0] if len(runs) == 1 else jax.tree.map(lambda *a: jnp.concatenate(a), *[p[0] for p in plans])
     stats = play(arena, *batch, batch_size=call_size(runs, arena))
-    ends = np.cumsum([int(i[2].shape[0]) for i in inputs])
-    for r, alg, (cands, _), a, b in zip(runs, algs, asked, [0, *ends[:-1]], ends):
-        mine = stats if len(runs) == 1 else jax.tree.map(lambda x: x[a:b], stats)
-        if r.state is None:
-            r.state = _tell(r.cfg, arena.mesh, alg.tell_initial, r.key, cands, mine)
-        else:
-            r.state = _tell(r.cfg, arena.mesh, alg.tell, r.state, cands, mine)
+    ends = np.cumsum([int(p[0][2].shape[0]) for p in plans])
+    for r, (_, finish), a, b in zip(runs, plans, [0, *ends[:-1]], ends):
+        r.state = finish(stats if len(runs) == 1 else jax.tree.map(lambda x: x[a:b], stats))
+
+
+def plan(run: Run, arena: Arena):
+    """(the matches of ``run``'s next generation, a function of their statistics that returns its
+    new state): the optimizer's candidates against the arena's columns, or (``[adversary]``)
+    the co-evolution's generation (``ea.adversary``)."""
+    if run.cfg.adversary.population:
+        from feaso_jax.ea import adversary
+
+        return adversary.plan(run, arena)
+    alg = get(run.cfg.ea.algorithm)
+    if run.state is None:
+        cands, g, tell, first = alg.ask_initial(run.cfg, run.key), 0, alg.tell_initial, run.key
+    else:
+        cands, g, tell, first = alg.ask(run.cfg, run.state), run.state.generation + 1, alg.tell, run.state
+    inputs = match_inputs(run.cfg.evaluation, np.int32(run.seed), g, cands)
+    return inputs, lambda stats: tell_state(run.cfg, arena.mesh, tell, first, cands, stats)
 
 
 @functools.partial(jax.jit, static_argnums=(0, 1, 2))
-def _tell(cfg: Config, mesh, tell, first, candidates, stats):
+def tell_state(cfg: Config, mesh, tell, first, candidates, stats):
     """``tell(cfg, first, candidates, match_fitness)`` with the candidates' per-match fitness
     computed from their ``stats``, and the new state replicated on every device of ``mesh`` (every
     process then holds all of it): the optimizer sees neither statistics nor devices."""
@@ -116,12 +133,9 @@ def state_shape(run: Run, arena: Arena):
     """The shapes and dtypes of ``run``'s state (the template a checkpoint is restored into),
     traced through generation 0 without playing it (the matches' statistics are traced through
     ``rollout.play_matches``, whose shapes the batched ``play`` returns)."""
-    alg = get(run.cfg.ea.algorithm)
 
     def first(key):
-        cands = alg.ask_initial(run.cfg, key)
-        home_params, away_params, keys = match_inputs(run.cfg.evaluation, np.int32(run.seed), 0, cands)
-        stats = rollout.play_matches(arena.engine, arena.home, arena.opponents_team, home_params, away_params, keys, arena.seconds)
-        return _tell(run.cfg, arena.mesh, alg.tell_initial, key, cands, stats)
+        inputs, finish = plan(dataclasses.replace(run, key=key, state=None), arena)
+        return finish(rollout.play_matches(arena.engine, arena.home, arena.opponents_team, *inputs, arena.seconds))
 
     return jax.eval_shape(first, run.key)

@@ -28,6 +28,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import time
+from typing import Any
 
 import jax
 import jax.numpy as jnp
@@ -60,11 +61,19 @@ class Arena:
     batch_size: int = 0  # matches per device call, 0 for all at once
     mesh: Mesh | None = None  # the devices the matches are sharded over (None: one device)
     styles: int = 0  # columns of attack styles after the named opponents (evaluation.styles)
+    archive_slots: int = 0  # columns of the adversary's hall of fame after the styles (adversary.archive)
+    archive: Any = None  # (archive_slots, style dim) its attacks, where a race plays them; else each generation's
 
     @property
     def columns(self) -> int:
-        """The opponent columns a candidate plays: the named opponents, then the styles."""
-        return len(self.opponent_names) + self.styles
+        """The opponent columns a candidate plays: the named opponents, the styles, the archive."""
+        return len(self.opponent_names) + self.styles + self.archive_slots
+
+    def away(self, column, style_keys, archive=None):
+        """``away_params`` of matches against ``column`` (M,) of this arena (``archive``: the hall
+        of fame they play, by default the arena's)."""
+        return away_params(len(self.opponent_names), self.styles, column, style_keys,
+                           self.archive if archive is None else archive)
 
     @property
     def devices(self) -> int:
@@ -88,18 +97,20 @@ def engine_for(cfg: EvaluationConfig) -> Engine:
     return load_engine(EngineParams(physics=cfg.physics))
 
 
-def make_arena(engine: Engine, cfg: EvaluationConfig, mesh: Mesh | None = None, batch_size: int | None = None) -> Arena:
+def make_arena(engine: Engine, cfg: EvaluationConfig, mesh: Mesh | None = None, batch_size: int | None = None,
+               archive: int = 0) -> Arena:
     """The arena of ``cfg``'s opponents and match length (``batch_size`` defaults to the
-    config's)."""
+    config's), with ``archive`` columns of an adversary's hall of fame."""
     return Arena(
         engine=engine,
         home=home_team(cfg.home),
         opponent_names=tuple(cfg.opponents),
-        opponents_team=_opponents_team(tuple(cfg.opponents), cfg.styles > 0),
+        opponents_team=_opponents_team(tuple(cfg.opponents), cfg.styles > 0 or archive > 0),
         seconds=cfg.match_seconds,
         batch_size=cfg.batch_size if batch_size is None else batch_size,
         mesh=mesh,
         styles=cfg.styles,
+        archive_slots=archive,
     )
 
 
@@ -119,17 +130,21 @@ def style_of(keys):
     return jax.vmap(lambda k: STYLES.space.random(jax.random.fold_in(k, STYLE_DRAW), 1)[0])(keys)
 
 
-def away_params(named: int, styles: int, column, style_keys):
-    """The opponents' ``Mixture`` parameter of matches against ``column`` (M,), of ``named``
-    opponents then ``styles`` style columns: the column itself without styles; else (the
-    member's index, the style vector: for a style column the draw of its ``style_keys`` (M, 2),
+def away_params(named: int, styles: int, column, style_keys, archive=None):
+    """The opponents' ``Mixture`` parameter of matches against ``column`` (M,): ``named``
+    opponents, then ``styles`` style columns, then the attacks of ``archive`` (K, style dim).
+    Without styles or archive, the column itself; else (the member's index, the style vector:
+    for a style column the draw of its ``style_keys`` (M, 2), for an archive column its attack,
     zeros for the named ones)."""
     column = jnp.asarray(column, jnp.int32)
-    if not styles:
+    if not styles and archive is None:
         return column
     is_style = column >= named
-    vector = jnp.where(is_style[:, None], style_of(style_keys), 0.0)
-    return jnp.where(is_style, named, column), vector
+    vector = style_of(style_keys) if styles else jnp.zeros((column.shape[0], STYLES.space.dim), jnp.float32)
+    if archive is not None:
+        slot = column - named - styles
+        vector = jnp.where((slot >= 0)[:, None], jnp.asarray(archive, jnp.float32)[jnp.clip(slot, 0)], vector)
+    return jnp.where(is_style, named, column), jnp.where(is_style[:, None], vector, 0.0)
 
 
 def home_space(cfg: EvaluationConfig) -> StrategySpace:
@@ -137,8 +152,9 @@ def home_space(cfg: EvaluationConfig) -> StrategySpace:
     return home_team(cfg.home).space
 
 
-def matches_per_candidate(cfg: EvaluationConfig) -> int:
-    return (len(cfg.opponents) + cfg.styles) * cfg.replicas
+def matches_per_candidate(cfg: EvaluationConfig, archive: int = 0) -> int:
+    """Matches of one candidate in a generation: p against every opponent column."""
+    return (len(cfg.opponents) + cfg.styles + archive) * cfg.replicas
 
 
 def _constrain(mesh: Mesh | None, tree, spec):
@@ -162,21 +178,23 @@ same for every candidate and replica: ``match_inputs``)."""
 
 
 @functools.partial(jax.jit, static_argnums=0)
-def match_inputs(cfg: EvaluationConfig, seed, generation, candidates):
+def match_inputs(cfg: EvaluationConfig, seed, generation, candidates, archive=None):
     """The matches that score ``candidates`` (n, d) in ``generation`` of the run ``seed``,
     candidate-major: (home strategies (M, d), the opponents' parameters (``away_params``: their
     indices, with the styles' vectors under ``evaluation.styles``), keys (M, 2)) with
     M = n x columns x replicas. The candidate in row i is slot i of the generation; under
     ``common_keys`` every slot plays the same keys (common random numbers). Style column j
     plays the style drawn from the key (seed, generation, STYLE_SLOT, 0, j): fresh every
-    generation, common to every candidate and replica."""
-    n, n_opp, p = candidates.shape[0], len(cfg.opponents) + cfg.styles, cfg.replicas
+    generation, common to every candidate and replica; then come the ``archive``'s attacks
+    (K, style dim), an adversary's hall of fame (``ea.adversary``)."""
+    n_archive = 0 if archive is None else archive.shape[0]
+    n, n_opp, p = candidates.shape[0], len(cfg.opponents) + cfg.styles + n_archive, cfg.replicas
     cand, opp, rep = jnp.meshgrid(jnp.arange(n), jnp.arange(n_opp), jnp.arange(p), indexing="ij")
     slot = jnp.full_like(cand, COMMON_SLOT) if cfg.common_keys else cand
     keys = rollout.match_keys(seed, generation, slot, rep, opp).reshape(-1, 2)
     opp = opp.reshape(-1)
     style_keys = rollout.match_keys(seed, generation, STYLE_SLOT, 0, opp) if cfg.styles else None
-    return candidates[cand.reshape(-1)], away_params(len(cfg.opponents), cfg.styles, opp, style_keys), keys
+    return candidates[cand.reshape(-1)], away_params(len(cfg.opponents), cfg.styles, opp, style_keys, archive), keys
 
 
 def play(arena: Arena, home_params, away_params, keys, batch_size: int | None = None):
@@ -241,5 +259,5 @@ def _on_host(tree):
 
 def match_fitness(cfg: EvaluationConfig, stats, n: int):
     """The fitness of every match (Eq. 4) of n candidates laid out by ``match_inputs``, shaped
-    (n, opponents, replicas): what the optimizers receive (``ea.estimates`` pools them)."""
-    return fitness(stats, FitnessParams(cfg.penalty_fraction)).reshape(n, len(cfg.opponents) + cfg.styles, cfg.replicas)
+    (n, opponent columns, replicas): what the optimizers receive (``ea.estimates`` pools them)."""
+    return fitness(stats, FitnessParams(cfg.penalty_fraction)).reshape(n, -1, cfg.replicas)

@@ -26,6 +26,7 @@ from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.errors import UserError
 from feaso_jax.evaluation import distributed
 from feaso_jax.evaluation.pfem import engine_for, make_arena, match_mesh
+from feaso_jax.studies import adversary_report
 from feaso_jax.studies import race as race_mod
 from feaso_jax.studies import run_dir as run_mod
 from feaso_jax.studies.plots import run_figures
@@ -60,7 +61,7 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
     copy), "race": the race record or None, "plots": the figures written (primary only)}."""
     primary = distributed.is_primary()
     mesh = match_mesh()
-    arena = make_arena(engine_for(cfg.evaluation), cfg.evaluation, mesh)
+    arena = make_arena(engine_for(cfg.evaluation), cfg.evaluation, mesh, archive=cfg.adversary.archive if cfg.adversary.population else 0)
     run = Run(cfg, seed, distributed.replicate(jax.random.PRNGKey(seed), mesh))
     per_gen = run.matches_per_generation
     where = f"{jax.devices()[0].device_kind} x {arena.devices}" + (f" over {jax.process_count()} processes" if jax.process_count() > 1 else "")
@@ -105,18 +106,26 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
         local = checkpoint(jax.block_until_ready(run.state))
         report(local)
     hooks.between()  # before the race: a resume goes on from its last finished round
-    race = None
+    race, params = None, FitnessParams(cfg.evaluation.penalty_fraction)
+    if cfg.adversary.population:  # the race plays the final hall of fame too
+        arena = dataclasses.replace(arena, archive=np.asarray(local.archive))
     if cfg.race.candidates:
         strategies, names = race_mod.run_contestants(get(cfg.ea.algorithm), cfg, local, cfg.race.candidates)
         hooks.say(f"race of {len(names)} candidates (KKBase among them) on fresh matches ...")
-        race = race_mod.race(arena, strategies, names, cfg.race, seed, FitnessParams(cfg.evaluation.penalty_fraction),
+        race = race_mod.race(arena, strategies, names, cfg.race, seed, params,
                              on_round=hooks.race_round, progress=Path(out) / run_mod.RACE_PROGRESS, writes=primary)
+    check = None
+    if cfg.adversary.population:
+        hooks.say("KKBase against the adversary's archive and fresh styles ...")
+        check = adversary_report.check(arena, local, seed, cfg.adversary.report_matches, params)
     plots = []
     if primary:
         if race is not None:
             run_mod.write_race(out, race, arena.home)
-        plots = run_figures(local, Path(out) / "plots", race, arena.home)
-    return {"state": local, "race": race, "plots": plots}
+        if check is not None:
+            run_mod.write_adversary(out, check)
+        plots = run_figures(local, Path(out) / "plots", race, arena.home, check)
+    return {"state": local, "race": race, "adversary": check, "plots": plots}
 
 
 def _restore(run: Run, arena, out, primary: bool, hooks: Hooks):

@@ -358,10 +358,37 @@ def replay_gif(frames, path, title="", seconds_per_image=0.5, fps=10):
     return path
 
 
-def run_figures(state, plot_dir, race, home):
+def adversary_figure(record: dict, path):
+    """The adversary's check (``studies.adversary_report``): KKBase's goals against per match
+    against the archive and fresh styles with their CIs, and each generation's best attack's
+    goals per match against the defences it played."""
+    plt = _pyplot()
+    fig, (left, right) = plt.subplots(1, 2, figsize=(9.6, 3.8))
+    rows = [("archive", record["kkbase_vs_archive"], "#c0392b"), ("fresh styles", record["kkbase_vs_fresh"], "#7f8c8d")]
+    for i, (_, s, colour) in enumerate(rows):
+        err = [[max(s["mean"] - s["low"], 0.0)], [max(s["high"] - s["mean"], 0.0)]]
+        left.bar(i, s["mean"], 0.6, yerr=np.nan_to_num(err), capsize=4, color=colour)
+    left.set_xticks(range(len(rows)), [r[0] for r in rows])
+    left.set_ylabel("KKBase's goals against per match")
+    left.set_title(f"difference {record['difference']['mean']:+.2f} [{record['difference']['low']:+.2f}, "
+                   f"{record['difference']['high']:+.2f}]", fontsize=10)
+    left.grid(axis="y", alpha=0.3)
+    goals = np.asarray(record["best_attack_goals"], float)
+    right.plot(np.arange(len(goals)), goals, "o-", color="#c0392b")
+    right.set_xlabel("generation")
+    right.set_ylabel("goals per match of the best attack")
+    right.set_title("the adversary against the current defences", fontsize=10)
+    right.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def run_figures(state, plot_dir, race, home, adversary=None):
     """All of a run's figures (called when `feaso evolve` ends) for its ``home`` team, the
-    answer being the race's winner when there was a race, else the best-so-far. Returns the
-    files written."""
+    answer being the race's winner when there was a race, else the best-so-far, and the
+    adversary's check when the run had one. Returns the files written."""
     import jax
 
     from feaso_jax.studies.run_dir import history_rows
@@ -375,4 +402,5 @@ def run_figures(state, plot_dir, race, home):
         strategy_bars_figure(best, home.space, plot_dir / "best_vs_seed.png"),
         population_figure(h.population, h.fitness, sorted({0, g}), plot_dir / "population.png", home.space),
         formation_figure(home, best, [(-10.0, 5.0), (-3.0, -4.0), (6.0, 0.0)], plot_dir / "formation.png", title="evolved"),
+        *([adversary_figure(adversary, plot_dir / "adversary.png")] if adversary is not None else []),
     ]

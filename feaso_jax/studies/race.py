@@ -31,7 +31,7 @@ import numpy as np
 from feaso_jax.config import RaceConfig
 from feaso_jax.engine import rollout
 from feaso_jax.engine.stats import FitnessParams
-from feaso_jax.evaluation.pfem import Arena, away_params, home_space, play
+from feaso_jax.evaluation.pfem import Arena, home_space, play
 from feaso_jax.studies import run_dir, significance
 from feaso_jax.studies.benchmark import per_match
 
@@ -51,7 +51,7 @@ def play_common(arena: Arena, strategies, matches: int, stream: int, index: int,
     k, n_opp = strategies.shape[0], arena.columns
     cand, opp, i = np.meshgrid(np.arange(k), np.arange(n_opp), np.arange(matches), indexing="ij")
     keys = rollout.match_keys(seed, stream, index, opp.reshape(-1), i.reshape(-1))
-    away = away_params(len(arena.opponent_names), arena.styles, opp.reshape(-1), keys)
+    away = arena.away(opp.reshape(-1), keys)
     stats = play(arena, jnp.asarray(strategies)[cand.reshape(-1)], away, keys)
     measures = per_match(stats, params)
     return {m: measures[m].reshape(k, n_opp, matches) for m in RACED}
@@ -104,7 +104,8 @@ def _identity(arena: Arena, strategies: np.ndarray, names: list[str], rc: RaceCo
               params: FitnessParams) -> str:
     """A digest of everything that decides a race's matches and answer: a progress file written
     for another race is not this one's."""
-    return run_dir.identity(strategies, [arena.home.name, list(arena.opponent_names), arena.styles, list(RACED), arena.seconds,
+    archive = [] if arena.archive is None else np.asarray(arena.archive, np.float32).tolist()
+    return run_dir.identity(strategies, [arena.home.name, list(arena.opponent_names), arena.styles, archive, list(RACED), arena.seconds,
                                          repr(arena.engine.params),
                                          names, [rc.matches, rc.eta, rc.confirm_matches], seed, repr(params)])
 
@@ -188,6 +189,7 @@ def race(arena: Arena, strategies, names: list[str], rc: RaceConfig, seed: int, 
     result = {
         "opponents": list(arena.opponent_names),
         "styles": arena.styles,
+        "archive": arena.archive_slots,
         "seconds": arena.seconds,
         "seed": seed,
         "config": {"candidates": k, "matches": rc.matches, "eta": rc.eta, "confirm_matches": rc.confirm_matches},
@@ -208,7 +210,8 @@ def markdown(result: dict) -> str:
     n = f["winner"]["n"]
     lines = [
         f"# Race of {result['config']['candidates']} candidates against {', '.join(result['opponents'])}"
-        + (f" and {result['styles']} columns of fresh styles" if result.get("styles") else ""),
+        + (f", {result['styles']} columns of fresh styles" if result.get("styles") else "")
+        + (f", the adversary's {result['archive']} archived attacks" if result.get("archive") else ""),
         "",
         f"Winner: **{w['name']}**" + (" (KKBase itself: no candidate beat the seed)" if w["is_kkbase"] else ""),
         "",

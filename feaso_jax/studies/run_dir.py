@@ -23,6 +23,7 @@ are bit-identical to an uninterrupted run.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import hashlib
 import io
 import json
@@ -202,9 +203,20 @@ def claim(path: Path, marker: str, same, what: str, error=RunError) -> None:
 
 
 def _holds(path: Path, cfg: config_mod.Config, seed: int) -> bool:
-    """Whether ``path``'s run.json is this run (seed, algorithm and resolved config)."""
+    """Whether ``path``'s run.json is this run (seed, algorithm and resolved config, compared as
+    values: a run recorded before a config key existed holds that key's default)."""
     info = json.loads((path / "run.json").read_text())
-    return {k: v for k, v in info.items() if k in ("seed", "algorithm", "config")} == _identity(cfg, seed)
+    if info.get("seed") != seed or info.get("algorithm") != cfg.ea.algorithm:
+        return False
+    try:
+        return same_config(config_mod.from_dict(tomllib.loads(info["config"]), str(path / "run.json")), cfg)
+    except (config_mod.ConfigError, tomllib.TOMLDecodeError, KeyError, TypeError):
+        return False
+
+
+def same_config(a: config_mod.Config, b: config_mod.Config) -> bool:
+    """Whether two configs set the same values (wherever they were read from)."""
+    return dataclasses.replace(a, source="") == dataclasses.replace(b, source="")
 
 
 def create(path: Path, cfg: config_mod.Config, seed: int):
@@ -266,10 +278,10 @@ def open_existing(path: Path) -> tuple[config_mod.Config, int]:
     if not isinstance(info, dict) or not -2**31 <= seed < 2**31:
         raise RunError(f"{path}/run.json is unreadable: bad seed")
     try:
-        written = (path / "config.toml").read_text(encoding="utf-8").split("\n", 1)[1]
-    except (OSError, UnicodeDecodeError, IndexError):
+        written = config_mod.from_dict(tomllib.loads((path / "config.toml").read_text(encoding="utf-8")), str(path / "config.toml"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, config_mod.ConfigError, RecursionError):
         written = None
-    if written != cfg.to_toml().split("\n", 1)[1]:
+    if written is None or not same_config(written, cfg):
         raise RunError(f"{path}/config.toml differs from the config the run began with (run.json); "
                        "a run cannot change its config: start a new run with --config")
     return cfg, seed
@@ -446,6 +458,16 @@ def write_race(path: Path, result: dict, team) -> None:
     atomic_write(Path(path) / "race.json", json.dumps(finite(result), indent=1) + "\n")
     atomic_write(Path(path) / "race.md", race.markdown(result))
     save_strategy(Path(path) / "best.json", np.asarray(result["winner"]["strategy"], np.float32), team)
+
+
+def write_adversary(path: Path, record: dict) -> None:
+    """adversary.json and adversary.md: KKBase against the adversary's archive and fresh styles
+    (``studies.adversary_report``)."""
+    from feaso_jax.studies import adversary_report
+    from feaso_jax.studies.benchmark import finite
+
+    atomic_write(Path(path) / "adversary.json", json.dumps(finite(record), indent=1) + "\n")
+    atomic_write(Path(path) / "adversary.md", adversary_report.markdown(record))
 
 
 def state_summary(state) -> dict:

@@ -55,6 +55,18 @@ def welch_t_test(a, b) -> dict:
     return {"t": float(r.statistic), "df": float(r.df), "p": float(r.pvalue)}
 
 
+def welch_difference(a, b, confidence: float = 0.95) -> dict:
+    """mean(a) - mean(b) of two independent samples (matches against different opponents) with
+    Welch's confidence interval and p (``scipy.stats.ttest_ind(equal_var=False)``)."""
+    a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
+    diff = float(a.mean() - b.mean())
+    if np.ptp(a) == 0 and np.ptp(b) == 0:
+        return {"mean": diff, "low": diff, "high": diff, "welch_p": welch_t_test(a, b)["p"]}
+    r = stats.ttest_ind(a, b, equal_var=False)
+    ci = r.confidence_interval(confidence)
+    return {"mean": diff, "low": float(ci.low), "high": float(ci.high), "welch_p": float(r.pvalue)}
+
+
 def paired_t_test(a, b) -> dict:
     """Paired t-test of mean(a - b) = 0 over matches played with the same seeds
     (``scipy.stats.ttest_rel``): t, df = matches - 1, p."""

@@ -1,0 +1,156 @@
+"""Co-evolution (config ``[adversary]``): beside the defence's optimizer, an adversary that
+searches the attack-style space (``teams.styles``) for the attacks that beat the current
+defences, and a hall of fame of its finds that every defence candidate plays.
+
+Each generation, in one batch of matches:
+
+1. the defence's optimizer asks its candidates, which play the named opponents, the fresh
+   styles and the K attacks of the archive (``evaluation.pfem.match_inputs``);
+2. the adversary, CMA-ES (``ea.cmaes``, the same ask/tell) on the style box scaled to [0, 1],
+   asks its attacks, each of which plays the ``defences`` best defences of the population (at
+   generation 0 KKBase and the first initial candidates) ``replicas`` times; an attack's
+   fitness is the goals it scores per match;
+3. both are told their matches, and the generation's best attack replaces the oldest entry of
+   the archive (a first-in first-out hall of fame of the last K generations' champions, so an
+   old threat stays in play for K generations after a newer one is found, and a defence that
+   forgets it is punished: the cycling that competitive co-evolution falls into otherwise).
+
+The archive starts with K fresh styles of the run's seed. The adversary's state and the archive
+are ordinary EA state: checkpointed with the defence's state and resumed bit for bit. The
+adversary's keys are folded from the run's key, its matches' keys use candidate slots of their
+own (``ATTACK_SLOT``), so the defence's matches are those a run without an adversary plays, plus
+the archive's columns.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from feaso_jax import config as config_mod
+from feaso_jax.ea import cmaes, get
+from feaso_jax.engine import rollout
+from feaso_jax.evaluation import pfem
+from feaso_jax.teams.styles import STYLES
+
+ATTACK_SLOT = 0x7A77_0000
+"""The candidate index of attack a's match keys is ATTACK_SLOT + a (above any defence slot)."""
+ATTACK_KEY = 0xA77A
+"""The adversary's PRNG key is the run's key folded with this."""
+ARCHIVE_SLOT = 0x7AC0_0000
+"""The keys that draw the archive's first styles: (seed, 0, ARCHIVE_SLOT, 0, k)."""
+
+
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass
+class Coevolution:
+    """A co-evolving run's state: the defence's optimizer state (whose generation, history and
+    population the run reports: they are this state's attributes too), the adversary's CMA-ES
+    state, the archive and the strength of each generation's best attack."""
+
+    defence: Any
+    attack: Any  # cmaes.CMAState over the style space
+    archive: jax.Array  # (K, style dim) the hall of fame
+    archive_generation: jax.Array  # (K,) int: the generation each attack entered (-1: a fresh style of the start)
+    attack_goals: jax.Array  # (G + 1,) goals per match of each generation's best attack against the defences it played
+
+    def __getattr__(self, name):
+        defence = self.__dict__.get("defence")
+        if defence is None or name.startswith("__"):
+            raise AttributeError(name)
+        return getattr(defence, name)
+
+
+def adversary_config(cfg: config_mod.Config) -> config_mod.Config:
+    """The adversary's own config: CMA-ES with ``[adversary]``'s population and step size on the
+    style space (the home team of its evaluation is ``styles``; one "opponent" column, the
+    defences, with defences x replicas matches)."""
+    ad = cfg.adversary
+    return config_mod.Config(
+        ea=config_mod.EAConfig(algorithm="cmaes", generations=cfg.ea.generations),
+        evaluation=config_mod.EvaluationConfig(home=STYLES.name, opponents=(cfg.evaluation.home,),
+                                               replicas=ad.defences * ad.replicas, aggregate="mean"),
+        cmaes=config_mod.CMAESConfig(population=ad.population, sigma=ad.sigma),
+        source=f"{cfg.source} [adversary]",
+    )
+
+
+def first_archive(seed, k: int):
+    """The archive before any attack is found: ``k`` fresh styles of the run's seed."""
+    return pfem.style_of(rollout.match_keys(seed, 0, ARCHIVE_SLOT, 0, jnp.arange(k)))
+
+
+def best_defences(state, n: int):
+    """The ``n`` best strategies of the defence population by their fitness (the current
+    defences that the attacks play)."""
+    return state.population[jnp.argsort(-state.fitness)[:n]]
+
+
+@functools.partial(jax.jit, static_argnums=0)
+def attack_inputs(cfg: config_mod.Config, seed, generation, attacks, defences):
+    """The adversary's matches, attack-major: every attack (m, style dim) against every defence
+    (e, d), ``adversary.replicas`` each: (home strategies, the styles team's parameters, keys)
+    with the key (seed, generation, ATTACK_SLOT + a, replica, defence)."""
+    m, e, q = attacks.shape[0], defences.shape[0], cfg.adversary.replicas
+    a, d, r = jnp.meshgrid(jnp.arange(m), jnp.arange(e), jnp.arange(q), indexing="ij")
+    keys = rollout.match_keys(seed, generation, ATTACK_SLOT + a, r, d).reshape(-1, 2)
+    index = jnp.full(m * e * q, len(cfg.evaluation.opponents), jnp.int32)  # the styles member of the mixture
+    return defences[d.reshape(-1)], (index, attacks[a.reshape(-1)]), keys
+
+
+def plan(run, arena):
+    """The co-evolution's next generation of ``run`` (``ea.generation.plan``'s contract)."""
+    cfg, adv = run.cfg, adversary_config(run.cfg)
+    alg, ad = get(cfg.ea.algorithm), cfg.adversary
+    seed = np.int32(run.seed)
+    attack_key = jax.random.fold_in(run.key, ATTACK_KEY)
+    s = run.state
+    if s is None:
+        g = 0
+        cands = alg.ask_initial(cfg, run.key)
+        attacks = cmaes.ask_initial(adv, attack_key)
+        archive, entered = first_archive(seed, ad.archive), jnp.full(ad.archive, -1, jnp.int32)
+        defences = cands[:ad.defences]
+    else:
+        g = int(s.generation) + 1
+        cands, attacks = alg.ask(cfg, s.defence), cmaes.ask(adv, s.attack)
+        archive, entered = s.archive, s.archive_generation
+        defences = best_defences(s.defence, ad.defences)
+    home, away, keys = pfem.match_inputs(cfg.evaluation, seed, g, cands, archive)
+    a_home, a_away, a_keys = attack_inputs(cfg, seed, g, attacks, defences)
+    inputs = (jnp.concatenate([home, a_home]), jax.tree.map(lambda x, y: jnp.concatenate([x, y]), away, a_away),
+              jnp.concatenate([keys, a_keys]))
+    n = int(keys.shape[0])
+
+    def finish(stats):
+        from feaso_jax.ea.generation import tell_state
+
+        mine = jax.tree.map(lambda x: x[:n], stats)
+        goals = jnp.asarray(stats.goals[n:, 1], jnp.float32).reshape(attacks.shape[0], 1, -1)
+        if s is None:
+            defence = tell_state(cfg, arena.mesh, alg.tell_initial, run.key, cands, mine)
+            attack = cmaes.tell_initial(adv, attack_key, attacks, goals)
+            history = jnp.full(cfg.ea.generations + 1, jnp.nan)
+        else:
+            defence = tell_state(cfg, arena.mesh, alg.tell, s.defence, cands, mine)
+            attack = cmaes.tell(adv, s.attack, attacks, goals)
+            history = s.attack_goals
+        return _archived(defence, attack, archive, entered, history, attacks, goals, g, arena.mesh)
+
+    return inputs, finish
+
+
+@functools.partial(jax.jit, static_argnums=8)
+def _archived(defence, attack, archive, entered, history, attacks, goals, generation, mesh):
+    """The new state: the generation's best attack in the archive's oldest entry."""
+    per_attack = jnp.mean(goals, axis=(1, 2))
+    best = jnp.argmax(per_attack)
+    slot = generation % archive.shape[0]
+    state = Coevolution(defence, attack, archive.at[slot].set(attacks[best]), entered.at[slot].set(generation),
+                        history.at[generation].set(per_attack[best]))
+    return pfem.replicated(mesh, state)
