@@ -145,6 +145,26 @@ def plan(run, arena):
     return inputs, finish
 
 
+def evolve_attacks(arena, cfg: config_mod.Config, seed: int, defences, generations: int):
+    """The adversary alone against fixed ``defences`` (e, d) of ``arena``'s home team (whose
+    opponents' mixture holds the style space): ``generations`` of ``[adversary]``'s CMA-ES after
+    its first. Returns (the final CMA-ES state, each generation's best attack (G + 1, style dim)
+    and its goals per match): which attack beats these defences, and how hard."""
+    adv = dataclasses.replace(adversary_config(cfg), ea=config_mod.EAConfig(algorithm="cmaes", generations=generations))
+    key = jax.random.fold_in(jax.random.PRNGKey(seed), ATTACK_KEY)
+    state, best, goals_of_best = None, [], []
+    defences = jnp.asarray(defences, jnp.float32)
+    for g in range(generations + 1):
+        attacks = cmaes.ask_initial(adv, key) if state is None else cmaes.ask(adv, state)
+        stats = pfem.play(arena, *attack_inputs(cfg, np.int32(seed), g, attacks, defences))
+        goals = jnp.asarray(stats.goals[:, 1], jnp.float32).reshape(attacks.shape[0], 1, -1)
+        state = cmaes.tell_initial(adv, key, attacks, goals) if state is None else cmaes.tell(adv, state, attacks, goals)
+        per_attack = np.asarray(jnp.mean(goals, axis=(1, 2)))
+        best.append(np.asarray(attacks[int(np.argmax(per_attack))]))
+        goals_of_best.append(float(per_attack.max()))
+    return state, np.stack(best), np.asarray(goals_of_best)
+
+
 @functools.partial(jax.jit, static_argnums=8)
 def _archived(defence, attack, archive, entered, history, attacks, goals, generation, mesh):
     """The new state: the generation's best attack in the archive's oldest entry."""
