@@ -101,6 +101,8 @@ def test_an_initial_population_bigger_than_a_generation_shares_its_compiled_call
         assert run.matches_initial > run.matches_per_generation
         for _ in range(3):
             advance([run], arena)
-        assert len(set(rollout._COMPILED) - before) == (1 if batch_size == 0 else 2)
+        # batch 0: every call of 24 (32 with padding); batch 1000: generation 0 in one call of 33
+        # (48), the later ones reuse the first arena's kernel (the same opponents, one mixture)
+        assert len(set(rollout._COMPILED) - before) == 1
         histories.append(jax.device_get(run.state.history))
     jax.tree.map(np.testing.assert_array_equal, *histories)
