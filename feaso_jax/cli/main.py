@@ -328,12 +328,20 @@ def cmd_opponents(args) -> int:
     if args.profile:
         return _profile_opponents(args, [get_team(n) for n in args.opponent] if args.opponent else OPPONENTS)
 
+    from feaso_jax.teams.home import HOME
+    from feaso_jax.teams.styles import STYLES
+
+    def role(t):
+        if t is TRAINING_OPPONENT:
+            return "training"
+        return "opponent" if t in OPPONENTS else "home team" if t is HOME else "style space" if t is STYLES else "test team"
+
     rows = [
         {
             "name": t.name,
-            "role": "training" if t is TRAINING_OPPONENT else ("opponent" if t in OPPONENTS else "test team"),
-            "speed": t.speed,
-            "kick_noise": t.kick_noise,
+            "role": role(t),
+            "speed": float(t.skill(t.default_params)[0]),
+            "kick_noise": float(t.skill(t.default_params)[1]),
             "description": t.description,
         }
         for t in TEAMS.values()
@@ -344,8 +352,8 @@ def cmd_opponents(args) -> int:
         return 0
     width = max(len(r["name"]) for r in rows)
     for r in rows:
-        tag = {"training": " (training)", "test team": " (test team)"}.get(r["role"], "")
-        skill = f"speed x{r['speed']:g}, kick noise x{r['kick_noise']:g}"
+        tag = {"training": " (training)", "test team": " (test team)", "home team": " (the home team)"}.get(r["role"], "")
+        skill = f"speed x{r['speed']:g}, kick noise x{r['kick_noise']:g}" + (" at its seed" if r["role"] == "style space" else "")
         print(f"{r['name']:<{width}}  {r['description']}{tag}; {skill}")
     return 0
 
