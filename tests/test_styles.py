@@ -134,3 +134,34 @@ def test_generalisation_summary_counts_styles_worse_and_better():
     assert out["worst"]["largest_loss"]["style"] == 0
     assert out["worst"]["evolved"]["goals_against"] == pytest.approx(evolved.mean(-1).max())
     assert "concedes significantly more" in generalisation.markdown(out, 0.05)
+
+
+def test_feaso_benchmark_against_fresh_styles_writes_its_section_csv_and_plot(tmp_path):
+    import csv
+    import os
+    import subprocess
+    import sys
+
+    from feaso_jax.teams.strategy import save_strategy
+
+    strategy = tmp_path / "s.json"
+    save_strategy(strategy, np.array([9.0, 9.0, 2.0, 2.0, 3.0, 3.0, 5.0, 3.0, 3.0], np.float32))
+    out = tmp_path / "bench"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
+    r = subprocess.run([sys.executable, "-m", "feaso_jax", "benchmark", "--strategy", str(strategy), "--opponents", "direct",
+                        "--matches", "2", "--seconds", "20", "--styles", "3", "--style-matches", "4", "--out", str(out)],
+                       capture_output=True, text=True, env=env, timeout=900)
+    assert r.returncode == 0, r.stderr
+    result = json.loads((out / "benchmark.json").read_text())
+    g = result["generalisation"]
+    assert g["styles"] == 3 and g["matches_per_style"] == 4 and len(g["per_style"]) == 3
+    assert g["overall"]["goals_against"]["paired"]["p"] is not None and set(g["dimension_correlation"]) == set(SPACE.names)
+    assert result["config"]["styles"] == 3 and "style_samples" not in result
+    with open(out / "styles.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [int(x["style"]) for x in rows] == [0, 1, 2] and set(SPACE.names) <= set(rows[0])
+    np.testing.assert_allclose([float(rows[0][n]) for n in SPACE.names], generalisation.draw_styles(0, 1)[0], atol=1e-4)
+    assert (out / "styles.png").read_bytes()[:4] == b"\x89PNG"
+    md = (out / "benchmark.md").read_text()
+    assert "## Fresh styles: 3 styles of the attack-style space, 4 matches each per team" in md
+    assert "| KKEvolved vs KKBase | goals for |" in md
