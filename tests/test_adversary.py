@@ -101,5 +101,8 @@ def test_feaso_evolve_with_an_adversary_writes_its_check(tmp_path):
     assert record["kkbase_vs_archive"]["n"] == 4 and record["kkbase_vs_fresh"]["n"] == 32
     assert "The adversary's archive against KKBase" in (out / "adversary.md").read_text()
     assert (out / "plots" / "adversary.png").read_bytes()[:4] == b"\x89PNG"
+    rows = [json.loads(line) for line in (out / "metrics.jsonl").read_text().splitlines()]
+    assert [r["generation"] for r in rows] == [0, 1, 2] and all(r["attack_goals"] >= 0 for r in rows)
+    assert "attack " in r.stderr  # the progress line shows the adversary's best attack
     race = json.loads((out / "race.json").read_text())
     assert race["archive"] == 2 and race["styles"] == 1 and "goals_for" in race["confirmation"]

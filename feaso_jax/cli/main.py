@@ -470,8 +470,9 @@ def cmd_evolve(args) -> int:
         if args.log_json:
             print(json.dumps({k: v for k, v in row.items() if k != "time"}), flush=True)
         speed = f"  {row['matches_per_s']:.1f} matches/s  ETA {_fmt_seconds(row['eta_s'])}" if "eta_s" in row else ""
+        attack = f"  attack {row['attack_goals']:.2f} goals" if "attack_goals" in row else ""
         _progress(f"gen {row['generation']:>3}/{cfg.ea.generations}  matches {row['matches']:>6}"
-                  f"  BSF {row['bsf']:.3f}  ASF {row['asf']:.3f}  KKBase {row['kkbase']:.3f}{speed}")
+                  f"  BSF {row['bsf']:.3f}  ASF {row['asf']:.3f}  KKBase {row['kkbase']:.3f}{attack}{speed}")
 
     with _StopAtGeneration("feaso evolve") as stop:
         hooks = evolve.Hooks(

@@ -473,10 +473,13 @@ def write_adversary(path: Path, record: dict) -> None:
 def state_summary(state) -> dict:
     h = jax.device_get(state.history)
     g = int(state.generation)
-    return {
+    row = {
         "generation": g,
         "matches": int(h.matches[g]),
         "bsf": float(h.bsf[g]),
         "asf": float(h.asf[g]),
         "kkbase": float(h.seed_fitness),
     }
+    if hasattr(state, "attack_goals"):  # a co-evolving run: its adversary's best attack this generation
+        row["attack_goals"] = float(jax.device_get(state.attack_goals)[g])
+    return row
