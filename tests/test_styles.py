@@ -55,10 +55,11 @@ def test_a_style_file_is_a_team_and_plays_what_the_style_space_plays(engine, tmp
     alone = _play(engine, team, ())
     x = jnp.broadcast_to(imitation("wings"), (n, SPACE.dim))
     spaced = _play(engine, STYLES, x)
-    mixed = _play(engine, mixture([get_team("direct"), STYLES]), (jnp.ones(n, jnp.int32), x))
-    direct_mixed = _play(engine, mixture([get_team("direct"), STYLES]), (jnp.zeros(n, jnp.int32), jnp.zeros((n, SPACE.dim))))
+    mixed = _play(engine, mixture([get_team("direct")], STYLES), (jnp.ones(n, jnp.int32), x))
+    direct_mixed = _play(engine, mixture([get_team("direct")], STYLES), (jnp.zeros(n, jnp.int32), jnp.zeros((n, SPACE.dim))))
     direct = _play(engine, get_team("direct"), ())
-    for a, b in ((alone, spaced), (spaced, mixed), (direct, direct_mixed)):
+    file_mixed = _play(engine, mixture([get_team("direct"), team]), jnp.ones(n, jnp.int32))  # its skills from its file
+    for a, b in ((alone, spaced), (spaced, mixed), (direct, direct_mixed), (alone, file_mixed)):
         jax.tree.map(np.testing.assert_array_equal, a, b)
     assert not np.array_equal(alone.goals, direct.goals) or not np.array_equal(alone.kicks, direct.kicks)
 

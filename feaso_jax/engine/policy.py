@@ -180,46 +180,40 @@ class Mixture(Team):
     to its own opponent's policy and skill), so a generation evaluated against a list of
     opponents is still one batched rollout (paper section 5.1, generalisation).
 
-    A member with a strategy space (the attack-style space ``styles``) plays the vector that
-    each match carries: the parameter is then (index, vector of ``vector_dim``), and the other
-    members ignore the vector."""
+    A mixture may end with a team that plays the strategy vector each match carries (the
+    attack-style space ``styles``): the parameter is then (index, vector of ``vector_dim``),
+    and the other members, which play their own default parameters, ignore the vector."""
 
     members: tuple = ()
-    vector_dim: int = 0  # the one space's dimension among the members, 0 if none has a space
-
-    def member_params(self, params):
-        """(index, the vector for the members with a space, or None)."""
-        return params if self.vector_dim else (params, None)
+    vector_dim: int = 0  # the last member's strategy dimension when it plays each match's vector, else 0
 
     def skill(self, params):
-        index, vector = self.member_params(params)
-        if vector is None:
-            speeds = jnp.array([t.speed for t in self.members], jnp.float32)
-            noises = jnp.array([t.kick_noise for t in self.members], jnp.float32)
-            return speeds[index], noises[index]
-        skills = [t.skill(vector if t.space is not None else ()) for t in self.members]
+        index, vector = params if self.vector_dim else (params, None)
+        fixed = self.members[:-1] if self.vector_dim else self.members
+        skills = [t.skill(()) for t in fixed] + ([self.members[-1].skill(vector)] if self.vector_dim else [])
         return jnp.stack([s[0] for s in skills])[index], jnp.stack([s[1] for s in skills])[index]
 
 
-def mixture(teams) -> Mixture:
-    """One ``Mixture`` of ``teams`` (each with its own default parameters, or a vector per match
-    for the one space among them)."""
+def mixture(teams, vector_team: Team | None = None) -> Mixture:
+    """One ``Mixture`` of ``teams``, each playing its own default parameters, and last
+    ``vector_team`` (one with a strategy space) playing the vector of each match."""
     teams = tuple(teams)
-    if not teams:
+    if not teams and vector_team is None:
         raise ValueError("a mixture needs at least one team")
-    dims = {t.space.dim for t in teams if t.space is not None}
-    if len(dims) > 1:
-        raise ValueError("the teams of a mixture may have one strategy space among them")
-    dim = dims.pop() if dims else 0
+    dim = 0 if vector_team is None else vector_team.space.dim
 
     def act(params, obs, key):
-        index, vector = (params if dim else (params, None))
-        branches = [lambda o, k, t=t: t.act(vector if t.space is not None else t.default_params, o, k) for t in teams]
+        index, vector = params if dim else (params, None)
+        branches = [lambda o, k, t=t: t.act(t.default_params, o, k) for t in teams]
+        if dim:
+            branches.append(lambda o, k: vector_team.act(vector, o, k))
         return jax.lax.switch(index, branches, obs, key)
 
-    names = "+".join(t.name for t in teams)
+    members = teams + ((vector_team,) if dim else ())
+    names = "+".join(t.name for t in members)
     default = (jnp.int32(0), jnp.zeros(dim, jnp.float32)) if dim else jnp.int32(0)
-    return Mixture(names, f"one of {', '.join(t.name for t in teams)} per match", act, default, members=teams, vector_dim=dim)
+    return Mixture(names, f"one of {', '.join(t.name for t in members)} per match", act, default, members=members,
+                   vector_dim=dim)
 
 
 def formation_targets(team: Team, params, ball):

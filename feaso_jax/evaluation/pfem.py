@@ -118,7 +118,7 @@ def make_arena(engine: Engine, cfg: EvaluationConfig, mesh: Mesh | None = None, 
 def _opponents_team(names: tuple[str, ...], styles: bool) -> Team:
     """One ``Mixture`` of the named opponents, and the attack-style space last when ``styles``
     (the same object for the same list: it keys compiled kernels)."""
-    return mixture([*(get_team(n) for n in names), *([STYLES] if styles else [])])
+    return mixture([get_team(n) for n in names], STYLES if styles else None)
 
 
 STYLE_DRAW = 0x57E1
