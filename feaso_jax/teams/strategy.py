@@ -78,7 +78,7 @@ def _vector(path: Path, data: dict, space: StrategySpace) -> np.ndarray:
         v = data[name]
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
             raise StrategyFileError(f"{path}: field {name!r}: expected a number ({unit}), got {json.dumps(v)}")
-        if not lo <= np.float32(v) <= hi:  # the bounds are float32 numbers (0.3 is a little above 0.3)
+        if not lo <= (float(np.float32(v)) if abs(v) <= 3.0e38 else v) <= hi:  # the bounds are float32 (0.3 is a little above 0.3)
             raise StrategyFileError(f"{path}: field {name!r}: {v} is outside the bounds [{lo:g}, {hi:g}] {unit}")
         x.append(float(v))
     return np.array(x, np.float32)
