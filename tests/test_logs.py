@@ -175,3 +175,29 @@ def test_fuzzed_logs_never_crash_the_readers(tmp_path_factory, which, cut, junk,
         assert np.isfinite(dt)
     except LogFormatError as e:
         assert str(path) in str(e) and "\n" not in str(e)
+
+
+def test_feaso_match_writes_every_match_as_a_log_that_score_and_replay_agree_with(tmp_path):
+    """``feaso match --logs DIR``: one gzip monitor log per match, whose goals ``feaso score``
+    reads back as the match reported them, and match i's log is the one ``feaso replay --match
+    i`` writes alone (the same match, frame by frame). A team name with a space or parentheses
+    stays one atom of the log."""
+    logs_dir = tmp_path / "logs"
+    r = feaso("match", "--opponent", "examples/heldout_teams.py:COUNTER", "--matches", "6", "--seconds", "120", "--seed", "2",
+              "--logs", str(logs_dir), "--json")
+    assert r.returncode == 0, r.stderr
+    per_match = json.loads(r.stdout)["per_match"]
+    files = sorted(logs_dir.iterdir())
+    assert [f.name for f in files] == [f"match-{i:03d}.log.gz" for i in range(6)]
+    s = feaso("score", str(logs_dir), "--json")
+    assert s.returncode == 0, s.stderr
+    got = [(m["goals_for"], m["goals_against"]) for m in json.loads(s.stdout)["matches"]]
+    assert got == [(m["goals_for"], m["goals_against"]) for m in per_match] and sum(g[1] for g in got) > 0
+    alone = tmp_path / "alone.log.gz"
+    r = feaso("replay", "--opponent", "examples/heldout_teams.py:COUNTER", "--seconds", "120", "--seed", "2", "--match", "3",
+              "--out", str(alone))
+    assert r.returncode == 0, r.stderr
+    assert gzip.decompress(alone.read_bytes()) == gzip.decompress(files[3].read_bytes())
+    assert simspark_writer.team_atom('my "team" (B)') == "my__team___B_"
+    again = feaso("match", "--matches", "1", "--seconds", "5", "--logs", str(logs_dir))
+    assert again.returncode == 2 and "--logs" in again.stderr and "not empty" in again.stderr

@@ -277,10 +277,21 @@ def cmd_match(args) -> int:
     engine = _engine(args.physics)
     keys = rollout.match_keys(args.seed, jnp.arange(args.matches))
     home, hp = args.home.home_side(keys)
-    stats, compile_s, wall = play_batches(
-        engine, home, get_team(args.opponent), hp, (), keys, args.seconds, args.batch_size or 0,
-        on_batch=_MatchProgress(args.matches).batches(),
-    )
+    if args.logs:
+        from feaso_jax.studies import match_logs
+        from feaso_jax.studies.run_dir import writable_output
+
+        writable_output(Path(args.logs), "--logs")
+        t0 = time.perf_counter()
+        stats = match_logs.record(engine, home, get_team(args.opponent), hp, (), keys, args.seconds, args.logs,
+                                  (args.home.display_name, args.opponent), on_batch=_MatchProgress(args.matches).batches())
+        compile_s, wall = 0.0, time.perf_counter() - t0
+        print(f"wrote {args.matches} logs into {args.logs}", file=sys.stderr)
+    else:
+        stats, compile_s, wall = play_batches(
+            engine, home, get_team(args.opponent), hp, (), keys, args.seconds, args.batch_size or 0,
+            on_batch=_MatchProgress(args.matches).batches(),
+        )
     rows = summaries(stats, engine.decision_dt)
     steps = engine.steps_for(args.seconds) * engine.params.decision_steps
     mean = {
@@ -919,6 +930,8 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--seed", type=_seed, default=0, help="run seed; match i uses key fold_in(seed, i)")
     m.add_argument("--batch-size", type=_positive_int, default=None, help="matches per device call (default: all)")
     m.add_argument("--json", action="store_true", help="print the statistics as JSON (format in docs/cli.md)")
+    m.add_argument("--logs", metavar="DIR", default=None,
+                   help="also write every match as a SimSpark monitor log DIR/match-<i>.log.gz (a new or empty directory)")
     _add_physics(m)
     m.set_defaults(func=cmd_match)
 

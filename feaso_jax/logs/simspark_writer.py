@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import gzip
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -44,9 +45,15 @@ def _environment(frame, teams, full: bool) -> str:
         f"(FieldLength {FIELD.length:g})(FieldWidth {FIELD.width:g})(FieldHeight 40)(GoalWidth {FIELD.goal_width:g})"
         f"(GoalDepth {FIELD.goal_depth:g})(GoalHeight 0.8)(BorderSize 0)(FreeKickDistance 2)(WaitBeforeKickOff 30)"
         f"(AgentRadius 0.4)(BallRadius 0.042)(BallMass 0.026)(RuleGoalPauseTime 3)(RuleKickInPauseTime 1)(RuleHalfTime 300)"
-        f"(play_modes {' '.join(pm.PLAY_MODE_NAMES)})(team_left {teams[0]})(team_right {teams[1]})(half 1)"
+        f"(play_modes {' '.join(pm.PLAY_MODE_NAMES)})(team_left {team_atom(teams[0])})(team_right {team_atom(teams[1])})(half 1)"
     )
     return "(" + env + state + ")"
+
+
+def team_atom(name: str) -> str:
+    """``name`` as one s-expression atom: every character but letters, digits and ``_.:/+-``
+    becomes ``_`` (a space, a parenthesis or a quote would break the log's syntax), at most 64."""
+    return re.sub(r"[^A-Za-z0-9_.:/+-]", "_", str(name))[:64] or "_"
 
 
 def _agent_pose(frame, i):
