@@ -166,3 +166,17 @@ def test_feaso_benchmark_against_fresh_styles_writes_its_section_csv_and_plot(tm
     md = (out / "benchmark.md").read_text()
     assert "## Fresh styles: 3 styles of the attack-style space, 4 matches each per team" in md
     assert "| KKEvolved vs KKBase | goals for |" in md
+
+
+def test_an_arena_with_an_archive_gives_every_match_the_mixture_parameter_it_expects(engine):
+    """Matches against the named opponents only (a race of the named, a sweep's re-evaluation)
+    in an arena whose mixture holds the style space still carry (index, vector)."""
+    cfg = _cfg(styles=0)
+    arena = pfem.make_arena(engine, cfg.evaluation, archive=2)
+    keys = rollout.match_keys(0, jnp.arange(4))
+    index, vector = arena.away(np.array([0, 1, 0, 1]), keys)
+    assert np.asarray(index).tolist() == [0, 1, 0, 1] and np.all(np.asarray(vector) == 0)
+    assert arena.opponents_team.vector_dim == SPACE.dim and arena.columns == 4
+    archive = np.stack([np.asarray(imitation("wings")), np.asarray(imitation("swarm"))])
+    index, vector = arena.away(np.array([2, 3]), keys[:2], archive)
+    assert np.asarray(index).tolist() == [2, 2] and np.array_equal(np.asarray(vector), archive)

@@ -71,9 +71,12 @@ class Arena:
 
     def away(self, column, style_keys, archive=None):
         """``away_params`` of matches against ``column`` (M,) of this arena (``archive``: the hall
-        of fame they play, by default the arena's)."""
-        return away_params(len(self.opponent_names), self.styles, column, style_keys,
-                           self.archive if archive is None else archive)
+        of fame they play, by default the arena's; zeros where it has none yet, for matches
+        against the named opponents and the styles only)."""
+        archive = self.archive if archive is None else archive
+        if archive is None and self.archive_slots:
+            archive = np.zeros((self.archive_slots, STYLES.space.dim), np.float32)
+        return away_params(len(self.opponent_names), self.styles, column, style_keys, archive)
 
     @property
     def devices(self) -> int:

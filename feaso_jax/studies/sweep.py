@@ -47,7 +47,7 @@ import numpy as np
 from feaso_jax import config as config_mod
 from feaso_jax.ea.generation import Run, advance, state_shape
 from feaso_jax.errors import UserError
-from feaso_jax.evaluation.pfem import away_params, engine_for, make_arena, play
+from feaso_jax.evaluation.pfem import engine_for, make_arena, play
 from feaso_jax.studies import run_dir as run_mod
 
 SWEPT_TABLES = ("ea", "evaluation", "es", "cmaes")
@@ -389,7 +389,7 @@ def reevaluate(sw: Sweep, cells: list[Cell], arenas: dict) -> dict:
         group = [c for c in cells if _arena_key(c.setting.cfg) == k]
         keys = jnp.concatenate([match_keys(sw.reevaluate_seed, o, n) for o in arena.opponent_names])
         column = jnp.repeat(jnp.arange(len(arena.opponent_names), dtype=jnp.int32), n)
-        away = away_params(len(arena.opponent_names), arena.styles, column, keys)  # the named opponents only
+        away = arena.away(column, keys)  # the named opponents only
         strategies = jnp.stack([arena.home.space.x_seed] + [jnp.asarray(c.run.state.history.best) for c in group])
         m, tiles = keys.shape[0], len(strategies)
         away = jax.tree.map(lambda a: jnp.tile(a, (tiles,) + (1,) * (a.ndim - 1)), away)
