@@ -186,16 +186,18 @@ STYLES = StyleTeam(
 IMITATIONS = {
     "direct": dict(depth=0.0, compactness=1.0, width=1.0, pressers=0.0, press_height=0.0, passing=0.0, carry=6.0, flank=0.0,
                    shoot_range=12.0, lane=0.3, runners=1.0, speed=1.2, kick_noise=0.5),
-    "swarm": dict(depth=4.0, compactness=0.5, width=0.5, pressers=10.0, press_height=-15.0, passing=0.0, carry=3.0, flank=0.0,
+    "swarm": dict(depth=1.0, compactness=0.5, width=0.5, pressers=10.0, press_height=-15.0, passing=0.0, carry=3.0, flank=0.0,
                   shoot_range=34.0, lane=0.0, runners=0.0, speed=1.4, kick_noise=0.4),
     "wings": dict(depth=0.0, compactness=1.0, width=1.3, pressers=0.0, press_height=0.0, passing=0.0, carry=10.0, flank=1.0,
                   shoot_range=14.0, lane=0.0, runners=2.0, speed=1.5, kick_noise=0.3),
-    "passing": dict(depth=0.0, compactness=1.0, width=1.2, pressers=0.0, press_height=0.0, passing=1.0, carry=3.0, flank=0.0,
+    "passing": dict(depth=-1.0, compactness=1.0, width=1.2, pressers=0.0, press_height=0.0, passing=1.0, carry=3.0, flank=0.0,
                     shoot_range=14.0, lane=0.3, runners=0.0, speed=1.4, kick_noise=0.3),
     "champion": dict(depth=0.0, compactness=1.0, width=1.0, pressers=1.0, press_height=-15.0, passing=0.0, carry=6.0, flank=0.0,
-                     shoot_range=13.0, lane=0.3, runners=1.0, speed=1.4, kick_noise=0.3),
+                     shoot_range=13.0, lane=0.3, runners=1.0, speed=1.5, kick_noise=0.3),
 }
-"""The style point that imitates each built-in opponent (docs/teams.md compares their profiles)."""
+"""The style point that imitates each built-in opponent (docs/teams.md compares their profiles):
+its skills, shooting and passing, with the block moved until the goals against KKBase agree
+(``champion``'s walk raised to 1.5 stands in for the covering defender the space lacks)."""
 
 
 def imitation(name: str):
