@@ -61,7 +61,7 @@ def test_benchmark_writes_its_tables_csv_and_plot(base_as_evolved):
     assert md == r.stdout
     assert "## direct: the training opponent (Tables 10-11), 4 matches per team" in md
     assert "| KKEvolved vs KKBase | goals against |" in md and "| KKEvolved vs KKRandom | goals against |" in md
-    assert "| Holm p |" in md and "| matches needed |" in md and "over all 9 paired tests of this benchmark" in md
+    assert "| Holm p |" in md and "| matches needed |" in md and "over all 15 paired tests of this benchmark" in md
     result = json.loads((out / "benchmark.json").read_text())
     assert result["config"]["matches"] == 4 and result["config"]["seconds"] == 30.0
     assert result["provenance"]["versions"]["jax"] and result["provenance"]["backend"] == "cpu"
@@ -143,12 +143,12 @@ def synthetic_samples():
     goals = {"KKBase": base, "KKEvolved": base + [-1, 0, -1, 0, -1, 0, -1, 0, 0, 0], "KKRandom": base + [1, -1, 0, 0, 1, -1, 0, 0, 1, -1]}
     same = np.linspace(0.0, 0.9, 10)
     other = {"first_goal_against_s": np.where(base > 0, 60.0, np.nan), "possession_against": same, "out_of_danger": same,
-             "fitness": same, "goals_for": same}
+             "fitness": same, "goals_for": same, "goal_difference": same, "points": same}
     return {team: {"goals_against": g, **other} for team, g in goals.items()}
 
 
 def test_significant_is_the_holm_corrected_paired_p():
-    """Two opponents' tables, 18 comparisons in all: KKEvolved vs KKBase has a raw paired p
+    """Two opponents' tables, 30 comparisons in all: KKEvolved vs KKBase has a raw paired p
     below 0.05 but is not significant once Holm's correction covers the whole run."""
     tables = [benchmark.summarise(synthetic_samples(), 0.95, 0.05) for _ in ("direct", "champion")]
     corrected = benchmark.holm_correct(tables, 0.05)
@@ -158,7 +158,7 @@ def test_significant_is_the_holm_corrected_paired_p():
     assert all(c["significant"] == (c["p_holm"] < 0.05) for c in comparisons)
     c = next(c for c in comparisons if (c["a"], c["b"], c["measure"]) == ("KKEvolved", "KKBase", "goals_against"))
     assert c["paired"]["p"] < 0.05 <= c["p_holm"] and c["significant"] is False
-    assert c["p_holm"] == pytest.approx(min(1.0, 18 * c["paired"]["p"]))  # the smallest p of 18 (tied with its copy)
+    assert c["p_holm"] == pytest.approx(min(1.0, 30 * c["paired"]["p"]))  # the smallest p of 30 (tied with its copy)
     d = synthetic_samples()["KKEvolved"]["goals_against"] - synthetic_samples()["KKBase"]["goals_against"]
     assert c["matches_needed"] == significance.matches_needed(d.std(ddof=1), d.mean()) > 10
     assert "p_holm" not in tables[0]["comparisons"][0]  # the input tables are left as they were

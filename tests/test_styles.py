@@ -126,8 +126,11 @@ def test_generalisation_summary_counts_styles_worse_and_better():
     m = 40
     base = rng.poisson(1.0, (3, m)).astype(float) + 1.0
     evolved = base + np.array([[1.0], [-1.0], [0.0]]) + np.where(rng.random((3, m)) < 0.1, 1.0, 0.0) * np.array([[1], [0], [0]])
-    s = {"KKBase": {"goals_against": base, "goals_for": base * 0, "fitness": -base},
-         "KKEvolved": {"goals_against": evolved, "goals_for": base * 0, "fitness": -evolved}}
+    def measures(against):
+        return {"goals_against": against, "goals_for": base * 0, "goal_difference": -against,
+                "points": np.where(against > 0, 0.0, 1.0), "fitness": -against}
+
+    s = {"KKBase": measures(base), "KKEvolved": measures(evolved)}
     styles = generalisation.draw_styles(0, 3)
     out = generalisation.summarise(styles, s, 0.95, 0.05)
     assert [r["verdict"] for r in out["per_style"]] == ["worse", "better", "no difference"]
@@ -165,7 +168,8 @@ def test_feaso_benchmark_against_fresh_styles_writes_its_section_csv_and_plot(tm
     assert (out / "styles.png").read_bytes()[:4] == b"\x89PNG"
     md = (out / "benchmark.md").read_text()
     assert "## Fresh styles: 3 styles of the attack-style space, 4 matches each per team" in md
-    assert "| KKEvolved vs KKBase | goals for |" in md
+    assert "| KKEvolved vs KKBase | goals for |" in md and "| KKEvolved vs KKBase | points |" in md
+    assert "| goal difference per match |" in md
 
 
 def test_an_arena_with_an_archive_gives_every_match_the_mixture_parameter_it_expects(engine):

@@ -45,12 +45,14 @@ MEASURES = {
     "out_of_danger": "out-of-danger ratio C_LR2 / (C_LR1 + C_LR2)",
     "fitness": "fitness f(x) per match (Eq. 4)",
     "goals_for": "goals for per match",
+    "goal_difference": "goal difference per match (goals for - goals against)",
+    "points": "points per match: 3 a win, 1 a draw, 0 a loss",
 }
 """Per-match measures (docs/design.md §6), each summarised by its mean and confidence interval."""
 
-TESTED = ("goals_against", "goals_for", "fitness")
+TESTED = ("goals_against", "goals_for", "goal_difference", "points", "fitness")
 """Measures compared between the home teams by t-tests (Table 11 tests the goals against; the
-goals for say what a defence costs the attack)."""
+goals for say what a defence costs the attack, goal difference and points what it wins)."""
 
 POWER = 0.8
 """The chance of detection behind each comparison's ``matches_needed``."""
@@ -78,6 +80,8 @@ def per_match(stats, params: FitnessParams) -> dict[str, np.ndarray]:
         "out_of_danger": terms["out_of_danger"],
         "fitness": fitness_total(terms),
         "goals_for": np.asarray(stats.goals[:, 0], np.float64),
+        "goal_difference": np.asarray(stats.goals[:, 0], np.float64) - np.asarray(stats.goals[:, 1], np.float64),
+        "points": np.select([stats.goals[:, 0] > stats.goals[:, 1], stats.goals[:, 0] == stats.goals[:, 1]], [3.0, 1.0], 0.0),
     }
 
 
@@ -150,7 +154,8 @@ def opponent_plan(cfg: BenchmarkConfig) -> list[tuple[str, int]]:
 
 def _identity(engine, strategy, opponent: str, matches: int, seconds: float, seed: int, params: FitnessParams) -> str:
     """A digest of everything that decides one opponent's benchmark matches."""
-    return run_dir.identity(strategy.x, [strategy.team.name, opponent, matches, seconds, seed, repr(params), repr(engine.params)])
+    return run_dir.identity(strategy.x, [strategy.team.name, opponent, matches, seconds, seed, repr(params), repr(engine.params),
+                                         list(MEASURES)])
 
 
 def _kept(path: Path, identity: str):

@@ -29,6 +29,8 @@ ROW_LABELS = {
     "out_of_danger": "out-of-danger ratio",
     "fitness": "fitness f(x)",
     "goals_for": "goals for per match",
+    "goal_difference": "goal difference per match",
+    "points": "points per match (3 / 1 / 0)",
 }
 PERCENT = {"possession_against"}
 

@@ -32,7 +32,7 @@ STYLES_STREAM = 0x57E5
 """First index after the seed of the generalisation benchmark's keys (benchmark tables use
 ``benchmark.BENCHMARK_STREAM``)."""
 
-MEASURED = ("goals_against", "goals_for", "fitness")
+MEASURED = ("goals_against", "goals_for", "goal_difference", "points", "fitness")
 """The per-match measures kept per style (goals against decide; goals for say what it cost)."""
 
 
@@ -130,8 +130,9 @@ def markdown(summary: dict, alpha: float) -> str:
         "| --- | --- | --- | --- | --- |",
         f"| goals against per match | {ga['kkbase']:.3f} | {ga['evolved']:.3f} | {diff(ga)} | {significance.format_p(ga['paired']['p'])} |",
         f"| goals for per match | {gf['kkbase']:.3f} | {gf['evolved']:.3f} | {diff(gf)} | {significance.format_p(gf['paired']['p'])} |",
-        f"| fitness per match | {o['fitness']['kkbase']:.3f} | {o['fitness']['evolved']:.3f} | {diff(o['fitness'])} "
-        f"| {significance.format_p(o['fitness']['paired']['p'])} |",
+        *(f"| {label} | {o[m]['kkbase']:.3f} | {o[m]['evolved']:.3f} | {diff(o[m])} | {significance.format_p(o[m]['paired']['p'])} |"
+          for m, label in (("goal_difference", "goal difference per match"), ("points", "points per match"),
+                           ("fitness", "fitness per match"))),
         "",
         f"Worst style: KKBase concedes {w['kkbase']['goals_against']:.2f} per match (style {w['kkbase']['style']}), "
         f"KKEvolved {w['evolved']['goals_against']:.2f} (style {w['evolved']['style']}); its largest loss to KKBase is "
