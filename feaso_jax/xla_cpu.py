@@ -17,12 +17,13 @@ about 2x faster at 256 and 1 024 matches per call than with the library (its cal
 outweighed its work on arrays of 2, 3 or 35 numbers); the FMA-free code costs 5-10 % of that
 (``docs/engine.md``, throughput).
 
-XLA reads ``XLA_FLAGS`` once, when the first backend starts, so ``feaso_jax`` sets them on
-import: each flag unless the user set it, only with a jaxlib they were tested with (XLA aborts
-on a flag it does not know), the ISA flag only on x86-64. They change nothing on a GPU.
+XLA reads ``XLA_FLAGS`` once, when the first backend starts, so the ``feaso`` command sets them
+before anything else (``feaso_jax.configure_cpu`` for a library user; importing the package sets
+nothing): each flag unless the user set it, only with a jaxlib they were tested with (XLA
+aborts on a flag it does not know), the ISA flag only on x86-64. They change nothing on a GPU.
 
-A third setting is JAX's, not XLA's: ``unroll_threefry`` (run by ``feaso_jax.engine`` on import)
-lowers the threefry hash behind every random draw as straight-line code on the CPU too.
+A third setting is JAX's, not XLA's: ``unroll_threefry`` (the same set-up) lowers the threefry
+hash behind every random draw as straight-line code on the CPU too.
 """
 
 from __future__ import annotations
@@ -69,8 +70,8 @@ def configure(environ=os.environ, machine: str | None = None) -> tuple[str, ...]
     from jax._src import xla_bridge
 
     if xla_bridge.backends_are_initialized():
-        warnings.warn("JAX's backends started before feaso_jax was imported, so XLA's CPU code keeps its defaults: matches "
-                      "are slower and bit-identical only at the same call size (import feaso_jax before using JAX)", stacklevel=3)
+        warnings.warn("JAX's backends started before feaso_jax.configure_cpu(), so XLA's CPU code keeps its defaults: matches "
+                      "are slower and bit-identical only at the same call size (call it before using JAX)", stacklevel=3)
     return added
 
 

@@ -12,6 +12,10 @@ of both as a ratio measured in the same process. Prints one JSON document.
 
 from __future__ import annotations
 
+import feaso_jax
+
+feaso_jax.configure_cpu()  # the CLI's CPU set-up, before the engine's modules start JAX
+
 import argparse
 import json
 

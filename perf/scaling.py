@@ -17,6 +17,10 @@ measured in one process, so a noisy machine shifts them less than the raw rates.
 
 from __future__ import annotations
 
+import feaso_jax
+
+feaso_jax.configure_cpu()  # the CLI's CPU set-up, before the engine's modules start JAX
+
 import argparse
 import json
 

@@ -3,7 +3,11 @@ import os
 import subprocess
 import sys
 
-import jax
+import feaso_jax
+
+feaso_jax.configure_cpu()  # the CLI's set-up, before JAX starts: the tests play the matches the CLI plays
+
+import jax  # noqa: E402
 import pytest
 
 from feaso_jax import compile_cache

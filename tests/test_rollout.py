@@ -1,5 +1,7 @@
 """Whole matches through the batched rollout (real MJX): goals, determinism, a full 300 s match."""
 
+import json
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -179,3 +181,31 @@ def test_random_draws_are_straight_line_code_with_plain_jaxs_bits(tmp_path):
     assert not here["loops"]()
     for i, mine in enumerate(here["draws"]()):
         np.testing.assert_array_equal(np.asarray(mine), plain[f"arr_{i}"])
+
+
+def test_importing_feaso_jax_changes_nothing_until_the_set_up_call():
+    """A process that imports the whole package (the engine, the studies, the command line)
+    keeps its ``XLA_FLAGS`` and JAX's own threefry lowering (a draw compiles to a loop); after
+    ``feaso_jax.configure_cpu()`` a draw is straight-line code and the flags name feaso's. The
+    CLI applies the same set-up itself (every CLI test plays under it)."""
+    import os
+    import subprocess
+    import sys
+
+    code = DRAWS + """
+import os, json
+env_before = os.environ.get("XLA_FLAGS")
+import feaso_jax, feaso_jax.engine.rollout, feaso_jax.studies.evolve, feaso_jax.cli
+from feaso_jax import xla_cpu
+out = {"flags_kept": os.environ.get("XLA_FLAGS") == env_before, "loops_after_import": loops(), "exports": feaso_jax.__all__}
+added = feaso_jax.configure_cpu()
+out["loops_after_setup"] = loops()
+out["flags_after_setup"] = all(f in os.environ.get("XLA_FLAGS", "") for f in added)
+print(json.dumps(out))
+"""
+    env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
+    r = subprocess.run([sys.executable, "-W", "ignore", "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert out["flags_kept"] and out["loops_after_import"] is True
+    assert out["loops_after_setup"] is False and out["flags_after_setup"] and "configure_cpu" in out["exports"]

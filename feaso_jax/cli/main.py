@@ -1059,7 +1059,11 @@ def main(argv=None) -> int:
     """Run one subcommand. A user's mistake (``errors.UserError``) is one line and exit code 2;
     Ctrl-C ends with a line saying how to continue (exit 130); a closed stdout (``| head``)
     ends quietly."""
+    from feaso_jax import xla_cpu
+
+    xla_cpu.configure()  # XLA's CPU flags, before any JAX backend starts (feaso_jax.configure_cpu)
     args = build_parser().parse_args(argv)
+    xla_cpu.unroll_threefry()  # and the threefry lowering, before anything is lowered
     from feaso_jax import compile_cache
 
     prog = f"feaso {args.command}"
