@@ -213,31 +213,51 @@ TABLES = {"ea": EAConfig, "evaluation": EvaluationConfig, "es": ESConfig, "cmaes
           "adversary": AdversaryConfig, "benchmark": BenchmarkConfig}
 
 
+FLOAT32_MAX = 3.4028234663852886e38
+"""The largest float32: every number of a config ends up in float32 arrays."""
+
+
+def _short(value) -> str:
+    """``value`` for an error line: its repr, cut at 80 characters (a number of more than
+    4 300 digits has none)."""
+    try:
+        text = repr(value)
+    except ValueError:
+        return "a value holding a number too long to print"
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
 def _coerce(where: str, f: dataclasses.Field, value: Any):
     want = f.type
     if want == "bool":
         if not isinstance(value, bool):
-            raise ConfigError(f"{where}: expected true or false, got {value!r}")
+            raise ConfigError(f"{where}: expected true or false, got {_short(value)}")
         return value
     if want == "int":
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{where}: expected an integer, got {value!r}")
+            raise ConfigError(f"{where}: expected an integer, got {_short(value)}")
+        if abs(value) >= 2**63:
+            raise ConfigError(f"{where}: expected an integer of at most 19 digits, got one of {len(str(abs(value)))}")
         return value
     if want == "float":
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise ConfigError(f"{where}: expected a number, got {value!r}")
+            raise ConfigError(f"{where}: expected a number, got {_short(value)}")
+        if abs(value) > FLOAT32_MAX:
+            raise ConfigError(f"{where}: {float(value):g} is more than float32 holds (±{FLOAT32_MAX:.4g})")
         return float(value)
     if want == "str":
         if not isinstance(value, str):
-            raise ConfigError(f"{where}: expected a string, got {value!r}")
+            raise ConfigError(f"{where}: expected a string, got {_short(value)}")
         return value
     if want == "tuple[int, ...]":
         if not isinstance(value, list) or not value or not all(isinstance(x, int) and not isinstance(x, bool) for x in value):
-            raise ConfigError(f"{where}: expected a non-empty list of integers, got {value!r}")
+            raise ConfigError(f"{where}: expected a non-empty list of integers, got {_short(value)}")
+        if any(abs(x) >= 2**63 for x in value):
+            raise ConfigError(f"{where}: expected integers of at most 19 digits")
         return tuple(value)
     if want == "tuple[str, ...]":
         if not isinstance(value, list) or not value or not all(isinstance(x, str) for x in value):
-            raise ConfigError(f"{where}: expected a non-empty list of strings, got {value!r}")
+            raise ConfigError(f"{where}: expected a non-empty list of strings, got {_short(value)}")
         return tuple(value)
     raise AssertionError(f"unhandled config type {want}")
 
@@ -381,6 +401,8 @@ def apply_overrides(data: dict, overrides, source: str = "--set") -> dict:
             parsed = tomllib.loads(f"v = {value.strip()}")["v"]
         except tomllib.TOMLDecodeError:
             parsed = value.strip()
+        except ValueError:  # a number of more than 4 300 digits
+            raise ConfigError(f"{source} {key.strip()}: a number too long to read") from None
         if not isinstance(data.setdefault(table, {}), dict):
             raise ConfigError(f"{source} {item!r}: {table} is not a table")
         data[table][name] = parsed
@@ -398,6 +420,8 @@ def load(path: str | Path, required=REQUIRED, overrides=()) -> Config:
         raise ConfigError(f"{path}: not valid TOML: {e}") from None
     except RecursionError:
         raise ConfigError(f"{path}: nested too deeply to be a config") from None
+    except ValueError:  # a number of more than 4 300 digits
+        raise ConfigError(f"{path}: holds a number too long to read") from None
     source = str(path) + "".join(f" --set {o}" for o in overrides)
     return from_dict(apply_overrides(data, overrides), source, required)
 

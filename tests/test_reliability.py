@@ -410,3 +410,36 @@ def test_bad_logs_are_one_line(tmp_path):
         r = feaso("score", str(path), timeout=120)
         assert r.returncode == 2, (path, r.stderr)
         assert message in one_line(r.stderr), (path, r.stderr)
+
+
+@pytest.mark.parametrize("case", ["long_int_config", "long_int_set", "float32_overflow", "long_int_strategy", "seed_alias"])
+def test_numbers_are_bounded_where_they_are_read(tmp_path, case):
+    """Integers of thousands of digits (Python will not even print them), floats beyond float32
+    and a seed that a 32-bit key would alias to seed 0 are one line and exit 2 where they are
+    read: a config, --set, a strategy file, a sweep file."""
+    long = "9" * 5000
+    if case == "long_int_config":
+        cfg = tmp_path / "c.toml"
+        cfg.write_text(f"[ea]\ngenerations = 1\npopulation = {long}\n[evaluation]\nopponents = [\"direct\"]\n")
+        r = feaso("evolve", "--config", str(cfg), "--out", str(tmp_path / "o"))
+        want = "number too long"
+    elif case == "long_int_set":
+        r = feaso("evolve", "--config", "quick", "--set", f"ea.population={long}", "--out", str(tmp_path / "o"))
+        want = "number too long"
+    elif case == "float32_overflow":
+        r = feaso("evolve", "--config", "quick", "--set", "ea.sigma=1e308", "--out", str(tmp_path / "o"))
+        want = "more than float32 holds"
+    elif case == "long_int_strategy":
+        s = tmp_path / "s.json"
+        s.write_text('{"lm_x": ' + long + "}")
+        r = feaso("match", "--home", str(s), "--matches", "1", "--seconds", "1")
+        want = "number too long"
+    else:
+        sw = tmp_path / "sw.toml"
+        sw.write_text((Path("experiments") / "sweep_quick.toml").read_text() + "\n")
+        r = feaso("sweep", "--config", str(sw), "--set", "sweep.reevaluate_seed=4294967296", "--out", str(tmp_path / "o"))
+        want = "reevaluate_seed"
+    assert r.returncode == 2, r.stderr
+    line = one_line(r.stderr)
+    assert want in line and "Traceback" not in r.stderr and "_home_spec" not in line
+    assert not (tmp_path / "o").exists()

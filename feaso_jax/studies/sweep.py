@@ -203,6 +203,8 @@ def parse(text: str, source: str, overrides=()) -> Sweep:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise SweepError(f"{source}: not valid TOML: {e}") from None
+    except ValueError:  # a number of more than 4 300 digits
+        raise SweepError(f"{source}: holds a number too long to read") from None
     overrides = tuple(overrides)
     if overrides:
         try:
@@ -225,6 +227,8 @@ def parse(text: str, source: str, overrides=()) -> Sweep:
         _fail(source, f"sweep.seeds: lists a seed twice: {list(seeds)}")
     if not all(-2**31 <= s < 2**31 for s in seeds):
         _fail(source, "sweep.seeds: every seed must be in [-2^31, 2^31)")
+    if not -2**31 <= table.reevaluate_seed < 2**31:  # a key's seed is 32 bits: 2^32 would alias seed 0
+        _fail(source, f"sweep.reevaluate_seed: must be in [-2^31, 2^31), got {table.reevaluate_seed}")
     if table.design not in DESIGNS:
         _fail(source, f'sweep.design: must be "grid" or "one_at_a_time", got {table.design!r}')
     for key, low in (("reevaluate_matches", 0), ("batch_size", 0), ("checkpoint_every", 1)):
