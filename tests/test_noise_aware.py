@@ -162,8 +162,8 @@ confirm_matches = 4
     cmd = [sys.executable, "-m", "feaso_jax", "evolve", "--config", str(cfg), "--out", str(out), "--log-json"]
     r = subprocess.run(cmd, capture_output=True, text=True, env=ENV, timeout=900)
     assert r.returncode == 0, r.stderr
-    lines = [json.loads(l) for l in r.stdout.splitlines() if l.startswith("{")]
-    assert "race" in lines[-1] and "race: winner" in r.stdout
+    lines = [json.loads(l) for l in r.stdout.splitlines()]  # --log-json: stdout is JSON lines only
+    assert "race" in lines[-2] and lines[-1]["done"]["run_dir"] == str(out) and "race: winner" in r.stderr
     first = json.loads((out / "race.json").read_text())
     names = [c["name"] for c in first["rounds"][0]["contestants"]]
     assert len(names) == 4 and "KKBase" in names and any(n.startswith("mean after generation 2") for n in names)

@@ -498,16 +498,20 @@ def cmd_evolve(args) -> int:
         return 0
     race = result["race"]
     summary = run_mod.state_summary(result["state"])
-    if race is not None and args.log_json:
-        print(json.dumps({"race": evolve.race_line(race)}), flush=True)
+    if args.log_json:  # stdout holds JSON lines only; the sentences below go to stderr
+        if race is not None:
+            print(json.dumps({"race": evolve.race_line(race)}), flush=True)
+        print(json.dumps({"done": {"run_dir": str(out), **summary, "best": str(Path(out) / "best.json"),
+                                   "plots": [str(p) for p in result["plots"]]}}), flush=True)
+    say = sys.stderr if args.log_json else sys.stdout
     print(f"done: {out}  BSF {summary['bsf']:.3f} (KKBase {summary['kkbase']:.3f}) after {summary['matches']} matches; "
-          f"best strategy {out}/best.json; plots in {out}/plots ({len(result['plots'])} files)")
+          f"best strategy {out}/best.json; plots in {out}/plots ({len(result['plots'])} files)", file=say)
     if race is not None:
         line = evolve.race_line(race)
         print(f"race: winner {line['winner']}; on {line['matches']} fresh matches fitness {line['fitness']:.3f} vs KKBase "
               f"{line['kkbase_fitness']:.3f}, difference {line['difference']:+.3f} [{line['low']:+.3f}, {line['high']:+.3f}], "
               f"paired p = {line['p']:.3g}; goals against {line['goals_against']:.3f} vs {line['kkbase_goals_against']:.3f} "
-              f"(race.md)")
+              f"(race.md)", file=say)
     return 0
 
 
