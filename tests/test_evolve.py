@@ -23,8 +23,9 @@ def evolve(*args):
 
 def test_run_directory_contents(reference):
     out, r = reference
-    lines = [json.loads(l) for l in r.stdout.splitlines() if l.startswith("{")]
-    assert [l["generation"] for l in lines] == [0, 1, 2, 3]
+    *lines, done = [json.loads(l) for l in r.stdout.splitlines()]  # --log-json: JSON lines only, the done record last
+    assert [l["generation"] for l in lines] == [0, 1, 2, 3] and done["done"]["run_dir"] == str(out)
+    assert done["done"]["generation"] == 3 and done["done"]["best"] == str(out / "best.json")
     assert all(b >= a for a, b in zip([l["bsf"] for l in lines], [l["bsf"] for l in lines][1:]))  # BSF never drops
     assert lines[-1]["matches"] == (4 + 1) * 2 + 3 * 3 * 2  # init (+ KKBase) and 3 generations of 3 candidates
     header, *rows = (out / "history.csv").read_text().splitlines()

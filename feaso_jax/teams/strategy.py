@@ -53,6 +53,8 @@ def load_strategy(path: str | os.PathLike) -> Strategy:
         raise StrategyFileError(f"{path}: line {e.lineno}: not valid JSON ({e.msg})") from None
     except RecursionError:
         raise StrategyFileError(f"{path}: nested too deeply to be a strategy file") from None
+    except StrategyFileError:
+        raise  # a field given twice (_unique_keys)
     except ValueError:  # a number of more than 4 300 digits
         raise StrategyFileError(f"{path}: holds a number too long to read") from None
     if not isinstance(data, dict):
