@@ -30,6 +30,7 @@ def test_fitness_landscape_notebook_runs(tmp_path, monkeypatch):
     nb = _execute("fitness_landscape.ipynb", tmp_path, monkeypatch, FEASO_NOTEBOOK_SMALL=1, FEASO_NOTEBOOK_OUT=tmp_path)
     text = _text(nb)
     assert "rm_x x cd_ball: 3x3 points x 2 matches of 10 s vs direct" in text and "best point: rm_x = " in text
+    assert "marked: KKBase, evolved (robust-general)" in text  # the default strategy exists, so its mark is drawn
     assert (tmp_path / "landscape.png").read_bytes()[:4] == b"\x89PNG"
 
 
