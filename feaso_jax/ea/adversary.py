@@ -33,7 +33,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from feaso_jax import config as config_mod
-from feaso_jax.ea import cmaes, get
+from feaso_jax.ea import cmaes
 from feaso_jax.engine import rollout
 from feaso_jax.evaluation import pfem
 from feaso_jax.teams.styles import STYLES
@@ -103,43 +103,56 @@ def attack_inputs(cfg: config_mod.Config, seed, generation, attacks, defences):
     return defences[d.reshape(-1)], (index, attacks[a.reshape(-1)]), keys
 
 
+def attack_goals(stats, attacks: int):
+    """The adversary's per-match fitness from its matches' statistics (attack-major, as
+    ``attack_inputs`` lays them out): the goals each attack scored, (attacks, 1, matches)."""
+    return jnp.asarray(stats.goals[:, 1], jnp.float32).reshape(attacks, 1, -1)
+
+
+def best_attack(attacks, goals):
+    """The attack that scored most per match (``attack_goals``), and its goals per match."""
+    per_attack = jnp.mean(goals, axis=(1, 2))
+    best = jnp.argmax(per_attack)
+    return attacks[best], per_attack[best]
+
+
+def _ask(adv: config_mod.Config, key, state):
+    """The adversary's attacks: its first (with the style space's seed) when ``state`` is None."""
+    return cmaes.ask_initial(adv, key) if state is None else cmaes.ask(adv, state)
+
+
+def _tell(adv: config_mod.Config, key, state, attacks, goals):
+    return cmaes.tell_initial(adv, key, attacks, goals) if state is None else cmaes.tell(adv, state, attacks, goals)
+
+
 def plan(run, arena):
-    """The co-evolution's next generation of ``run`` (``ea.generation.plan``'s contract)."""
-    cfg, adv = run.cfg, adversary_config(run.cfg)
-    alg, ad = get(cfg.ea.algorithm), cfg.adversary
+    """The co-evolution's next generation of ``run`` (``ea.generation.plan``'s contract): the
+    defence's candidates (``generation.defence_plan``, with the archive's columns) and the
+    adversary's attacks in one batch."""
+    from feaso_jax.ea.generation import defence_plan
+
+    cfg, adv, ad = run.cfg, adversary_config(run.cfg), run.cfg.adversary
     seed = np.int32(run.seed)
-    attack_key = jax.random.fold_in(run.key, ATTACK_KEY)
+    key = jax.random.fold_in(run.key, ATTACK_KEY)
     s = run.state
     if s is None:
-        g = 0
-        cands = alg.ask_initial(cfg, run.key)
-        attacks = cmaes.ask_initial(adv, attack_key)
-        archive, entered = first_archive(seed, ad.archive), jnp.full(ad.archive, -1, jnp.int32)
-        defences = cands[:ad.defences]
+        g, archive, entered = 0, first_archive(seed, ad.archive), jnp.full(ad.archive, -1, jnp.int32)
+        history, defence_state, attack_state = jnp.full(cfg.ea.generations + 1, jnp.nan), None, None
     else:
-        g = int(s.generation) + 1
-        cands, attacks = alg.ask(cfg, s.defence), cmaes.ask(adv, s.attack)
-        archive, entered = s.archive, s.archive_generation
-        defences = best_defences(s.defence, ad.defences)
-    home, away, keys = pfem.match_inputs(cfg.evaluation, seed, g, cands, archive)
+        g, archive, entered = int(s.generation) + 1, s.archive, s.archive_generation
+        history, defence_state, attack_state = s.attack_goals, s.defence, s.attack
+    cands, (home, away, keys), defence_finish = defence_plan(cfg, run.seed, run.key, defence_state, arena, archive)
+    defences = cands[:ad.defences] if s is None else best_defences(s.defence, ad.defences)
+    attacks = _ask(adv, key, attack_state)
     a_home, a_away, a_keys = attack_inputs(cfg, seed, g, attacks, defences)
     inputs = (jnp.concatenate([home, a_home]), jax.tree.map(lambda x, y: jnp.concatenate([x, y]), away, a_away),
               jnp.concatenate([keys, a_keys]))
     n = int(keys.shape[0])
 
     def finish(stats):
-        from feaso_jax.ea.generation import tell_state
-
-        mine = jax.tree.map(lambda x: x[:n], stats)
-        goals = jnp.asarray(stats.goals[n:, 1], jnp.float32).reshape(attacks.shape[0], 1, -1)
-        if s is None:
-            defence = tell_state(cfg, arena.mesh, alg.tell_initial, run.key, cands, mine)
-            attack = cmaes.tell_initial(adv, attack_key, attacks, goals)
-            history = jnp.full(cfg.ea.generations + 1, jnp.nan)
-        else:
-            defence = tell_state(cfg, arena.mesh, alg.tell, s.defence, cands, mine)
-            attack = cmaes.tell(adv, s.attack, attacks, goals)
-            history = s.attack_goals
+        defence = defence_finish(jax.tree.map(lambda x: x[:n], stats))
+        goals = attack_goals(jax.tree.map(lambda x: x[n:], stats), attacks.shape[0])
+        attack = _tell(adv, key, attack_state, attacks, goals)
         return _archived(defence, attack, archive, entered, history, attacks, goals, g, arena.mesh)
 
     return inputs, finish
@@ -155,22 +168,20 @@ def evolve_attacks(arena, cfg: config_mod.Config, seed: int, defences, generatio
     state, best, goals_of_best = None, [], []
     defences = jnp.asarray(defences, jnp.float32)
     for g in range(generations + 1):
-        attacks = cmaes.ask_initial(adv, key) if state is None else cmaes.ask(adv, state)
-        stats = pfem.play(arena, *attack_inputs(cfg, np.int32(seed), g, attacks, defences))
-        goals = jnp.asarray(stats.goals[:, 1], jnp.float32).reshape(attacks.shape[0], 1, -1)
-        state = cmaes.tell_initial(adv, key, attacks, goals) if state is None else cmaes.tell(adv, state, attacks, goals)
-        per_attack = np.asarray(jnp.mean(goals, axis=(1, 2)))
-        best.append(np.asarray(attacks[int(np.argmax(per_attack))]))
-        goals_of_best.append(float(per_attack.max()))
+        attacks = _ask(adv, key, state)
+        goals = attack_goals(pfem.play(arena, *attack_inputs(cfg, np.int32(seed), g, attacks, defences)), attacks.shape[0])
+        state = _tell(adv, key, state, attacks, goals)
+        attack, strength = best_attack(attacks, goals)
+        best.append(np.asarray(attack))
+        goals_of_best.append(float(strength))
     return state, np.stack(best), np.asarray(goals_of_best)
 
 
 @functools.partial(jax.jit, static_argnums=8)
 def _archived(defence, attack, archive, entered, history, attacks, goals, generation, mesh):
     """The new state: the generation's best attack in the archive's oldest entry."""
-    per_attack = jnp.mean(goals, axis=(1, 2))
-    best = jnp.argmax(per_attack)
+    attack_found, strength = best_attack(attacks, goals)
     slot = generation % archive.shape[0]
-    state = Coevolution(defence, attack, archive.at[slot].set(attacks[best]), entered.at[slot].set(generation),
-                        history.at[generation].set(per_attack[best]))
+    state = Coevolution(defence, attack, archive.at[slot].set(attack_found), entered.at[slot].set(generation),
+                        history.at[generation].set(strength))
     return pfem.replicated(mesh, state)

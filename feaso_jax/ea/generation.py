@@ -111,13 +111,22 @@ def plan(run: Run, arena: Arena):
         from feaso_jax.ea import adversary
 
         return adversary.plan(run, arena)
-    alg = get(run.cfg.ea.algorithm)
-    if run.state is None:
-        cands, g, tell, first = alg.ask_initial(run.cfg, run.key), 0, alg.tell_initial, run.key
+    _, inputs, finish = defence_plan(run.cfg, run.seed, run.key, run.state, arena)
+    return inputs, finish
+
+
+def defence_plan(cfg: Config, seed: int, key, state, arena: Arena, archive=None):
+    """The optimizer's next generation from ``state`` (None: generation 0 from ``key``): (its
+    candidates, their matches against the arena's columns and, given, the ``archive``'s
+    attacks (``match_inputs``), a function of those matches' statistics that returns the
+    optimizer's new state)."""
+    alg = get(cfg.ea.algorithm)
+    if state is None:
+        cands, g, tell, first = alg.ask_initial(cfg, key), 0, alg.tell_initial, key
     else:
-        cands, g, tell, first = alg.ask(run.cfg, run.state), run.state.generation + 1, alg.tell, run.state
-    inputs = match_inputs(run.cfg.evaluation, np.int32(run.seed), g, cands)
-    return inputs, lambda stats: tell_state(run.cfg, arena.mesh, tell, first, cands, stats)
+        cands, g, tell, first = alg.ask(cfg, state), state.generation + 1, alg.tell, state
+    inputs = match_inputs(cfg.evaluation, np.int32(seed), g, cands, archive)
+    return cands, inputs, lambda stats: tell_state(cfg, arena.mesh, tell, first, cands, stats)
 
 
 @functools.partial(jax.jit, static_argnums=(0, 1, 2))
