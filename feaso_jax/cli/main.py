@@ -347,16 +347,11 @@ def cmd_opponents(args) -> int:
             return "training"
         return "opponent" if t in OPPONENTS else "home team" if t is HOME else "style space" if t is STYLES else "test team"
 
-    rows = [
-        {
-            "name": t.name,
-            "role": role(t),
-            "speed": float(t.skill(t.default_params)[0]),
-            "kick_noise": float(t.skill(t.default_params)[1]),
-            "description": t.description,
-        }
-        for t in TEAMS.values()
-    ]
+    rows = []
+    for t in TEAMS.values():
+        speed, kick_noise = t.skill(t.default_params)
+        rows.append({"name": t.name, "role": role(t), "speed": float(speed), "kick_noise": float(kick_noise),
+                     "description": t.description})
     if args.json:
         json.dump(rows, sys.stdout, indent=1)
         sys.stdout.write("\n")

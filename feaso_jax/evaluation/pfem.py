@@ -71,12 +71,10 @@ class Arena:
 
     def away(self, column, style_keys, archive=None):
         """``away_params`` of matches against ``column`` (M,) of this arena (``archive``: the hall
-        of fame they play, by default the arena's; zeros where it has none yet, for matches
-        against the named opponents and the styles only)."""
-        archive = self.archive if archive is None else archive
-        if archive is None and self.archive_slots:
-            archive = np.zeros((self.archive_slots, STYLES.space.dim), np.float32)
-        return away_params(len(self.opponent_names), self.styles, column, style_keys, archive)
+        of fame they play, by default the arena's, none for matches against the named opponents
+        and the styles only)."""
+        return away_params(len(self.opponent_names), self.styles, column, style_keys,
+                           self.archive if archive is None else archive, vector=self.styles > 0 or self.archive_slots > 0)
 
     @property
     def devices(self) -> int:
@@ -133,14 +131,15 @@ def style_of(keys):
     return jax.vmap(lambda k: STYLES.space.random(jax.random.fold_in(k, STYLE_DRAW), 1)[0])(keys)
 
 
-def away_params(named: int, styles: int, column, style_keys, archive=None):
+def away_params(named: int, styles: int, column, style_keys, archive=None, vector: bool = False):
     """The opponents' ``Mixture`` parameter of matches against ``column`` (M,): ``named``
     opponents, then ``styles`` style columns, then the attacks of ``archive`` (K, style dim).
-    Without styles or archive, the column itself; else (the member's index, the style vector:
+    The column itself for a mixture without the style space; for one with it (``styles``, an
+    ``archive`` or ``vector``: ``make_arena``'s condition) (the member's index, the style vector:
     for a style column the draw of its ``style_keys`` (M, 2), for an archive column its attack,
     zeros for the named ones)."""
     column = jnp.asarray(column, jnp.int32)
-    if not styles and archive is None:
+    if not (styles or archive is not None or vector):
         return column
     is_style = column >= named
     vector = style_of(style_keys) if styles else jnp.zeros((column.shape[0], STYLES.space.dim), jnp.float32)
