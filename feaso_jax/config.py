@@ -132,6 +132,11 @@ class AdversaryConfig:
     """At the end of the run: KKBase's matches against each archived attack and each of as many
     fresh styles (at least 16), to show whether the adversary found what beats it."""
 
+    @property
+    def columns(self) -> int:
+        """The opponent columns the hall of fame adds to every defence candidate's matches."""
+        return self.archive if self.population else 0
+
 
 @dataclasses.dataclass(frozen=True)
 class RaceConfig:

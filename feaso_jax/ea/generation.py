@@ -72,8 +72,7 @@ class Run:
 
     @property
     def _per_candidate(self) -> int:
-        ad = self.cfg.adversary
-        return matches_per_candidate(self.cfg.evaluation, ad.archive if ad.population else 0)
+        return matches_per_candidate(self.cfg.evaluation, self.cfg.adversary.columns)
 
     def matches_next(self) -> int:
         return self.matches_initial if self.state is None else self.matches_per_generation

@@ -61,7 +61,7 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
     copy), "race": the race record or None, "plots": the figures written (primary only)}."""
     primary = distributed.is_primary()
     mesh = match_mesh()
-    arena = make_arena(engine_for(cfg.evaluation), cfg.evaluation, mesh, archive=cfg.adversary.archive if cfg.adversary.population else 0)
+    arena = make_arena(engine_for(cfg.evaluation), cfg.evaluation, mesh, archive=cfg.adversary.columns)
     run = Run(cfg, seed, distributed.replicate(jax.random.PRNGKey(seed), mesh))
     per_gen = run.matches_per_generation
     where = f"{jax.devices()[0].device_kind} x {arena.devices}" + (f" over {jax.process_count()} processes" if jax.process_count() > 1 else "")

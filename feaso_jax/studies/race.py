@@ -210,8 +210,8 @@ def markdown(result: dict) -> str:
     n = f["winner"]["n"]
     lines = [
         f"# Race of {result['config']['candidates']} candidates against {', '.join(result['opponents'])}"
-        + (f", {result['styles']} columns of fresh styles" if result.get("styles") else "")
-        + (f", the adversary's {result['archive']} archived attacks" if result.get("archive") else ""),
+        + (f", {result['styles']} columns of fresh styles" if result["styles"] else "")
+        + (f", the adversary's {result['archive']} archived attacks" if result["archive"] else ""),
         "",
         f"Winner: **{w['name']}**" + (" (KKBase itself: no candidate beat the seed)" if w["is_kkbase"] else ""),
         "",
@@ -220,10 +220,7 @@ def markdown(result: dict) -> str:
         "| | winner | KKBase | difference [95 % CI] | paired p |",
         "| --- | --- | --- | --- | --- |",
     ]
-    rows = [("fitness per match", f), ("goals against per match", g)]
-    if "goals_for" in c:
-        rows.append(("goals for per match", c["goals_for"]))
-    for label, x in rows:
+    for label, x in (("fitness per match", f), ("goals against per match", g), ("goals for per match", c["goals_for"])):
         lines.append(f"| {label} | {x['winner']['mean']:.3f} | {x['kkbase']['mean']:.3f} | "
                      f"{x['mean_difference']:+.3f} [{x['difference_low']:+.3f}, {x['difference_high']:+.3f}] | "
                      f"{significance.format_p(x['paired']['p'], 'nan')} |")

@@ -289,12 +289,8 @@ class Cell:
 
 
 def _arena_key(cfg: config_mod.Config):
-    return (cfg.evaluation.home, tuple(cfg.evaluation.opponents), cfg.evaluation.styles, _archive(cfg), cfg.evaluation.match_seconds,
-            cfg.evaluation.physics)
-
-
-def _archive(cfg: config_mod.Config) -> int:
-    return cfg.adversary.archive if cfg.adversary.population else 0
+    return (cfg.evaluation.home, tuple(cfg.evaluation.opponents), cfg.evaluation.styles, cfg.adversary.columns,
+            cfg.evaluation.match_seconds, cfg.evaluation.physics)
 
 
 def open_cells(root: Path, sw: Sweep, mesh=None) -> tuple[list[Cell], dict]:
@@ -307,7 +303,7 @@ def open_cells(root: Path, sw: Sweep, mesh=None) -> tuple[list[Cell], dict]:
         k = _arena_key(setting.cfg)
         if k not in arenas:
             arenas[k] = make_arena(engine_for(setting.cfg.evaluation), setting.cfg.evaluation, mesh, sw.batch_size,
-                                   archive=_archive(setting.cfg))
+                                   archive=setting.cfg.adversary.columns)
         for seed in sw.seeds:
             path = sw.cell_dir(root, setting, seed)
             run = Run(setting.cfg, seed)
