@@ -20,6 +20,7 @@ from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.evaluation.pfem import Arena, play_batches, style_of
 from feaso_jax.studies import significance
 from feaso_jax.studies.benchmark import per_match
+from feaso_jax.teams import home_side
 from feaso_jax.teams.styles import STYLES
 
 REPORT_STREAM = 0xADF0
@@ -37,8 +38,7 @@ def check(arena: Arena, state, seed: int, matches: int, params: FitnessParams) -
     attacks = np.concatenate([archive, fresh])
     a, i = np.meshgrid(np.arange(k + fresh_n), np.arange(matches), indexing="ij")
     keys = rollout.match_keys(seed, REPORT_STREAM, a.reshape(-1), i.reshape(-1))
-    space = arena.home.space
-    home = jnp.broadcast_to(space.x_seed, (keys.shape[0], space.dim))
+    _, home = home_side("base", keys, team=arena.home)
     stats, _, _ = play_batches(arena.engine, arena.home, STYLES, home, jnp.asarray(attacks[a.reshape(-1)]), keys,
                                arena.seconds, arena.batch_size, arena.mesh)
     goals = per_match(stats, params)["goals_against"].reshape(k + fresh_n, matches)

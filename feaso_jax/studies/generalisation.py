@@ -26,6 +26,7 @@ from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.evaluation.pfem import play_batches
 from feaso_jax.studies import significance
 from feaso_jax.studies.benchmark import per_match
+from feaso_jax.teams import home_side
 from feaso_jax.teams.styles import STYLES
 
 STYLES_STREAM = 0x57E5
@@ -52,9 +53,7 @@ def play(engine, strategy, styles: np.ndarray, matches: int, seconds: float, see
     j, i = np.meshgrid(np.arange(n), np.arange(matches), indexing="ij")
     keys = rollout.match_keys(seed, STYLES_STREAM, j.reshape(-1), i.reshape(-1))
     away = jnp.asarray(styles, jnp.float32)[j.reshape(-1)]
-    space = strategy.team.space
-    home = jnp.stack([jnp.broadcast_to(space.x_seed, (n * matches, space.dim)),
-                      jnp.broadcast_to(jnp.asarray(strategy.x, jnp.float32), (n * matches, space.dim))]).reshape(-1, space.dim)
+    home = jnp.concatenate([home_side(spec, keys, strategy.x, strategy.team)[1] for spec in ("base", "file")])
     stats, _, play_s = play_batches(engine, strategy.team, STYLES, home, jnp.concatenate([away, away]),
                                     jnp.concatenate([keys, keys]), seconds, batch_size, on_batch=on_batch)
     values = per_match(stats, params)

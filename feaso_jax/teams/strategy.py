@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from feaso_jax import userfiles
+from feaso_jax.config import FLOAT32_MAX
 from feaso_jax.engine.policy import StrategySpace, Team
 from feaso_jax.errors import UserError
 from feaso_jax.teams.home import HOME
@@ -82,7 +83,7 @@ def _vector(path: Path, data: dict, space: StrategySpace) -> np.ndarray:
         v = data[name]
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
             raise StrategyFileError(f"{path}: field {name!r}: expected a number ({unit}), got {json.dumps(v)}")
-        if not lo <= (float(np.float32(v)) if abs(v) <= 3.0e38 else v) <= hi:  # the bounds are float32 (0.3 is a little above 0.3)
+        if not lo <= (float(np.float32(v)) if abs(v) <= FLOAT32_MAX else v) <= hi:  # the bounds are float32 (0.3 is a little above 0.3)
             raise StrategyFileError(f"{path}: field {name!r}: {v} is outside the bounds [{lo:g}, {hi:g}] {unit}")
         x.append(float(v))
     return np.array(x, np.float32)
