@@ -104,7 +104,7 @@ def taker(obs):
     return nearest_player(obs.own_pos, obs.ball_pos, available)
 
 
-def _act(obs, target, aim, runners=None):
+def take_ball(obs, target, aim, runners=None):
     """The common ball-taking rule: when the team may play the ball, the taker walks behind it
     (on the far side from ``aim``) and kicks; ``runners`` (player, point) pairs override targets."""
     i = taker(obs)
@@ -168,7 +168,7 @@ def _direct_plan(obs, shoot_from, press):
         theirs = jnp.min(norm(obs.opp_pos - ball))
         pressing = (theirs < ours) | (obs.situation == THEIR_RESTART)
         run = jnp.where(pressing, cover_point(ball, 1.5), run)
-    return _act(obs, target, aim, [(_second(obs, taker(obs)), run)])
+    return take_ball(obs, target, aim, [(_second(obs, taker(obs)), run)])
 
 
 def direct_act(params, obs, key):
@@ -192,7 +192,7 @@ def swarm_act(params, obs, key):
     spread = jnp.stack([-0.8 * jnp.ones(N), jnp.linspace(-2.0, 2.0, N)], axis=1)
     target = formation(jnp.broadcast_to(ball, (N, 2)) + spread, ball, jnp.zeros(2))
     # the taker shoots from wherever it is, through the widest lane to goal
-    return _act(obs, target, best_shot(ball, obs.opp_pos)[0])
+    return take_ball(obs, target, best_shot(ball, obs.opp_pos)[0])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -236,7 +236,7 @@ def wings_act(params, obs, key):
     open_lane = lane_clearance(ball, runners, obs.opp_pos)
     cross = runners[jnp.argmax(open_lane + jnp.array([1.0, 0.0]))]  # the far post unless 1 m less open
     aim = jnp.where(close, best_shot(ball, obs.opp_pos)[0], jnp.where(wide & final_third, cross, to_wing))
-    return _act(obs, target, aim)
+    return take_ball(obs, target, aim)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -286,7 +286,7 @@ def passing_act(params, obs, key):
     shot, clear = best_shot(ball, obs.opp_pos)
     shoot = (distance_to_goal(ball) < PASSING_SHOOT_FROM) & ((clear > 0.3) | (distance_to_goal(ball) < 4.0))
     aim = jnp.where(shoot, shot, aim)
-    return _act(obs, target, aim)
+    return take_ball(obs, target, aim)
 
 
 DIRECT = Team(

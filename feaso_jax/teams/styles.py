@@ -46,9 +46,20 @@ import dataclasses
 import jax.numpy as jnp
 
 from feaso_jax.engine.field import FIELD, clip_to_field
-from feaso_jax.engine.policy import LIVE_BALL, OUR_RESTART, THEIR_RESTART, StrategySpace, Team, TeamAction, behind_ball
+from feaso_jax.engine.policy import THEIR_RESTART, StrategySpace, Team
 from feaso_jax.engine.vectors import norm
-from feaso_jax.teams.opponents import KEEPER, N, best_dribble, best_shot, cover_point, distance_to_goal, lane_clearance, pass_target, taker
+from feaso_jax.teams.opponents import (
+    KEEPER,
+    N,
+    best_dribble,
+    best_shot,
+    cover_point,
+    distance_to_goal,
+    lane_clearance,
+    pass_target,
+    take_ball,
+    taker,
+)
 
 HL, HW = FIELD.half_length, FIELD.half_width
 
@@ -138,7 +149,7 @@ def taker_aim(s, obs, i):
 
 def styles_act(s, obs, key):
     """The style ``s`` (13,) playing: the block, then the pressers or the runners by their rank
-    in distance to the ball, then the taker behind the ball and kicking."""
+    in distance to the ball, then the taker behind the ball and kicking (``opponents.take_ball``)."""
     del key
     ball = obs.ball_pos
     target = block(s, ball)
@@ -160,11 +171,7 @@ def styles_act(s, obs, key):
     run = jnp.minimum(run, jnp.array([HL - 1.0, jnp.inf]))
     runs = rank < s[DIM["runners"]]
     target = jnp.where(presses[:, None], press, jnp.where(runs[:, None], run, target))
-    aim = taker_aim(s, obs, i)
-    takes = (obs.situation == LIVE_BALL) | (obs.situation == OUR_RESTART)
-    target = jnp.where(takes & (jnp.arange(N) == i)[:, None], behind_ball(ball, aim, 0.3), target)
-    kick = (jnp.arange(N) == i) & takes
-    return TeamAction(target=clip_to_field(target), kick=kick, aim=jnp.broadcast_to(aim, (N, 2)))
+    return take_ball(obs, target, taker_aim(s, obs, i))
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
