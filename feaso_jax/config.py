@@ -88,6 +88,14 @@ class EvaluationConfig:
     fitness is the tail term."""
     tail_weight: float = 0.5
     """"tail": the tail term's weight against the mean over every opponent and style."""
+    tail_reference: str = "none"
+    """"tail": what each named opponent's fitness is counted from when the worst are chosen:
+    "none" (zero: the opponents the candidate does worst against, in absolute terms) or "seed"
+    (X_seed's fitness per match against it, measured when the run's arena is made: the
+    opponents where the candidate gains least over KKBase, however many goals they score)."""
+    reference_matches: int = 256
+    """"seed" reference: X_seed's matches against each named opponent that measure it (keys of
+    their own, the same for every run seed)."""
     physics: str = EngineParams.physics
     """The ball's physics (docs/engine.md): "ball", MuJoCo's soft-contact model for the one free
     body, or "mjx", MJX's full pipeline on the pitch model (the engine of the runs before
@@ -322,6 +330,12 @@ def _check(cfg: Config, src: str) -> None:
     need(0 <= ev.styles <= 10_000, "evaluation.styles", f"must be in [0, 10000], got {ev.styles}")
     need(0 < ev.tail_fraction <= 1, "evaluation.tail_fraction", f"must be in (0, 1], got {ev.tail_fraction}")
     need(0 <= ev.tail_weight <= 1, "evaluation.tail_weight", f"must be in [0, 1], got {ev.tail_weight}")
+    need(ev.tail_reference in ("none", "seed"), "evaluation.tail_reference",
+         f'must be "none" or "seed", got {ev.tail_reference!r}')
+    need(ev.tail_reference == "none" or ev.aggregate == "tail", "evaluation.tail_reference",
+         f'"seed" needs evaluation.aggregate = "tail", got {ev.aggregate!r}')
+    need(1 <= ev.reference_matches <= 1_000_000, "evaluation.reference_matches",
+         f"must be in [1, 1000000], got {ev.reference_matches}")
     need(0 < ev.match_seconds <= 3600, "evaluation.match_seconds", f"must be in (0, 3600] s, got {ev.match_seconds}")
     need(0 <= ev.penalty_fraction <= 1, "evaluation.penalty_fraction", f"must be in [0, 1], got {ev.penalty_fraction}")
     need(0 <= ev.batch_size <= 10_000_000, "evaluation.batch_size", f"must be in [0, 10000000], got {ev.batch_size}")

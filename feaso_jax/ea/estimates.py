@@ -19,6 +19,7 @@ import math
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 
 @jax.tree_util.register_dataclass
@@ -61,18 +62,28 @@ class Estimates:
     def score(self, aggregate: str, named: int = 0, tail_fraction: float = 0.25, tail_weight: float = 0.5):
         """(n,) what selection ranks: "pfem", the mean over opponents of mean - variance over the
         pooled matches (Table 4: with p matches of one generation, exactly PFEM); "mean"; or
-        "tail", the risk-aware aggregate: (1 - tail_weight) x the mean + tail_weight x the mean
-        of the worst ``tail_fraction`` of the first ``named`` columns (the named opponents, whose
-        identity is the same every generation; a column of fresh styles pools a new style each
-        generation, so its pooled mean says nothing of a worst case)."""
-        if aggregate == "mean":
-            return self.mean()
+        "tail" (``aggregate_means``)."""
         mean, var = self._per_opponent()
-        if aggregate == "tail":
-            worst = max(1, math.ceil(tail_fraction * named))
-            tail = jnp.mean(jnp.sort(mean[:, :named], axis=-1)[:, :worst], axis=-1)
-            return (1.0 - tail_weight) * jnp.mean(mean, axis=-1) + tail_weight * tail
-        return jnp.mean(mean - var, axis=-1)
+        if aggregate == "pfem":
+            return jnp.mean(mean - var, axis=-1)
+        return aggregate_means(mean, aggregate, named, tail_fraction, tail_weight)
+
+
+def aggregate_means(mean, aggregate: str, named: int = 0, tail_fraction: float = 0.25, tail_weight: float = 0.5):
+    """(n,) a score from each candidate's mean fitness per opponent column (n, columns): "tail",
+    the risk-aware aggregate, (1 - tail_weight) x the mean over the columns + tail_weight x the
+    mean of the worst ``tail_fraction`` of the first ``named`` columns (the named opponents, whose
+    identity is the same every generation; a column of fresh styles pools a new style each
+    generation, so its pooled mean says nothing of a worst case); any other aggregate, the mean
+    (a race ranks a "pfem" run's contestants by it). Under ``evaluation.tail_reference = "seed"``
+    the named columns arrive counted from X_seed's fitness (``evaluation.pfem.match_fitness``), so
+    the worst are where a candidate gains least over KKBase."""
+    xp = np if isinstance(mean, np.ndarray) else jnp
+    if aggregate != "tail":
+        return xp.mean(mean, axis=-1)
+    worst = max(1, math.ceil(tail_fraction * named))
+    tail = xp.mean(xp.sort(mean[:, :named], axis=-1)[:, :worst], axis=-1)
+    return (1.0 - tail_weight) * xp.mean(mean, axis=-1) + tail_weight * tail
 
 
 def aggregate_of(ev) -> tuple:

@@ -125,15 +125,15 @@ def defence_plan(cfg: Config, seed: int, key, state, arena: Arena, archive=None)
     else:
         cands, g, tell, first = alg.ask(cfg, state), state.generation + 1, alg.tell, state
     inputs = match_inputs(cfg.evaluation, np.int32(seed), g, cands, archive)
-    return cands, inputs, lambda stats: tell_state(cfg, arena.mesh, tell, first, cands, stats)
+    return cands, inputs, lambda stats: tell_state(cfg, arena.mesh, tell, first, cands, stats, arena.reference)
 
 
 @functools.partial(jax.jit, static_argnums=(0, 1, 2))
-def tell_state(cfg: Config, mesh, tell, first, candidates, stats):
+def tell_state(cfg: Config, mesh, tell, first, candidates, stats, reference=None):
     """``tell(cfg, first, candidates, match_fitness)`` with the candidates' per-match fitness
-    computed from their ``stats``, and the new state replicated on every device of ``mesh`` (every
+    computed from their ``stats`` (counted from the arena's ``reference``, if any), and the new state replicated on every device of ``mesh`` (every
     process then holds all of it): the optimizer sees neither statistics nor devices."""
-    match_fitness = pfem.match_fitness(cfg.evaluation, stats, candidates.shape[0])
+    match_fitness = pfem.match_fitness(cfg.evaluation, stats, candidates.shape[0], reference)
     return pfem.replicated(mesh, tell(cfg, first, candidates, match_fitness))
 
 

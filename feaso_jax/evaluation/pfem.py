@@ -63,6 +63,7 @@ class Arena:
     styles: int = 0  # columns of attack styles after the named opponents (evaluation.styles)
     archive_slots: int = 0  # columns of the adversary's hall of fame after the styles (adversary.archive)
     archive: Any = None  # (archive_slots, style dim) its attacks, where a race plays them; else each generation's
+    reference: Any = None  # (named,) X_seed's fitness per match against each named opponent (tail_reference = "seed")
 
     @property
     def columns(self) -> int:
@@ -101,8 +102,10 @@ def engine_for(cfg: EvaluationConfig) -> Engine:
 def make_arena(engine: Engine, cfg: EvaluationConfig, mesh: Mesh | None = None, batch_size: int | None = None,
                archive: int = 0) -> Arena:
     """The arena of ``cfg``'s opponents and match length (``batch_size`` defaults to the
-    config's), with ``archive`` columns of an adversary's hall of fame."""
-    return Arena(
+    config's), with ``archive`` columns of an adversary's hall of fame and, under
+    ``tail_reference = "seed"``, X_seed's fitness against each named opponent
+    (``seed_reference``, played here)."""
+    arena = Arena(
         engine=engine,
         home=home_team(cfg.home),
         opponent_names=tuple(cfg.opponents),
@@ -113,6 +116,27 @@ def make_arena(engine: Engine, cfg: EvaluationConfig, mesh: Mesh | None = None, 
         styles=cfg.styles,
         archive_slots=archive,
     )
+    if cfg.tail_reference == "seed":
+        arena = dataclasses.replace(arena, reference=seed_reference(arena, cfg.reference_matches, cfg.penalty_fraction))
+    return arena
+
+
+REFERENCE_STREAM = 0x5EED_0000
+"""First index of the keys of X_seed's reference matches, (0, REFERENCE_STREAM, 0, opponent,
+i): the same for every run seed, above any generation number (at most 100 000)."""
+
+
+def seed_reference(arena: Arena, matches: int, penalty_fraction: float) -> np.ndarray:
+    """(named opponents,) X_seed's mean fitness per match (Eq. 4) against each named opponent of
+    ``arena`` over ``matches`` matches of its own keys: what ``tail_reference = "seed"`` counts a
+    candidate's fitness from, so that the tail is where it gains least over KKBase. The fitness
+    of one match has a standard deviation near 1, so 256 matches fix each within about 0.06."""
+    named = len(arena.opponent_names)
+    opp, i = np.meshgrid(np.arange(named), np.arange(matches), indexing="ij")
+    keys = rollout.match_keys(0, REFERENCE_STREAM, 0, opp.reshape(-1), i.reshape(-1))
+    home = jnp.broadcast_to(arena.home.space.x_seed, (keys.shape[0], arena.home.space.dim))
+    stats = play(arena, home, arena.away(opp.reshape(-1), keys), keys)
+    return np.asarray(fitness(stats, FitnessParams(penalty_fraction)), np.float64).reshape(named, matches).mean(-1)
 
 
 @functools.lru_cache(maxsize=64)
@@ -259,7 +283,13 @@ def _on_host(tree):
     return jax.tree.map(np.asarray, jax.device_get(tree))
 
 
-def match_fitness(cfg: EvaluationConfig, stats, n: int):
+def match_fitness(cfg: EvaluationConfig, stats, n: int, reference=None):
     """The fitness of every match (Eq. 4) of n candidates laid out by ``match_inputs``, shaped
-    (n, opponent columns, replicas): what the optimizers receive (``ea.estimates`` pools them)."""
-    return fitness(stats, FitnessParams(cfg.penalty_fraction)).reshape(n, -1, cfg.replicas)
+    (n, opponent columns, replicas): what the optimizers receive (``ea.estimates`` pools them).
+    Given the ``reference`` (named,) (``Arena.reference``), each named opponent's column counts
+    from X_seed's fitness against it: a constant per column, so a mean over the columns moves by
+    the same amount for every candidate and only the tail's choice of the worst changes."""
+    f = fitness(stats, FitnessParams(cfg.penalty_fraction)).reshape(n, -1, cfg.replicas)
+    if reference is None:
+        return f
+    return f.at[:, : len(cfg.opponents)].add(-jnp.asarray(reference, f.dtype)[None, :, None])

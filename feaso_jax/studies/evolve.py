@@ -21,6 +21,7 @@ import numpy as np
 
 from feaso_jax.config import Config
 from feaso_jax.ea import get
+from feaso_jax.ea.estimates import aggregate_of
 from feaso_jax.ea.generation import Run, advance, state_shape
 from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.errors import UserError
@@ -67,6 +68,9 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
     where = f"{jax.devices()[0].device_kind} x {arena.devices}" + (f" over {jax.process_count()} processes" if jax.process_count() > 1 else "")
     hooks.say(f"{cfg.ea.algorithm} on {where}: {cfg.ea.generations} generations of {per_gen} matches of "
               f"{cfg.evaluation.match_seconds:g} s, run dir {out}")
+    if arena.reference is not None:
+        hooks.say("KKBase's reference fitness per match (the tail counts from it): "
+                  + ", ".join(f"{n} {x:.3f}" for n, x in zip(arena.opponent_names, arena.reference)))
     rate = Rate()
 
     def checkpoint(state):
@@ -113,7 +117,8 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
         strategies, names = race_mod.run_contestants(get(cfg.ea.algorithm), cfg, local, cfg.race.candidates)
         hooks.say(f"race of {len(names)} candidates (KKBase among them) on fresh matches ...")
         race = race_mod.race(arena, strategies, names, cfg.race, seed, params,
-                             on_round=hooks.race_round, progress=Path(out) / run_mod.RACE_PROGRESS, writes=primary)
+                             on_round=hooks.race_round, progress=Path(out) / run_mod.RACE_PROGRESS, writes=primary,
+                             aggregate=aggregate_of(cfg.evaluation))
     check = None
     if cfg.adversary.population:
         hooks.say("KKBase against the adversary's archive and fresh styles ...")

@@ -289,8 +289,9 @@ class Cell:
 
 
 def _arena_key(cfg: config_mod.Config):
-    return (cfg.evaluation.home, tuple(cfg.evaluation.opponents), cfg.evaluation.styles, cfg.adversary.columns,
-            cfg.evaluation.match_seconds, cfg.evaluation.physics)
+    ev = cfg.evaluation
+    reference = (ev.reference_matches, ev.penalty_fraction) if ev.tail_reference == "seed" else None
+    return (ev.home, tuple(ev.opponents), ev.styles, cfg.adversary.columns, ev.match_seconds, ev.physics, reference)
 
 
 def open_cells(root: Path, sw: Sweep, mesh=None) -> tuple[list[Cell], dict]:
