@@ -31,8 +31,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from feaso_jax.config import RaceConfig
-from feaso_jax.engine import rollout
 from feaso_jax.ea.estimates import aggregate_means
+from feaso_jax.engine import rollout
 from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.evaluation.pfem import Arena, home_space, play
 from feaso_jax.studies import run_dir, significance
