@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 from feaso_jax import config
-from feaso_jax.ea.estimates import Estimates
+from feaso_jax.ea.estimates import Estimates, aggregate_means
 from feaso_jax.engine import rollout
 from feaso_jax.engine.policy import mixture
+from feaso_jax.engine.stats import FitnessParams, fitness
 from feaso_jax.evaluation import pfem
 from feaso_jax.studies import generalisation
 from feaso_jax.teams import get_team, home_side, names_team
@@ -112,6 +113,42 @@ def test_the_tail_aggregate_blends_the_mean_with_the_worst_named_opponents():
     np.testing.assert_allclose(np.asarray(est.score("tail", named=3, tail_weight=0.0)), mean, rtol=1e-6)
     with pytest.raises(config.ConfigError, match="evaluation.tail_weight"):
         _cfg(aggregate="tail", tail_weight=1.5)
+
+
+def test_a_tail_counted_from_the_seed_picks_where_a_candidate_gains_least_over_kkbase():
+    """Absolute fitness puts opponent 0 in the tail of both candidates; counted from the seed's
+    fitness against each (0.9, 0.2, 0.5) the tail is where each gains least: opponent 1 for
+    the first candidate, opponent 2 for the second. numpy (the race) and jax (selection) agree."""
+    means = np.array([[0.1, 0.2, 0.9], [0.15, 0.9, 0.5]])
+    reference = np.array([0.0, 0.2, 0.5])
+    absolute = aggregate_means(means, "tail", named=3, tail_fraction=0.3, tail_weight=1.0)
+    np.testing.assert_allclose(absolute, [0.1, 0.15])
+    relative = aggregate_means(means - reference, "tail", named=3, tail_fraction=0.3, tail_weight=1.0)
+    np.testing.assert_allclose(relative, [0.0, 0.0])
+    np.testing.assert_allclose(np.asarray(aggregate_means(jnp.asarray(means - reference), "tail", 3, 0.67, 0.5)),
+                               aggregate_means(means - reference, "tail", 3, 0.67, 0.5), rtol=1e-6)
+    assert np.allclose(aggregate_means(means, "pfem"), means.mean(-1))  # a race ranks a pfem run by the mean
+
+
+def test_the_seed_reference_is_kkbases_own_fitness_and_shifts_only_the_named_columns(engine):
+    """``seed_reference`` is X_seed's mean fitness per match over its own keys (replayed by hand
+    here), and ``match_fitness`` subtracts it from the named opponents' columns alone."""
+    cfg = _cfg(styles=1, aggregate="tail", tail_reference="seed", reference_matches=4, match_seconds=20.0)
+    arena = pfem.make_arena(engine, cfg.evaluation)
+    assert arena.reference.shape == (2,)
+    keys = rollout.match_keys(0, pfem.REFERENCE_STREAM, 0, jnp.repeat(jnp.arange(2), 4), jnp.tile(jnp.arange(4), 2))
+    home = jnp.broadcast_to(arena.home.space.x_seed, (8, arena.home.space.dim))
+    stats = pfem.play(arena, home, arena.away(jnp.repeat(jnp.arange(2), 4), keys), keys)
+    by_hand = np.asarray(fitness(stats, FitnessParams(cfg.evaluation.penalty_fraction))).reshape(2, 4).mean(-1)
+    np.testing.assert_allclose(arena.reference, by_hand, rtol=1e-6)
+    cands = jnp.broadcast_to(arena.home.space.x_seed, (2, arena.home.space.dim))
+    stats = pfem.play(arena, *pfem.match_inputs(cfg.evaluation, np.int32(1), 0, cands))
+    raw = np.asarray(pfem.match_fitness(cfg.evaluation, stats, 2))
+    counted = np.asarray(pfem.match_fitness(cfg.evaluation, stats, 2, arena.reference))
+    np.testing.assert_allclose(raw[:, :2] - counted[:, :2], np.broadcast_to(arena.reference[None, :, None], (2, 2, 2)), rtol=1e-5)
+    np.testing.assert_array_equal(raw[:, 2:], counted[:, 2:])  # the style column is not counted from anything
+    with pytest.raises(config.ConfigError, match='"seed" needs evaluation.aggregate = "tail"'):
+        _cfg(tail_reference="seed")
 
 
 def test_benchmark_styles_are_a_stream_of_their_own_and_prefix_stable():
