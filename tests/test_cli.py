@@ -109,13 +109,13 @@ def test_formation_plot_is_written(tmp_path):
 
 def test_every_subcommand_explains_itself():
     """Each subcommand's --help has a description, its defaults and runnable-looking examples."""
-    from feaso_jax.cli.main import COMMANDS, build_parser
+    from feaso_jax.cli.main import SUBCOMMANDS, build_parser
 
     parser = build_parser()
     sub = next(a for a in parser._actions if a.dest == "command")
     for name, p in sub.choices.items():
         text = p.format_help()
         assert p.description and "examples:\n  feaso " + name in text, name
-    assert set(COMMANDS) | {"export"} == set(sub.choices)
+    assert [m.__name__.rsplit(".", 1)[1] for m in SUBCOMMANDS] == list(sub.choices)
     match = " ".join(sub.choices["match"].format_help().split())
     assert "number of matches (default: 8)" in match and "fold_in(seed, i) (default: 0)" in match

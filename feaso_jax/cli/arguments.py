@@ -1,0 +1,209 @@
+"""The argument types and parser pieces every subcommand shares."""
+
+from __future__ import annotations
+
+import argparse
+import textwrap
+
+from feaso_jax.errors import UserError
+
+
+class Help(argparse.RawDescriptionHelpFormatter):
+    """Help text with each option's default (where it has one worth telling) and the
+    description and examples laid out as written."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        default = action.default
+        if "%(default)" in text or default is None or default is False or default == [] or default == argparse.SUPPRESS \
+                or not action.option_strings:
+            return text
+        return f"{text} (default: %(default)s)"
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with bad input reported as one line and exit code 2 (docs/design.md §11)."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", Help)
+        super().__init__(*args, **kwargs)
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def engine(physics: str):
+    """The pitch with the ``physics`` backend (``--physics``)."""
+    from feaso_jax.engine.model import load_engine
+    from feaso_jax.engine.params import EngineParams
+
+    return load_engine(EngineParams(physics=physics))
+
+
+def add_physics(p, with_default: bool = True) -> None:
+    from feaso_jax.engine.params import PHYSICS
+
+    p.add_argument("--physics", choices=PHYSICS, default=PHYSICS[0] if with_default else None,
+                   help="the ball's physics: ball (MuJoCo's contact model for the one free body) or mjx (MJX's full pipeline, "
+                        "the engine of the runs before issue 21); the same football")
+
+
+def command(sub, name: str, description: str, examples: list[str], help: str, fill: bool = True):
+    """The subcommand ``name`` with its one-line ``help`` (the list of ``feaso --help``), its
+    ``description`` (wrapped to 100 columns unless ``fill`` is false: laid out as written) and
+    its ``examples`` (each a whole command line) for its own --help."""
+    return sub.add_parser(name, help=help, description=textwrap.fill(description, 100) if fill else description,
+                          epilog="examples:\n" + "\n".join(f"  {e}" for e in examples))
+
+
+MAX_COUNT = 10_000_000
+"""The most of anything countable a flag may ask for (matches, points): more cannot be held."""
+
+
+MAX_SECONDS = 3600.0
+"""The longest match a flag may ask for, s (as the configs' match_seconds)."""
+
+
+def bounded(convert, ok, wrong: str, out_of_range: str):
+    """An argparse type: ``convert(text)`` (``wrong`` when it fails) that ``ok`` must accept
+    (``out_of_range`` otherwise, formatted with the value)."""
+
+    def parse(text):
+        try:
+            v = convert(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{wrong}, got {text!r}") from None
+        if not ok(v):
+            raise argparse.ArgumentTypeError(out_of_range.format(v=text))
+        return v
+
+    return parse
+
+
+positive_int = bounded(int, lambda v: 1 <= v <= MAX_COUNT, "expected a positive integer",
+                         f"expected a positive integer up to {MAX_COUNT}, got {{v}}")
+
+
+index = bounded(int, lambda v: 0 <= v < 2**31, "expected a match index", "match index must be in [0, 2^31), got {v}")
+"""A match index: 0 .. 2^31 - 1 (the jitted keys take an int32)."""
+
+
+positive_float = bounded(float, lambda v: 0 < v <= MAX_SECONDS, "expected a positive number",
+                           f"expected a positive number of seconds up to {MAX_SECONDS:g}, got {{v}}")
+
+
+seed = bounded(int, lambda v: -2**31 <= v < 2**31, "expected an integer seed", "seed must be in [-2^31, 2^31), got {v}")
+"""A run seed: an integer that fits the int32 the jitted match keys take."""
+
+
+def checked_by(find):
+    """An argparse type that accepts a team name ``find`` (a ``teams`` lookup) accepts, loading and
+    tracing a team file now; its one-line error otherwise."""
+
+    def check(text):
+        try:
+            find(text)
+        except UserError as e:
+            raise argparse.ArgumentTypeError(str(e)) from None
+        return text
+
+    return check
+
+
+def team_name(text):
+    """A built-in team or PATH.py:NAME, a team from a file (loaded and traced now)."""
+    from feaso_jax.teams import get_team
+
+    return checked_by(get_team)(text)
+
+
+def evolvable_team(text):
+    """A team that declares a strategy space (``teams.home_team``), loaded and traced now."""
+    from feaso_jax.teams import home_team
+
+    return checked_by(home_team)(text)
+
+
+class HomeSpec(str):
+    """A ``--home`` value; ``strategy`` holds the loaded ``Strategy`` when it names a strategy file."""
+
+    strategy = None
+
+    def home_side(self, keys):
+        """The home team and its per-match parameters (``teams.home_side``) for ``keys``."""
+        from feaso_jax.teams import home_side
+
+        if self.strategy is not None:
+            return home_side("file", keys, self.strategy.x, self.strategy.team)
+        return home_side(str(self), keys)
+
+    @property
+    def display_name(self) -> str:
+        """KKEvolved (a strategy file), KKBase, KKRandom, or the scripted team's name."""
+        if self.strategy is not None:
+            return "KKEvolved"
+        return {"base": "KKBase", "random": "KKRandom"}.get(str(self), str(self))
+
+
+def home_spec(text):
+    """base | random | PATH.json (a strategy file, loaded and validated now) | a shipped
+    strategy's name | a built-in team | PATH.py:NAME (a team from a file, loaded and traced now)."""
+    from feaso_jax import shipped
+    from feaso_jax.teams import TEAMS, is_file_spec
+    from feaso_jax.teams.strategy import StrategyFileError, load_strategy
+
+    spec = HomeSpec(text)
+    if text in ("base", "random") or text in TEAMS:
+        return spec
+    if is_file_spec(text):
+        team_name(text)
+        return spec
+    path = shipped.resolve(text, "strategy")
+    if text.endswith(".json") or path.exists():
+        try:
+            spec.strategy = load_strategy(path)
+        except StrategyFileError as e:
+            raise argparse.ArgumentTypeError(str(e)) from None
+        return spec
+    raise argparse.ArgumentTypeError(
+        f"unknown home {text!r} (base, random, a strategy .json file, a shipped strategy ({', '.join(shipped.names('strategy'))}), "
+        f"PATH.py:NAME for a team file, or one of {', '.join(sorted(TEAMS))})"
+    )
+
+
+def config_path(text):
+    """--config: a TOML file, or the name of a shipped config (``feaso_jax.shipped``: paper,
+    robust, quick, ...)."""
+    from feaso_jax import shipped
+
+    return str(shipped.resolve(text, "config"))
+
+
+def strategy_source(text):
+    """--strategy: a strategy .json file, a run directory (its best.json), or a shipped strategy
+    by name (``feaso_jax.shipped``), loaded and validated while the arguments are parsed, before
+    any match is played."""
+    from feaso_jax import shipped
+    from feaso_jax.teams.strategy import StrategyFileError, load_strategy
+
+    path = shipped.resolve(text, "strategy")
+    run_dir = path if path.is_dir() else None
+    file = path / "best.json" if run_dir else path
+    try:
+        return str(file), load_strategy(file), run_dir
+    except StrategyFileError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
+def opponent_list(text):
+    """--opponents: "all" (the five opponents) or a comma-separated list of team names."""
+    from feaso_jax.teams.opponents import OPPONENTS
+
+    if text == "all":
+        return tuple(t.name for t in OPPONENTS)
+    names = tuple(n.strip() for n in text.split(","))
+    for n in names:
+        team_name(n)
+    if len(set(names)) != len(names):
+        raise argparse.ArgumentTypeError(f"lists a team twice: {text!r}")
+    return names

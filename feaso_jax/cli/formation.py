@@ -1,0 +1,65 @@
+"""`feaso formation`: the home team's role targets for some ball positions (paper Fig. 3)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+from feaso_jax.cli import arguments as arg
+from feaso_jax.errors import UserError
+
+DESCRIPTION = (
+    "Plot where the home team's eleven roles stand for some ball positions (paper Fig. 3)."
+)
+"""What the subcommand does (its --help)."""
+
+EXAMPLES = [
+    'feaso formation --home robust-direct --out robust.png',
+    'feaso formation --ball -10,5 --ball 6,0',
+]
+"""Command lines for its --help."""
+
+
+def add(sub) -> None:
+    """The ``formation`` subcommand's arguments."""
+    f = arg.command(sub, "formation", DESCRIPTION, EXAMPLES, "plot the home team's role targets for some ball positions (paper Fig. 3)")
+    f.add_argument("--home", type=arg.home_spec, default="base",
+                   help="base (KKBase), a strategy .json file, or a team with a strategy space (PATH.py:NAME)")
+    f.add_argument("--ball", type=_ball_point, action="append", help="ball position X,Y in m (repeat; default 3 positions)")
+    f.add_argument("--out", default="formation.png", help="PNG file to write")
+    f.set_defaults(func=run)
+
+
+def _ball_point(text):
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a ball position X,Y in metres, got {text!r}") from None
+    from feaso_jax.engine.field import FIELD
+
+    if abs(x) > FIELD.half_length or abs(y) > FIELD.half_width:
+        raise argparse.ArgumentTypeError(f"ball position {text!r} is off the 30 x 20 m field")
+    return (x, y)
+
+
+def run(args) -> int:
+    from feaso_jax.studies.plots import formation_figure
+    from feaso_jax.teams import get_team
+    from feaso_jax.teams.home import HOME
+
+    if args.home.strategy is not None:
+        team, x, title = args.home.strategy.team, args.home.strategy.x, os.path.basename(args.home)
+    elif args.home == "base":
+        team, x, title = HOME, HOME.space.x_seed, "KKBase"
+    elif args.home != "random" and get_team(args.home).space is not None:
+        team = get_team(args.home)
+        team, x, title = team, team.default_params, f"{team.name} (its seed)"
+    else:
+        raise UserError(f"--home must be base, a strategy .json file or a team with a strategy space, got {args.home!r}")
+    from feaso_jax.studies.run_dir import writable_output
+
+    writable_output(Path(args.out), empty_dir=False)
+    formation_figure(team, x, args.ball or [(-10.0, 5.0), (-3.0, -4.0), (6.0, 0.0)], args.out, title=title)
+    print(f"wrote {args.out}")
+    return 0
