@@ -6,7 +6,7 @@ from pathlib import Path
 
 PACKAGE = Path(__file__).parents[1] / "feaso_jax"
 
-LAYERS = ["engine|errors|userfiles|shipped|xla_cpu", "teams|logs|config|compile_cache", "evaluation", "ea", "studies", "cli|__main__"]
+LAYERS = ["engine|errors|files|userfiles|shipped|xla_cpu", "teams|logs|config|compile_cache", "evaluation", "ea", "studies", "cli|__main__"]
 """Lowest first; names in one entry share a layer."""
 
 

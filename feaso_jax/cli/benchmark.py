@@ -62,7 +62,7 @@ def run(args) -> int:
     cfg = config_mod.replace(cfg, "benchmark", "command line", **flags)
     bm = cfg.benchmark
     out = Path(args.out or (run_dir / "benchmark" if run_dir else os.path.join("runs", "benchmark-" + time.strftime("%Y%m%d-%H%M%S"))))
-    from feaso_jax.studies.run_dir import lock, writable_output
+    from feaso_jax.files import lock, writable_output
 
     writable_output(out)
     partial = out.with_name(f".{out.name}.partial")  # the opponents played so far, until out is written

@@ -9,6 +9,7 @@ import sys
 import time
 from pathlib import Path
 
+from feaso_jax import files
 from feaso_jax.cli import arguments as arg
 from feaso_jax.cli import output
 from feaso_jax.errors import UserError
@@ -68,7 +69,7 @@ def run(args) -> int:
             out = args.resume
             cfg, seed = run_mod.open_existing(out)
             if primary:
-                args.lock = run_mod.lock(out)
+                args.lock = files.lock(out, "run", run_mod.RunError)
                 changed = run_mod.check_setup(out)
                 if changed:
                     print("feaso evolve: warning: resuming on another setup than the run began on ("
@@ -81,7 +82,7 @@ def run(args) -> int:
             if primary:
                 args.lock = run_mod.create(out, cfg, seed)  # the lock, held until the process ends
         args.run_dir = out
-    except (config_mod.ConfigError, run_mod.RunError) as e:
+    except (config_mod.ConfigError, files.OutputError) as e:
         error = e
     if not distributed.agree(error is None):  # every process stops if any refuses
         raise UserError(error or "another process refused the run (see its message)")

@@ -77,8 +77,8 @@ def _export_step(text):
 
 
 def run(args) -> int:
+    from feaso_jax.files import atomic_write, writable_output
     from feaso_jax.studies import export
-    from feaso_jax.studies.run_dir import atomic_write, writable_output
 
     if args.step is not None and args.format != "formation":
         raise UserError("--step applies only to --format formation")

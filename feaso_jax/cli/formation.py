@@ -57,7 +57,7 @@ def run(args) -> int:
         team, x, title = team, team.default_params, f"{team.name} (its seed)"
     else:
         raise UserError(f"--home must be base, a strategy .json file or a team with a strategy space, got {args.home!r}")
-    from feaso_jax.studies.run_dir import writable_output
+    from feaso_jax.files import writable_output
 
     writable_output(Path(args.out), empty_dir=False)
     formation_figure(team, x, args.ball or [(-10.0, 5.0), (-3.0, -4.0), (6.0, 0.0)], args.out, title=title)

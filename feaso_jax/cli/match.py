@@ -56,8 +56,8 @@ def run(args) -> int:
     keys = rollout.match_keys(args.seed, jnp.arange(args.matches))
     home, hp = args.home.home_side(keys)
     if args.logs:
+        from feaso_jax.files import writable_output
         from feaso_jax.studies import match_logs
-        from feaso_jax.studies.run_dir import writable_output
 
         writable_output(Path(args.logs), "--logs")
         t0 = time.perf_counter()

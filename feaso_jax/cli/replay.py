@@ -46,7 +46,7 @@ def run(args) -> int:
     kind = "gif" if out.suffix == ".gif" else "log" if out.suffix == ".log" or out.name.endswith(".log.gz") else None
     if kind is None:
         raise UserError(f"--out {out}: expected a .log, .log.gz or .gif file")
-    from feaso_jax.studies.run_dir import writable_output
+    from feaso_jax.files import writable_output
 
     writable_output(out, empty_dir=False)
     engine = arg.engine(args.physics)

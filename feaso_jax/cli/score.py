@@ -36,8 +36,8 @@ def add(sub) -> None:
 
 def run(args) -> int:
     from feaso_jax import logs
+    from feaso_jax.files import finite
     from feaso_jax.logs import score, sources
-    from feaso_jax.studies.benchmark import finite
     from feaso_jax.studies.significance import mean_ci
 
     def warn(message):

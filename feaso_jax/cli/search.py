@@ -9,6 +9,7 @@ import sys
 import time
 from pathlib import Path
 
+from feaso_jax import files
 from feaso_jax.cli import arguments as arg
 from feaso_jax.cli import output
 from feaso_jax.errors import UserError
@@ -55,7 +56,7 @@ SEARCH_DEFAULTS = {"points": 64, "home": "koalas", "opponents": ("direct",), "ma
 
 def run(args) -> int:
     from feaso_jax import config as config_mod
-    from feaso_jax.studies import run_dir, search
+    from feaso_jax.studies import search
 
     given = [k for k in SEARCH_DEFAULTS if getattr(args, k) is not None]
     if args.resume:
@@ -69,14 +70,14 @@ def run(args) -> int:
         out = Path(args.out or os.path.join("runs", "search-" + time.strftime("%Y%m%d-%H%M%S")))
     rc = config_mod.RaceConfig(matches=setup["matches"], eta=setup["eta"], confirm_matches=setup["confirm"])
     config_mod.replace(config_mod.Config(race=rc), "race", str(out / search.SETUP) if args.resume else "command line")
-    args.lock = run_dir.lock(out, "search") if args.resume else search.create(out, setup)
+    args.lock = files.lock(out, "search") if args.resume else search.create(out, setup)
     args.run_dir = out
 
     import jax
 
     from feaso_jax.evaluation.pfem import match_mesh
+    from feaso_jax.files import finite
     from feaso_jax.studies import provenance
-    from feaso_jax.studies.benchmark import finite
     from feaso_jax.studies.plots import search_figure
     from feaso_jax.teams import home_team
 
@@ -88,9 +89,9 @@ def run(args) -> int:
                            on_round=lambda o, r, n, m: output.progress(f"  {o}: round {r}, {n} contestants" + (f" x {m} matches" if n > 1 else "")))
     result["device"], result["wall_seconds"] = device, round(time.perf_counter() - t0, 1)
     result["provenance"] = provenance.record()
-    run_dir.atomic_write(out / "search.json", json.dumps(finite(result), indent=1) + "\n")
+    files.atomic_write(out / "search.json", json.dumps(finite(result), indent=1) + "\n")
     md = search.markdown(result)
-    run_dir.atomic_write(out / "search.md", md)
+    files.atomic_write(out / "search.md", md)
     search_figure(result["races"], home_team(setup["home"]).space, out / "search.png")
     print(md.split("\n## ")[0], end="")
     print(f"wrote {out}: search.md, search.json, search.png ({result['wall_seconds']:.0f} s on {device})", file=sys.stderr)

@@ -9,6 +9,7 @@ import sys
 import time
 from pathlib import Path
 
+from feaso_jax import files
 from feaso_jax.cli import arguments as arg
 from feaso_jax.cli import output
 from feaso_jax.errors import UserError
@@ -43,7 +44,6 @@ def add(sub) -> None:
 
 
 def run(args) -> int:
-    from feaso_jax.studies import run_dir
     from feaso_jax.studies import sweep as sweep_mod
 
     if args.resume and (args.config or args.out or args.set):
@@ -53,7 +53,7 @@ def run(args) -> int:
     if args.resume:
         root = Path(args.resume)
         sw = sweep_mod.open_existing(root)
-        args.lock = run_dir.lock(root, "sweep", sweep_mod.SweepError)  # one process per sweep
+        args.lock = files.lock(root, "sweep", sweep_mod.SweepError)  # one process per sweep
     else:
         sw = sweep_mod.load(args.config, args.set)
         root = Path(args.out or os.path.join("runs", "sweep-" + time.strftime("%Y%m%d-%H%M%S")))

@@ -19,17 +19,17 @@ again).
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import jax.numpy as jnp
 import numpy as np
 
+from feaso_jax import files
 from feaso_jax.config import BenchmarkConfig
 from feaso_jax.engine import rollout
 from feaso_jax.engine.stats import FitnessParams, fitness_terms, fitness_total
 from feaso_jax.evaluation.pfem import play_batches
-from feaso_jax.studies import run_dir, significance
+from feaso_jax.studies import significance
 from feaso_jax.teams import get_team, home_side, team_index
 
 HOME_TEAMS = {"KKRandom": "random", "KKBase": "base", "KKEvolved": "file"}
@@ -154,7 +154,7 @@ def opponent_plan(cfg: BenchmarkConfig) -> list[tuple[str, int]]:
 
 def _identity(engine, strategy, opponent: str, matches: int, seconds: float, seed: int, params: FitnessParams) -> str:
     """A digest of everything that decides one opponent's benchmark matches."""
-    return run_dir.identity(strategy.x, [strategy.team.name, opponent, matches, seconds, seed, repr(params), repr(engine.params),
+    return files.identity(strategy.x, [strategy.team.name, opponent, matches, seconds, seed, repr(params), repr(engine.params),
                                          list(MEASURES)])
 
 
@@ -162,7 +162,7 @@ def _kept(path: Path, identity: str):
     """The (samples, play seconds) kept in ``path`` for this identity, or None (an unreadable
     file too: the opponent is played again)."""
     try:
-        saved = run_dir.kept(path, identity)
+        saved = files.kept(path, identity)
         if saved is None:
             return None
         return {t: {m: np.asarray(v, np.float64) for m, v in s.items()} for t, s in saved["samples"].items()}, saved["play_seconds"]
@@ -218,19 +218,6 @@ def _played(path: Path | None, identity: str, play):
         return (*kept, True)
     s, play_s = play()
     if path is not None:  # NaN first-goal times (no goal) kept as such
-        run_dir.keep(path, identity, {"play_seconds": play_s, "samples": {t: {m: np.asarray(v).tolist() for m, v in x.items()}
+        files.keep(path, identity, {"play_seconds": play_s, "samples": {t: {m: np.asarray(v).tolist() for m, v in x.items()}
                                                                              for t, x in s.items()}})
     return s, play_s, False
-
-
-def finite(x):
-    """``x`` with every non-finite float as ``None`` (JSON has no nan or inf)."""
-    if isinstance(x, dict):
-        return {k: finite(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [finite(v) for v in x]
-    if isinstance(x, (float, np.floating)):
-        return float(x) if math.isfinite(x) else None
-    if isinstance(x, np.integer):
-        return int(x)
-    return x

@@ -30,12 +30,13 @@ from pathlib import Path
 import jax.numpy as jnp
 import numpy as np
 
+from feaso_jax import files
 from feaso_jax.config import RaceConfig
 from feaso_jax.ea.estimates import aggregate_means
 from feaso_jax.engine import rollout
 from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.evaluation.pfem import Arena, home_space, play
-from feaso_jax.studies import run_dir, significance
+from feaso_jax.studies import significance
 from feaso_jax.studies.benchmark import per_match
 
 RACE_STREAM = 0x5ACE_0000
@@ -109,7 +110,7 @@ def _identity(arena: Arena, strategies: np.ndarray, names: list[str], rc: RaceCo
     for another race is not this one's."""
     archive = [] if arena.archive is None else np.asarray(arena.archive, np.float32).tolist()
     reference = [] if arena.reference is None else np.asarray(arena.reference, np.float64).tolist()
-    return run_dir.identity(strategies, [arena.home.name, list(arena.opponent_names), arena.styles, archive, list(RACED), arena.seconds,
+    return files.identity(strategies, [arena.home.name, list(arena.opponent_names), arena.styles, archive, list(RACED), arena.seconds,
                                          repr(arena.engine.params), names, [rc.matches, rc.eta, rc.confirm_matches],
                                          seed, repr(params), list(aggregate), reference])
 
@@ -133,7 +134,7 @@ def _load_progress(path: Path | None, identity: str) -> dict | None:
     if path is None:
         return None
     try:
-        saved = run_dir.kept(path, identity)
+        saved = files.kept(path, identity)
         if saved is None:
             return None
         saved["total"] = {m: np.asarray(saved["total"][m], np.float64) for m in RACED}
@@ -170,7 +171,7 @@ def race(arena: Arena, strategies, names: list[str], rc: RaceConfig, seed: int, 
 
     def keep(**result):
         if progress is not None and writes:
-            run_dir.keep(progress, identity, {"rounds": rounds, "total": {m: v.tolist() for m, v in total.items()},
+            files.keep(progress, identity, {"rounds": rounds, "total": {m: v.tolist() for m, v in total.items()},
                                               "played": played.tolist(), "alive": alive.tolist(), **result})
 
     for r, (n, m) in enumerate(rounds_of(k, rc)):

@@ -28,7 +28,6 @@ import hashlib
 import io
 import json
 import os
-import tempfile
 import tomllib
 import warnings
 from pathlib import Path
@@ -37,7 +36,7 @@ import jax
 import numpy as np
 
 from feaso_jax import config as config_mod
-from feaso_jax.errors import UserError
+from feaso_jax.files import OutputError, atomic_write, claim_locked, finite
 from feaso_jax.studies import provenance
 from feaso_jax.teams.strategy import save_strategy
 
@@ -49,157 +48,12 @@ RACE_PROGRESS = "race-progress.json"
 """The final race's finished rounds, kept as it plays (``studies.race``)."""
 
 
-class RunError(UserError):
+class RunError(OutputError):
     """A run directory that cannot be used as asked (one line; `feaso` exits with 2)."""
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-FILE_MODE = 0o666 & ~_umask()
-"""The permissions of every file a run writes: what ``open`` would give under the process's umask
-(a temporary file from ``mkstemp`` is private, 0600, and would stay so after the rename)."""
-
-
-def atomic_write(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` whole or not at all: into a temporary file beside it, synced,
-    then renamed over it, so a crash leaves the old file or the new one, never half of one."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "w") as f:
-        f.write(text)
-        f.flush()
-        os.fchmod(f.fileno(), FILE_MODE)
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
-
-
-def identity(vectors: np.ndarray, what: list) -> str:
-    """A SHA-256 of ``vectors`` (float32 bytes) and the JSON of ``what``: the identity of a piece
-    of work kept for a resume (a race's rounds, a benchmark's opponent), so that work kept for
-    other strategies or settings is never taken back."""
-    return hashlib.sha256(np.asarray(vectors, np.float32).tobytes() + json.dumps(what).encode()).hexdigest()
-
-
-def keep(path: Path, identity: str, record: dict) -> None:
-    """Write ``record`` with its ``identity`` to ``path`` atomically, for ``kept`` to take back
-    (NaN kept as JSON's extension, which Python reads back)."""
-    atomic_write(Path(path), json.dumps({"identity": identity, **record}) + "\n")
-
-
-def kept(path: Path, identity: str) -> dict | None:
-    """The record ``keep`` wrote to ``path`` for ``identity``; None when there is none or it is
-    another identity's; ``ValueError`` when the file is unreadable."""
-    path = Path(path)
-    if not path.exists():
-        return None
-    try:
-        saved = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as e:
-        raise ValueError(str(e)) from None
-    if not isinstance(saved, dict) or "identity" not in saved:
-        raise ValueError("no identity")
-    return saved if saved["identity"] == identity else None
 
 
 def _identity(cfg: config_mod.Config, seed: int) -> dict:
     return {"seed": seed, "algorithm": cfg.ea.algorithm, "config": cfg.to_toml().split("\n", 1)[1]}
-
-
-LOCK = ".lock"
-"""The file a live process holds an exclusive lock on (fcntl.flock) for as long as it writes the
-directory; the kernel drops the lock when the process dies, however it dies."""
-
-
-def lock(path: Path, what: str = "run", error=RunError):
-    """Take ``path``'s exclusive lock (making the directory if need be) and return its open file,
-    to be kept for the process's life; a second process gets ``error``, before it writes
-    anything."""
-    import fcntl
-
-    path = Path(path)
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-        f = open(path / LOCK, "a+")
-    except OSError as e:
-        raise error(f"{path}: cannot write there: {e.strerror or e}") from None
-    try:
-        fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError:
-        f.seek(0)
-        holder = f.read().strip() or "?"
-        f.close()
-        raise error(f"{path} is in use by another feaso process (pid {holder}); wait for it or choose another --out") from None
-    f.seek(0)
-    f.truncate()
-    f.write(f"{os.getpid()}\n")
-    f.flush()
-    return f
-
-
-def writable_output(path: Path, what: str = "--out", error=RunError, empty_dir: bool = True) -> Path:
-    """Check, before any match is played, that results can be written at ``path``: an empty (or
-    new) directory whose parent accepts files (``empty_dir``), or a file in a writable
-    directory. Nothing is left behind."""
-    path = Path(path)
-    parent = path if empty_dir else path.parent
-    if empty_dir and path.exists() and not path.is_dir():
-        raise error(f"{what} {path} is a file, not a directory; choose another {what}")
-    if empty_dir and path.exists() and any(path.iterdir()):
-        raise error(f"{what} {path} exists and is not empty; choose another {what}")
-    if not empty_dir and path.is_dir():
-        raise error(f"{what} {path} is a directory; give a file name")
-    if not empty_dir and not parent.is_dir():
-        raise error(f"{what} {path}: no directory {parent}")
-    probe_dir = parent
-    while not probe_dir.exists() and probe_dir != probe_dir.parent:
-        probe_dir = probe_dir.parent
-    try:
-        fd, probe = tempfile.mkstemp(dir=probe_dir, prefix=".feaso-probe-")
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as e:
-        raise error(f"{what} {path}: cannot write there: {e.strerror or e}") from None
-    return path
-
-
-def claim_locked(path: Path, marker: str, same, what: str, error=RunError):
-    """``claim`` under ``path``'s lock, returned held. A directory that has a lock file is locked
-    first (a live writer is "in use", whatever it has written so far); any other is claimed
-    before the lock file is made, so a refused directory of the user's gets no stray file."""
-    if not (Path(path) / LOCK).exists():
-        claim(path, marker, same, what, error)
-    held = lock(path, what, error)
-    try:
-        claim(path, marker, same, what, error)
-    except error:
-        held.close()
-        raise
-    return held
-
-
-def _contents(path: Path) -> list[Path]:
-    return [p for p in path.iterdir() if p.name != LOCK] if path.is_dir() else []
-
-
-def claim(path: Path, marker: str, same, what: str, error=RunError) -> None:
-    """Refuse ``path`` for a fresh ``what`` (a run, a sweep) if it holds one already (its
-    ``marker`` file: "continue it with --resume" when ``same()`` says it is this one) or holds
-    anything else."""
-    if (path / marker).exists():
-        try:
-            this = same()
-        except (OSError, ValueError):
-            this = False
-        if this:
-            raise error(f"{path} already holds this {what}; continue it with --resume {path}")
-        raise error(f"{path} already holds a different {what}; choose another --out")
-    if path.exists() and not path.is_dir():
-        raise error(f"{path} is a file, not a directory; choose another --out")
-    if _contents(path):
-        raise error(f"{path} is not empty and holds no {what}; choose another --out")
 
 
 def _holds(path: Path, cfg: config_mod.Config, seed: int) -> bool:
@@ -225,7 +79,7 @@ def create(path: Path, cfg: config_mod.Config, seed: int):
     under the lock, so of two processes started on one directory at once exactly one gets it."""
     path = Path(path)
     meta = path / "run.json"
-    held = claim_locked(path, "run.json", lambda: _holds(path, cfg, seed), "run")
+    held = claim_locked(path, "run.json", lambda: _holds(path, cfg, seed), "run", RunError)
     (path / "checkpoints").mkdir(parents=True, exist_ok=True)
     atomic_write(path / "config.toml", cfg.to_toml())
     info = {**_identity(cfg, seed), "feaso_jax": VERSION, "source": cfg.source, "provenance": provenance.record()}
@@ -453,7 +307,6 @@ def write_race(path: Path, result: dict, team) -> None:
     """race.json and race.md, then best.json as the race's winner (in that order: a crash between
     leaves the race recorded, and --resume takes its result from race-progress.json)."""
     from feaso_jax.studies import race
-    from feaso_jax.studies.benchmark import finite
 
     atomic_write(Path(path) / "race.json", json.dumps(finite(result), indent=1) + "\n")
     atomic_write(Path(path) / "race.md", race.markdown(result))
@@ -464,7 +317,6 @@ def write_adversary(path: Path, record: dict) -> None:
     """adversary.json and adversary.md: KKBase against the adversary's archive and fresh styles
     (``studies.adversary_report``)."""
     from feaso_jax.studies import adversary_report
-    from feaso_jax.studies.benchmark import finite
 
     atomic_write(Path(path) / "adversary.json", json.dumps(finite(record), indent=1) + "\n")
     atomic_write(Path(path) / "adversary.md", adversary_report.markdown(record))

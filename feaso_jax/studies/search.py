@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 from scipy.stats import qmc
 
+from feaso_jax import files
 from feaso_jax.config import EvaluationConfig, RaceConfig
 from feaso_jax.engine.policy import StrategySpace
 from feaso_jax.engine.stats import FitnessParams
@@ -48,8 +49,8 @@ def create(out: Path, setup: dict):
     reads them; refusing a directory that holds a search or anything else) and return its lock,
     held while the search writes there."""
     out = Path(out)
-    held = run_dir.claim_locked(out, SETUP, lambda: open_existing(out) == setup, "search")
-    run_dir.atomic_write(out / SETUP, json.dumps(setup, indent=1) + "\n")
+    held = files.claim_locked(out, SETUP, lambda: open_existing(out) == setup, "search")
+    files.atomic_write(out / SETUP, json.dumps(setup, indent=1) + "\n")
     return held
 
 

@@ -45,6 +45,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from feaso_jax import config as config_mod
+from feaso_jax import files
 from feaso_jax.ea.generation import Run, advance, state_shape
 from feaso_jax.errors import UserError
 from feaso_jax.evaluation.pfem import engine_for, make_arena, play
@@ -253,17 +254,17 @@ def load(path: str | Path, overrides=()) -> Sweep:
 
 def create(root: Path, sw: Sweep):
     """A fresh sweep directory (refusing one that already holds a sweep or anything else); returns
-    its lock (``run_dir.lock``), to be held while the sweep writes it and its cells."""
+    its lock (``files.lock``), to be held while the sweep writes it and its cells."""
     root = Path(root)
     def same():
         return (root / "sweep.toml").read_text() == sw.text and json.loads((root / "sweep.json").read_text()).get("overrides", []) == list(sw.overrides)
 
-    held = run_mod.claim_locked(root, "sweep.json", same, "sweep", SweepError)
-    run_mod.atomic_write(root / "sweep.toml", sw.text)
+    held = files.claim_locked(root, "sweep.json", same, "sweep", SweepError)
+    files.atomic_write(root / "sweep.toml", sw.text)
     info = {"source": sw.source, "design": sw.design, "seeds": list(sw.seeds), "axes": [a.name for a in sw.axes],
             "settings": [s.name for s in sw.settings], "overrides": list(sw.overrides), "feaso_jax": run_mod.VERSION,
             "provenance": run_mod.provenance.record()}
-    run_mod.atomic_write(root / "sweep.json", json.dumps(info, indent=1) + "\n")
+    files.atomic_write(root / "sweep.json", json.dumps(info, indent=1) + "\n")
     return held
 
 
@@ -368,7 +369,7 @@ def play_generation(root: Path, sw: Sweep, cells: list[Cell], arenas: dict) -> t
         if c.run.done or (g + 1) % sw.checkpoint_every == 0:
             run_mod.save(c.path, local)
         run_mod.write_progress(c.path, local, c.run.home)
-    run_mod.atomic_write(Path(root) / "timing.json", json.dumps({str(c.path.relative_to(root)): c.seconds for c in cells}, indent=1) + "\n")
+    files.atomic_write(Path(root) / "timing.json", json.dumps({str(c.path.relative_to(root)): c.seconds for c in cells}, indent=1) + "\n")
     return g + 1, now
 
 

@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
+from feaso_jax.files import atomic_write, finite
 from feaso_jax.studies import significance
-from feaso_jax.studies.benchmark import finite
-from feaso_jax.studies.run_dir import atomic_write, state_summary
+from feaso_jax.studies.run_dir import state_summary
 from feaso_jax.teams.strategy import strategy_dict
 
 CELL_FIELDS = ("setting", "seed", "generations", "matches", "bsf", "asf", "kkbase", "device_seconds",
