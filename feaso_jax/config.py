@@ -27,6 +27,7 @@ from typing import Any
 from feaso_jax import userfiles
 from feaso_jax.engine.params import PHYSICS, EngineParams
 from feaso_jax.errors import UserError
+from feaso_jax.userfiles import FLOAT32_MAX
 
 
 class ConfigError(UserError):
@@ -224,10 +225,6 @@ def _toml_value(v) -> str:
 
 TABLES = {"ea": EAConfig, "evaluation": EvaluationConfig, "es": ESConfig, "cmaes": CMAESConfig, "race": RaceConfig,
           "adversary": AdversaryConfig, "benchmark": BenchmarkConfig}
-
-
-FLOAT32_MAX = 3.4028234663852886e38
-"""The largest float32: every number of a config ends up in float32 arrays."""
 
 
 def _short(value) -> str:

@@ -12,6 +12,10 @@ from feaso_jax.errors import UserError
 MAX_BYTES = 1 << 20
 """1 MiB: a config or strategy file is a few hundred bytes; anything larger is a mistake."""
 
+FLOAT32_MAX = 3.4028234663852886e38
+"""The largest float32: every number of a config or a strategy file ends up in float32 arrays,
+so a larger one is refused where it is read."""
+
 
 def read_regular(path: str | os.PathLike, limit: int, what: str, fail, missing: str | None = None) -> bytes:
     """Up to ``limit`` bytes of ``path``, a regular file (opened without blocking: a FIFO would

@@ -41,3 +41,44 @@ def test_every_import_runs_down_the_layers():
             if _layer(imported) > own:
                 upward.append(f"{module} imports {imported}")
     assert not upward, "imports that run up a layer:\n" + "\n".join(upward)
+
+
+def _module_graph() -> dict[str, set[str]]:
+    """Each module of the package -> the package's modules it imports, at the top or inside a
+    function (``from feaso_jax.x import y`` counts as importing the module ``x.y`` where there is
+    one, else ``x``)."""
+    modules = {}
+    for path in sorted(PACKAGE.rglob("*.py")):
+        name = ".".join(path.relative_to(PACKAGE.parent).with_suffix("").parts)
+        modules[name.removesuffix(".__init__")] = path
+    graph = {}
+    for name, path in modules.items():
+        edges = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("feaso_jax"):
+                edges |= {f"{node.module}.{a.name}" if f"{node.module}.{a.name}" in modules else node.module for a in node.names}
+            elif isinstance(node, ast.Import):
+                edges |= {a.name for a in node.names if a.name in modules}
+        graph[name] = {m for m in edges if m in modules and m != name}
+    return graph
+
+
+def test_no_module_imports_itself_through_others():
+    """No import loop, not even through a function-local import: a loop means two modules that are
+    one concept, or a concept in the wrong one."""
+    graph, loops = _module_graph(), []
+    done: set[str] = set()
+
+    def visit(module, path):
+        if module in path:
+            loops.append(" -> ".join(path[path.index(module):] + [module]))
+            return
+        if module in done:
+            return
+        for imported in sorted(graph[module]):
+            visit(imported, path + [module])
+        done.add(module)
+
+    for module in sorted(graph):
+        visit(module, [])
+    assert not loops, "import loops:\n" + "\n".join(loops)

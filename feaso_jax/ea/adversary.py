@@ -34,6 +34,7 @@ import numpy as np
 
 from feaso_jax import config as config_mod
 from feaso_jax.ea import cmaes
+from feaso_jax.ea.step import defence_plan
 from feaso_jax.engine import rollout
 from feaso_jax.evaluation import pfem
 from feaso_jax.teams.styles import STYLES
@@ -127,10 +128,8 @@ def _tell(adv: config_mod.Config, key, state, attacks, goals):
 
 def plan(run, arena):
     """The co-evolution's next generation of ``run`` (``ea.generation.plan``'s contract): the
-    defence's candidates (``generation.defence_plan``, with the archive's columns) and the
+    defence's candidates (``step.defence_plan``, with the archive's columns) and the
     adversary's attacks in one batch."""
-    from feaso_jax.ea.generation import defence_plan
-
     cfg, adv, ad = run.cfg, adversary_config(run.cfg), run.cfg.adversary
     seed = np.int32(run.seed)
     key = jax.random.fold_in(run.key, ATTACK_KEY)

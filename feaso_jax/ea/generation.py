@@ -11,7 +11,6 @@ pack has the history it has alone (``tests/test_sweep.py`` checks it against ``f
 from __future__ import annotations
 
 import dataclasses
-import functools
 from typing import Any
 
 import jax
@@ -19,10 +18,10 @@ import jax.numpy as jnp
 import numpy as np
 
 from feaso_jax.config import Config
-from feaso_jax.ea import get
+from feaso_jax.ea import adversary, get
+from feaso_jax.ea.step import defence_plan
 from feaso_jax.engine import rollout
-from feaso_jax.evaluation import pfem
-from feaso_jax.evaluation.pfem import Arena, match_inputs, matches_per_candidate, play
+from feaso_jax.evaluation.pfem import Arena, matches_per_candidate, play
 from feaso_jax.teams import home_team
 
 
@@ -107,34 +106,9 @@ def plan(run: Run, arena: Arena):
     new state): the optimizer's candidates against the arena's columns, or (``[adversary]``)
     the co-evolution's generation (``ea.adversary``)."""
     if run.cfg.adversary.population:
-        from feaso_jax.ea import adversary
-
         return adversary.plan(run, arena)
     _, inputs, finish = defence_plan(run.cfg, run.seed, run.key, run.state, arena)
     return inputs, finish
-
-
-def defence_plan(cfg: Config, seed: int, key, state, arena: Arena, archive=None):
-    """The optimizer's next generation from ``state`` (None: generation 0 from ``key``): (its
-    candidates, their matches against the arena's columns and, given, the ``archive``'s
-    attacks (``match_inputs``), a function of those matches' statistics that returns the
-    optimizer's new state)."""
-    alg = get(cfg.ea.algorithm)
-    if state is None:
-        cands, g, tell, first = alg.ask_initial(cfg, key), 0, alg.tell_initial, key
-    else:
-        cands, g, tell, first = alg.ask(cfg, state), state.generation + 1, alg.tell, state
-    inputs = match_inputs(cfg.evaluation, np.int32(seed), g, cands, archive)
-    return cands, inputs, lambda stats: tell_state(cfg, arena.mesh, tell, first, cands, stats, arena.reference)
-
-
-@functools.partial(jax.jit, static_argnums=(0, 1, 2))
-def tell_state(cfg: Config, mesh, tell, first, candidates, stats, reference=None):
-    """``tell(cfg, first, candidates, match_fitness)`` with the candidates' per-match fitness
-    computed from their ``stats`` (counted from the arena's ``reference``, if any), and the new state replicated on every device of ``mesh`` (every
-    process then holds all of it): the optimizer sees neither statistics nor devices."""
-    match_fitness = pfem.match_fitness(cfg.evaluation, stats, candidates.shape[0], reference)
-    return pfem.replicated(mesh, tell(cfg, first, candidates, match_fitness))
 
 
 def state_shape(run: Run, arena: Arena):

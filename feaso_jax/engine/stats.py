@@ -11,6 +11,7 @@ import dataclasses
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from feaso_jax.engine.field import FIELD, REGION_NAMES, region_index
 from feaso_jax.engine.vectors import norm
@@ -162,3 +163,33 @@ def pfem_aggregate(f, axis=-1):
     mean = jnp.mean(f, axis=axis, keepdims=True)
     var = jnp.sum((f - mean) ** 2, axis=axis, keepdims=True) / f.shape[axis]
     return jnp.squeeze(mean - var, axis=axis)
+
+
+MEASURES = {
+    "goals_against": "goals against per match",
+    "first_goal_against_s": "time of the first goal against, s (matches with one)",
+    "possession_against": "possession against (nearest player is an opponent), fraction",
+    "out_of_danger": "out-of-danger ratio C_LR2 / (C_LR1 + C_LR2)",
+    "fitness": "fitness f(x) per match (Eq. 4)",
+    "goals_for": "goals for per match",
+    "goal_difference": "goal difference per match (goals for - goals against)",
+    "points": "points per match: 3 a win, 1 a draw, 0 a loss",
+}
+"""The per-match measures a benchmark, a race and the generalisation benchmark report (docs/design.md
+§6), each summarised by its mean and confidence interval."""
+
+
+def per_match(stats, params: FitnessParams) -> dict[str, np.ndarray]:
+    """Each measure of ``MEASURES`` per match (``nan`` first-goal time where none was scored)."""
+    terms = {k: np.asarray(v, np.float64) for k, v in fitness_terms(stats, params).items()}
+    first = np.asarray(stats.first_goal_against_s, np.float64)
+    return {
+        "goals_against": np.asarray(stats.goals[:, 1], np.float64),
+        "first_goal_against_s": np.where(first >= 0, first, np.nan),
+        "possession_against": 1.0 - terms["possession"],
+        "out_of_danger": terms["out_of_danger"],
+        "fitness": fitness_total(terms),
+        "goals_for": np.asarray(stats.goals[:, 0], np.float64),
+        "goal_difference": np.asarray(stats.goals[:, 0], np.float64) - np.asarray(stats.goals[:, 1], np.float64),
+        "points": np.select([stats.goals[:, 0] > stats.goals[:, 1], stats.goals[:, 0] == stats.goals[:, 1]], [3.0, 1.0], 0.0),
+    }

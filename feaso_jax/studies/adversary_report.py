@@ -16,10 +16,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from feaso_jax.engine import rollout
-from feaso_jax.engine.stats import FitnessParams
+from feaso_jax.engine.stats import FitnessParams, per_match
 from feaso_jax.evaluation.pfem import Arena, play_batches, style_of
 from feaso_jax.studies import significance
-from feaso_jax.studies.benchmark import per_match
 from feaso_jax.teams import home_side
 from feaso_jax.teams.styles import STYLES
 

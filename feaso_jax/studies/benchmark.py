@@ -27,7 +27,7 @@ import numpy as np
 from feaso_jax import files
 from feaso_jax.config import BenchmarkConfig
 from feaso_jax.engine import rollout
-from feaso_jax.engine.stats import FitnessParams, fitness_terms, fitness_total
+from feaso_jax.engine.stats import MEASURES, FitnessParams, per_match
 from feaso_jax.evaluation.pfem import play_batches
 from feaso_jax.studies import significance
 from feaso_jax.teams import get_team, home_side, team_index
@@ -37,18 +37,6 @@ HOME_TEAMS = {"KKRandom": "random", "KKBase": "base", "KKEvolved": "file"}
 
 COMPARISONS = (("KKEvolved", "KKBase"), ("KKEvolved", "KKRandom"), ("KKBase", "KKRandom"))
 """Table 11's two comparisons, and Base vs Random (does this opponent punish a bad strategy?)."""
-
-MEASURES = {
-    "goals_against": "goals against per match",
-    "first_goal_against_s": "time of the first goal against, s (matches with one)",
-    "possession_against": "possession against (nearest player is an opponent), fraction",
-    "out_of_danger": "out-of-danger ratio C_LR2 / (C_LR1 + C_LR2)",
-    "fitness": "fitness f(x) per match (Eq. 4)",
-    "goals_for": "goals for per match",
-    "goal_difference": "goal difference per match (goals for - goals against)",
-    "points": "points per match: 3 a win, 1 a draw, 0 a loss",
-}
-"""Per-match measures (docs/design.md §6), each summarised by its mean and confidence interval."""
 
 TESTED = ("goals_against", "goals_for", "goal_difference", "points", "fitness")
 """Measures compared between the home teams by t-tests (Table 11 tests the goals against; the
@@ -67,22 +55,6 @@ def match_keys(seed: int, opponent: str, matches: int):
     """The keys of the ``matches`` benchmark matches against ``opponent`` (the same whichever
     other opponents are benchmarked: the index is ``teams.team_index``)."""
     return rollout.match_keys(seed, BENCHMARK_STREAM, team_index(opponent), jnp.arange(matches))
-
-
-def per_match(stats, params: FitnessParams) -> dict[str, np.ndarray]:
-    """Each measure of ``MEASURES`` per match (``nan`` first-goal time where none was scored)."""
-    terms = {k: np.asarray(v, np.float64) for k, v in fitness_terms(stats, params).items()}
-    first = np.asarray(stats.first_goal_against_s, np.float64)
-    return {
-        "goals_against": np.asarray(stats.goals[:, 1], np.float64),
-        "first_goal_against_s": np.where(first >= 0, first, np.nan),
-        "possession_against": 1.0 - terms["possession"],
-        "out_of_danger": terms["out_of_danger"],
-        "fitness": fitness_total(terms),
-        "goals_for": np.asarray(stats.goals[:, 0], np.float64),
-        "goal_difference": np.asarray(stats.goals[:, 0], np.float64) - np.asarray(stats.goals[:, 1], np.float64),
-        "points": np.select([stats.goals[:, 0] > stats.goals[:, 1], stats.goals[:, 0] == stats.goals[:, 1]], [3.0, 1.0], 0.0),
-    }
 
 
 def play_opponent(engine, opponent: str, strategy, matches: int, seconds: float, seed: int,

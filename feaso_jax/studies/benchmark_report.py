@@ -18,8 +18,9 @@ import os
 import shutil
 from pathlib import Path
 
+from feaso_jax.engine.stats import MEASURES
 from feaso_jax.files import finite
-from feaso_jax.studies.benchmark import HOME_TEAMS, MEASURES, POWER
+from feaso_jax.studies.benchmark import HOME_TEAMS, POWER
 from feaso_jax.studies.plots import benchmark_figure, generalisation_figure
 from feaso_jax.studies.significance import format_p
 

@@ -18,9 +18,8 @@ import numpy as np
 
 from feaso_jax.engine import rollout
 from feaso_jax.engine.policy import Team
-from feaso_jax.engine.stats import FitnessParams, pfem_aggregate
+from feaso_jax.engine.stats import FitnessParams, per_match, pfem_aggregate
 from feaso_jax.evaluation.pfem import play_batches
-from feaso_jax.studies.benchmark import per_match
 from feaso_jax.teams import get_team
 from feaso_jax.teams.home import HOME
 
@@ -57,7 +56,7 @@ def score(engine, strategies, opponent: str, replicas: int, seconds: float, seed
           batch_size: int = 0, penalty_fraction: float = 0.5, on_batch=None, team: Team = HOME) -> dict[str, np.ndarray]:
     """Each strategy (n, d) of ``team`` on the same ``replicas`` matches against ``opponent``, all n x
     replicas in one batched rollout (device calls of ``batch_size``). Returns per-match measures
-    (``benchmark.per_match``) shaped (n, replicas), plus "pfem" (n,): PFEM's aggregate."""
+    (``engine.stats.per_match``) shaped (n, replicas), plus "pfem" (n,): PFEM's aggregate."""
     strategies = jnp.asarray(strategies)
     n = strategies.shape[0]
     keys = rollout.match_keys(seed, LANDSCAPE_STREAM, jnp.arange(replicas))

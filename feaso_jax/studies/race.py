@@ -34,10 +34,9 @@ from feaso_jax import files
 from feaso_jax.config import RaceConfig
 from feaso_jax.ea.estimates import aggregate_means
 from feaso_jax.engine import rollout
-from feaso_jax.engine.stats import FitnessParams
+from feaso_jax.engine.stats import FitnessParams, per_match
 from feaso_jax.evaluation.pfem import Arena, home_space, play
 from feaso_jax.studies import significance
-from feaso_jax.studies.benchmark import per_match
 
 RACE_STREAM = 0x5ACE_0000
 """First index of every race match key, (seed, RACE_STREAM, round, opponent, i): four indices

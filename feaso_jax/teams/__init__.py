@@ -3,48 +3,27 @@ scripted test teams; a team file (``PATH.py:NAME``) or a strategy file (``PATH.j
 team too."""
 
 from feaso_jax.engine.policy import Team
-from feaso_jax.errors import UserError
-from feaso_jax.teams.from_file import is_file_spec, key_index, load_team
+from feaso_jax.teams.from_file import is_file_spec
 from feaso_jax.teams.home import HOME
-from feaso_jax.teams.opponents import OPPONENTS
-from feaso_jax.teams.scripted import CHASER, STATUE
-from feaso_jax.teams.styles import STYLES
+from feaso_jax.teams.registry import TEAMS, UnknownTeamError, code_team, team_index
+from feaso_jax.teams.strategy import strategy_team
 
-TEAMS: dict[str, Team] = {t.name: t for t in (*OPPONENTS, CHASER, STATUE, HOME, STYLES)}
-"""Every built-in team by name (opponents first, in docs/design.md §5 order; the order numbers
-the teams in match keys, so a new team goes last)."""
+__all__ = ["TEAMS", "UnknownTeamError", "get_team", "home_side", "home_team", "is_file_spec", "names_team", "team_index"]
 
 
 def get_team(name: str) -> Team:
     """A built-in team by name, a team from a user's file (``path/to/file.py:NAME``,
     ``teams.from_file``) or a strategy file (``path/to/style.json``: its team playing that
     strategy, ``teams.strategy.strategy_team``); anything else is a ``UnknownTeamError``."""
-    if name in TEAMS:
-        return TEAMS[name]
-    if is_file_spec(name):
-        return load_team(name)
-    if name.endswith(".json"):
-        from feaso_jax.teams.strategy import strategy_team
-
+    if name.endswith(".json") and name not in TEAMS:
         return strategy_team(name)
-    raise UnknownTeamError(f"unknown team {name!r} (choose from {', '.join(TEAMS)}, PATH.py:NAME for a team file "
-                           "or PATH.json for a strategy file)")
-
-
-def team_index(name: str) -> int:
-    """A number that identifies the team in match keys: its place in ``TEAMS``, or a stable
-    number for a team file."""
-    return list(TEAMS).index(name) if name in TEAMS else key_index(name)
+    return code_team(name, " or PATH.json for a strategy file")
 
 
 def names_team(name: str) -> bool:
     """Whether ``name`` has the form of a team (built in, ``PATH.py:NAME`` or ``PATH.json``),
     before any file is read."""
     return name in TEAMS or is_file_spec(name) or name.endswith(".json")
-
-
-class UnknownTeamError(UserError):
-    """A team name that is neither built in nor a team file."""
 
 
 def home_team(name: str) -> Team:

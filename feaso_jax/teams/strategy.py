@@ -22,10 +22,11 @@ from pathlib import Path
 import numpy as np
 
 from feaso_jax import userfiles
-from feaso_jax.config import FLOAT32_MAX
 from feaso_jax.engine.policy import StrategySpace, Team
 from feaso_jax.errors import UserError
 from feaso_jax.teams.home import HOME
+from feaso_jax.teams.registry import code_team
+from feaso_jax.userfiles import FLOAT32_MAX
 
 TEAM_FIELD = "team"
 
@@ -44,8 +45,6 @@ class Strategy:
 
 def load_strategy(path: str | os.PathLike) -> Strategy:
     """The strategy in ``path``, checked against the strategy space of the team it names."""
-    from feaso_jax.teams import get_team
-
     path = Path(path)
     text = userfiles.read_text(path, "strategy file", StrategyFileError)
     try:
@@ -64,7 +63,7 @@ def load_strategy(path: str | os.PathLike) -> Strategy:
     if not isinstance(name, str):
         raise StrategyFileError(f"{path}: field {TEAM_FIELD!r}: expected a team name, got {json.dumps(name)}")
     try:
-        owner = get_team(name)
+        owner = code_team(name)
     except UserError as e:
         raise StrategyFileError(f"{path}: field {TEAM_FIELD!r}: {e}") from None
     if owner.space is None:
