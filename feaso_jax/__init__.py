@@ -1,10 +1,34 @@
 """feaso_jax: FEASO (Larik & Haider, Soft Computing 2018) on batched MuJoCo matches in JAX.
 
-Importing the package changes nothing in the process. The ``feaso`` command applies the CPU
-set-up below before it plays; a library user who wants the same matches (and speed) calls it
-first, before JAX computes anything."""
+The public API (docs/api.md), ``feaso_jax.api`` loaded on first use:
 
-__all__ = ["configure_cpu"]
+    evolve(config, out, seed)        an EA run into a run directory -> EvolveResult
+    benchmark(strategy, config, out) the paper's protocol against KKBase on fresh matches
+    play(home, opponent, n, seconds) per-match measures as arrays
+    fitness_function(opponents, ...) f(X (n, d), key) -> (n,) for an optimizer of one's own
+    home_space(home)                 the box that optimizer searches
+    configure_cpu()                  the command's reproducible CPU set-up
+
+Importing the package changes nothing in the process and imports no JAX. The ``feaso`` command
+applies the CPU set-up before it plays; a library user who wants the same matches (and speed)
+calls it first, before JAX computes anything. Everything not listed in ``__all__`` is private
+by convention."""
+
+__all__ = ["EvolveResult", "benchmark", "configure_cpu", "evolve", "fitness_function", "home_space", "play"]
+
+_API = {"EvolveResult", "benchmark", "evolve", "fitness_function", "home_space", "play"}
+
+
+def __getattr__(name: str):
+    if name in _API:
+        from feaso_jax import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'feaso_jax' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(__all__)
 
 
 def configure_cpu() -> tuple[str, ...]:

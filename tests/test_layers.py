@@ -1,12 +1,12 @@
 """The package's layers import only downwards: engine (FCM) <- teams, logs <- evaluation
-(PFEM) <- ea (EAEM) <- studies <- cli. A module may import its own layer and those below."""
+(PFEM) <- ea (EAEM) <- studies <- api <- cli. A module may import its own layer and those below."""
 
 import ast
 from pathlib import Path
 
 PACKAGE = Path(__file__).parents[1] / "feaso_jax"
 
-LAYERS = ["engine|errors|files|userfiles|shipped|xla_cpu", "teams|logs|config|compile_cache", "evaluation", "ea", "studies", "cli|__main__"]
+LAYERS = ["engine|errors|files|userfiles|shipped|xla_cpu", "teams|logs|config|compile_cache", "evaluation", "ea", "studies", "api", "cli|__main__"]
 """Lowest first; names in one entry share a layer."""
 
 

@@ -4,7 +4,6 @@ generalisation benchmark against fresh styles under ``--styles``."""
 from __future__ import annotations
 
 import os
-import shutil
 import sys
 import time
 from pathlib import Path
@@ -49,6 +48,7 @@ def add(sub) -> None:
 
 
 def run(args) -> int:
+    from feaso_jax import api
     from feaso_jax import config as config_mod
 
     strategy_path, strategy, run_dir = args.strategy
@@ -62,48 +62,24 @@ def run(args) -> int:
     cfg = config_mod.replace(cfg, "benchmark", "command line", **flags)
     bm = cfg.benchmark
     out = Path(args.out or (run_dir / "benchmark" if run_dir else os.path.join("runs", "benchmark-" + time.strftime("%Y%m%d-%H%M%S"))))
-    from feaso_jax.files import lock, writable_output
-
-    writable_output(out)
-    partial = out.with_name(f".{out.name}.partial")  # the opponents played so far, until out is written
-    args.lock = lock(partial, "benchmark")
     args.interrupted_hint = f"the same command with --out {out} goes on from the opponents it finished"
-
-    import dataclasses
 
     import jax
 
-    from feaso_jax.engine.stats import FitnessParams
-    from feaso_jax.studies import benchmark, benchmark_report, provenance
-    from feaso_jax.teams.strategy import strategy_dict
+    from feaso_jax.studies import benchmark, benchmark_report
 
     plan = benchmark.opponent_plan(bm)
-    device = jax.devices()[0].device_kind
     styles = [(f"{bm.styles} styles", 2 * bm.styles * bm.style_matches)] if bm.styles else []
-    output.on_terminal(f"benchmark of {strategy_path} on {device}: " + ", ".join(f"{o} x {n}" for o, n in plan)
-                 + f" matches of {bm.seconds:g} s per home team"
-                 + (f", then {bm.styles} fresh styles x {bm.style_matches} for KKBase and the strategy" if bm.styles else ""))
+    output.on_terminal(f"benchmark of {strategy_path} on {jax.devices()[0].device_kind}: " + ", ".join(f"{o} x {n}" for o, n in plan)
+                       + f" matches of {bm.seconds:g} s per home team"
+                       + (f", then {bm.styles} fresh styles x {bm.style_matches} for KKBase and the strategy" if bm.styles else ""))
     progress = output.MatchProgress(len(benchmark.HOME_TEAMS) * sum(n for _, n in plan) + sum(n for _, n in styles))
-    t0 = time.perf_counter()
-    from feaso_jax.evaluation.pfem import engine_for
 
     def kept(opponent):
         progress.skip(dict(styles)[opponent] if opponent in dict(styles) else dict(plan)[opponent] * len(benchmark.HOME_TEAMS))
-        output.progress(f"{opponent}: taken from the interrupted run of this benchmark ({partial})")
+        output.progress(f"{opponent}: taken from the interrupted run of this benchmark (.{out.name}.partial)")
 
-    result = benchmark.run(engine_for(cfg.evaluation), strategy, bm, FitnessParams(cfg.evaluation.penalty_fraction), progress.batches,
-                           progress_dir=partial, on_kept=kept)
-    result = {
-        "strategy_path": strategy_path,
-        "strategy": strategy_dict(strategy.x, strategy.team),
-        "config": {**dataclasses.asdict(bm), "penalty_fraction": cfg.evaluation.penalty_fraction, "physics": cfg.evaluation.physics, "source": cfg.source},
-        "device": device,
-        "wall_seconds": round(time.perf_counter() - t0, 3),
-        "provenance": provenance.record(),
-        **result,
-    }
-    benchmark_report.write(out, result)
-    shutil.rmtree(partial, ignore_errors=True)
+    result = api.benchmark(strategy, cfg, out, progress.batches, kept, strategy_path=strategy_path)
     if args.json:
         print((out / "benchmark.json").read_text(), end="")
     else:

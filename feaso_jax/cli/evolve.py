@@ -9,7 +9,6 @@ import sys
 import time
 from pathlib import Path
 
-from feaso_jax import files
 from feaso_jax.cli import arguments as arg
 from feaso_jax.cli import output
 from feaso_jax.errors import UserError
@@ -57,45 +56,33 @@ def run(args) -> int:
     distributed.initialize(args.coordinator, args.num_processes, args.process_id)
     import jax
 
+    from feaso_jax import api
     from feaso_jax import config as config_mod
+    from feaso_jax.studies import evolve
     from feaso_jax.studies import run_dir as run_mod
 
     primary = distributed.is_primary()
     if jax.process_count() > 1 and not (args.out or args.resume):
         raise UserError("several processes need the same --out DIR (or --resume DIR) on a shared filesystem")
-    error = None
-    try:
-        if args.resume:
-            out = args.resume
-            cfg, seed = run_mod.open_existing(out)
-            if primary:
-                args.lock = files.lock(out, "run", run_mod.RunError)
-                changed = run_mod.check_setup(out)
-                if changed:
-                    print("feaso evolve: warning: resuming on another setup than the run began on ("
-                          + "; ".join(changed) + "): the rest of the run plays other matches than an uninterrupted run would",
-                          file=sys.stderr)
-        else:
-            cfg = config_mod.load(args.config or arg.config_path("quick"), overrides=args.set)
-            seed = 0 if args.seed is None else args.seed
-            out = args.out or os.path.join("runs", time.strftime("%Y%m%d-%H%M%S"))
-            if primary:
-                args.lock = run_mod.create(out, cfg, seed)  # the lock, held until the process ends
-        args.run_dir = out
-    except (config_mod.ConfigError, files.OutputError) as e:
-        error = e
-    if not distributed.agree(error is None):  # every process stops if any refuses
-        raise UserError(error or "another process refused the run (see its message)")
-
-    from feaso_jax.studies import evolve
+    if args.resume:
+        out, cfg, seed = args.resume, None, 0
+        try:
+            generations = run_mod.open_existing(out)[0].ea.generations
+        except UserError:
+            generations = "?"  # api.evolve refuses the directory, on every process alike
+    else:
+        cfg = config_mod.load(args.config or arg.config_path("quick"), overrides=args.set)
+        seed, generations = (0 if args.seed is None else args.seed), cfg.ea.generations
+        out = args.out or os.path.join("runs", time.strftime("%Y%m%d-%H%M%S"))
+    args.run_dir = out
 
     def on_generation(row):
         if args.log_json:
             print(json.dumps({k: v for k, v in row.items() if k != "time"}), flush=True)
         speed = f"  {row['matches_per_s']:.1f} matches/s  ETA {output.fmt_seconds(row['eta_s'])}" if "eta_s" in row else ""
         attack = f"  attack {row['attack_goals']:.2f} goals" if "attack_goals" in row else ""
-        output.progress(f"gen {row['generation']:>3}/{cfg.ea.generations}  matches {row['matches']:>6}"
-                  f"  BSF {row['bsf']:.3f}  ASF {row['asf']:.3f}  KKBase {row['kkbase']:.3f}{attack}{speed}")
+        output.progress(f"gen {row['generation']:>3}/{generations}  matches {row['matches']:>6}"
+                        f"  BSF {row['bsf']:.3f}  ASF {row['asf']:.3f}  KKBase {row['kkbase']:.3f}{attack}{speed}")
 
     with output.StopAtGeneration("feaso evolve") as stop:
         hooks = evolve.Hooks(
@@ -105,19 +92,19 @@ def run(args) -> int:
             race_round=lambda r, n, m: output.progress(f"race round {r}: {n} contestants" + (f" x {m} matches per opponent" if n > 1 else "")),
             between=stop.check,
         )
-        result = evolve.play(cfg, seed, out, bool(args.resume), hooks)
+        result = api.evolve(cfg, out, seed, bool(args.resume), hooks)
     if not primary:
         return 0
-    race = result["race"]
-    summary = run_mod.state_summary(result["state"])
+    race = result.race
+    summary = run_mod.state_summary(result.state)
     if args.log_json:  # stdout holds JSON lines only; the sentences below go to stderr
         if race is not None:
             print(json.dumps({"race": evolve.race_line(race)}), flush=True)
         print(json.dumps({"done": {"run_dir": str(out), **summary, "best": str(Path(out) / "best.json"),
-                                   "plots": [str(p) for p in result["plots"]]}}), flush=True)
+                                   "plots": [str(p) for p in result.plots]}}), flush=True)
     say = sys.stderr if args.log_json else sys.stdout
     print(f"done: {out}  BSF {summary['bsf']:.3f} (KKBase {summary['kkbase']:.3f}) after {summary['matches']} matches; "
-          f"best strategy {out}/best.json; plots in {out}/plots ({len(result['plots'])} files)", file=say)
+          f"best strategy {out}/best.json; plots in {out}/plots ({len(result.plots)} files)", file=say)
     if race is not None:
         line = evolve.race_line(race)
         print(f"race: winner {line['winner']}; on {line['matches']} fresh matches fitness {line['fitness']:.3f} vs KKBase "
