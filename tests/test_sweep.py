@@ -149,6 +149,8 @@ BAD = {
     "seed twice": ('[sweep]\nseeds = [1, 1]\n[sweep.axes.k]\n"ea.sigma" = [1.0]\n', "lists a seed twice"),
     "uneven axis": ('[sweep]\n[sweep.axes.k]\n"ea.population" = [5, 10]\n"ea.parents" = [4]\n', "differ in length"),
     "bad setting": ('[sweep]\n[sweep.axes.k]\n"ea.parents" = [2, 6]\n', "[k=6]: ea.parents"),
+    "axis name a path": ('[sweep]\n[sweep.axes."../../x"]\n"ea.sigma" = [1.0]\n', "axis '../../x': an axis name is a file name"),
+    "absolute axis name": ('[sweep]\n[sweep.axes."/tmp/x"]\n"ea.sigma" = [1.0]\n', "axis '/tmp/x': an axis name"),
 }
 
 
@@ -161,6 +163,28 @@ def test_a_bad_sweep_file_is_one_line_and_exit_2(case, tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("feaso sweep: error: ") and message in err, err
     assert not (tmp_path / "out").exists()
+
+
+def test_cell_directories_stay_under_the_sweep_whatever_the_values(tmp_path):
+    """A value with path separators, dots or a colon becomes part of one directory name under
+    cells/, never a path of its own; a very long one is cut and keeps a digest; two values that
+    would share a directory are refused before anything is written."""
+    wall = Path(__file__).parents[1] / "examples" / "wall_team.py"
+    sw = sweep.parse(TINY + f'[sweep]\n[sweep.axes.home]\n"evaluation.home" = ["{wall}:WALL", "koalas"]\n'
+                     '[sweep.axes.k]\n"ea.sigma" = [1.0]\n', "s.toml")
+    root = Path("/sweep")
+    for setting in sw.settings:
+        cell = sw.cell_dir(root, setting, 0)
+        assert cell.parent.parent == root / "cells" and "/" not in setting.name and setting.name not in (".", "..")
+    assert sw.settings[0].name == "home=" + str(wall).replace("/", "_") + "_WALL,k=1"
+    assert sweep._cell_name("x" * 500) != sweep._cell_name("x" * 499) and len(sweep._cell_name("x" * 500)) == sweep.MAX_CELL_NAME
+    team = (Path(__file__).parents[1] / "examples" / "wall_team.py").read_text()
+    (tmp_path / "a").mkdir()
+    (tmp_path / "a" / "t.py").write_text(team)
+    (tmp_path / "a_t.py").write_text(team)
+    twins = f'[sweep]\n[sweep.axes.home]\n"evaluation.home" = ["{tmp_path}/a/t.py:WALL", "{tmp_path}/a_t.py:WALL"]\n'
+    with pytest.raises(sweep.SweepError, match="two settings would share the cell"):
+        sweep.parse(TINY + twins, "s.toml")
 
 
 def test_resume_and_config_together_are_refused(tmp_path, capsys):

@@ -34,8 +34,10 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import hashlib
 import itertools
 import json
+import re
 import time
 import tomllib
 from pathlib import Path
@@ -129,6 +131,9 @@ def _axes(source: str, table) -> tuple[Axis, ...]:
     known = {t: [f.name for f in dataclasses.fields(config_mod.TABLES[t])] for t in SWEPT_TABLES}
     axes, seen = [], {}
     for name, keys in table.items():
+        if not AXIS_NAME.fullmatch(name):
+            _fail(source, f"axis {name!r}: an axis name is a file name of the sweep's plots and cells: letters, digits, "
+                          "'_' and '-', starting with a letter, at most 64 characters")
         if not isinstance(keys, dict) or not keys:
             _fail(source, f"empty grid: axis {name!r} moves no key (expected [sweep.axes.{name}] with \"table.key\" = [values])")
         lists = []
@@ -154,12 +159,36 @@ def _axes(source: str, table) -> tuple[Axis, ...]:
     return tuple(axes)
 
 
+AXIS_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_-]{0,63}")
+"""What an axis may be called: its name is a file name (plots/<axis>.png, cells/<axis>=<value>)."""
+
+UNSAFE = re.compile(r"[^A-Za-z0-9._+=,-]")
+"""Characters a cell's directory name does not take from a value (a path separator, a colon, a
+space, ...): each becomes '_'."""
+
+MAX_CELL_NAME = 200
+"""The longest cell directory name, in characters (a file name holds 255 bytes); a longer one is
+cut and ends with a digest of the whole."""
+
+
 def _format(v) -> str:
+    """A value as part of a cell's directory name: numbers as written, lists joined by '+',
+    anything that is not a letter, a digit or one of ``._+=,-`` as '_'."""
     if isinstance(v, float):
-        return f"{v:g}"
-    if isinstance(v, (list, tuple)):
-        return "+".join(map(str, v))
-    return str(v)
+        text = f"{v:g}"
+    elif isinstance(v, (list, tuple)):
+        text = "+".join(map(str, v))
+    else:
+        text = str(v)
+    return UNSAFE.sub("_", text)
+
+
+def _cell_name(text: str) -> str:
+    """``text`` as one directory name under ``cells/``: never "." or "..", at most
+    ``MAX_CELL_NAME`` characters."""
+    if len(text) > MAX_CELL_NAME:
+        text = text[: MAX_CELL_NAME - 17] + "~" + hashlib.sha256(text.encode()).hexdigest()[:16]
+    return "_" + text if text.strip(".") == "" else text
 
 
 def _settings(source: str, data: dict, axes: tuple[Axis, ...], design: str) -> tuple[config_mod.Config, tuple[Setting, ...]]:
@@ -179,7 +208,7 @@ def _settings(source: str, data: dict, axes: tuple[Axis, ...], design: str) -> t
     base = build([], "base")
 
     def name_of(assignments):
-        return ",".join(f"{a.name}={_format(a.values[i][0])}" for a, i in assignments)
+        return _cell_name(",".join(f"{a.name}={_format(a.values[i][0])}" for a, i in assignments)) if assignments else "base"
 
     if design == "grid":
         combos = [list(zip(axes, idx)) for idx in itertools.product(*(range(len(a.values)) for a in axes))]
@@ -187,11 +216,14 @@ def _settings(source: str, data: dict, axes: tuple[Axis, ...], design: str) -> t
         combos = [[]] + [[(a, i)] for a in axes for i in range(len(a.values))]
     settings, by_cfg = [], {}
     for assignments in combos:
-        name = name_of(assignments) or "base"
+        name = name_of(assignments)
         cfg = build(assignments, name)
         key = dataclasses.replace(cfg, source="")
         if key in by_cfg:  # one_at_a_time: an axis value equal to the base is the base
             continue
+        if name in by_cfg.values():
+            _fail(source, f"two settings would share the cell {name!r} (values that differ only in characters a "
+                          "directory name cannot hold); give the axis values that differ in letters or digits")
         by_cfg[key] = name
         settings.append(Setting(name, dataclasses.replace(cfg, source=source)))
     return base, tuple(settings)
