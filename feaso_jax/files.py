@@ -1,5 +1,5 @@
 """Writing results safely, for every study and command: a file whole or not at all
-(``atomic_write``), work kept for a resume under an identity (``identity``, ``keep``, ``kept``),
+(``atomic_write`` for text, ``atomic_output`` for a figure, a log or anything a writer makes), work kept for a resume under an identity (``identity``, ``keep``, ``kept``),
 one writer per directory (``lock``), outputs checked before any match is played
 (``writable_output``), directories claimed for one piece of work (``claim``, ``claim_locked``),
 and JSON without nan (``finite``).
@@ -9,6 +9,7 @@ naming the path."""
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import math
@@ -46,6 +47,27 @@ def atomic_write(path: Path, text: str) -> None:
         os.fchmod(f.fileno(), FILE_MODE)
         os.fsync(f.fileno())
     os.replace(tmp, path)
+
+
+@contextlib.contextmanager
+def atomic_output(path: Path):
+    """A temporary path beside ``path`` (the same suffixes, for writers that choose a format by
+    them: matplotlib, gzip, a GIF writer) to write the whole output to; renamed over ``path``
+    when the block ends, removed if it raises, so a failed write (a full disk, ``ulimit -f``, a
+    crash) leaves the old file as it was, never half of a new one."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix="".join(path.suffixes[-2:]))
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        with open(tmp, "rb+") as written:
+            os.fchmod(written.fileno(), FILE_MODE)
+            os.fsync(written.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
 
 
 def identity(vectors: np.ndarray, what: list) -> str:

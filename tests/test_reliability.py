@@ -443,3 +443,26 @@ def test_numbers_are_bounded_where_they_are_read(tmp_path, case):
     line = one_line(r.stderr)
     assert want in line and "Traceback" not in r.stderr and "_home_spec" not in line
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("cmd,name", [
+    (["formation"], "f.png"),
+    (["replay", "--seconds", "20"], "m.log"),
+])
+def test_a_write_the_system_refuses_leaves_the_old_file(tmp_path, cmd, name):
+    """Under a file size limit a figure or a log cannot be written whole: the old one stays as it
+    was, no temporary file is left, and the error is one line with exit code 1."""
+    out = tmp_path / name
+    first = feaso(*cmd, "--out", str(out))
+    assert first.returncode == 0, first.stderr
+    before = out.read_bytes()
+    assert len(before) > 12 * 1024
+    r = subprocess.run(["bash", "-c", 'ulimit -f 10; exec "$@"', "limit", sys.executable, "-m", "feaso_jax", *cmd, "--ball=-3,2"
+                        if cmd[0] == "formation" else "--seed=1", "--out", str(out)], capture_output=True, text=True, env=ENV, timeout=300)
+    assert r.returncode == 1 and one_line(r.stderr) == f"feaso {cmd[0]}: error: File too large", r.stderr
+    assert out.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == [name]
+
+
+def test_formation_names_the_figure_formats():
+    r = feaso("formation", "--out", "f7")
+    assert r.returncode == 2 and "expected a figure file (.png, .pdf, .svg, .jpg, .jpeg)" in one_line(r.stderr)

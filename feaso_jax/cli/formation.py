@@ -21,6 +21,10 @@ EXAMPLES = [
 """Command lines for its --help."""
 
 
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
+"""The figure formats ``--out`` may name (matplotlib's, chosen by the suffix)."""
+
+
 def add(sub) -> None:
     """The ``formation`` subcommand's arguments."""
     f = arg.command(sub, "formation", DESCRIPTION, EXAMPLES, "plot the home team's role targets for some ball positions (paper Fig. 3)")
@@ -59,6 +63,8 @@ def run(args) -> int:
         raise UserError(f"--home must be base, a strategy .json file or a team with a strategy space, got {args.home!r}")
     from feaso_jax.files import writable_output
 
+    if Path(args.out).suffix.lower() not in FIGURE_SUFFIXES:
+        raise UserError(f"--out {args.out}: expected a figure file ({', '.join(FIGURE_SUFFIXES)})")
     writable_output(Path(args.out), empty_dir=False)
     formation_figure(team, x, args.ball or [(-10.0, 5.0), (-3.0, -4.0), (6.0, 0.0)], args.out, title=title)
     print(f"wrote {args.out}")

@@ -31,7 +31,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     """Run one subcommand. A user's mistake (``errors.UserError``) is one line and exit code 2;
     Ctrl-C ends with a line saying how to continue (exit 130); a closed stdout (``| head``)
-    ends quietly."""
+    ends quietly; a write the system refuses (a full disk, ``ulimit -f``) is one line and exit
+    code 1, the file it was writing left as it was (``files.atomic_output``)."""
     from feaso_jax import xla_cpu
 
     xla_cpu.configure()  # XLA's CPU flags, before any JAX backend starts (feaso_jax.configure_cpu)
@@ -58,6 +59,10 @@ def main(argv=None) -> int:
         # the reader went away: point stdout at nothing so the interpreter's final flush is quiet
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
+    except OSError as e:  # the machine refused (a full disk, a file size limit): outputs are whole or absent
+        where = f": {e.filename}" if e.filename else ""
+        print(f"{prog}: error: {e.strerror or e}{where}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -21,6 +21,7 @@ import numpy as np
 from feaso_jax.engine import playmodes as pm
 from feaso_jax.engine.field import FIELD
 from feaso_jax.engine.model import N_PER_TEAM
+from feaso_jax.files import atomic_output
 
 TORSO_Z = 0.35  # m, a standing NAO's torso
 FALLEN_Z = 0.1
@@ -85,12 +86,13 @@ def _delta_scene(frame) -> str:
 
 def write(path, frames, teams=("feaso_home", "opponent")) -> Path:
     """Write one match's recorded ``frames`` (a ``rollout.Frame`` with a leading time axis, on
-    the host) as a monitor log; ``.gz`` paths are gzip-compressed. Returns the path."""
+    the host) as a monitor log, whole or not at all (``files.atomic_output``); ``.gz`` paths are
+    gzip-compressed. Returns the path."""
     path = Path(path)
     fields = {k: np.asarray(getattr(frames, k)) for k in ("time", "ball", "pos", "heading", "fallen", "mode", "goals")}
     n = len(fields["time"])
     opener = gzip.open if path.suffix == ".gz" else open
-    with opener(path, "wt", encoding="utf-8") as f:
+    with atomic_output(path) as tmp, opener(tmp, "wt", encoding="utf-8") as f:
         for t in range(n):
             frame = {k: v[t] for k, v in fields.items()}
             if t == 0:

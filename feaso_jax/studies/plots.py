@@ -10,6 +10,19 @@ from __future__ import annotations
 import numpy as np
 
 from feaso_jax.engine.field import FIELD
+from feaso_jax.files import atomic_output
+
+
+def _save(fig, path) -> None:
+    """Write ``fig`` to ``path`` whole or not at all (a full disk leaves the old figure), then
+    free it."""
+    plt = _pyplot()
+
+    try:
+        with atomic_output(path) as tmp:
+            fig.savefig(tmp, dpi=90)
+    finally:
+        plt.close(fig)
 
 
 def _pitch(ax):
@@ -64,8 +77,7 @@ def formation_figure(team, strategy, balls, path, title="KKBase"):
         ax.set_title(f"ball at ({ball[0]:g}, {ball[1]:g}) m", fontsize=10)
     fig.suptitle(f"{title}: role targets (home attacks to the right; dashed: ball to own goal)", fontsize=11)
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    _save(fig, path)
     return path
 
 
@@ -99,8 +111,7 @@ def bsf_asf_figure(rows, path, race=None):
     ax.legend()
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    _save(fig, path)
     return path
 
 
@@ -119,8 +130,7 @@ def strategy_bars_figure(best, space, path):
     ax.set_ylabel(_unit_label(space))
     ax.legend()
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    _save(fig, path)
     return path
 
 
@@ -142,8 +152,7 @@ def population_figure(population, fitness, generations, path, space):
         ax.tick_params(axis="x", rotation=30)
     axes[0][0].set_ylabel(_unit_label(space))
     fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap="viridis"), ax=axes[0].tolist(), label="fitness")
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    _save(fig, path)
     return path
 
 
@@ -179,8 +188,7 @@ def benchmark_figure(tables, path):
                 ax.annotate(f"p={c['welch']['p']:.2g}", (i, top), ha="center", va="bottom", fontsize=7)
     axes[0].legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    _save(fig, path)
     return path
 
 
@@ -210,8 +218,7 @@ def generalisation_figure(summary: dict, path):
     ax.set_ylabel(f"{b} ({units[b]})")
     ax.set_title(f"{summary['styles']} fresh styles, {summary['matches_per_style']} matches each per team", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    _save(fig, path)
     return path
 
 
@@ -251,8 +258,7 @@ def search_figure(races: dict, space, path):
     ax.set_title("each race's winner", fontsize=10)
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    _save(fig, path)
     return path
 
 
@@ -292,8 +298,7 @@ def sweep_axis_figure(axis: str, lines: list[dict], path):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    _save(fig, path)
     return path
 
 
@@ -318,8 +323,7 @@ def landscape_figure(panels: dict, xs, ys, x_name: str, y_name: str, marks: dict
     for ax in list(axes.flat)[len(panels):]:
         ax.axis("off")
     axes[0][0].legend(fontsize=8, loc="upper right")
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    _save(fig, path)
     return path
 
 
@@ -353,8 +357,11 @@ def replay_gif(frames, path, title="", seconds_per_image=0.5, fps=10):
         label.set_text(f"{title}  {t[i]:5.1f} s  {goals[i, 0]}:{goals[i, 1]}  {pm.PLAY_MODE_NAMES[int(mode[i])]}")
         return players, ball_dot, label
 
-    FuncAnimation(fig, draw, frames=len(idx), blit=False).save(path, writer=PillowWriter(fps=fps), dpi=70)
-    plt.close(fig)
+    try:
+        with atomic_output(path) as tmp:
+            FuncAnimation(fig, draw, frames=len(idx), blit=False).save(tmp, writer=PillowWriter(fps=fps), dpi=70)
+    finally:
+        plt.close(fig)
     return path
 
 
@@ -380,8 +387,7 @@ def adversary_figure(record: dict, path):
     right.set_title("the adversary against the current defences", fontsize=10)
     right.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    _save(fig, path)
     return path
 
 
