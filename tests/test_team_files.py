@@ -8,6 +8,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import jax
@@ -102,6 +103,12 @@ BAD = {
                                 "from feaso_jax.teams.scripted import STATUE\nimport dataclasses\n"
                                 "WALL = dataclasses.replace(STATUE, default_params=jnp.zeros(2), space=StrategySpace(('a',), (0,), (1,), (0,)))\n",
                                 "WALL", "its default_params must be a vector of its 1 strategy parameters, got shape (2,)"),
+    "exits": ("import sys\nsys.exit(0)\n", "WALL", "does not import: it calls sys.exit(0) while importing"),
+    "raises a BaseException": ("class Boom(BaseException):\n    pass\nraise Boom('out of band')\n", "WALL",
+                               "does not import: Boom: out of band"),
+    "returns nan": ("import jax.numpy as jnp\nfrom feaso_jax.engine.policy import Team, TeamAction\n"
+                    "WALL = Team('w', 'd', lambda p, o, k: TeamAction(o.own_pos / 0.0, jnp.zeros(11, bool), o.own_pos))\n",
+                    "WALL", "its policy returns a non-finite target (nan or inf) at the kick-off"),
 }
 
 
@@ -118,6 +125,18 @@ def test_bad_team_files_are_one_line(case, tmp_path):
     assert e.value.code == 2
     lines = err.getvalue().strip().splitlines()
     assert len(lines) == 1 and message in lines[0] and str(path) in lines[0], err.getvalue()
+
+
+def test_a_team_file_that_never_finishes_importing_is_one_line(tmp_path, monkeypatch):
+    from feaso_jax.teams import from_file
+
+    monkeypatch.setattr(from_file, "IMPORT_SECONDS", 1.0)
+    path = tmp_path / "slow.py"
+    path.write_text("import time\ntime.sleep(600)\n")
+    t0 = time.monotonic()
+    with pytest.raises(from_file.TeamFileError, match="does not import within 1 s"):
+        from_file.load_team(f"{path}:WALL")
+    assert time.monotonic() - t0 < 30
 
 
 def test_a_missing_team_file_in_a_config_is_a_config_error(tmp_path):

@@ -15,11 +15,14 @@ engine's shapes is one line naming the file and the problem (``TeamFileError``).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import importlib.util
 import re
+import signal
 import sys
+import threading
 import zlib
 from pathlib import Path
 
@@ -68,11 +71,21 @@ def load_team(spec: str) -> Team:
         raise TeamFileError(f"{path}: no such team file")
     module_name = f"feaso_user_team_{zlib.crc32(str(path.resolve()).encode()):08x}"
     try:
-        loader = importlib.util.spec_from_file_location(module_name, path)
-        module = importlib.util.module_from_spec(loader)
-        sys.modules[module_name] = module
-        loader.loader.exec_module(module)
-    except Exception as e:  # anything the user's code raises while importing
+        with _time_limit(IMPORT_SECONDS, f"{path}: does not import within {IMPORT_SECONDS:g} s (does it wait for something?)"):
+            loader = importlib.util.spec_from_file_location(module_name, path)
+            module = importlib.util.module_from_spec(loader)
+            sys.modules[module_name] = module
+            loader.loader.exec_module(module)
+    except TeamFileError:
+        sys.modules.pop(module_name, None)
+        raise
+    except SystemExit as e:  # sys.exit() at import: the file is a script, not a team
+        sys.modules.pop(module_name, None)
+        raise TeamFileError(f"{path}: does not import: it calls sys.exit({e.code!r}) while importing") from None
+    except KeyboardInterrupt:
+        sys.modules.pop(module_name, None)
+        raise
+    except BaseException as e:  # anything else the user's code raises while importing
         sys.modules.pop(module_name, None)
         raise TeamFileError(f"{path}: does not import: {_first_line(e)}") from None
     if not hasattr(module, name):
@@ -93,4 +106,34 @@ def load_team(spec: str) -> Team:
         shapes = jax.tree.map(lambda a: f"{a.dtype}{list(a.shape)}", got) if isinstance(got, TeamAction) else type(got).__name__
         raise TeamFileError(f"{path}:{name}: its policy must return TeamAction(target float32[11, 2], kick bool[11], "
                             f"aim float32[11, 2]); it returned {shapes}")
+    kickoff = jax.jit(team.act)(team.default_params, TeamObservation.example(), jax.random.PRNGKey(0))
+    for field in ("target", "aim"):
+        if not bool(jnp.all(jnp.isfinite(getattr(kickoff, field)))):
+            raise TeamFileError(f"{path}:{name}: its policy returns a non-finite {field} (nan or inf) at the kick-off; "
+                                "every target and aim must be a point in metres")
     return dataclasses.replace(team, name=spec)
+
+
+IMPORT_SECONDS = 60.0
+"""How long a team file may take to import (a file that waits for input or a network would
+otherwise hang the command in silence)."""
+
+
+@contextlib.contextmanager
+def _time_limit(seconds: float, message: str):
+    """Raise ``TeamFileError(message)`` if the block runs longer than ``seconds`` (a real-time
+    timer: only in the main thread, where signals arrive; elsewhere no limit)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def expired(signum, frame):
+        raise TeamFileError(message)
+
+    before = signal.signal(signal.SIGALRM, expired)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, before)
