@@ -149,7 +149,10 @@ def _digests(path: Path) -> dict:
 def test_edited_run_files_are_refused_and_nothing_changes(reference, tmp_path):
     src, _ = reference
     cases = {
-        "generations": (("run.json", "config.toml"), lambda t: t.replace("generations = 3", "generations = 5"), "fit the run's config"),
+        "generations": (("run.json", "config.toml"), lambda t: t.replace("generations = 3", "generations = 5"), "written by another run"),
+        "seed": ("run.json", lambda t: t.replace('"seed": 3', '"seed": 4'), "checkpoint 3 was written by another run"),
+        "mutation rate": (("run.json", "config.toml"), lambda t: t.replace("mutation_rate = 0.3", "mutation_rate = 0.6"),
+                          "resuming would mix two runs' histories"),
         "config.toml": ("config.toml", lambda t: t.replace("replicas = 2", "replicas = 9"), "config.toml differs from the config the run began with"),
         "garbage": ("run.json", lambda t: "{not json", "run.json is unreadable"),
         "not utf-8": ("run.json", None, "run.json is unreadable"),

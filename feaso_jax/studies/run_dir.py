@@ -179,6 +179,14 @@ def _manager(path: Path):
     return ocp.CheckpointManager(root, options=options)
 
 
+def run_key(path: Path) -> str:
+    """A digest of the run ``path`` holds (run.json's seed, algorithm and config): written beside
+    every checkpoint's digest, so that a checkpoint of another run (copied in, or left by a
+    run.json edited since) is never restored into this one."""
+    info = json.loads((Path(path) / "run.json").read_text(encoding="utf-8"))
+    return hashlib.sha256(json.dumps({k: info.get(k) for k in ("seed", "algorithm", "config")}).encode()).hexdigest()
+
+
 def checkpoint_steps(path: Path) -> list[int]:
     d = Path(path) / "checkpoints"
     return sorted(int(p.name) for p in d.iterdir() if p.is_dir() and p.name.isdigit()) if d.exists() else []
@@ -186,7 +194,7 @@ def checkpoint_steps(path: Path) -> list[int]:
 
 def save(path: Path, state) -> None:
     """Checkpoint ``state`` as step ``state.generation`` (synchronously: done when this returns),
-    then record the digest of its files."""
+    then record the digest of its files and the run it belongs to (``run_key``)."""
     import orbax.checkpoint as ocp
 
     step = int(state.generation)
@@ -197,7 +205,7 @@ def save(path: Path, state) -> None:
         mngr.wait_until_finished()
     finally:
         mngr.close()
-    atomic_write(ckpt / f"{step}.sha256", _digest(ckpt / str(step)) + "\n")
+    atomic_write(ckpt / f"{step}.sha256", _digest(ckpt / str(step)) + "\n" + run_key(path) + "\n")
     kept = set(checkpoint_steps(path))
     for old in ckpt.glob("*.sha256"):
         if old.stem.isdigit() and int(old.stem) not in kept:
@@ -218,19 +226,28 @@ def _set_aside(path: Path, step: int, why: str) -> None:
 
 def restore(path: Path, abstract_state):
     """The newest checkpoint whose files match their digest; a damaged newer one (no digest, or
-    files that differ from it) is set aside with a warning. An intact checkpoint that does not
-    fit ``abstract_state`` is a ``RunError`` and stays where it is."""
+    files that differ from it) is set aside with a warning. An intact checkpoint of another run
+    (``run_key``), or one that does not fit ``abstract_state``, is a ``RunError`` and stays where
+    it is."""
     import orbax.checkpoint as ocp
 
     ckpt = Path(path) / "checkpoints"
+    this_run = run_key(path)
     for step in reversed(checkpoint_steps(path)):
         digest_file = ckpt / f"{step}.sha256"
         if not digest_file.exists():
             _set_aside(path, step, "no digest: it was being written")
             continue
-        if digest_file.read_text().strip() != _digest(ckpt / str(step)):
+        try:
+            recorded = digest_file.read_text(encoding="utf-8").split()
+        except (OSError, UnicodeDecodeError):
+            recorded = []
+        if not recorded or recorded[0] != _digest(ckpt / str(step)):
             _set_aside(path, step, "its files do not match their digest")
             continue
+        if len(recorded) > 1 and recorded[1] != this_run:  # a checkpoint written before run keys has none
+            raise RunError(f"{path}: checkpoint {step} was written by another run (another seed or config than run.json's); "
+                           "resuming would mix two runs' histories, so nothing was changed")
         mngr = _manager(path)
         try:
             state = mngr.restore(step, args=ocp.args.StandardRestore(abstract_state))
