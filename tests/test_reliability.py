@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from feaso_jax import config
+from feaso_jax import config, files
 from feaso_jax.engine import rollout
 from feaso_jax.studies import run_dir
 
@@ -135,11 +135,15 @@ def test_a_benchmark_killed_after_its_first_opponent_goes_on_from_there(tmp_path
 def test_a_run_that_died_before_its_first_checkpoint_resumes_from_the_start(tiny, tmp_path, reference):
     out = tmp_path / "fresh"
     run_dir.create(out, config.load(tiny), 3).close()  # what a crash during generation 0 leaves
+    # ... with the lines of an attempt whose checkpoints were all lost, one of them not UTF-8
+    (out / "metrics.jsonl").write_bytes(b'{"generation": 0, "bsf": 9.0}\n{"generation": 1, "bsf": 9.0}\n\xff\xfe\n')
     r = feaso("evolve", "--resume", str(out))
     assert r.returncode == 0, r.stderr
     assert (out / "history.csv").read_text() == (reference[0] / "history.csv").read_text()  # seed 3, as the reference
+    rows = [json.loads(line) for line in (out / "metrics.jsonl").read_text().splitlines()]
+    assert [r["generation"] for r in rows] == [0, 1, 2, 3] and 9.0 not in [r["bsf"] for r in rows]  # no line of the lost attempt
     for name in ("history.csv", "best.json", "run.json"):  # readable as open() would make them, not mkstemp's 0600
-        assert (out / name).stat().st_mode & 0o777 == run_dir.FILE_MODE, name
+        assert (out / name).stat().st_mode & 0o777 == files.FILE_MODE, name
 
 
 def _digests(path: Path) -> dict:

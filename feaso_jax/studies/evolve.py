@@ -99,6 +99,8 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
             run_mod.resume_metrics(out, local)
         hooks.say(f"resumed at generation {int(local.generation)}")
     else:
+        if resume and primary:
+            run_mod.resume_metrics(out)  # no checkpoint survived: the lines of the attempt before go
         hooks.say("compiling and playing the initial population ...")
         advance([run], arena)
         local = checkpoint(run.state)

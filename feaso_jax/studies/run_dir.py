@@ -301,21 +301,23 @@ def append_metrics(path: Path, row: dict) -> None:
         f.write(json.dumps(row) + "\n")
 
 
-def resume_metrics(path: Path, state) -> None:
+def resume_metrics(path: Path, state=None) -> None:
     """metrics.jsonl as a resume from ``state`` needs it: the lines of generations after it (played
     before a crash, to be played again) dropped, and its own line added if the crash came
-    between its checkpoint and its line."""
+    between its checkpoint and its line; with no state (a run that starts again from generation
+    0: no checkpoint survived) no line is kept. Lines that do not parse (cut short by the crash,
+    not UTF-8) are dropped."""
     f = Path(path) / "metrics.jsonl"
-    g = int(state.generation)
+    g = -1 if state is None else int(state.generation)
     rows = []
     if f.exists():
-        for line in f.read_text().splitlines():
+        for line in f.read_text(encoding="utf-8", errors="replace").splitlines():
             try:
                 rows.append(json.loads(line))
             except ValueError:
-                continue  # a line cut short by the crash
-    rows = [r for r in rows if isinstance(r, dict) and r.get("generation", -1) <= g]
-    if not any(r.get("generation") == g for r in rows):
+                continue
+    rows = [r for r in rows if isinstance(r, dict) and isinstance(r.get("generation"), int) and r["generation"] <= g]
+    if state is not None and not any(r.get("generation") == g for r in rows):
         rows.append(state_summary(state))
     atomic_write(f, "".join(json.dumps(r) + "\n" for r in rows))
 
