@@ -180,3 +180,14 @@ def test_benchmark_keys_are_fresh_and_independent_of_the_other_opponents():
     assert not bench & ea
     plan = benchmark.opponent_plan(config.BenchmarkConfig(opponents=("swarm", "direct"), matches=5, training_matches=7))
     assert plan == [("direct", 7), ("swarm", 5)]
+
+
+def test_every_built_in_team_has_its_own_key_number_by_name():
+    """Match keys number the teams by name (``registry.KEY_INDEX``), not by their place in a
+    list: adding a team cannot move another's benchmark matches. Team files number above."""
+    from feaso_jax.teams import TEAMS, team_index
+    from feaso_jax.teams.registry import KEY_INDEX
+
+    assert set(KEY_INDEX) == set(TEAMS) and len(set(KEY_INDEX.values())) == len(KEY_INDEX)
+    assert max(KEY_INDEX.values()) < 1000 <= team_index("examples/wall_team.py:WALL")
+    assert [team_index(n) for n in ("direct", "champion", "koalas")] == [0, 4, 7]  # the numbers every benchmark so far used

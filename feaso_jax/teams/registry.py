@@ -11,8 +11,13 @@ from feaso_jax.teams.scripted import CHASER, STATUE
 from feaso_jax.teams.styles import STYLES
 
 TEAMS: dict[str, Team] = {t.name: t for t in (*OPPONENTS, CHASER, STATUE, HOME, STYLES)}
-"""Every built-in team by name (opponents first, in docs/design.md §5 order; the order numbers
-the teams in match keys, so a new team goes last)."""
+"""Every built-in team by name (opponents first, in docs/design.md §5 order)."""
+
+KEY_INDEX = {"direct": 0, "swarm": 1, "wings": 2, "passing": 3, "champion": 4, "chaser": 5, "statue": 6, "koalas": 7,
+             "styles": 8}
+"""Each built-in team's number in match keys (a benchmark's matches against it), by name: a
+new team takes the next free number, and no team's matches change when another is added or
+the list above is reordered."""
 
 
 class UnknownTeamError(UserError):
@@ -31,6 +36,6 @@ def code_team(name: str, also: str = "") -> Team:
 
 
 def team_index(name: str) -> int:
-    """A number that identifies the team in match keys: its place in ``TEAMS``, or a stable
-    number for a team file."""
-    return list(TEAMS).index(name) if name in TEAMS else key_index(name)
+    """A number that identifies the team in match keys: its ``KEY_INDEX``, or a stable number
+    for a team file (or a strategy file) computed from its name."""
+    return KEY_INDEX[name] if name in TEAMS else key_index(name)
