@@ -182,7 +182,8 @@ def play(home="base", opponent: str = "direct", n: int = 8, seconds: float = 300
 
     from feaso_jax.engine import rollout
     from feaso_jax.engine.stats import FitnessParams, per_match
-    from feaso_jax.evaluation.pfem import engine_for, play_batches
+    from feaso_jax.evaluation.batching import play_batches
+    from feaso_jax.evaluation.pfem import engine_for
     from feaso_jax.teams import get_team
 
     if not 1 <= n <= 10_000_000 or not 0 < seconds <= 3600:

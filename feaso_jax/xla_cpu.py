@@ -11,7 +11,7 @@ Two things made a match's last bits depend on how many matches its call played (
   in others, which ones depending on the sizes (a call of 16 differed from one of 32).
 
 The flags of ``flags_for`` turn both off: no YNNPACK fusions, and code for AVX (no FMA instructions). Every match
-of a call padded to whole SIMD vectors (``rollout.LANES``) is then bit-identical, frame by
+of a call padded to whole SIMD vectors (``evaluation.batching.LANES``) is then bit-identical, frame by
 frame, at every call size from 16 to 1 024 (``tests/test_rollout.py``), and the full match runs
 about 2x faster at 256 and 1 024 matches per call than with the library (its call overhead
 outweighed its work on arrays of 2, 3 or 35 numbers); the FMA-free code costs 5-10 % of that

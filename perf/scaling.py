@@ -32,6 +32,7 @@ from throughput import _timed  # the sibling benchmark's best-of-N timer (perf/ 
 from feaso_jax import compile_cache
 from feaso_jax.engine import rollout
 from feaso_jax.engine.model import load_engine
+from feaso_jax.evaluation import batching
 from feaso_jax.evaluation.pfem import match_mesh
 from feaso_jax.teams import get_team
 from feaso_jax.teams.home import HOME, KKBASE
@@ -45,7 +46,7 @@ def point(engine, away, batch: int, devices: int, seconds: float, repeats: int) 
     mesh = match_mesh(jax.devices()[:devices])
     if mesh is not None:
         args = jax.device_put(args, NamedSharding(mesh, PartitionSpec("matches")))
-    compiled, compile_s = rollout.compile_matches(engine, HOME, away, *args, seconds)
+    compiled, compile_s = batching.compile_matches(engine, HOME, away, *args, seconds)
     _, best = _timed(compiled, compile_s, *args, repeats=repeats)
     mem = compiled.memory_analysis()
     total_bytes = None

@@ -48,6 +48,7 @@ from feaso_jax import xla_cpu
 from feaso_jax.engine import rollout
 from feaso_jax.engine.model import load_engine
 from feaso_jax.engine.params import EngineParams, with_overrides
+from feaso_jax.evaluation import batching
 from feaso_jax.teams import get_team, home_side
 
 VARIANTS = {"baseline": "", "mjx": "physics=mjx", "physics_unroll": "physics_unroll=true"}
@@ -79,7 +80,7 @@ def measure(variant: str, batch: int, seconds: float, repeats: int, opponent: st
     ``repeats`` runs, as ms per decision step and env-steps (physics steps x matches) per s."""
     engine = load_engine(variant_params(variant))
     home, hp, keys = _inputs(batch)
-    compiled, compile_s = rollout.compile_matches(engine, home, get_team(opponent), hp, (), keys, seconds)
+    compiled, compile_s = batching.compile_matches(engine, home, get_team(opponent), hp, (), keys, seconds)
     jax.block_until_ready(compiled(hp, (), keys))
     best = float("inf")
     for _ in range(repeats):
@@ -99,7 +100,7 @@ def profile(batch: int, steps: int, opponent: str, out_dir: str, variant: str = 
     engine = load_engine(variant_params(variant))
     home, hp, keys = _inputs(batch)
     seconds = steps * engine.decision_dt
-    compiled, _ = rollout.compile_matches(engine, home, get_team(opponent), hp, (), keys, seconds)
+    compiled, _ = batching.compile_matches(engine, home, get_team(opponent), hp, (), keys, seconds)
     jax.block_until_ready(compiled(hp, (), keys))
     run_dir = os.path.join(out_dir, f"{variant}-batch{batch}")
     with jax.profiler.trace(run_dir, create_perfetto_trace=True):

@@ -32,6 +32,7 @@ from feaso_jax import compile_cache
 from feaso_jax.engine import physics, rollout
 from feaso_jax.engine.model import load_engine
 from feaso_jax.engine.params import PHYSICS, EngineParams
+from feaso_jax.evaluation import batching
 from feaso_jax.teams import get_team
 
 
@@ -80,7 +81,7 @@ def bare_physics(engine, batch, n_physics, repeats, contacts=True):
 
 def full_matches(engine, batch, seconds, repeats, home, away):
     keys = rollout.match_keys(0, jnp.arange(batch))
-    compiled = rollout.compile_matches(engine, home, away, (), (), keys, seconds)
+    compiled = batching.compile_matches(engine, home, away, (), (), keys, seconds)
     compile_s, run_s = _timed(*compiled, (), (), keys, repeats=repeats)
     n_physics = engine.steps_for(seconds) * engine.params.decision_steps
     return {"env_steps_per_s": batch * n_physics / run_s, "run_s": run_s, "compile_s": compile_s, "n_physics": n_physics}

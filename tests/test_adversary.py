@@ -15,7 +15,7 @@ from feaso_jax import config
 from feaso_jax.ea import adversary
 from feaso_jax.ea.generation import Run, advance, state_shape
 from feaso_jax.engine import rollout
-from feaso_jax.evaluation import pfem
+from feaso_jax.evaluation import batching, pfem
 from feaso_jax.studies import run_dir, significance
 from feaso_jax.teams.home import UPPER
 from feaso_jax.teams.styles import SPACE, STYLES
@@ -48,7 +48,7 @@ def test_an_attack_evolved_against_a_weak_defence_finds_its_hole():
     keys = rollout.match_keys(99, jnp.arange(n))
 
     def goals_against(style):
-        stats = pfem.play_batches(arena.engine, arena.home, STYLES, jnp.broadcast_to(jnp.asarray(weak[0]), (n, weak.shape[1])),
+        stats = batching.play_batches(arena.engine, arena.home, STYLES, jnp.broadcast_to(jnp.asarray(weak[0]), (n, weak.shape[1])),
                                   jnp.broadcast_to(jnp.asarray(style, jnp.float32), (n, SPACE.dim)), keys, 60.0)[0]
         return np.asarray(stats.goals[:, 1], np.float64)
 

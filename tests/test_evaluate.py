@@ -12,6 +12,7 @@ from feaso_jax.ea.generation import Run, advance
 from feaso_jax.engine import rollout
 from feaso_jax.engine.policy import mixture
 from feaso_jax.engine.stats import pfem_aggregate
+from feaso_jax.evaluation import batching
 from feaso_jax.evaluation.pfem import make_arena, match_fitness, match_inputs, play
 from feaso_jax.teams.home import KKBASE
 from feaso_jax.teams.opponents import OPPONENTS
@@ -96,13 +97,13 @@ def test_an_initial_population_bigger_than_a_generation_shares_its_compiled_call
     histories = []
     for batch_size in (0, 1000):
         arena = make_arena(engine, dataclasses.replace(cfg.evaluation, batch_size=batch_size))
-        run, before = Run(cfg, seed=4), set(rollout._COMPILED)
+        run, before = Run(cfg, seed=4), set(batching._COMPILED)
         assert call_size([run], arena) == (run.matches_per_generation if batch_size == 0 else 1000)
         assert run.matches_initial > run.matches_per_generation
         for _ in range(3):
             advance([run], arena)
         # batch 0: every call of 24 (32 with padding); batch 1000: generation 0 in one call of 33
         # (48), the later ones reuse the first arena's kernel (the same opponents, one mixture)
-        assert len(set(rollout._COMPILED) - before) == 1
+        assert len(set(batching._COMPILED) - before) == 1
         histories.append(jax.device_get(run.state.history))
     jax.tree.map(np.testing.assert_array_equal, *histories)

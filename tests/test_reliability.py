@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from feaso_jax import config, files
-from feaso_jax.engine import rollout
+from feaso_jax.evaluation import batching
 from feaso_jax.studies import run_dir
 
 ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
@@ -33,10 +33,10 @@ def one_line(stderr: str) -> str:
 def test_cpu_calls_are_bounded():
     import jax
 
-    assert rollout.call_size(0, 4096, jax.devices()[:1]) == rollout.CPU_CALL_LIMIT
-    assert rollout.call_size(0, 3088, jax.devices()[:1]) == 772  # 4 equal calls (784 with the LANES padding)
-    assert rollout.call_size(100, 5000, jax.devices()[:1]) == 100
-    assert rollout.call_size(0, 10, jax.devices()[:1]) == 10
+    assert batching.call_size(0, 4096, jax.devices()[:1]) == batching.CPU_CALL_LIMIT
+    assert batching.call_size(0, 3088, jax.devices()[:1]) == 772  # 4 equal calls (784 with the LANES padding)
+    assert batching.call_size(100, 5000, jax.devices()[:1]) == 100
+    assert batching.call_size(0, 10, jax.devices()[:1]) == 10
 
 
 def test_4096_matches_in_one_command():

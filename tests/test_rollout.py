@@ -74,7 +74,7 @@ def test_same_key_same_match_and_replicas_differ(engine, attack_vs_statues):
 def test_a_match_is_the_same_at_every_call_size(engine):
     """KKBase against ``direct``, 30 s: the first 16 matches, frame by frame (the ball, every
     player, every decision step), are bit-identical in calls of 16, 64 and 256 (whole
-    ``rollout.LANES``). With XLA's default CPU code (YNNPACK fusions and FMA, see
+    ``batching.LANES``). With XLA's default CPU code (YNNPACK fusions and FMA, see
     ``feaso_jax.xla_cpu``) the call of 16 played them otherwise in the last bits."""
     import os
     import platform

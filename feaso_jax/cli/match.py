@@ -49,7 +49,7 @@ def run(args) -> int:
 
     from feaso_jax.engine import rollout
     from feaso_jax.engine.stats import summaries
-    from feaso_jax.evaluation.pfem import play_batches
+    from feaso_jax.evaluation.batching import play_batches
     from feaso_jax.teams import get_team
 
     engine = arg.engine(args.physics)

@@ -38,6 +38,7 @@ def run(args) -> int:
     import jax.numpy as jnp
 
     from feaso_jax.engine import rollout
+    from feaso_jax.evaluation import batching
     from feaso_jax.logs import simspark_writer
     from feaso_jax.studies.plots import replay_gif
     from feaso_jax.teams import get_team
@@ -50,9 +51,9 @@ def run(args) -> int:
 
     writable_output(out, empty_dir=False)
     engine = arg.engine(args.physics)
-    # match i of `feaso match --seed K`, played in a whole SIMD vector of copies (rollout.LANES) as
+    # match i of `feaso match --seed K`, played in a whole SIMD vector of copies (batching.LANES) as
     # every match of `feaso match` is, so that it is the very same match on the CPU too
-    keys = jnp.repeat(rollout.match_keys(args.seed, jnp.arange(args.match, args.match + 1)), rollout.LANES, axis=0)
+    keys = jnp.repeat(rollout.match_keys(args.seed, jnp.arange(args.match, args.match + 1)), batching.LANES, axis=0)
     home, hp = args.home.home_side(keys)
     stats, frames = jax.device_get(rollout.play_matches(engine, home, get_team(args.opponent), hp, (), keys, args.seconds, record=True))
     frames = jax.tree.map(lambda a: a[0], frames)

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import time
 from typing import Any
 
 import jax
@@ -396,7 +395,7 @@ def match_keys(seed: int, *index_arrays) -> jax.Array:
 
 
 @functools.lru_cache(maxsize=32)
-def _batched(engine: Engine, home: Team, away: Team, n_steps: int, record: bool):
+def batched(engine: Engine, home: Team, away: Team, n_steps: int, record: bool):
     def one(hp, ap, key):
         s0 = init(engine, key)
         final, frames = play(engine, home, away, hp, ap, s0, n_steps, record)
@@ -411,62 +410,4 @@ def play_matches(engine: Engine, home: Team, away: Team, home_params, away_param
     ``home_params`` and ``away_params`` carry a leading batch axis (same length as ``keys``).
     Returns the batched ``MatchStats`` (and the ``Frame`` history when ``record``).
     """
-    return _batched(engine, home, away, engine.steps_for(seconds), bool(record))(home_params, away_params, keys)
-
-
-def compile_matches(engine: Engine, home: Team, away: Team, home_params, away_params, keys, seconds: float):
-    """Compile the batched match ahead of time for these shapes (and shardings), once per process.
-
-    Returns (compiled function of (home_params, away_params, keys), seconds spent compiling now:
-    0 when this process compiled it before); with the persistent cache on
-    (``feaso_jax.compile_cache``) a second process loads it.
-    """
-    t0 = time.perf_counter()
-    fn = _batched(engine, home, away, engine.steps_for(seconds), False)
-    leaves, tree = jax.tree.flatten((home_params, away_params, keys))
-    signature = (fn, tree, tuple((a.shape, str(a.dtype), getattr(a, "sharding", None)) for a in leaves))
-    if signature not in _COMPILED:
-        if len(_COMPILED) >= 64:
-            _COMPILED.pop(next(iter(_COMPILED)))
-        _COMPILED[signature] = fn.lower(home_params, away_params, keys).compile()
-    return _COMPILED[signature], time.perf_counter() - t0
-
-
-_COMPILED: dict = {}
-"""Compiled batched matches by (jitted match, argument shapes, dtypes and shardings), oldest first."""
-
-
-LANES = 16
-"""Every device's share of a call is padded to a multiple of this many matches. XLA's CPU code
-runs an elementwise loop in SIMD vectors (up to 16 float32 lanes with AVX-512) and the last
-(size mod width) elements in scalar code, which rounds differently in the last bit (fused
-multiply-adds in one and not the other); a match in that scalar tail of a batch of 6 and in a
-vector of a batch of 24 could then end one possession count apart (seen in tests/test_sweep.py
-before this padding). With whole vectors only and ``feaso_jax.xla_cpu``'s flags, a match's
-result is the same in a call of any size, alone, packed with other runs, or on any number of
-devices (tests/test_rollout.py: calls of 16, 64 and 256, frame by frame); it never depends on
-the other matches of its call."""
-
-
-CPU_CALL_LIMIT = 1024
-"""The most matches one device call plays on a CPU. With jax 0.10.2's XLA on the 2-core CPU a
-single call of ~3 000 short matches never returns (every Eigen worker idle, the host waiting in
-``block_until_ready``), while 2 600 finish; throughput is already at its best near 1 024 (the
-throughput table), so every CPU call is cut to this size, which costs nothing."""
-
-
-def call_size(batch_size: int, total: int, devices=None) -> int:
-    """The matches per device call for ``total`` matches asked in calls of ``batch_size`` (0: all
-    at once), at most ``CPU_CALL_LIMIT`` per CPU device."""
-    size = min(batch_size or total, total)
-    devices = jax.devices() if devices is None else devices
-    limit = CPU_CALL_LIMIT * len(devices)
-    if devices[0].platform == "cpu" and size > limit:
-        calls = -(-total // limit)  # as few calls as the limit allows, of equal size (little padding)
-        size = -(-total // calls)
-    return max(size, 1)
-
-
-def padded(n: int) -> int:
-    """``n`` matches rounded up to whole SIMD vectors (``LANES``)."""
-    return n + -n % LANES
+    return batched(engine, home, away, engine.steps_for(seconds), bool(record))(home_params, away_params, keys)

@@ -16,18 +16,17 @@ opponents) or the plain mean.
 
 Over several devices (all of this process's, or all of several processes' after
 ``jax.distributed.initialize``) the match axis is sharded on a 1-D mesh ``"matches"``: the batch
-is padded with copies of its last match to a multiple of ``rollout.LANES`` per device, each device plays
-its slice, and every process gets every result (``play_batches``, the one batching routine, also
-used by the benchmark, the landscape and ``feaso match``). A match's result does not
+is padded with copies of its last match to a multiple of ``batching.LANES`` per device, each device plays
+its slice, and every process gets every result (``batching.play_batches``, the one batching routine,
+also used by the benchmark, the landscape and ``feaso match``). A match's result does not
 depend on the device that plays it, on the other matches of its call or on the call's size
-(``rollout.LANES``, ``feaso_jax.xla_cpu``), so the EA's history is the same on one device or many.
+(``batching.LANES``, ``feaso_jax.xla_cpu``), so the EA's history is the same on one device or many.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
-import time
 from typing import Any
 
 import jax
@@ -41,6 +40,7 @@ from feaso_jax.engine.model import Engine, load_engine
 from feaso_jax.engine.params import EngineParams
 from feaso_jax.engine.policy import StrategySpace, Team, mixture
 from feaso_jax.engine.stats import FitnessParams, fitness
+from feaso_jax.evaluation import batching
 from feaso_jax.teams import get_team, home_team
 from feaso_jax.teams.styles import STYLES
 
@@ -225,62 +225,10 @@ def match_inputs(cfg: EvaluationConfig, seed, generation, candidates, archive=No
 
 def play(arena: Arena, home_params, away_params, keys, batch_size: int | None = None):
     """Play the matches (home strategies, opponent indices into ``arena.opponent_names``,
-    keys) in ``arena``: ``play_batches`` with its home team, opponents, match length, call
+    keys) in ``arena``: ``batching.play_batches`` with its home team, opponents, match length, call
     size (``batch_size``, else the arena's) and mesh. Returns their ``MatchStats`` on the host."""
-    return play_batches(arena.engine, arena.home, arena.opponents_team, home_params, away_params, keys, arena.seconds,
+    return batching.play_batches(arena.engine, arena.home, arena.opponents_team, home_params, away_params, keys, arena.seconds,
                         arena.batch_size if batch_size is None else batch_size, arena.mesh)[0]
-
-
-def play_batches(engine: Engine, home: Team, away: Team, home_params, away_params, keys, seconds: float,
-                 batch_size: int = 0, mesh: Mesh | None = None, on_batch=None):
-    """The one batching routine: ``len(keys)`` matches (per-match parameters of each side with a
-    leading batch axis, or ``()``) in device calls of at most ``batch_size`` (0: all at once; on a
-    CPU at most ``rollout.CPU_CALL_LIMIT`` per device), compiled once. Every call is padded to
-    whole ``rollout.LANES`` per device, and the last to the call size, with copies of the last
-    match, whose results are dropped: a match's result does not depend on how many were asked
-    for, on the other matches or on the device. Over a ``mesh`` each call's matches are sharded
-    on ``"matches"`` and every process gets every result.
-
-    ``on_batch(done, total)`` is called after each device call (a progress display). Returns
-    (``MatchStats`` on the host with a leading axis of ``len(keys)``, compile seconds, play
-    seconds after the compile)."""
-    total = int(keys.shape[0])
-    devices = jax.devices()[:1] if mesh is None else list(mesh.devices.flat)
-    chunk = rollout.call_size(batch_size, total, devices)
-    chunk += -chunk % (len(devices) * rollout.LANES)
-    inputs = jax.tree.map(lambda a: np.asarray(jax.device_get(a)), (home_params, away_params, keys))
-    compiled, compile_s, parts = None, 0.0, []
-    t0 = time.perf_counter()
-    for start in range(0, total, chunk):
-        idx = np.minimum(np.arange(start, start + chunk), total - 1)
-        hp, ap, k = _on_devices(mesh, jax.tree.map(lambda a: a[idx], inputs))
-        if compiled is None:
-            compiled, compile_s = rollout.compile_matches(engine, home, away, hp, ap, k, seconds)
-            t0 = time.perf_counter()
-        n = min(chunk, total - start)
-        parts.append(jax.tree.map(lambda a: a[:n], _on_host(compiled(hp, ap, k))))
-        if on_batch is not None:
-            on_batch(start + n, total)
-    stats = jax.tree.map(lambda *a: np.concatenate(a), *parts)
-    return stats, compile_s, time.perf_counter() - t0
-
-
-def _on_devices(mesh: Mesh | None, tree):
-    """Host arrays as device arrays: on the default device, or sharded on ``mesh``'s
-    ``"matches"`` axis (every process holds the same host arrays and puts its own shards)."""
-    if mesh is None:
-        return jax.device_put(tree)
-    sharding = NamedSharding(mesh, PartitionSpec("matches"))
-    return jax.tree.map(lambda a: jax.make_array_from_callback(a.shape, sharding, lambda i, a=a: a[i]), tree)
-
-
-def _on_host(tree):
-    """Device results as host arrays, all of them on every process."""
-    if jax.process_count() > 1:
-        from jax.experimental import multihost_utils
-
-        return jax.tree.map(np.asarray, multihost_utils.process_allgather(tree, tiled=True))
-    return jax.tree.map(np.asarray, jax.device_get(tree))
 
 
 def match_fitness(cfg: EvaluationConfig, stats, n: int, reference=None):

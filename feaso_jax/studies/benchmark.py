@@ -10,7 +10,7 @@ two-sample Welch test is reported beside it). The keys are a stream of their own
 benchmark match is one the EA saw: it is a re-evaluation on fresh matches, free of the winner's
 curse of the EA's best-so-far.
 
-The three teams' matches against one opponent are one batched rollout (``evaluation.pfem.play_batches``).
+The three teams' matches against one opponent are one batched rollout (``evaluation.batching.play_batches``).
 Given a ``progress_dir``, each opponent's per-match measures are kept there as soon as they are
 played, so a benchmark stopped by a crash or a kill and started again goes on from the
 opponents it finished (an opponent played for another strategy or other settings is played
@@ -28,7 +28,7 @@ from feaso_jax import files
 from feaso_jax.config import BenchmarkConfig
 from feaso_jax.engine import rollout
 from feaso_jax.engine.stats import MEASURES, FitnessParams, per_match
-from feaso_jax.evaluation.pfem import play_batches
+from feaso_jax.evaluation.batching import play_batches
 from feaso_jax.studies import significance
 from feaso_jax.teams import get_team, home_side, team_index
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from feaso_jax.engine import rollout
 from feaso_jax.engine.stats import FitnessParams, fitness_terms, fitness_total
-from feaso_jax.evaluation.pfem import play_batches
+from feaso_jax.evaluation.batching import play_batches
 from feaso_jax.studies import significance
 from feaso_jax.teams import get_team, home_side
 

@@ -23,7 +23,7 @@ from scipy import stats as sps
 
 from feaso_jax.engine import rollout
 from feaso_jax.engine.stats import FitnessParams, per_match
-from feaso_jax.evaluation.pfem import play_batches
+from feaso_jax.evaluation.batching import play_batches
 from feaso_jax.studies import significance
 from feaso_jax.teams import home_side
 from feaso_jax.teams.styles import STYLES

@@ -19,7 +19,7 @@ import numpy as np
 from feaso_jax.engine import rollout
 from feaso_jax.engine.policy import Team
 from feaso_jax.engine.stats import FitnessParams, per_match, pfem_aggregate
-from feaso_jax.evaluation.pfem import play_batches
+from feaso_jax.evaluation.batching import play_batches
 from feaso_jax.teams import get_team
 from feaso_jax.teams.home import HOME
 

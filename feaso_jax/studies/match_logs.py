@@ -3,7 +3,7 @@ origin, a file team or a style included, recorded by the hundred for ``feaso sco
 whoever studies its play from its logs.
 
 The matches are played with their frames recorded, in device calls of ``CHUNK`` (whole SIMD
-vectors, ``rollout.LANES``), so match i is the match ``feaso match --seed K`` plays as its i-th
+vectors, ``batching.LANES``), so match i is the match ``feaso match --seed K`` plays as its i-th
 and ``feaso replay --seed K --match i`` writes alone. Match i is ``match-<i>.log.gz`` (gzip, the
 format ``feaso replay`` writes and RoboViz plays: docs/formats.md §1). The logs are written into
 a temporary directory renamed into place at the end, so a log directory is complete or absent.
@@ -19,9 +19,10 @@ import jax
 import numpy as np
 
 from feaso_jax.engine import rollout
+from feaso_jax.evaluation import batching
 from feaso_jax.logs import simspark_writer
 
-CHUNK = 4 * rollout.LANES
+CHUNK = 4 * batching.LANES
 """Matches per recorded call: their frames (a few MB per 300 s match) stay small on the host."""
 
 
