@@ -473,3 +473,13 @@ def test_a_write_the_system_refuses_leaves_the_old_file(tmp_path, cmd, name):
 def test_formation_names_the_figure_formats():
     r = feaso("formation", "--out", "f7")
     assert r.returncode == 2 and "expected a figure file (.png, .pdf, .svg, .jpg, .jpeg)" in one_line(r.stderr)
+
+
+@pytest.mark.parametrize("args", [["evolve", "--out", ""], ["sweep", "--resume", ""], ["match", "--logs", ""],
+                                  ["replay", "--out", ""], ["search", "--out", ""]])
+def test_an_empty_path_is_refused_not_the_default(args):
+    from feaso_jax.cli import main
+
+    with pytest.raises(SystemExit) as e:
+        main(args)
+    assert e.value.code == 2

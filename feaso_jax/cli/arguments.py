@@ -96,6 +96,14 @@ seed = bounded(int, lambda v: -2**31 <= v < 2**31, "expected an integer seed", "
 """A run seed: an integer that fits the int32 the jitted match keys take."""
 
 
+def path(text):
+    """A file or directory argument (--out, --resume, --logs): any path but the empty one, which
+    would otherwise quietly mean the default."""
+    if not text:
+        raise argparse.ArgumentTypeError("expected a path, got ''")
+    return text
+
+
 def checked_by(find):
     """An argparse type that accepts a team name ``find`` (a ``teams`` lookup) accepts, loading and
     tracing a team file now; its one-line error otherwise."""

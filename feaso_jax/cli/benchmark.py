@@ -40,7 +40,7 @@ def add(sub) -> None:
                    help="also the generalisation benchmark: KKBase and the strategy against N fresh styles of the attack-style space")
     b.add_argument("--style-matches", type=arg.positive_int, default=None, help="matches per home team against each fresh style (default 32)")
     b.add_argument("--batch-size", type=arg.positive_int, default=None, help="matches per device call (default: an opponent's all)")
-    b.add_argument("--out", default=None, help="output directory (default RUN/benchmark for a run directory, else runs/benchmark-<time>)")
+    b.add_argument("--out", type=arg.path, default=None, help="output directory (default RUN/benchmark for a run directory, else runs/benchmark-<time>)")
     b.add_argument("--json", action="store_true", help="print benchmark.json instead of the tables")
     b.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE",
                    help="override one config value, e.g. --set benchmark.matches=1000 (repeatable)")

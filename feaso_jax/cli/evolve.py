@@ -35,9 +35,9 @@ def add(sub) -> None:
     e = arg.command(sub, "evolve", DESCRIPTION, EXAMPLES, "evolve the defensive strategy (the paper's GA, ES or CMA-ES) into a run directory")
     e.add_argument("--config", type=arg.config_path, default=None,
                    help="experiment TOML, or a shipped config by name: quick (the default), paper, robust, robust_cpu, ...")
-    e.add_argument("--out", default=None, help="run directory (default runs/<timestamp>)")
+    e.add_argument("--out", type=arg.path, default=None, help="run directory (default runs/<timestamp>)")
     e.add_argument("--seed", type=arg.seed, default=None, help="run seed (population, operators and every match key; default 0)")
-    e.add_argument("--resume", metavar="DIR", default=None, help="continue the run in DIR from its last good checkpoint")
+    e.add_argument("--resume", type=arg.path, metavar="DIR", default=None, help="continue the run in DIR from its last good checkpoint")
     e.add_argument("--log-json", action="store_true", help="print one JSON line per generation on stdout")
     e.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE",
                    help="override one config value, e.g. --set ea.population=50 (repeatable; recorded in config.toml)")

@@ -35,7 +35,7 @@ def add(sub) -> None:
                         "(robust-direct), or a team with a strategy space (its seed)")
     x.add_argument("--format", required=True, choices=("paramfile", "formation", "python"),
                    help="paramfile, formation or python")
-    x.add_argument("--out", default=None, metavar="PATH", help="file to write (atomically; default: stdout)")
+    x.add_argument("--out", type=arg.path, default=None, metavar="PATH", help="file to write (atomically; default: stdout)")
     x.add_argument("--step", type=_export_step, default=None, help="grid step of --format formation, m (default 1)")
     x.set_defaults(func=run)
 

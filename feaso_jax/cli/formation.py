@@ -31,7 +31,7 @@ def add(sub) -> None:
     f.add_argument("--home", type=arg.home_spec, default="base",
                    help="base (KKBase), a strategy .json file, or a team with a strategy space (PATH.py:NAME)")
     f.add_argument("--ball", type=_ball_point, action="append", help="ball position X,Y in m (repeat; default 3 positions)")
-    f.add_argument("--out", default="formation.png", help="PNG file to write")
+    f.add_argument("--out", type=arg.path, default="formation.png", help="PNG file to write")
     f.set_defaults(func=run)
 
 

@@ -36,7 +36,7 @@ def add(sub) -> None:
     m.add_argument("--seed", type=arg.seed, default=0, help="run seed; match i uses key fold_in(seed, i)")
     m.add_argument("--batch-size", type=arg.positive_int, default=None, help="matches per device call (default: all)")
     m.add_argument("--json", action="store_true", help="print the statistics as JSON (format in docs/cli.md)")
-    m.add_argument("--logs", metavar="DIR", default=None,
+    m.add_argument("--logs", type=arg.path, metavar="DIR", default=None,
                    help="also write every match as a SimSpark monitor log DIR/match-<i>.log.gz (a new or empty directory)")
     arg.add_physics(m)
     m.set_defaults(func=run)

@@ -28,7 +28,7 @@ def add(sub) -> None:
     r.add_argument("--seed", type=arg.seed, default=0, help="the match is match --match of `feaso match --seed K`")
     r.add_argument("--match", type=arg.index, default=0, help="index of the match under that seed")
     r.add_argument("--seconds", type=arg.positive_float, default=300.0, help="game time, s")
-    r.add_argument("--out", required=True, help="FILE.log or FILE.log.gz (SimSpark monitor log) or FILE.gif")
+    r.add_argument("--out", type=arg.path, required=True, help="FILE.log or FILE.log.gz (SimSpark monitor log) or FILE.gif")
     arg.add_physics(r)
     r.set_defaults(func=run)
 

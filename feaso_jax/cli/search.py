@@ -43,8 +43,8 @@ def add(sub) -> None:
     se.add_argument("--seconds", type=arg.positive_float, default=None, help="game time per match, s (default 300)")
     se.add_argument("--seed", type=arg.seed, default=None, help="seed of the Sobol scramble and of every match key (default 0)")
     se.add_argument("--batch-size", type=arg.positive_int, default=None, help="matches per device call (default: a round at once)")
-    se.add_argument("--out", default=None, help="output directory (default runs/search-<time>)")
-    se.add_argument("--resume", metavar="DIR", default=None, help="continue the search in DIR from its races' last finished rounds")
+    se.add_argument("--out", type=arg.path, default=None, help="output directory (default runs/search-<time>)")
+    se.add_argument("--resume", type=arg.path, metavar="DIR", default=None, help="continue the search in DIR from its races' last finished rounds")
     arg.add_physics(se, with_default=False)  # a resume takes the search's own
     se.set_defaults(func=run)
 

@@ -34,8 +34,8 @@ def add(sub) -> None:
     w = arg.command(sub, "sweep", DESCRIPTION, EXAMPLES, "run a grid of EA settings x seeds as one batch (paper section 5.1) and summarise it")
     w.add_argument("--config", type=arg.config_path, default=None,
                    help="sweep file: an experiment config plus a [sweep] table, or a shipped one by name (sweep_quick, sweep_paper)")
-    w.add_argument("--out", default=None, help="sweep directory (default runs/sweep-<timestamp>)")
-    w.add_argument("--resume", metavar="DIR", default=None, help="continue the sweep in DIR from its cells' last good checkpoints")
+    w.add_argument("--out", type=arg.path, default=None, help="sweep directory (default runs/sweep-<timestamp>)")
+    w.add_argument("--resume", type=arg.path, metavar="DIR", default=None, help="continue the sweep in DIR from its cells' last good checkpoints")
     w.add_argument("--log-json", action="store_true", help="print one JSON line per generation on stdout")
     w.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE",
                    help="override one value of the sweep file, e.g. --set sweep.seeds=[0,1] or --set ea.generations=5 "
