@@ -93,7 +93,8 @@ class EvaluationConfig:
     """"tail": what each named opponent's fitness is counted from when the worst are chosen:
     "none" (zero: the opponents the candidate does worst against, in absolute terms) or "seed"
     (X_seed's fitness per match against it, measured when the run's arena is made: the
-    opponents where the candidate gains least over KKBase, however many goals they score)."""
+    opponents where the candidate gains least over KKBase, however many goals they score;
+    measured worse than "none" on robust_general, docs/generalisation.md)."""
     reference_matches: int = 256
     """"seed" reference: X_seed's matches against each named opponent that measure it (keys of
     their own, the same for every run seed)."""

@@ -102,27 +102,6 @@ def test_race_schedule_and_a_tie_goes_to_kkbase(engine):
     assert "Confirmation on 4 fresh matches" in md and "Round 1" in md
 
 
-def test_a_tail_run_races_by_its_tail_counted_from_the_reference(engine):
-    """A race ranks by the run's aggregate: each contestant's score in round 0 is the tail of its
-    round-0 matches (replayed with ``play_common``), counted from the arena's reference; the
-    Markdown says how the rounds were ranked."""
-    import dataclasses
-
-    rc = config.RaceConfig(matches=2, eta=2, confirm_matches=2)
-    ev = config.EvaluationConfig(opponents=("direct", "wings"), match_seconds=10.0)
-    arena = dataclasses.replace(make_arena(engine, ev), reference=np.array([0.3, -0.2]))
-    strategies = np.stack([np.asarray(KKBASE), np.asarray(KKBASE.at[0].set(2.0)), np.asarray(KKBASE.at[3].set(6.0))])
-    aggregate = ("tail", 2, 0.5, 1.0)
-    result = race.race(arena, strategies, ["KKBase", "a", "b"], rc, 0, FitnessParams(), aggregate=aggregate)
-    got = race.play_common(arena, strategies, 2, race.RACE_STREAM, 0, 0, FitnessParams())["fitness"].mean(-1)
-    want = np.min(got - arena.reference, axis=-1)
-    scores = {c["name"]: c["score"] for c in result["rounds"][0]["contestants"]}
-    np.testing.assert_allclose([scores[n] for n in ("KKBase", "a", "b")], want, rtol=1e-6)
-    assert [c["name"] for c in result["rounds"][0]["contestants"]] == [["KKBase", "a", "b"][i] for i in np.argsort(-want, kind="stable")]
-    assert result["config"]["ranked_by"] == list(aggregate) and result["reference"] == [0.3, -0.2]
-    assert "Rounds rank by the run's tail score" in race.markdown(result) and "(0.300, -0.200)" in race.markdown(result)
-
-
 def test_a_stopped_race_goes_on_from_its_last_round(engine, tmp_path):
     """A race killed in its third round, then started again on its progress file, plays only
     the rounds left and gives the uninterrupted race's answer, bit for bit; a progress file of

@@ -117,17 +117,15 @@ def test_the_tail_aggregate_blends_the_mean_with_the_worst_named_opponents():
 
 def test_a_tail_counted_from_the_seed_picks_where_a_candidate_gains_least_over_kkbase():
     """Absolute fitness puts opponent 0 in the tail of both candidates; counted from the seed's
-    fitness against each (0.9, 0.2, 0.5) the tail is where each gains least: opponent 1 for
-    the first candidate, opponent 2 for the second. numpy (the race) and jax (selection) agree."""
-    means = np.array([[0.1, 0.2, 0.9], [0.15, 0.9, 0.5]])
-    reference = np.array([0.0, 0.2, 0.5])
+    fitness against each (0, 0.2, 0.5) the tail is where each gains least: opponent 1 for the
+    first candidate (0.2 - 0.2), opponent 0 for the second (0.15 - 0)."""
+    means = jnp.array([[0.1, 0.2, 0.9], [0.15, 0.9, 0.5]])
+    reference = jnp.array([0.0, 0.2, 0.5])
     absolute = aggregate_means(means, "tail", named=3, tail_fraction=0.3, tail_weight=1.0)
-    np.testing.assert_allclose(absolute, [0.1, 0.15])
+    np.testing.assert_allclose(absolute, [0.1, 0.15], rtol=1e-6)
     relative = aggregate_means(means - reference, "tail", named=3, tail_fraction=0.3, tail_weight=1.0)
-    np.testing.assert_allclose(relative, [0.0, 0.0])
-    np.testing.assert_allclose(np.asarray(aggregate_means(jnp.asarray(means - reference), "tail", 3, 0.67, 0.5)),
-                               aggregate_means(means - reference, "tail", 3, 0.67, 0.5), rtol=1e-6)
-    assert np.allclose(aggregate_means(means, "pfem"), means.mean(-1))  # a race ranks a pfem run by the mean
+    np.testing.assert_allclose(relative, [0.0, 0.0], atol=1e-6)
+    np.testing.assert_allclose(aggregate_means(means, "mean"), means.mean(-1), rtol=1e-6)
 
 
 def test_the_seed_reference_is_kkbases_own_fitness_and_shifts_only_the_named_columns(engine):

@@ -19,7 +19,6 @@ import math
 
 import jax
 import jax.numpy as jnp
-import numpy as np
 
 
 @jax.tree_util.register_dataclass
@@ -74,16 +73,15 @@ def aggregate_means(mean, aggregate: str, named: int = 0, tail_fraction: float =
     the risk-aware aggregate, (1 - tail_weight) x the mean over the columns + tail_weight x the
     mean of the worst ``tail_fraction`` of the first ``named`` columns (the named opponents, whose
     identity is the same every generation; a column of fresh styles pools a new style each
-    generation, so its pooled mean says nothing of a worst case); any other aggregate, the mean
-    (a race ranks a "pfem" run's contestants by it). Under ``evaluation.tail_reference = "seed"``
+    generation, so its pooled mean says nothing of a worst case); "mean", the mean. Under
+    ``evaluation.tail_reference = "seed"``
     the named columns arrive counted from X_seed's fitness (``evaluation.pfem.match_fitness``), so
     the worst are where a candidate gains least over KKBase."""
-    xp = np if isinstance(mean, np.ndarray) else jnp
     if aggregate != "tail":
-        return xp.mean(mean, axis=-1)
+        return jnp.mean(mean, axis=-1)
     worst = max(1, math.ceil(tail_fraction * named))
-    tail = xp.mean(xp.sort(mean[:, :named], axis=-1)[:, :worst], axis=-1)
-    return (1.0 - tail_weight) * xp.mean(mean, axis=-1) + tail_weight * tail
+    tail = jnp.mean(jnp.sort(mean[:, :named], axis=-1)[:, :worst], axis=-1)
+    return (1.0 - tail_weight) * jnp.mean(mean, axis=-1) + tail_weight * tail
 
 
 def aggregate_of(ev) -> tuple:

@@ -21,7 +21,6 @@ import numpy as np
 
 from feaso_jax.config import Config
 from feaso_jax.ea import get
-from feaso_jax.ea.estimates import aggregate_of
 from feaso_jax.ea.generation import Run, advance, state_shape
 from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.errors import UserError
@@ -119,8 +118,7 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
         strategies, names = race_mod.run_contestants(get(cfg.ea.algorithm), cfg, local, cfg.race.candidates)
         hooks.say(f"race of {len(names)} candidates (KKBase among them) on fresh matches ...")
         race = race_mod.race(arena, strategies, names, cfg.race, seed, params,
-                             on_round=hooks.race_round, progress=Path(out) / run_mod.RACE_PROGRESS, writes=primary,
-                             aggregate=aggregate_of(cfg.evaluation))
+                             on_round=hooks.race_round, progress=Path(out) / run_mod.RACE_PROGRESS, writes=primary)
     check = None
     if cfg.adversary.population:
         hooks.say("KKBase against the adversary's archive and fresh styles ...")

@@ -4,10 +4,10 @@ the race did not select on (the answer of a robust ``feaso evolve`` run and of `
 An EA's best-so-far is the maximum of noisy estimates, so it is mostly the luckiest draw. A race
 plays its contestants (KKBase always among them) on fresh common matches: every contestant of a
 round plays the same keys ``match_keys(seed, RACE_STREAM, round, opponent, i)``, so they are
-compared on equal matches. Each round keeps the best 1/eta by the run's selection score
-(``ea.estimates.aggregate_means``: the mean fitness, or a "tail" run's risk-aware blend, counted
-from ``Arena.reference`` under ``tail_reference = "seed"``) of all the matches a contestant has
-played in the race and gives the survivors eta times more matches, so
+compared on equal matches. Each round keeps the best 1/eta by the mean fitness of all the
+matches a contestant has played in the race (over every column: a run's "tail" score, a worst
+case over columns of a few matches each, would rank mostly by luck) and gives the survivors
+eta times more matches, so
 every round costs about the same and the last ones have hundreds of matches per contestant.
 
 The winner and KKBase then play ``confirm_matches`` new common matches per opponent
@@ -32,7 +32,6 @@ import numpy as np
 
 from feaso_jax import files
 from feaso_jax.config import RaceConfig
-from feaso_jax.ea.estimates import aggregate_means
 from feaso_jax.engine import rollout
 from feaso_jax.engine.stats import FitnessParams, per_match
 from feaso_jax.evaluation.pfem import Arena, home_space, play
@@ -104,26 +103,13 @@ def rounds_of(contestants: int, rc: RaceConfig) -> list[tuple[int, int]]:
 
 
 def _identity(arena: Arena, strategies: np.ndarray, names: list[str], rc: RaceConfig, seed: int,
-              params: FitnessParams, aggregate: tuple) -> str:
+              params: FitnessParams) -> str:
     """A digest of everything that decides a race's matches and answer: a progress file written
     for another race is not this one's."""
     archive = [] if arena.archive is None else np.asarray(arena.archive, np.float32).tolist()
-    reference = [] if arena.reference is None else np.asarray(arena.reference, np.float64).tolist()
     return files.identity(strategies, [arena.home.name, list(arena.opponent_names), arena.styles, archive, list(RACED), arena.seconds,
-                                         repr(arena.engine.params), names, [rc.matches, rc.eta, rc.confirm_matches],
-                                         seed, repr(params), list(aggregate), reference])
-
-
-def race_scores(arena: Arena, fitness_means: np.ndarray, aggregate: tuple) -> np.ndarray:
-    """(k,) the score a race ranks contestants by, from their mean fitness per column (k,
-    columns): ``aggregate_means`` of the run's aggregate (``ea.estimates.aggregate_of``), the
-    named columns counted from ``arena.reference`` where it has one, as the run's selection
-    counted them."""
-    if arena.reference is not None:
-        named = len(arena.opponent_names)
-        fitness_means = fitness_means.copy()
-        fitness_means[:, :named] -= np.asarray(arena.reference, np.float64)
-    return np.asarray(aggregate_means(fitness_means, *aggregate), np.float64)
+                                       repr(arena.engine.params), names, [rc.matches, rc.eta, rc.confirm_matches], seed,
+                                       repr(params)])
 
 
 def _load_progress(path: Path | None, identity: str) -> dict | None:
@@ -145,9 +131,8 @@ def _load_progress(path: Path | None, identity: str) -> dict | None:
 
 
 def race(arena: Arena, strategies, names: list[str], rc: RaceConfig, seed: int, params: FitnessParams,
-         on_round=None, progress: Path | None = None, writes: bool = True, aggregate: tuple = ("mean",)) -> dict:
-    """Race ``strategies`` (k, d; row 0 must be KKBase) named ``names``, ranked by ``aggregate``
-    (``race_scores``; the mean fitness by default). Returns a JSON-able record:
+         on_round=None, progress: Path | None = None, writes: bool = True) -> dict:
+    """Race ``strategies`` (k, d; row 0 must be KKBase) named ``names``. Returns a JSON-able record:
     every round's contestants with their race means so far, the winner, and the confirmation of
     winner against KKBase. ``on_round(round, contestants, matches)`` is called before each round
     played. ``progress``: a file to go on from and (``writes``; under ``jax.distributed``, the
@@ -156,7 +141,7 @@ def race(arena: Arena, strategies, names: list[str], rc: RaceConfig, seed: int, 
     if not np.array_equal(strategies[0], np.asarray(arena.home.space.x_seed, np.float32)):
         raise ValueError("row 0 of a race must be the home team's seed (KKBase), the reference")
     k = strategies.shape[0]
-    identity = _identity(arena, strategies, names, rc, seed, params, aggregate)
+    identity = _identity(arena, strategies, names, rc, seed, params)
     saved = _load_progress(None if progress is None else Path(progress), identity)
     if saved is not None and "result" in saved:
         return saved["result"]
@@ -183,15 +168,13 @@ def race(arena: Arena, strategies, names: list[str], rc: RaceConfig, seed: int, 
             for key in total:
                 total[key][alive] += got[key].sum(-1)
             played[alive] += m
-        means = total["fitness"][alive] / played[alive][:, None]
-        score = race_scores(arena, means, aggregate)
+        mean = total["fitness"][alive].mean(-1) / played[alive]
         against = total["goals_against"][alive].mean(-1) / played[alive]
-        order = np.argsort(-score, kind="stable")
+        order = np.argsort(-mean, kind="stable")
         rounds.append({
             "round": r, "matches_per_opponent": int(m) if n > 1 else 0,
-            "contestants": [{"name": names[alive[j]], "score": float(score[j]), "fitness": float(means[j].mean()),
-                             "goals_against": float(against[j]), "matches_per_opponent": int(played[alive[j]])}
-                            for j in order],
+            "contestants": [{"name": names[alive[j]], "fitness": float(mean[j]), "goals_against": float(against[j]),
+                             "matches_per_opponent": int(played[alive[j]])} for j in order],
         })
         alive = alive[order[: math.ceil(n / rc.eta)]] if n > 1 else alive
         keep()
@@ -211,9 +194,7 @@ def race(arena: Arena, strategies, names: list[str], rc: RaceConfig, seed: int, 
         "archive": arena.archive_slots,
         "seconds": arena.seconds,
         "seed": seed,
-        "config": {"candidates": k, "matches": rc.matches, "eta": rc.eta, "confirm_matches": rc.confirm_matches,
-                   "ranked_by": list(aggregate)},
-        "reference": None if arena.reference is None else np.asarray(arena.reference, np.float64).tolist(),
+        "config": {"candidates": k, "matches": rc.matches, "eta": rc.eta, "confirm_matches": rc.confirm_matches},
         "matches_played": int(played.sum() * arena.columns + 2 * rc.confirm_matches * arena.columns),
         "rounds": rounds,
         "winner": {"name": names[winner], "index": winner, "strategy": strategies[winner].tolist(),
@@ -246,23 +227,14 @@ def markdown(result: dict) -> str:
                      f"{x['mean_difference']:+.3f} [{x['difference_low']:+.3f}, {x['difference_high']:+.3f}] | "
                      f"{significance.format_p(x['paired']['p'], 'nan')} |")
     lines += ["", f"{result['matches_played']} matches in all.", ""]
-    tail = result["config"].get("ranked_by", ["mean"])[0] == "tail"
-    if tail:
-        _, named, fraction, weight = result["config"]["ranked_by"]
-        counted = (" counted from KKBase's reference fitness against each (" + ", ".join(f"{x:.3f}" for x in result["reference"]) + ")"
-                   if result.get("reference") else "")
-        lines += [f"Rounds rank by the run's tail score: {1 - weight:g} x the mean fitness over every column + {weight:g} x "
-                  f"the mean of the worst {max(1, math.ceil(fraction * named))} of the {named} named opponents{counted}.", ""]
     for rd in result["rounds"]:
         head = rd["contestants"][: 8]
         n = len(rd["contestants"])
         lines.append(f"Round {rd['round']}: " + (f"{n} contestants" if n > 1 else "the one left")
                      + (f", {rd['matches_per_opponent']} new matches each per opponent" if rd["matches_per_opponent"] else ""))
-        score = tail and "| score " or ""
-        lines += ["", f"| contestant {score}| fitness | goals against | matches |", "| --- " * (4 + bool(tail)) + "|"]
-        lines += [f"| {x['name']} " + (f"| {x['score']:.3f} " if tail else "")
-                  + f"| {x['fitness']:.3f} | {x['goals_against']:.3f} | {x['matches_per_opponent']} |" for x in head]
+        lines += ["", "| contestant | fitness | goals against | matches |", "| --- | --- | --- | --- |"]
+        lines += [f"| {x['name']} | {x['fitness']:.3f} | {x['goals_against']:.3f} | {x['matches_per_opponent']} |" for x in head]
         if len(rd["contestants"]) > len(head):
-            lines.append(f"| ... {len(rd['contestants']) - len(head)} more " + "| " * (3 + bool(tail)) + "|")
+            lines.append(f"| ... {len(rd['contestants']) - len(head)} more | | | |")
         lines.append("")
     return "\n".join(lines)
