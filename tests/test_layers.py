@@ -10,6 +10,11 @@ LAYERS = ["engine|errors|files|userfiles|shipped|xla_cpu", "teams|logs|config|co
 """Lowest first; names in one entry share a layer."""
 
 
+def _package_files():
+    """The package's modules (not the example teams shipped in ``feaso_jax/examples``: user code)."""
+    return sorted(p for p in PACKAGE.rglob("*.py") if "examples" not in p.relative_to(PACKAGE).parts)
+
+
 def _layer(module: str) -> int:
     top = module.split(".")[1] if "." in module else "__init__"
     for i, names in enumerate(LAYERS):
@@ -31,7 +36,7 @@ def _imports(path: Path):
 
 def test_every_import_runs_down_the_layers():
     upward = []
-    for path in sorted(PACKAGE.rglob("*.py")):
+    for path in _package_files():
         rel = path.relative_to(PACKAGE.parent).with_suffix("")
         module = ".".join(rel.parts)
         if module in ("feaso_jax.__init__",):
@@ -48,7 +53,7 @@ def _module_graph() -> dict[str, set[str]]:
     function (``from feaso_jax.x import y`` counts as importing the module ``x.y`` where there is
     one, else ``x``)."""
     modules = {}
-    for path in sorted(PACKAGE.rglob("*.py")):
+    for path in _package_files():
         name = ".".join(path.relative_to(PACKAGE.parent).with_suffix("").parts)
         modules[name.removesuffix(".__init__")] = path
     graph = {}

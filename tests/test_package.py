@@ -92,6 +92,14 @@ def test_the_wheel_installs_and_plays_outside_the_repository(tmp_path):
     m = run("match", "--matches", "2", "--seconds", "5", "--json")
     assert m.returncode == 0, m.stderr
     assert len(json.loads(m.stdout)["per_match"]) == 2
+    w = run("match", "--home", "examples/wall_team.py:WALL", "--opponent", "examples/heldout_teams.py:LONGBALL",
+            "--matches", "2", "--seconds", "5")  # the docs' example teams, from the wheel
+    assert w.returncode == 0, w.stderr
+    import zipfile
+
+    names = zipfile.ZipFile(wheel).namelist()
+    assert any(n.endswith(".dist-info/licenses/LICENSE") or n.endswith(".dist-info/LICENSE") for n in names), names
+    assert "feaso_jax/examples/evosax_loop.py" in names
     f = run("formation", "--home", "robust-direct", "--out", "f.png")
     assert f.returncode == 0 and (away / "f.png").read_bytes()[:4] == b"\x89PNG", f.stderr
     e = run("evolve", "--config", "paper", "--set", "ea.parents=3", "--out", "never")

@@ -29,6 +29,7 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 
+from feaso_jax import shipped
 from feaso_jax.engine.policy import Team, TeamAction, TeamObservation
 from feaso_jax.errors import UserError
 
@@ -66,7 +67,7 @@ def load_team(spec: str) -> Team:
     m = SPEC.match(spec)
     if not m:
         raise TeamFileError(f"{spec}: a team file is named PATH.py:NAME")
-    path, name = Path(m["path"]), m["name"]
+    path, name = shipped.team_file(Path(m["path"])), m["name"]
     if not path.is_file():
         raise TeamFileError(f"{path}: no such team file")
     module_name = f"feaso_user_team_{zlib.crc32(str(path.resolve()).encode()):08x}"
