@@ -483,3 +483,16 @@ def test_an_empty_path_is_refused_not_the_default(args):
     with pytest.raises(SystemExit) as e:
         main(args)
     assert e.value.code == 2
+
+
+@pytest.mark.parametrize("after", [0.3, 1.5, 4.0])
+def test_ctrl_c_at_any_moment_ends_with_one_line(after):
+    """Ctrl-C while the command imports, compiles or plays: exit code 130 and one line, never a
+    traceback and never an interrupt that JAX's callbacks swallow (the run would go on)."""
+    p = subprocess.Popen([sys.executable, "-m", "feaso_jax", "match", "--matches", "64", "--seconds", "120"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
+    time.sleep(after)
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=60)
+    assert p.returncode == 130, (p.returncode, err)
+    assert one_line(err).endswith("interrupted") and out == ""

@@ -35,12 +35,19 @@ def main(argv=None) -> int:
     code 1, the file it was writing left as it was (``files.atomic_output``)."""
     from feaso_jax import xla_cpu
 
-    xla_cpu.configure()  # XLA's CPU flags, before any JAX backend starts (feaso_jax.configure_cpu)
-    args = build_parser().parse_args(argv)
-    xla_cpu.unroll_threefry()  # and the threefry lowering, before anything is lowered
+    interrupts = output.Interrupts("feaso")
+    interrupts.install()  # before JAX is imported (parsing a team name imports it)
+    try:
+        xla_cpu.configure()  # XLA's CPU flags, before any JAX backend starts (feaso_jax.configure_cpu)
+        args = build_parser().parse_args(argv)
+        xla_cpu.unroll_threefry()  # and the threefry lowering, before anything is lowered
+    except KeyboardInterrupt:
+        interrupts.handled = True
+        print("feaso: interrupted", file=sys.stderr)
+        return 130
     from feaso_jax import compile_cache
 
-    prog = f"feaso {args.command}"
+    prog = interrupts.prog = f"feaso {args.command}"
     try:
         with output.warnings_as_lines(prog):
             compile_cache.enable()
@@ -51,6 +58,7 @@ def main(argv=None) -> int:
         print(f"{prog}: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
+        interrupts.handled = True
         where = getattr(args, "run_dir", None)
         hint = getattr(args, "interrupted_hint", None) or (f"continue with feaso {args.command} --resume {where}" if where else None)
         print(f"{prog}: interrupted" + (f"; {hint}" if hint else ""), file=sys.stderr)

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import contextlib
+import os
 import signal
 import sys
+import threading
 import time
 
 from feaso_jax.studies.progress import Rate, warnings_to
@@ -102,3 +104,30 @@ class StopAtGeneration:
 def fmt_seconds(s: float) -> str:
     s = int(round(s))
     return f"{s // 3600}h{s % 3600 // 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
+
+
+class Interrupts:
+    """Ctrl-C from the first moment: raised as KeyboardInterrupt where Python can (``main`` then
+    prints the line that says how to go on), and, should it land inside one of JAX's callbacks
+    (where Python prints it and carries on: a compile in the first seconds), the process ends
+    ``SWALLOWED_S`` later with the line ``PROG: interrupted`` and exit code 130. Every output is
+    written whole or not at all, so ending there loses only the work in progress."""
+
+    SWALLOWED_S = 3.0
+
+    def __init__(self, prog: str):
+        self.prog, self.handled = prog, False
+
+    def install(self) -> None:
+        signal.signal(signal.SIGINT, self._on_sigint)
+
+    def _on_sigint(self, signum, frame):
+        timer = threading.Timer(self.SWALLOWED_S, self._swallowed)
+        timer.daemon = True
+        timer.start()
+        raise KeyboardInterrupt
+
+    def _swallowed(self) -> None:
+        if not self.handled:
+            print(f"{self.prog}: interrupted", file=sys.stderr, flush=True)
+            os._exit(130)
