@@ -79,11 +79,17 @@ def test_two_processes_with_jax_distributed_evolve_like_one(tiny, one_device, tm
         (["--coordinator", "localhost:1"], "needs --num-processes and --process-id"),
         (["--coordinator", "localhost:1", "--num-processes", "2", "--process-id", "2"], "--process-id must be in [0, 2)"),
         (["--coordinator", "nohost", "--num-processes", "2", "--process-id", "0"], "HOST:PORT"),
+        (["--coordinator", "slurm"], "not inside a SLURM job"),
+        (["--coordinator", "127.0.0.1:1", "--num-processes", "2", "--process-id", "1"], "no process 0 listening there within 2 s"),
     ],
 )
 def test_bad_distributed_flags_give_one_line(tiny, tmp_path, args, message):
-    env = {k: v for k, v in _env(1).items() if not k.startswith("FEASO_")}
+    """Bad flags, no SLURM job, nobody at the coordinator's address: exit 2 and the error line
+    (after the status line that the wait began, for the last), never a hang or an abort."""
+    env = {**{k: v for k, v in _env(1).items() if not k.startswith(("FEASO_", "SLURM_"))}, "FEASO_CONNECT_TIMEOUT": "2"}
     p = _evolve(["--config", str(tiny), "--out", str(tmp_path / "run"), *args], env)
     out, err = p.communicate(timeout=120)
-    assert p.returncode == 2 and message in err and len(err.strip().splitlines()) == 1
+    lines = err.strip().splitlines()
+    assert p.returncode == 2 and message in lines[-1] and len(lines) <= 2 and "Traceback" not in err, err
+    assert len(lines) == 1 or lines[0].startswith("feaso evolve: joining 2 processes")
     assert not (tmp_path / "run").exists()

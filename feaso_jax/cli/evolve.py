@@ -53,7 +53,8 @@ def run(args) -> int:
     if args.resume and (args.config or args.out or args.seed is not None or args.set):
         raise UserError("--resume DIR continues that run with its own config, seed and directory; drop --config/--out/--seed/--set")
     # before anything touches a device (importing the teams does)
-    distributed.initialize(args.coordinator, args.num_processes, args.process_id)
+    distributed.initialize(args.coordinator, args.num_processes, args.process_id,
+                           say=lambda message: print(f"feaso evolve: {message}", file=sys.stderr, flush=True))
     import jax
 
     from feaso_jax import api
