@@ -51,8 +51,8 @@ def main(argv=None) -> int:
     try:
         with output.warnings_as_lines(prog):
             compile_cache.enable()
-        code = args.func(args)
-        sys.stdout.flush()  # here, where a closed pipe is caught, not at the interpreter's exit
+            code = args.func(args)
+            sys.stdout.flush()  # here, where a closed pipe is caught, not at the interpreter's exit
         return code
     except UserError as e:
         print(f"{prog}: error: {e}", file=sys.stderr)

@@ -8,14 +8,19 @@ import signal
 import sys
 import threading
 import time
+import warnings
 
-from feaso_jax.studies.progress import Rate, warnings_to
+from feaso_jax.studies.progress import Rate
 
 
 @contextlib.contextmanager
 def warnings_as_lines(prog: str):
-    """Warnings raised inside (a damaged checkpoint set aside) as ``prog: warning: ...`` lines."""
-    with warnings_to(lambda message: print(f"{prog}: warning: {message}", file=sys.stderr)):
+    """Every warning raised inside (a damaged checkpoint set aside, an unusable cache, a
+    library's) as a ``prog: warning: ...`` line on stderr as it happens, not Python's
+    ``file:line: UserWarning:`` form; each message once per place it is raised from."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("default")
+        warnings.showwarning = lambda message, *_, **__: print(f"{prog}: warning: {message}", file=sys.stderr, flush=True)
         yield
 
 

@@ -66,8 +66,7 @@ def run(args) -> int:
     from feaso_jax.studies import sweep_report
 
     mesh = match_mesh()
-    with output.warnings_as_lines("feaso sweep"):
-        cells, arenas = sweep_mod.open_cells(root, sw, mesh)
+    cells, arenas = sweep_mod.open_cells(root, sw, mesh)  # a damaged cell's checkpoint: a warning line
     device = f"{jax.devices()[0].device_kind} x {len(jax.devices())}"
     total = sum(sweep_mod.matches_total(c) for c in cells)
     generations = max(c.run.cfg.ea.generations for c in cells)
