@@ -496,3 +496,22 @@ def test_ctrl_c_at_any_moment_ends_with_one_line(after):
     out, err = p.communicate(timeout=60)
     assert p.returncode == 130, (p.returncode, err)
     assert one_line(err).endswith("interrupted") and out == ""
+
+
+@pytest.mark.parametrize("field,value,message", [
+    ("seconds", -5, "field 'seconds': expected seconds in (0, 3600]"),
+    ("points", 10**30, "field 'points': expected an integer"),
+    ("opponents", ["direct", "nobody"], "unknown team 'nobody'"),
+    ("eta", True, "field 'eta': expected an integer"),
+])
+def test_a_search_directory_edited_by_hand_is_refused(tmp_path, field, value, message):
+    from feaso_jax.studies import search
+
+    out = tmp_path / "search"
+    search.create(out, dict(search.DEFAULTS)).close()
+    setup = json.loads((out / search.SETUP).read_text())
+    setup[field] = value
+    (out / search.SETUP).write_text(json.dumps(setup))
+    r = feaso("search", "--resume", str(out), timeout=120)
+    assert r.returncode == 2 and message in one_line(r.stderr), r.stderr
+    assert sorted(p.name for p in out.iterdir()) == [".lock", search.SETUP]

@@ -49,16 +49,11 @@ def add(sub) -> None:
     se.set_defaults(func=run)
 
 
-SEARCH_DEFAULTS = {"points": 64, "home": "koalas", "opponents": ("direct",), "matches": 8, "eta": 4, "confirm": 200,
-                   "seconds": 300.0, "seed": 0, "batch_size": 0, "physics": "ball"}
-"""The settings of ``feaso search`` when a flag is not given (a resume takes its own)."""
-
-
 def run(args) -> int:
     from feaso_jax import config as config_mod
     from feaso_jax.studies import search
 
-    given = [k for k in SEARCH_DEFAULTS if getattr(args, k) is not None]
+    given = [k for k in search.DEFAULTS if getattr(args, k) is not None]
     if args.resume:
         if given or args.out:
             flags = "/".join("--" + k.replace("_", "-") for k in given + (["out"] if args.out else []))
@@ -66,7 +61,7 @@ def run(args) -> int:
         out = Path(args.resume)
         setup = search.open_existing(out)
     else:
-        setup = {k: getattr(args, k) if getattr(args, k) is not None else v for k, v in SEARCH_DEFAULTS.items()}
+        setup = {k: getattr(args, k) if getattr(args, k) is not None else v for k, v in search.DEFAULTS.items()}
         out = Path(args.out or os.path.join("runs", "search-" + time.strftime("%Y%m%d-%H%M%S")))
     rc = config_mod.RaceConfig(matches=setup["matches"], eta=setup["eta"], confirm_matches=setup["confirm"])
     config_mod.replace(config_mod.Config(race=rc), "race", str(out / search.SETUP) if args.resume else "command line")

@@ -25,6 +25,7 @@ from feaso_jax import files
 from feaso_jax.config import EvaluationConfig, RaceConfig
 from feaso_jax.engine.policy import StrategySpace
 from feaso_jax.engine.stats import FitnessParams
+from feaso_jax.errors import UserError
 from feaso_jax.evaluation.pfem import make_arena
 from feaso_jax.studies import race, run_dir, significance
 from feaso_jax.studies.benchmark_report import format_needed
@@ -42,6 +43,49 @@ def sobol_points(space: StrategySpace, n: int, seed: int) -> np.ndarray:
 
 SETUP = "search-setup.json"
 """The settings of the search in a directory, for ``--resume``."""
+
+DEFAULTS = {"points": 64, "home": "koalas", "opponents": ("direct",), "matches": 8, "eta": 4, "confirm": 200,
+            "seconds": 300.0, "seed": 0, "batch_size": 0, "physics": "ball"}
+"""A search's settings (``feaso search``'s flags) and their defaults: Sobol points, the home team
+whose box is searched, the opponents (a race each), the race's first-round matches, eta and
+confirmation matches, the match length in s, the seed, matches per device call, the physics."""
+
+
+def checked(setup: dict, source: str) -> dict:
+    """``setup`` if it holds exactly ``DEFAULTS``' settings, each of its type and in its range
+    (a search directory's settings file edited by hand, or damaged), else a ``RunError``
+    naming the field."""
+    from feaso_jax.engine.params import PHYSICS
+    from feaso_jax.teams import get_team, home_team
+
+    if not isinstance(setup, dict) or set(setup) != set(DEFAULTS):
+        raise run_dir.RunError(f"{source}: expected the settings {', '.join(DEFAULTS)}")
+
+    def need(ok: bool, key: str, what: str):
+        if not ok:
+            raise run_dir.RunError(f"{source}: field {key!r}: {what}, got {setup[key]!r}")
+
+    def count(key: str, lo: int, hi: int):
+        v = setup[key]
+        need(isinstance(v, int) and not isinstance(v, bool) and lo <= v <= hi, key, f"expected an integer in [{lo}, {hi}]")
+
+    for key, lo, hi in (("points", 1, 10_000_000), ("matches", 2, 1_000_000), ("eta", 2, 100), ("confirm", 2, 1_000_000),
+                        ("seed", -2**31, 2**31 - 1), ("batch_size", 0, 10_000_000)):
+        count(key, lo, hi)
+    s = setup["seconds"]
+    need(isinstance(s, (int, float)) and not isinstance(s, bool) and 0 < s <= 3600, "seconds", "expected seconds in (0, 3600]")
+    need(setup["physics"] in PHYSICS, "physics", f"expected one of {', '.join(PHYSICS)}")
+    try:
+        home_team(setup["home"]) if isinstance(setup["home"], str) else None
+        need(isinstance(setup["home"], str), "home", "expected a team name")
+        opponents = setup["opponents"]
+        need(isinstance(opponents, (list, tuple)) and opponents and all(isinstance(o, str) for o in opponents)
+             and len(set(opponents)) == len(opponents), "opponents", "expected a list of distinct team names")
+        for o in opponents:
+            get_team(o)
+    except UserError as e:
+        raise run_dir.RunError(f"{source}: {e}") from None
+    return {**setup, "opponents": tuple(setup["opponents"]), "seconds": float(s)}
 
 
 def create(out: Path, setup: dict):
@@ -61,10 +105,9 @@ def open_existing(out: Path) -> dict:
         raise run_dir.RunError(f"{out}: not a search directory (no {SETUP})")
     try:
         setup = json.loads(f.read_text(encoding="utf-8"))
-        setup["opponents"] = tuple(setup["opponents"])
-    except (OSError, ValueError, KeyError, TypeError) as e:
+    except (OSError, ValueError, RecursionError) as e:
         raise run_dir.RunError(f"{f} is unreadable: {type(e).__name__}") from None
-    return setup
+    return checked(setup, str(f))
 
 
 def search(engine, opponents, points: int, rc: RaceConfig, seconds: float, seed: int, penalty_fraction: float = 0.5,
