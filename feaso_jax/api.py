@@ -63,7 +63,8 @@ def evolve(config: Config | str | Path | None = None, out: str | Path = "runs/ev
     name; default ``quick``) in the run directory ``out`` to its end (``studies.evolve``): a
     fresh directory, or with ``resume`` the run already in ``out``
     from its newest good checkpoint (its own config and seed; ``config`` and ``seed`` are
-    then not used). The directory is locked while the run plays: a second writer is refused.
+    then not used). The directory is locked while the run plays (a cell of a sweep, its sweep
+    too): a second writer is refused.
     Under ``jax.distributed`` every process calls it with the same arguments and the first
     writes. ``hooks``: a ``studies.evolve.Hooks`` (status lines, each generation's metrics,
     the race's rounds, a chance to stop between generations)."""
@@ -73,12 +74,15 @@ def evolve(config: Config | str | Path | None = None, out: str | Path = "runs/ev
     from feaso_jax.teams.strategy import load_strategy
 
     hooks = hooks or evolve_mod.Hooks()
-    out, primary, held, error = Path(out), distributed.is_primary(), None, None
+    out, primary, held, error = Path(out), distributed.is_primary(), [], None
     try:
         if resume:
             cfg, seed = run_dir.open_existing(out)
             if primary:
-                held = files.lock(out, "run", run_dir.RunError)
+                sweep = run_dir.sweep_of(out)
+                if sweep is not None:  # a cell of a sweep: not while the sweep plays it
+                    held.append(files.lock(sweep, "sweep", run_dir.RunError))
+                held.append(files.lock(out, "run", run_dir.RunError))
                 changed = run_dir.check_setup(out)
                 if changed:
                     hooks.warn("resuming on another setup than the run began on (" + "; ".join(changed)
@@ -86,16 +90,18 @@ def evolve(config: Config | str | Path | None = None, out: str | Path = "runs/ev
         else:
             cfg = _config("quick" if config is None else config)
             if primary:
-                held = run_dir.create(out, cfg, seed)
+                held.append(run_dir.create(out, cfg, seed))
     except (ConfigError, files.OutputError) as e:
         error = e
     if not distributed.agree(error is None):  # every process stops if any refuses
+        for lock in held:
+            lock.close()
         raise UserError(error or "another process refused the run (see its message)")
     try:
         result = evolve_mod.play(cfg, seed, out, resume, hooks)
     finally:
-        if held is not None:
-            held.close()
+        for lock in held:
+            lock.close()
     return EvolveResult(out, result["state"], load_strategy(out / "best.json") if primary else None,
                         result["race"], result["adversary"], result["plots"])
 

@@ -515,3 +515,19 @@ def test_a_search_directory_edited_by_hand_is_refused(tmp_path, field, value, me
     r = feaso("search", "--resume", str(out), timeout=120)
     assert r.returncode == 2 and message in one_line(r.stderr), r.stderr
     assert sorted(p.name for p in out.iterdir()) == [".lock", search.SETUP]
+
+
+def test_a_sweep_cell_is_not_resumed_while_its_sweep_plays(reference, tmp_path):
+    """``feaso evolve --resume`` of a sweep's cell takes the sweep's lock too: refused while the
+    sweep holds it, allowed once it is free."""
+    root = tmp_path / "sweep"
+    cell = root / "cells" / "k=1" / "seed=3"
+    shutil.copytree(reference[0], cell)
+    (root / "sweep.json").write_text("{}")
+    held = files.lock(root, "sweep")
+    try:
+        r = feaso("evolve", "--resume", str(cell), timeout=300)
+        assert r.returncode == 2 and "in use by another feaso process" in one_line(r.stderr), r.stderr
+    finally:
+        held.close()
+    assert feaso("evolve", "--resume", str(cell), timeout=300).returncode == 0

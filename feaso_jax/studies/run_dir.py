@@ -179,6 +179,17 @@ def _manager(path: Path):
     return ocp.CheckpointManager(root, options=options)
 
 
+def sweep_of(path: Path) -> Path | None:
+    """The sweep directory whose cell ``path`` is (``SWEEP/cells/<setting>/seed=<k>`` with the
+    sweep's ``sweep.json``), or None: a cell resumed on its own takes the sweep's lock too, so it
+    never runs while its sweep does."""
+    path = Path(path).absolute()
+    root = path.parent.parent.parent
+    if path.name.startswith("seed=") and path.parent.parent.name == "cells" and (root / "sweep.json").is_file():
+        return root
+    return None
+
+
 def run_key(path: Path) -> str:
     """A digest of the run ``path`` holds (run.json's seed, algorithm and config): written beside
     every checkpoint's digest, so that a checkpoint of another run (copied in, or left by a
