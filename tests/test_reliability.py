@@ -531,3 +531,22 @@ def test_a_sweep_cell_is_not_resumed_while_its_sweep_plays(reference, tmp_path):
     finally:
         held.close()
     assert feaso("evolve", "--resume", str(cell), timeout=300).returncode == 0
+
+
+@pytest.mark.parametrize("name", ["history.csv", "best.json", "metrics.jsonl", "run.json", "plots", "checkpoints"])
+def test_a_file_where_a_folder_belongs_or_back_is_one_line(reference, tmp_path, name):
+    """A run directory whose file is a directory (or folder a file): one line naming it, exit 2,
+    nothing changed, not a failure half-way through the resume naming a temporary file."""
+    d = tmp_path / "run"
+    shutil.copytree(reference[0], d)
+    target = d / name
+    if target.is_dir():
+        shutil.rmtree(target)
+        target.write_text("x")
+    else:
+        target.unlink()
+        target.mkdir()
+    before = sorted(p.name for p in d.iterdir())
+    r = feaso("evolve", "--resume", str(d), timeout=300)
+    assert r.returncode == 2 and f"{target} is a" in one_line(r.stderr), r.stderr
+    assert sorted(p.name for p in d.iterdir()) == before

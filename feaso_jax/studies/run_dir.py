@@ -114,6 +114,24 @@ def open_or_create(path: Path, cfg: config_mod.Config, seed: int) -> bool:
     return False
 
 
+RUN_FILES = ("run.json", "config.toml", "history.csv", "metrics.jsonl", "best.json", "race.json", "race.md", RACE_PROGRESS,
+             "adversary.json", "adversary.md")
+"""The files of a run directory (each written whole: ``files.atomic_write``)."""
+RUN_FOLDERS = ("checkpoints", "plots")
+"""Its folders."""
+
+
+def check_layout(path: Path) -> None:
+    """Refuse a run directory where one of the run's files is a directory, or a folder a file (a
+    resume would fail half-way, naming a temporary file): one line naming it."""
+    for name in RUN_FILES:
+        if (Path(path) / name).is_dir():
+            raise RunError(f"{path}/{name} is a directory where the run keeps a file; move it away and resume again")
+    for name in RUN_FOLDERS:
+        if (Path(path) / name).exists() and not (Path(path) / name).is_dir():
+            raise RunError(f"{path}/{name} is a file where the run keeps a folder; move it away and resume again")
+
+
 def open_existing(path: Path) -> tuple[config_mod.Config, int]:
     """The config and seed of the run in ``path`` (for --resume). A run with no checkpoint yet
     (it died before its first generation ended) resumes from the start; a ``config.toml``
@@ -121,8 +139,9 @@ def open_existing(path: Path) -> tuple[config_mod.Config, int]:
     the edit would mislead)."""
     path = Path(path)
     meta = path / "run.json"
-    if not meta.is_file():
+    if not meta.is_file() and not meta.is_dir():
         raise RunError(f"{path}: not a run directory (no run.json)")
+    check_layout(path)
     try:
         info = json.loads(meta.read_text(encoding="utf-8"))
         cfg = config_mod.from_dict(tomllib.loads(info["config"]), str(path / "config.toml"))
