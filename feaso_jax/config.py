@@ -100,8 +100,8 @@ class EvaluationConfig:
     their own, the same for every run seed)."""
     physics: str = EngineParams.physics
     """The ball's physics (docs/engine.md): "ball", MuJoCo's soft-contact model for the one free
-    body, or "mjx", MJX's full pipeline on the pitch model (the engine of the runs before
-    issue 21; the same football, slower)."""
+    body, or "mjx", MJX's full pipeline on the pitch model (the reference, and the engine of the
+    results recorded before 2026-12-16; the same football, slower)."""
 
 
 @dataclasses.dataclass(frozen=True)

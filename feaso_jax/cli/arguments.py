@@ -45,7 +45,7 @@ def add_physics(p, with_default: bool = True) -> None:
 
     p.add_argument("--physics", choices=PHYSICS, default=PHYSICS[0] if with_default else None,
                    help="the ball's physics: ball (MuJoCo's contact model for the one free body) or mjx (MJX's full pipeline, "
-                        "the engine of the runs before issue 21); the same football")
+                        "the reference engine); the same football")
 
 
 def command(sub, name: str, description: str, examples: list[str], help: str, fill: bool = True):

@@ -25,8 +25,8 @@ class EngineParams:
     physics: str = "ball"
     """The ball's physics backend (``engine.physics``): "ball", MuJoCo's soft-contact model
     written out for the one free body (MuJoCo's trajectories to 1e-4 m in a fraction of the
-    kernels), or "mjx", MJX's full pipeline on the pitch model (the reference; every run before
-    issue 21). tests/test_physics.py holds them to the same match statistics."""
+    kernels), or "mjx", MJX's full pipeline on the pitch model (the reference; every result
+    recorded before 2026-12-16). tests/test_physics.py holds them to the same match statistics."""
 
     scan_unroll: int = 1
     """Decision steps per iteration of the match's loop (``lax.scan(unroll=...)``): the same rules

@@ -7,7 +7,7 @@ it one 0.02 s physics step with the players' bodies at given spots:
 ``mjx``
     MuJoCo MJX's full pipeline on the whole model (kinematics of all 24 bodies and 48 geoms,
     collision of the ball with the 35 geoms it can touch, the Newton solver, Euler
-    integration). The reference: every result in ``docs/results/`` before issue 21 was played
+    integration). The reference: every result in ``docs/results/`` before 2026-12-16 was played
     with it.
 ``ball``
     MuJoCo's own soft-contact model written out for the one free body, read from the same

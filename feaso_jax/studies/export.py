@@ -1,4 +1,4 @@
-"""An evolved strategy in forms a RoboCup agent can load (`feaso export`, issue 19).
+"""An evolved strategy in forms a RoboCup agent can load (`feaso export`).
 
 A strategy vector means something only through its team's policy (for the FEASO team,
 ``teams.home.role_targets``, docs/design.md §4). These pure functions turn a ``Strategy`` into

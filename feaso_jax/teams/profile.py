@@ -5,7 +5,7 @@ The columns say how a team attacks, not only how well: passes (the ball moving b
 teammates at least ``stats.PASS_METRES`` apart), kicks, and the distance to goal of the kicks
 that scored. Every home side plays the same keys, so KKRandom's row also tests, match by match,
 whether the opponent punishes a random defence: the one-sided paired t-test of KKRandom's goals
-against over KKBase's (issue 17 asks p < 0.01 on >= 500 matches for every opponent).
+against over KKBase's (an opponent "with teeth" punishes it at p < 0.01 on 500 matches).
 """
 
 from __future__ import annotations
