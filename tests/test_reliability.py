@@ -485,7 +485,7 @@ def test_an_empty_path_is_refused_not_the_default(args):
     assert e.value.code == 2
 
 
-@pytest.mark.parametrize("after", [0.3, 1.5, 4.0])
+@pytest.mark.parametrize("after", [1.0, 2.5, 5.0])
 def test_ctrl_c_at_any_moment_ends_with_one_line(after):
     """Ctrl-C while the command imports, compiles or plays: exit code 130 and one line, never a
     traceback and never an interrupt that JAX's callbacks swallow (the run would go on)."""
