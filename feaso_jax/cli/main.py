@@ -61,8 +61,9 @@ def main(argv=None) -> int:
         interrupts.handled = True
         where = getattr(args, "run_dir", None)
         hint = getattr(args, "interrupted_hint", None) or (f"continue with feaso {args.command} --resume {where}" if where else None)
-        print(f"{prog}: interrupted" + (f"; {hint}" if hint else ""), file=sys.stderr)
-        return 130
+        print(f"{prog}: interrupted" + (f"; {hint}" if hint else ""), file=sys.stderr, flush=True)
+        sys.stdout.flush()
+        os._exit(130)  # at once: tearing JAX down in the middle of a compile can crash the interpreter
     except BrokenPipeError:
         # the reader went away: point stdout at nothing so the interpreter's final flush is quiet
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())

@@ -113,10 +113,12 @@ def fmt_seconds(s: float) -> str:
 
 class Interrupts:
     """Ctrl-C from the first moment: raised as KeyboardInterrupt where Python can (``main`` then
-    prints the line that says how to go on), and, should it land inside one of JAX's callbacks
-    (where Python prints it and carries on: a compile in the first seconds), the process ends
-    ``SWALLOWED_S`` later with the line ``PROG: interrupted`` and exit code 130. Every output is
-    written whole or not at all, so ending there loses only the work in progress."""
+    prints the line that says how to go on and ends the process). Raised inside a callback
+    (JAX's garbage-collection callback and importlib's run in the first seconds) Python would
+    report it as unraisable and carry on: such a report is dropped, and the process ends
+    ``SWALLOWED_S`` later, unless ``main`` handled the interrupt, with the line ``PROG:
+    interrupted`` and exit code 130. Every output is written whole or not at all, so ending
+    there loses only the work in progress."""
 
     SWALLOWED_S = 3.0
 
@@ -125,6 +127,8 @@ class Interrupts:
 
     def install(self) -> None:
         signal.signal(signal.SIGINT, self._on_sigint)
+        default = sys.unraisablehook
+        sys.unraisablehook = lambda report: None if isinstance(report.exc_value, KeyboardInterrupt) else default(report)
 
     def _on_sigint(self, signum, frame):
         timer = threading.Timer(self.SWALLOWED_S, self._swallowed)
