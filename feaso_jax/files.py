@@ -1,5 +1,6 @@
 """Writing results safely, for every study and command: a file whole or not at all
-(``atomic_write`` for text, ``atomic_output`` for a figure, a log or anything a writer makes), work kept for a resume under an identity (``identity``, ``keep``, ``kept``),
+(``atomic_write`` for text, ``atomic_output`` for a figure, a log or anything a writer makes,
+``atomic_directory`` for a set of files), work kept for a resume under an identity (``identity``, ``keep``, ``kept``),
 one writer per directory (``lock``), outputs checked before any match is played
 (``writable_output``), directories claimed for one piece of work (``claim``, ``claim_locked``),
 and JSON without nan (``finite``).
@@ -14,6 +15,7 @@ import hashlib
 import json
 import math
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
@@ -37,18 +39,6 @@ FILE_MODE = 0o666 & ~_umask()
 (a temporary file from ``mkstemp`` is private, 0600, and would stay so after the rename)."""
 
 
-def atomic_write(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` whole or not at all: into a temporary file beside it, synced,
-    then renamed over it, so a crash leaves the old file or the new one, never half of one."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "w") as f:
-        f.write(text)
-        f.flush()
-        os.fchmod(f.fileno(), FILE_MODE)
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
-
-
 @contextlib.contextmanager
 def atomic_output(path: Path):
     """A temporary path beside ``path`` (the same suffixes, for writers that choose a format by
@@ -68,6 +58,31 @@ def atomic_output(path: Path):
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
+
+
+def atomic_write(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` whole or not at all (``atomic_output``): a crash leaves the old
+    file or the new one, never half of one."""
+    with atomic_output(path) as tmp:
+        tmp.write_text(text)
+
+
+@contextlib.contextmanager
+def atomic_directory(path: Path):
+    """A temporary directory beside ``path`` to write a whole set of files into; renamed to
+    ``path`` (which must be absent or empty) when the block ends, removed however it ends, so
+    ``path`` holds every file or none."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.partial-{os.getpid()}")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    try:
+        yield tmp
+        if path.exists():
+            path.rmdir()  # empty: the caller checked it before any work (``writable_output``)
+        os.replace(tmp, path)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def identity(vectors: np.ndarray, what: list) -> str:

@@ -14,10 +14,9 @@ import csv
 import io
 import json
 import math
-import os
-import shutil
 from pathlib import Path
 
+from feaso_jax import files
 from feaso_jax.engine.stats import MEASURES
 from feaso_jax.files import finite
 from feaso_jax.studies.benchmark import HOME_TEAMS, POWER
@@ -166,23 +165,18 @@ def _csv(x) -> str:
 def write(out: Path, result: dict) -> Path:
     """Write the benchmark's files into ``out`` (which must not hold a benchmark) atomically."""
     out = Path(out)
-    tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
     samples, style_samples = result.pop("samples"), result.pop("style_samples", None)
-    (tmp / "benchmark.json").write_text(json.dumps(finite(result), indent=1) + "\n")
-    (tmp / "benchmark.md").write_text(markdown(result))
-    (tmp / "benchmark.csv").write_text(summary_csv(result))
-    (tmp / "matches.csv").write_text(matches_csv(samples))
-    benchmark_figure(result["tables"], tmp / "benchmark.png")
-    if "generalisation" in result:
-        (tmp / "styles.csv").write_text(styles_csv(result["generalisation"]))
-        generalisation_figure(result["generalisation"], tmp / "styles.png")
+    with files.atomic_directory(out) as tmp:
+        (tmp / "benchmark.json").write_text(json.dumps(finite(result), indent=1) + "\n")
+        (tmp / "benchmark.md").write_text(markdown(result))
+        (tmp / "benchmark.csv").write_text(summary_csv(result))
+        (tmp / "matches.csv").write_text(matches_csv(samples))
+        benchmark_figure(result["tables"], tmp / "benchmark.png")
+        if "generalisation" in result:
+            (tmp / "styles.csv").write_text(styles_csv(result["generalisation"]))
+            generalisation_figure(result["generalisation"], tmp / "styles.png")
     result["samples"] = samples
     if style_samples is not None:
         result["style_samples"] = style_samples
-    if out.exists():
-        out.rmdir()  # checked empty by the caller
-    os.replace(tmp, out)
     return out
 

@@ -11,13 +11,10 @@ a temporary directory renamed into place at the end, so a log directory is compl
 
 from __future__ import annotations
 
-import os
-import shutil
-from pathlib import Path
-
 import jax
 import numpy as np
 
+from feaso_jax import files
 from feaso_jax.engine import rollout
 from feaso_jax.evaluation import batching
 from feaso_jax.logs import simspark_writer
@@ -35,14 +32,10 @@ def record(engine, home, away, home_params, away_params, keys, seconds: float, o
     and write each as ``out/match-<i>.log.gz`` (``out``: a new or empty directory), the teams
     named ``names``. Returns their ``MatchStats`` on the host; ``on_batch(done, total)`` after
     each call."""
-    out = Path(out)
     total = int(keys.shape[0])
-    tmp = out.with_name(f".{out.name}.partial-{os.getpid()}")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
     inputs = jax.tree.map(np.asarray, (home_params, away_params, keys))
     parts = []
-    try:
+    with files.atomic_directory(out) as tmp:
         for start in range(0, total, CHUNK):
             idx = np.minimum(np.arange(start, start + CHUNK), total - 1)  # the last call padded with copies
             hp, ap, k = jax.tree.map(lambda a: a[idx], inputs)
@@ -53,9 +46,4 @@ def record(engine, home, away, home_params, away_params, keys, seconds: float, o
             parts.append(jax.tree.map(lambda a: a[:n], stats))
             if on_batch is not None:
                 on_batch(start + n, total)
-        if out.exists():
-            out.rmdir()  # checked empty by the caller
-        os.replace(tmp, out)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
     return jax.tree.map(lambda *a: np.concatenate(a), *parts)

@@ -24,6 +24,7 @@ import numpy as np
 from feaso_jax import userfiles
 from feaso_jax.engine.policy import StrategySpace, Team
 from feaso_jax.errors import UserError
+from feaso_jax.files import atomic_write
 from feaso_jax.teams.home import HOME
 from feaso_jax.teams.registry import code_team
 from feaso_jax.userfiles import FLOAT32_MAX
@@ -122,8 +123,5 @@ def strategy_dict(x, team: Team = HOME) -> dict:
 
 
 def save_strategy(path: str | os.PathLike, x, team: Team = HOME) -> None:
-    """Write ``x`` of ``team``'s space atomically (a temporary file renamed into place)."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(strategy_dict(x, team), indent=2) + "\n")
-    os.replace(tmp, path)
+    """Write ``x`` of ``team``'s space whole or not at all (``files.atomic_write``)."""
+    atomic_write(Path(path), json.dumps(strategy_dict(x, team), indent=2) + "\n")
