@@ -156,14 +156,12 @@ def benchmark(strategy, config: Config | str | Path | None = None, out: str | Pa
 def _strategy(strategy):
     """(the ``Strategy``, where it came from) of a Strategy, a strategy file, a run directory (its
     best.json) or a shipped strategy's name."""
-    from feaso_jax import shipped
-    from feaso_jax.teams.strategy import Strategy, load_strategy
+    from feaso_jax.teams.strategy import Strategy, named_strategy
 
     if isinstance(strategy, Strategy):
         return strategy, f"a {strategy.team.name} strategy"
-    path = shipped.resolve(str(strategy), "strategy")
-    path = path / "best.json" if path.is_dir() else path
-    return load_strategy(path), str(path)
+    file, loaded, _ = named_strategy(strategy)
+    return loaded, str(file)
 
 
 def _home(home, keys):

@@ -191,14 +191,11 @@ def strategy_source(text):
     """--strategy: a strategy .json file, a run directory (its best.json), or a shipped strategy
     by name (``feaso_jax.shipped``), loaded and validated while the arguments are parsed, before
     any match is played."""
-    from feaso_jax import shipped
-    from feaso_jax.teams.strategy import StrategyFileError, load_strategy
+    from feaso_jax.teams.strategy import StrategyFileError, named_strategy
 
-    path = shipped.resolve(text, "strategy")
-    run_dir = path if path.is_dir() else None
-    file = path / "best.json" if run_dir else path
     try:
-        return str(file), load_strategy(file), run_dir
+        file, strategy, run_dir = named_strategy(text)
+        return str(file), strategy, run_dir
     except StrategyFileError as e:
         raise argparse.ArgumentTypeError(str(e)) from None
 

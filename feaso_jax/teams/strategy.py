@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from feaso_jax import userfiles
+from feaso_jax import shipped, userfiles
 from feaso_jax.engine.policy import StrategySpace, Team
 from feaso_jax.errors import UserError
 from feaso_jax.files import atomic_write
@@ -70,6 +70,15 @@ def load_strategy(path: str | os.PathLike) -> Strategy:
     if owner.space is None:
         raise StrategyFileError(f"{path}: team {name!r} declares no strategy space")
     return Strategy(owner, _vector(path, data, owner.space))
+
+
+def named_strategy(text: str) -> tuple[Path, Strategy, Path | None]:
+    """(its file, the ``Strategy``, the run directory whose best.json it is or None) of a strategy
+    file, a run directory or a shipped strategy's name (``shipped``)."""
+    path = shipped.resolve(str(text), "strategy")
+    run_dir = path if path.is_dir() else None
+    file = path / "best.json" if run_dir else path
+    return file, load_strategy(file), run_dir
 
 
 def _vector(path: Path, data: dict, space: StrategySpace) -> np.ndarray:
