@@ -7,6 +7,7 @@ with a unit and a default (the paper's Table 9 where it gives one).
                   common random numbers, the aggregate selection uses
     [es]          the evolution strategy's own settings (used when ea.algorithm = "es")
     [cmaes]       CMA-ES's own settings (used when ea.algorithm = "cmaes")
+    [nsga2]       NSGA-II's objectives and settings (used when ea.algorithm = "nsga2")
     [race]        the final race of a run's best candidates on fresh matches (its answer)
     [adversary]   co-evolution: an attack population on the attack-style space that searches
                   for what beats the current defences, and its hall of fame
@@ -37,8 +38,8 @@ class ConfigError(UserError):
 @dataclasses.dataclass(frozen=True)
 class EAConfig:
     algorithm: str = "feaso"
-    """"feaso" (the paper's steady-state GA, Tables 2-3), "es" (OpenAI-ES with optax Adam) or
-    "cmaes" (CMA-ES from evosax)."""
+    """"feaso" (the paper's steady-state GA, Tables 2-3), "es" (OpenAI-ES with optax Adam),
+    "cmaes" (CMA-ES from evosax) or "nsga2" (NSGA-II on several objectives: a front)."""
     generations: int = 25
     """n_gen: generations after the initial population (Table 9: 25)."""
     population: int = 10
@@ -124,6 +125,26 @@ class CMAESConfig:
 
 
 @dataclasses.dataclass(frozen=True)
+class NSGA2Config:
+    objectives: tuple[str, ...] = ("goals_against", "goals_for")
+    """The per-match measures the front is made of, each mean per match (``feaso objectives``
+    lists them; goals against is minimised, the others maximised); two or more."""
+    population: int = 16
+    """Individuals kept between generations; as many offspring are made each generation (even)."""
+    crossover_eta: float = 15.0
+    """Distribution index of the simulated binary crossover (large: children near their parents)."""
+    mutation_eta: float = 20.0
+    """Distribution index of the polynomial mutation (large: small moves)."""
+    mutation_rate: float = 0.0
+    """Probability that each gene of an offspring mutates; 0 for 1 / the space's dimension."""
+    sigma: float = 0.1
+    """Spread of the first population around X_seed, as a fraction of each gene's range."""
+    reevaluate: bool = True
+    """The population plays the generation's matches too, and every estimate pools all the matches
+    an individual has played (false: each keeps its first estimate)."""
+
+
+@dataclasses.dataclass(frozen=True)
 class AdversaryConfig:
     population: int = 0
     """Attack styles the adversary tries each generation: CMA-ES on the attack-style space
@@ -198,6 +219,7 @@ class Config:
     evaluation: EvaluationConfig = EvaluationConfig()
     es: ESConfig = ESConfig()
     cmaes: CMAESConfig = CMAESConfig()
+    nsga2: NSGA2Config = NSGA2Config()
     race: RaceConfig = RaceConfig()
     adversary: AdversaryConfig = AdversaryConfig()
     benchmark: BenchmarkConfig = BenchmarkConfig()
@@ -207,7 +229,7 @@ class Config:
         """The resolved evolution config as TOML (written into each run directory; the
         [benchmark] table is not part of a run, ``feaso benchmark`` records it in its output)."""
         lines = [f"# resolved from {self.source}"]
-        for table in ("ea", "evaluation", "es", "cmaes", "race", "adversary"):
+        for table in ("ea", "evaluation", "es", "cmaes", "nsga2", "race", "adversary"):
             lines.append(f"\n[{table}]")
             for f in dataclasses.fields(getattr(self, table)):
                 lines.append(f"{f.name} = {_toml_value(getattr(getattr(self, table), f.name))}")
@@ -224,7 +246,7 @@ def _toml_value(v) -> str:
     return repr(v)
 
 
-TABLES = {"ea": EAConfig, "evaluation": EvaluationConfig, "es": ESConfig, "cmaes": CMAESConfig, "race": RaceConfig,
+TABLES = {"ea": EAConfig, "evaluation": EvaluationConfig, "es": ESConfig, "cmaes": CMAESConfig, "nsga2": NSGA2Config, "race": RaceConfig,
           "adversary": AdversaryConfig, "benchmark": BenchmarkConfig}
 
 
@@ -304,7 +326,8 @@ def _check(cfg: Config, src: str) -> None:
             raise ConfigError(f"{src}: {key}: {what}")
 
     need(ev.physics in PHYSICS, "evaluation.physics", f"must be one of {', '.join(map(repr, PHYSICS))}, got {ev.physics!r}")
-    need(ea.algorithm in ("feaso", "es", "cmaes"), "ea.algorithm", f'must be "feaso", "es" or "cmaes", got {ea.algorithm!r}')
+    need(ea.algorithm in ("feaso", "es", "cmaes", "nsga2"), "ea.algorithm",
+         f'must be "feaso", "es", "cmaes" or "nsga2", got {ea.algorithm!r}')
     need(1 <= ea.generations <= 100_000, "ea.generations", f"must be in [1, 100000], got {ea.generations}")
     need(2 <= ea.population <= 100_000, "ea.population", f"must be in [2, 100000], got {ea.population}")
     need(2 <= ea.parents <= ea.population, "ea.parents", f"r must be in [2, population={ea.population}], got {ea.parents}")
@@ -352,6 +375,21 @@ def _check(cfg: Config, src: str) -> None:
     need(1 <= ad.replicas <= 10_000, "adversary.replicas", f"must be in [1, 10000], got {ad.replicas}")
     need(1 <= ad.archive <= 10_000, "adversary.archive", f"must be in [1, 10000], got {ad.archive}")
     need(2 <= ad.report_matches <= 1_000_000, "adversary.report_matches", f"must be in [2, 1000000], got {ad.report_matches}")
+    from feaso_jax.engine.stats import OBJECTIVES
+
+    ns = cfg.nsga2
+    for name in ns.objectives:
+        need(name in OBJECTIVES, "nsga2.objectives", f"unknown objective {name!r} (known: {', '.join(OBJECTIVES)})")
+    need(len(ns.objectives) >= 2 and len(set(ns.objectives)) == len(ns.objectives), "nsga2.objectives",
+         f"needs two or more distinct objectives, got {list(ns.objectives)}")
+    need(4 <= ns.population <= 100_000 and ns.population % 2 == 0, "nsga2.population",
+         f"must be even and in [4, 100000], got {ns.population}")
+    for key, eta in (("nsga2.crossover_eta", ns.crossover_eta), ("nsga2.mutation_eta", ns.mutation_eta)):
+        need(0 <= eta <= 1000, key, f"must be in [0, 1000], got {eta}")
+    need(0 <= ns.mutation_rate <= 1, "nsga2.mutation_rate", f"must be in [0, 1] (0: 1 / dimension), got {ns.mutation_rate}")
+    need(0 < ns.sigma <= 1, "nsga2.sigma", f"must be in (0, 1] (a fraction of each gene's range), got {ns.sigma}")
+    need(ea.algorithm != "nsga2" or not ad.population, "adversary.population",
+         "the adversary co-evolves with a single-objective optimizer; set it to 0 with nsga2")
     survivors = {"feaso": ea.population, "es": es.population, "cmaes": cm.population}.get(ea.algorithm, 1)
     need(1 <= ad.defences <= survivors, "adversary.defences",
          f"must be in [1, {survivors}] (the defences of the population), got {ad.defences}")

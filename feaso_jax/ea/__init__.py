@@ -1,6 +1,6 @@
 """Optimizers over the home team's strategy vector: the paper's GA (``ga``, config name
-"feaso"), an optax evolution strategy (``es``) and CMA-ES from evosax (``cmaes``), sharing one
-PFEM evaluation (``feaso_jax.evaluation``).
+"feaso"), an optax evolution strategy (``es``), CMA-ES from evosax (``cmaes``) and NSGA-II
+(``nsga2``, several objectives: a front), sharing one PFEM evaluation (``feaso_jax.evaluation``).
 
 Each is an ask/tell pair of functions jitted with the config static (evosax's shape):
 
@@ -10,14 +10,16 @@ Each is an ask/tell pair of functions jitted with the config static (evosax's sh
     tell(cfg, state, candidates, match_fitness) -> state
 
 ``match_fitness`` is the fitness of every match of the candidates (candidates x opponents x
-replicas, ``evaluation.pfem.match_fitness``): an optimizer never sees match statistics, devices
+replicas, ``evaluation.pfem.match_fitness``; for an optimizer with ``objectives(cfg)``, the
+names of the measures it optimises, each match's values of them, ``match_objectives``): an
+optimizer never sees match statistics, devices
 or meshes. A state is a pytree (checkpointed by orbax). The ES and CMA-ES also give
 ``centre(cfg, state)``, the mean of their search distribution, which races at the end of a run
 (``studies.race``). ``feaso_jax.ea.generation`` plays the matches in between."""
 
-from feaso_jax.ea import cmaes, es, ga
+from feaso_jax.ea import cmaes, es, ga, nsga2
 
-ALGORITHMS = {"feaso": ga, "es": es, "cmaes": cmaes}
+ALGORITHMS = {"feaso": ga, "es": es, "cmaes": cmaes, "nsga2": nsga2}
 
 
 def get(name: str):

@@ -60,3 +60,28 @@ def mutate(key, space: StrategySpace, genomes, rate: float, sigma: float):
 def survivors(fitness, n: int):
     """Truncation: indices of the ``n`` fittest, best first; ties keep population order."""
     return jnp.argsort(-fitness, stable=True)[:n]
+
+
+def sbx_pairs(key, parents, lo, hi, eta: float):
+    """Simulated binary crossover (Deb & Agrawal 1995) of consecutive parents (0, 1), (2, 3), ...
+    (r, d) in the box [lo, hi]: each gene of a pair, with probability 1/2, is spread around the
+    pair's mean by a factor beta whose distribution has index ``eta`` (large: children near their
+    parents); as many children, clipped to the box."""
+    a, b = parents[0::2], parents[1::2]
+    k_u, k_on = jax.random.split(key)
+    u = jax.random.uniform(k_u, a.shape)
+    beta = jnp.where(u <= 0.5, (2.0 * u) ** (1.0 / (eta + 1.0)), (0.5 / jnp.maximum(1.0 - u, 1e-12)) ** (1.0 / (eta + 1.0)))
+    beta = jnp.where(jax.random.bernoulli(k_on, 0.5, a.shape), beta, 1.0)
+    c1 = 0.5 * ((1.0 + beta) * a + (1.0 - beta) * b)
+    c2 = 0.5 * ((1.0 - beta) * a + (1.0 + beta) * b)
+    return jnp.clip(jnp.stack([c1, c2], axis=1).reshape(parents.shape), lo, hi)
+
+
+def polynomial_mutation(key, genomes, lo, hi, rate: float, eta: float):
+    """Polynomial mutation (Deb & Goyal 1996): each gene, with probability ``rate``, moves by
+    delta x its range, delta in (-1, 1) with index ``eta`` (large: small moves); clipped."""
+    k_on, k_u = jax.random.split(key)
+    u = jax.random.uniform(k_u, genomes.shape)
+    delta = jnp.where(u < 0.5, (2.0 * u) ** (1.0 / (eta + 1.0)) - 1.0, 1.0 - (2.0 * (1.0 - u)) ** (1.0 / (eta + 1.0)))
+    moved = genomes + jax.random.bernoulli(k_on, rate, genomes.shape) * delta * (hi - lo)
+    return jnp.clip(moved, lo, hi)

@@ -27,14 +27,18 @@ def defence_plan(cfg: Config, seed: int, key, state, arena: Arena, archive=None)
     else:
         cands, g, tell, first = alg.ask(cfg, state), state.generation + 1, alg.tell, state
     inputs = match_inputs(cfg.evaluation, np.int32(seed), g, cands, archive)
-    return cands, inputs, lambda stats: tell_state(cfg, arena.mesh, tell, first, cands, stats, arena.reference)
+    names = alg.objectives(cfg) if hasattr(alg, "objectives") else ()
+    return cands, inputs, lambda stats: tell_state(cfg, arena.mesh, tell, names, first, cands, stats, arena.reference)
 
 
-@functools.partial(jax.jit, static_argnums=(0, 1, 2))
-def tell_state(cfg: Config, mesh, tell, first, candidates, stats, reference=None):
-    """``tell(cfg, first, candidates, match_fitness)`` with the candidates' per-match fitness
-    computed from their ``stats`` (counted from the arena's ``reference``, if any), and the new
-    state replicated on every device of ``mesh`` (every process then holds all of it): the
-    optimizer sees neither statistics nor devices."""
-    match_fitness = pfem.match_fitness(cfg.evaluation, stats, candidates.shape[0], reference)
-    return pfem.replicated(mesh, tell(cfg, first, candidates, match_fitness))
+@functools.partial(jax.jit, static_argnums=(0, 1, 2, 3))
+def tell_state(cfg: Config, mesh, tell, objectives, first, candidates, stats, reference=None):
+    """``tell(cfg, first, candidates, scores)`` with the candidates' per-match fitness computed
+    from their ``stats`` (counted from the arena's ``reference``, if any), or for a
+    multi-objective optimizer (``objectives``: the names it optimises) each match's objective
+    values, and the new state replicated on every device of ``mesh`` (every process then holds
+    all of it): the optimizer sees neither statistics nor devices."""
+    n = candidates.shape[0]
+    scores = (pfem.match_objectives(cfg.evaluation, objectives, stats, n) if objectives
+              else pfem.match_fitness(cfg.evaluation, stats, n, reference))
+    return pfem.replicated(mesh, tell(cfg, first, candidates, scores))

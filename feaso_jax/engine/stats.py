@@ -193,3 +193,34 @@ def per_match(stats, params: FitnessParams) -> dict[str, np.ndarray]:
         "goal_difference": np.asarray(stats.goals[:, 0], np.float64) - np.asarray(stats.goals[:, 1], np.float64),
         "points": np.select([stats.goals[:, 0] > stats.goals[:, 1], stats.goals[:, 0] == stats.goals[:, 1]], [3.0, 1.0], 0.0),
     }
+
+
+OBJECTIVES = {
+    "goals_against": "goals against per match (minimised)",
+    "goals_for": "goals for per match",
+    "goal_difference": "goal difference per match",
+    "points": "points per match: 3 a win, 1 a draw, 0 a loss",
+    "fitness": "fitness f(x) per match (Eq. 4)",
+    "possession": "possession (the nearest player is a home player), fraction",
+    "out_of_danger": "out-of-danger ratio C_LR2 / (C_LR1 + C_LR2)",
+}
+"""The per-match measures a multi-objective run (``[nsga2] objectives``) can be told, each
+maximised except goals against."""
+MINIMISED = frozenset({"goals_against"})
+
+
+def objective_values(stats: MatchStats, names: tuple[str, ...], params: FitnessParams = FitnessParams()):
+    """(..., len(names)) float32: each of ``OBJECTIVES`` ``names`` per match, in the sense an
+    optimizer maximises (a minimised measure negated). Jittable."""
+    terms = fitness_terms(stats, params)
+    home, away = stats.goals[..., 0].astype(jnp.float32), stats.goals[..., 1].astype(jnp.float32)
+    values = {
+        "goals_against": away,
+        "goals_for": home,
+        "goal_difference": home - away,
+        "points": jnp.where(home > away, 3.0, jnp.where(home == away, 1.0, 0.0)),
+        "fitness": fitness_total(terms),
+        "possession": terms["possession"],
+        "out_of_danger": terms["out_of_danger"],
+    }
+    return jnp.stack([-values[n] if n in MINIMISED else values[n] for n in names], axis=-1).astype(jnp.float32)

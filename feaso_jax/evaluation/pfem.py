@@ -39,7 +39,7 @@ from feaso_jax.engine import rollout
 from feaso_jax.engine.model import Engine, load_engine
 from feaso_jax.engine.params import EngineParams
 from feaso_jax.engine.policy import StrategySpace, Team, mixture
-from feaso_jax.engine.stats import FitnessParams, fitness
+from feaso_jax.engine.stats import FitnessParams, fitness, objective_values
 from feaso_jax.evaluation import batching
 from feaso_jax.teams import get_team, home_team
 from feaso_jax.teams.styles import STYLES
@@ -241,3 +241,11 @@ def match_fitness(cfg: EvaluationConfig, stats, n: int, reference=None):
     if reference is None:
         return f
     return f.at[:, : len(cfg.opponents)].add(-jnp.asarray(reference, f.dtype)[None, :, None])
+
+
+def match_objectives(cfg: EvaluationConfig, names: tuple[str, ...], stats, n: int):
+    """Each match's ``names`` objectives (``engine.stats.objective_values``, every one maximised)
+    of n candidates laid out by ``match_inputs``, shaped (n, opponent columns, replicas,
+    objectives): what a multi-objective optimizer receives."""
+    v = objective_values(stats, names, FitnessParams(cfg.penalty_fraction))
+    return v.reshape(n, -1, cfg.replicas, len(names))
