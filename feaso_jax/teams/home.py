@@ -52,9 +52,16 @@ def _rotate(v, angle):
     return jnp.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
 
 
-def role_targets(x, ball):
-    """Where each of the eleven roles stands for strategy ``x`` (9,) and ball ``ball`` (2,)."""
+SUPPORT = (1.5, 3.0, 4.0)
+"""KKBase's attacking support, in metres: the main attacker this far ahead of the ball, the
+forwards this far ahead of it and this far to either side (``koalas-full`` evolves them)."""
+
+
+def role_targets(x, ball, support=SUPPORT):
+    """Where each of the eleven roles stands for strategy ``x`` (9,) and ball ``ball`` (2,), the
+    main attacker and forwards placed by ``support`` (ahead, forwards ahead, forwards wide)."""
     d1, d2, d3, d4, d5, d6, d7, d8, d9 = (x[i] for i in range(9))
+    ma_ahead, forward_ahead, forward_wide = support
     hl, hw = FIELD.half_length, FIELD.half_width
     bx, by = ball[0], ball[1]
     to_goal = OWN_GOAL - ball
@@ -65,13 +72,13 @@ def role_targets(x, ball):
     ls = ball + d8 * _rotate(u, -jnp.pi / 4)
     rs = ball + d9 * _rotate(u, jnp.pi / 4)
     keeper = jnp.stack([-hl + 0.5, jnp.clip(0.3 * by, -0.9, 0.9)])  # between the posts, toward the ball
-    forward_x = jnp.clip(bx + 3.0, -2.0, hl - 3.0)
+    forward_x = jnp.clip(bx + forward_ahead, -2.0, hl - 3.0)
     targets = jnp.stack(
         [
             keeper,
-            jnp.stack([jnp.clip(bx + 1.5, -3.0, hl - 2.0), jnp.clip(by, -6.0, 6.0)]),
-            jnp.stack([forward_x, jnp.clip(4.0 + 0.3 * by, -hw, hw)]),
-            jnp.stack([forward_x, jnp.clip(-4.0 + 0.3 * by, -hw, hw)]),
+            jnp.stack([jnp.clip(bx + ma_ahead, -3.0, hl - 2.0), jnp.clip(by, -6.0, 6.0)]),
+            jnp.stack([forward_x, jnp.clip(forward_wide + 0.3 * by, -hw, hw)]),
+            jnp.stack([forward_x, jnp.clip(-forward_wide + 0.3 * by, -hw, hw)]),
             ls,
             rs,
             jnp.stack([-hl + d1, jnp.clip(0.5 * by + 5.0, -hw, hw)]),
@@ -84,20 +91,32 @@ def role_targets(x, ball):
     return clip_to_field(targets)
 
 
-def clearance_aim(ball):
-    """Where the ball taker sends the ball: wide and forward from the danger zone, else at goal."""
+CLEARANCE = (10.0, 8.0, FIELD.region_edges[0])
+"""KKBase's clearance, in metres: from a ball behind x = the third number (the danger zone,
+LeftRegion1) the taker sends it the first number forward and to the second number's width on
+its own side."""
+
+
+def clearance_aim(ball, otherwise=SHOT_AIM, clearance=CLEARANCE):
+    """Where the ball taker sends the ball: wide and forward from the danger zone, else
+    ``otherwise`` (KKBase: at goal)."""
+    ahead, wide, edge = clearance
     side = jnp.where(ball[1] >= 0, 1.0, -1.0)
-    clear = jnp.stack([ball[0] + 10.0, side * 8.0])
-    return jnp.where(ball[0] < FIELD.region_edges[0], clear, SHOT_AIM)
+    clear = jnp.stack([ball[0] + ahead, side * wide])
+    return jnp.where(ball[0] < edge, clear, otherwise)
 
 
 def home_act(x, obs, key):
     del key
-    target = role_targets(x, obs.ball_pos)
+    return take_ball(obs, role_targets(x, obs.ball_pos), clearance_aim(obs.ball_pos))
+
+
+def take_ball(obs, target, aim):
+    """The koalas' ball taking: the player nearest the ball (the goalkeeper only while the ball is
+    in its penalty area) walks behind it and kicks it to ``aim``; the others go to ``target``."""
     keeper_may = in_penalty_area(obs.ball_pos)
     available = ~obs.own_fallen & ((jnp.arange(11) != G) | keeper_may)
     taker = nearest_player(obs.own_pos, obs.ball_pos, available)
-    aim = clearance_aim(obs.ball_pos)
     takes = (obs.situation == LIVE_BALL) | (obs.situation == OUR_RESTART)
     target = jnp.where(takes, with_player(target, taker, behind_ball(obs.ball_pos, aim, 0.3)), target)
     kick = (jnp.arange(11) == taker) & takes

@@ -5,16 +5,17 @@ whose own ``team`` field is resolved here (a strategy file names a team with cod
 from feaso_jax.engine.policy import Team
 from feaso_jax.errors import UserError
 from feaso_jax.teams.from_file import is_file_spec, key_index, load_team
+from feaso_jax.teams.full import FULL
 from feaso_jax.teams.home import HOME
 from feaso_jax.teams.opponents import OPPONENTS
 from feaso_jax.teams.scripted import CHASER, STATUE
 from feaso_jax.teams.styles import STYLES
 
-TEAMS: dict[str, Team] = {t.name: t for t in (*OPPONENTS, CHASER, STATUE, HOME, STYLES)}
+TEAMS: dict[str, Team] = {t.name: t for t in (*OPPONENTS, CHASER, STATUE, HOME, STYLES, FULL)}
 """Every built-in team by name (opponents first, in docs/design.md §5 order)."""
 
 KEY_INDEX = {"direct": 0, "swarm": 1, "wings": 2, "passing": 3, "champion": 4, "chaser": 5, "statue": 6, "koalas": 7,
-             "styles": 8}
+             "styles": 8, "koalas-full": 9}
 """Each built-in team's number in match keys (a benchmark's matches against it), by name: a
 new team takes the next free number, and no team's matches change when another is added or
 the list above is reordered."""
