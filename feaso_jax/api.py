@@ -35,8 +35,9 @@ def _config(config: Config | str | Path) -> Config:
 @dataclasses.dataclass(frozen=True)
 class EvolveResult:
     """A finished run: its directory, its final optimizer state, its answer (``best``: the race's
-    winner where the config has a race, else the best strategy evaluated), the race record, the
-    adversary's check (a co-evolving run) and the figures written."""
+    winner where the config has a race, the front's pick for a multi-objective run, else the best
+    strategy evaluated), the race record, the adversary's check (a co-evolving run), the raced
+    front (a multi-objective run, ``studies.front``) and the figures written."""
 
     out: Path
     state: object
@@ -44,6 +45,7 @@ class EvolveResult:
     race: dict | None
     adversary: dict | None
     plots: list
+    front: dict | None = None
 
     @property
     def history(self) -> dict[str, np.ndarray]:
@@ -103,7 +105,7 @@ def evolve(config: Config | str | Path | None = None, out: str | Path = "runs/ev
         for lock in held:
             lock.close()
     return EvolveResult(out, result["state"], load_strategy(out / "best.json") if primary else None,
-                        result["race"], result["adversary"], result["plots"])
+                        result["race"], result["adversary"], result["plots"], result["front"])
 
 
 def benchmark(strategy, config: Config | str | Path | None = None, out: str | Path = "runs/benchmark",

@@ -390,7 +390,7 @@ def _check(cfg: Config, src: str) -> None:
     need(0 < ns.sigma <= 1, "nsga2.sigma", f"must be in (0, 1] (a fraction of each gene's range), got {ns.sigma}")
     need(ea.algorithm != "nsga2" or not ad.population, "adversary.population",
          "the adversary co-evolves with a single-objective optimizer; set it to 0 with nsga2")
-    survivors = {"feaso": ea.population, "es": es.population, "cmaes": cm.population}.get(ea.algorithm, 1)
+    survivors = {"feaso": ea.population, "es": es.population, "cmaes": cm.population, "nsga2": ns.population}[ea.algorithm]
     need(1 <= ad.defences <= survivors, "adversary.defences",
          f"must be in [1, {survivors}] (the defences of the population), got {ad.defences}")
     problem = team_error(bm.training_opponent)

@@ -91,6 +91,7 @@ def run(args) -> int:
             warn=lambda msg: print(f"feaso evolve: warning: {msg}", file=sys.stderr),
             generation=on_generation,
             race_round=lambda r, n, m: output.progress(f"race round {r}: {n} contestants" + (f" x {m} matches per opponent" if n > 1 else "")),
+            front=lambda i, k: output.progress(f"front: contestant {i + 1}/{k} on fresh matches"),
             between=stop.check,
         )
         result = api.evolve(cfg, out, seed, bool(args.resume), hooks)
@@ -101,6 +102,8 @@ def run(args) -> int:
     if args.log_json:  # stdout holds JSON lines only; the sentences below go to stderr
         if race is not None:
             print(json.dumps({"race": evolve.race_line(race)}), flush=True)
+        if result.front is not None:
+            print(json.dumps({"front": evolve.front_line(result.front)}), flush=True)
         print(json.dumps({"done": {"run_dir": str(out), **summary, "best": str(Path(out) / "best.json"),
                                    "plots": [str(p) for p in result.plots]}}), flush=True)
     say = sys.stderr if args.log_json else sys.stdout
@@ -112,4 +115,10 @@ def run(args) -> int:
               f"{line['kkbase_fitness']:.3f}, difference {line['difference']:+.3f} [{line['low']:+.3f}, {line['high']:+.3f}], "
               f"paired p = {line['p']:.3g}; goals against {line['goals_against']:.3f} vs {line['kkbase_goals_against']:.3f} "
               f"(race.md)", file=say)
+    if result.front is not None:
+        line = evolve.front_line(result.front)
+        print(f"front: {line['front']} strategies, hypervolume {line['hypervolume']:.4f} over KKBase; picked {line['picked']}: "
+              f"on {line['matches']} fresh matches goals against {line['goals_against']:.3f} vs KKBase "
+              f"{line['kkbase_goals_against']:.3f}, goals for {line['goals_for']:.3f} vs {line['kkbase_goals_for']:.3f} "
+              f"(front.md; feaso pick chooses another)", file=say)
     return 0

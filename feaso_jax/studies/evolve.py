@@ -2,7 +2,8 @@
 or the restore of the newest good checkpoint; after every generation a checkpoint, history.csv,
 best.json and a line of metrics.jsonl; then, for a config with a ``[race]``, the final race of
 the run's best candidates and the seed on fresh matches (``studies.race``), whose winner is
-best.json; and the run's figures. Under ``jax.distributed`` every process plays every match and
+best.json, or for a multi-objective run its front re-measured on fresh matches and the pick
+(``studies.front``); and the run's figures. Under ``jax.distributed`` every process plays every match and
 the primary alone writes.
 
 The caller owns the presentation: ``Hooks`` receive the status lines, each generation's metrics
@@ -26,7 +27,7 @@ from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.errors import UserError
 from feaso_jax.evaluation import distributed
 from feaso_jax.evaluation.pfem import engine_for, make_arena, match_mesh
-from feaso_jax.studies import adversary_report
+from feaso_jax.studies import adversary_report, front as front_mod
 from feaso_jax.studies import race as race_mod
 from feaso_jax.studies import run_dir as run_mod
 from feaso_jax.studies.plots import run_figures
@@ -43,7 +44,19 @@ class Hooks:
     warn: Callable[[str], None] = _quiet  # a warning (a damaged checkpoint set aside)
     generation: Callable[[dict], None] = _quiet  # a generation's metrics row, after its checkpoint
     race_round: Callable[[int, int, int], None] = _quiet  # (round, contestants, matches each)
+    front: Callable[[int, int], None] = _quiet  # (contestant, contestants) of the front race, before it plays
     between: Callable[[], None] = _quiet  # between generations and before the race: raise to stop
+
+
+def front_line(front) -> dict:
+    """The front's pick and hypervolume in one flat record (the last line of a multi-objective
+    ``feaso evolve``)."""
+    pick = front["contestants"][front["pick"]["index"]]
+    out = {"picked": front["pick"]["name"], "rule": front["pick"]["rule"], "front": len(front["hypervolume"]["front"]),
+           "hypervolume": front["hypervolume"]["value"], "matches": pick["measures"]["goals_against"]["n"]}
+    for m in ("goals_against", "goals_for", "goal_difference"):
+        out[m], out[f"kkbase_{m}"] = pick["measures"][m]["mean"], front["contestants"][0]["measures"][m]["mean"]
+    return out
 
 
 def race_line(race) -> dict:
@@ -111,10 +124,16 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
         local = checkpoint(jax.block_until_ready(run.state))
         report(local)
     hooks.between()  # before the race: a resume goes on from its last finished round
-    race, params = None, FitnessParams(cfg.evaluation.penalty_fraction)
+    race, front, params = None, None, FitnessParams(cfg.evaluation.penalty_fraction)
     if cfg.adversary.population:  # the race plays the final hall of fame too
         arena = dataclasses.replace(arena, archive=np.asarray(local.archive))
-    if cfg.race.candidates:
+    if hasattr(get(cfg.ea.algorithm), "objectives"):  # a front: every member of it re-measured
+        strategies, names = front_mod.contestants(local, arena.home.space)
+        hooks.say(f"front of {len(names) - 1} strategies and KKBase on {cfg.race.confirm_matches} fresh matches each per opponent ...")
+        front = front_mod.race_front(arena, strategies, names, cfg.nsga2.objectives, cfg.race.confirm_matches, seed, params,
+                                     progress=Path(out) / run_mod.FRONT_PROGRESS, writes=primary,
+                                     on_contestant=hooks.front)
+    elif cfg.race.candidates:
         strategies, names = race_mod.run_contestants(get(cfg.ea.algorithm), cfg, local, cfg.race.candidates)
         hooks.say(f"race of {len(names)} candidates (KKBase among them) on fresh matches ...")
         race = race_mod.race(arena, strategies, names, cfg.race, seed, params,
@@ -127,10 +146,12 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
     if primary:
         if race is not None:
             run_mod.write_race(out, race, arena.home)
+        if front is not None:
+            run_mod.write_front(out, front, arena.home)
         if check is not None:
             run_mod.write_adversary(out, check)
-        plots = run_figures(local, Path(out) / "plots", race, arena.home, check)
-    return {"state": local, "race": race, "adversary": check, "plots": plots}
+        plots = run_figures(local, Path(out) / "plots", race, arena.home, check, front)
+    return {"state": local, "race": race, "adversary": check, "front": front, "plots": plots}
 
 
 def _restore(run: Run, arena, out, primary: bool, hooks: Hooks):

@@ -46,17 +46,17 @@ CONFIRM_STREAM = 0xC0F1_0000
 
 
 def play_common(arena: Arena, strategies, matches: int, stream: int, index: int, seed: int,
-                params: FitnessParams) -> dict[str, np.ndarray]:
+                params: FitnessParams, measures=None) -> dict[str, np.ndarray]:
     """Every strategy (k, d) on the same ``matches`` keys per opponent column of ``arena``, as one
     batch (a style column's every match a fresh style, drawn from its key). Returns per-match
-    ``RACED`` measures shaped (k, columns, matches)."""
+    ``measures`` (``engine.stats.MEASURES``, by default ``RACED``) shaped (k, columns, matches)."""
     k, n_opp = strategies.shape[0], arena.columns
     cand, opp, i = np.meshgrid(np.arange(k), np.arange(n_opp), np.arange(matches), indexing="ij")
     keys = rollout.match_keys(seed, stream, index, opp.reshape(-1), i.reshape(-1))
     away = arena.away(opp.reshape(-1), keys)
     stats = play(arena, jnp.asarray(strategies)[cand.reshape(-1)], away, keys)
-    measures = per_match(stats, params)
-    return {m: measures[m].reshape(k, n_opp, matches) for m in RACED}
+    got = per_match(stats, params)
+    return {m: got[m].reshape(k, n_opp, matches) for m in (RACED if measures is None else measures)}
 
 
 RACED = ("fitness", "goals_against", "goals_for")

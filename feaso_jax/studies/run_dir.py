@@ -9,6 +9,9 @@
     race.json, .md    the final race (``studies.race``): rounds, winner, and its confirmation
                       against KKBase on fresh matches
     race-progress.json  the race's finished rounds as it plays them (a resume goes on from there)
+    front.json, .csv, .md  a multi-objective run's answer (``studies.front``): its front re-measured
+                      on fresh matches, the hypervolume over KKBase, the pick (then best.json)
+    front-progress.json  the front race's finished contestants (a resume goes on from there)
     checkpoints/<g>/  the optimizer state after generation g, written by orbax-checkpoint, plus
     checkpoints/<g>.sha256, a digest of the state checked on restore
     plots/            written when the run ends (``feaso_jax.studies.plots``)
@@ -45,6 +48,7 @@ VERSION = provenance.version() or "unknown"
 
 
 RACE_PROGRESS = "race-progress.json"
+FRONT_PROGRESS = "front-progress.json"
 """The final race's finished rounds, kept as it plays (``studies.race``)."""
 
 
@@ -115,7 +119,7 @@ def open_or_create(path: Path, cfg: config_mod.Config, seed: int) -> bool:
 
 
 RUN_FILES = ("run.json", "config.toml", "history.csv", "metrics.jsonl", "best.json", "race.json", "race.md", RACE_PROGRESS,
-             "adversary.json", "adversary.md")
+             "adversary.json", "adversary.md", "front.json", "front.csv", "front.md", FRONT_PROGRESS)
 """The files of a run directory (each written whole: ``files.atomic_write``)."""
 RUN_FOLDERS = ("checkpoints", "plots")
 """Its folders."""
@@ -360,6 +364,16 @@ def write_race(path: Path, result: dict, team) -> None:
     atomic_write(Path(path) / "race.json", json.dumps(finite(result), indent=1) + "\n")
     atomic_write(Path(path) / "race.md", race.markdown(result))
     save_strategy(Path(path) / "best.json", np.asarray(result["winner"]["strategy"], np.float32), team)
+
+
+def write_front(path: Path, record: dict, team) -> None:
+    """front.json, front.csv and front.md, then best.json as the front's pick (``studies.front``)."""
+    from feaso_jax.studies import front
+
+    atomic_write(Path(path) / "front.json", json.dumps(finite(record), indent=1) + "\n")
+    atomic_write(Path(path) / "front.csv", front.csv_text(record, team.space))
+    atomic_write(Path(path) / "front.md", front.markdown(record))
+    save_strategy(Path(path) / "best.json", np.asarray(record["pick"]["strategy"], np.float32), team)
 
 
 def write_adversary(path: Path, record: dict) -> None:
