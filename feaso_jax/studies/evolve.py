@@ -27,7 +27,8 @@ from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.errors import UserError
 from feaso_jax.evaluation import distributed
 from feaso_jax.evaluation.pfem import engine_for, make_arena, match_mesh
-from feaso_jax.studies import adversary_report, front as front_mod
+from feaso_jax.studies import adversary_report
+from feaso_jax.studies import front as front_mod
 from feaso_jax.studies import race as race_mod
 from feaso_jax.studies import run_dir as run_mod
 from feaso_jax.studies.plots import run_figures

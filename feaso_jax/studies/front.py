@@ -114,7 +114,7 @@ def _record(arena, strategies, names, objectives, matches, seed, played) -> dict
         })
     front = [i for i in range(len(names)) if on_front[i] and i]
     record = {
-        "objectives": list(objectives), "opponents": list(arena.opponent_names), "styles": arena.styles,
+        "home": arena.home.name, "objectives": list(objectives), "opponents": list(arena.opponent_names), "styles": arena.styles,
         "seconds": arena.seconds, "seed": seed, "matches_per_opponent": matches,
         "matches_played": int(len(names) * arena.columns * matches), "contestants": rows,
         "hypervolume": {"reference": "KKBase", "value": pareto.hypervolume(means[front], means[0]) if front else 0.0,
@@ -141,6 +141,30 @@ def pick(record: dict, aim: str = DEFAULT_AIM, no_worse=DEFAULT_NO_WORSE, weight
     aim_text = ("the largest " + " + ".join(f"{w:g} x {m}" for m, w in weights.items())) if weights else f"the best {aim}"
     rule = aim_text + (f" with {', '.join(no_worse)} no worse than KKBase's" if no_worse else "")
     return {"index": best, "name": rows[best]["name"], "rule": rule, "strategy": rows[best]["strategy"]}
+
+
+def load(path) -> dict:
+    """The front record of a run directory (its front.json) or of a front.json file; a
+    ``UserError`` with one line when there is none or it cannot be read."""
+    import json
+
+    from feaso_jax import userfiles
+    from feaso_jax.errors import UserError
+
+    path = Path(path)
+    file = path / "front.json" if path.is_dir() else path
+    if path.is_dir() and not file.exists():
+        raise UserError(f"{path} has no front.json: it is not a finished multi-objective run (ea.algorithm = \"nsga2\")")
+    try:
+        record = json.loads(userfiles.read_text(file, "front file", UserError))
+        if not isinstance(record, dict) or not isinstance(record["contestants"], list) or not record["contestants"]:
+            raise ValueError
+        for row in record["contestants"]:
+            [row["measures"][m]["mean"] for m in MEASURED], len(row["strategy"])
+        record["home"]
+    except (ValueError, KeyError, TypeError):
+        raise UserError(f"{file}: not a front file of `feaso evolve` (front.json)") from None
+    return record
 
 
 def markdown(record: dict) -> str:

@@ -1,0 +1,160 @@
+"""Multi-objective evolution as a user runs it: `feaso evolve` with NSGA-II on ``koalas-full``,
+its raced front, a resume that gives the same front, `feaso pick`; real processes and matches."""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from feaso_jax.engine.stats import FitnessParams, MatchStats, objective_values, per_match
+from feaso_jax.studies import front
+
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
+
+TINY = """
+[ea]
+algorithm = "nsga2"
+generations = 3
+
+[evaluation]
+home = "koalas-full"
+opponents = ["direct", "wings"]
+replicas = 1
+match_seconds = 30.0
+common_keys = true
+
+[nsga2]
+population = 4
+
+[race]
+confirm_matches = 4
+"""
+
+
+def feaso(*args):
+    return subprocess.run([sys.executable, "-m", "feaso_jax", *args], capture_output=True, text=True, env=ENV, timeout=900)
+
+
+def evolve(*args):
+    return feaso("evolve", *args)
+
+
+def pick(*args):
+    return feaso("pick", *args)
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("mo")
+    (tmp / "tiny.toml").write_text(TINY)
+    out = tmp / "whole"
+    r = evolve("--config", str(tmp / "tiny.toml"), "--out", str(out), "--seed", "5", "--log-json")
+    assert r.returncode == 0, r.stderr
+    return out, r
+
+
+def test_a_run_writes_its_raced_front_and_its_pick(run):
+    out, r = run
+    lines = [json.loads(line) for line in r.stdout.splitlines()]
+    assert [row["generation"] for row in lines[:4]] == [0, 1, 2, 3]
+    assert lines[3]["matches"] == 4 * 2 + 3 * 8 * 2  # X_seed and 3 in generation 0, then 4 offspring + 4 survivors
+    assert "front" in lines[4] and "done" in lines[5]
+    record = json.loads((out / "front.json").read_text())
+    rows = record["contestants"]
+    assert record["home"] == "koalas-full" and record["objectives"] == ["goals_against", "goals_for"]
+    assert rows[0]["name"] == "KKBase" and rows[0]["versus_kkbase"] is None and len(rows) >= 2
+    assert all(r["measures"]["goals_against"]["n"] == 2 * 4 for r in rows)  # 4 fresh matches per opponent
+    for row in rows:  # goal difference is goals for - goals against, match by match
+        m = row["measures"]
+        assert m["goal_difference"]["mean"] == pytest.approx(m["goals_for"]["mean"] - m["goals_against"]["mean"])
+    # the raced front: no contestant dominates a member on the raced means
+    F = np.array([[-r["measures"]["goals_against"]["mean"], r["measures"]["goals_for"]["mean"]] for r in rows])
+    assert [r["on_front"] for r in rows] == front_mask(F)
+    assert record["hypervolume"]["value"] >= 0.0
+    best = json.loads((out / "best.json").read_text())
+    assert best["team"] == "koalas-full" and len(best) == 21
+    assert [best[k] for k in list(best)[1:]] == pytest.approx(rows[record["pick"]["index"]]["strategy"], rel=1e-6)
+    csv_rows = (out / "front.csv").read_text().splitlines()
+    assert len(csv_rows) == len(rows) + 1 and csv_rows[0].startswith("name,on_front,picked,goals_against")
+    assert "Hypervolume" in (out / "front.md").read_text()
+    assert (out / "plots" / "front.png").stat().st_size > 1000
+
+
+def front_mask(F):
+    return [not any(np.all(G >= f) and np.any(G > f) for G in F) for f in F]
+
+
+def test_a_resumed_run_has_the_same_history_and_front(run, tmp_path):
+    out, _ = run
+    cut = tmp_path / "cut"
+    shutil.copytree(out, cut)
+    for step in ("2", "3"):  # as if it crashed in generation 2
+        shutil.rmtree(cut / "checkpoints" / step)
+        (cut / "checkpoints" / f"{step}.sha256").unlink()
+    for name in ("front.json", "front.csv", "front.md", "front-progress.json", "best.json"):
+        (cut / name).unlink()
+    r = evolve("--resume", str(cut))
+    assert r.returncode == 0, r.stderr
+    for name in ("history.csv", "front.json", "front.csv", "best.json"):
+        assert (cut / name).read_bytes() == (out / name).read_bytes(), name
+    # a front race stopped after its first contestant goes on from there, to the same front
+    part = tmp_path / "part"
+    shutil.copytree(out, part)
+    progress = json.loads((part / "front-progress.json").read_text())
+    progress["played"] = progress["played"][:1]
+    (part / "front-progress.json").write_text(json.dumps(progress))
+    (part / "front.json").unlink()
+    r = evolve("--resume", str(part))
+    assert r.returncode == 0, r.stderr
+    assert "contestant 1/" not in r.stdout + r.stderr and "contestant 2/" in r.stdout + r.stderr
+    assert (part / "front.json").read_bytes() == (out / "front.json").read_bytes()
+
+
+def test_pick_by_a_rule_writes_a_strategy_file(run, tmp_path):
+    out, _ = run
+    record = json.loads((out / "front.json").read_text())
+    rows = record["contestants"]
+    r = pick(str(out), "--aim", "goals_for", "--no-worse", "none", "--out", str(tmp_path / "p.json"))
+    assert r.returncode == 0, r.stderr
+    most = max(range(len(rows)), key=lambda i: (rows[i]["measures"]["goals_for"]["mean"], -i))
+    assert json.loads((tmp_path / "p.json").read_text())["team"] == "koalas-full"
+    assert rows[most]["name"] in r.stdout
+    r = pick(str(out), "--json", "--weight", "goals_for=1", "--weight", "goals_against=3")
+    got = json.loads(r.stdout)
+    score = lambda i: rows[i]["measures"]["goals_for"]["mean"] - 3 * rows[i]["measures"]["goals_against"]["mean"]
+    ok = [i for i in range(len(rows)) if rows[i]["measures"]["goals_against"]["mean"] <= rows[0]["measures"]["goals_against"]["mean"]]
+    assert got["index"] == max(ok, key=lambda i: (score(i), -i))
+    for args, message in (((str(tmp_path),), "has no front.json"), ((str(out), "--aim", "possession"), "expected one of"),
+                          ((str(out), "--no-worse", "none", "--no-worse", "points"), "give it alone")):
+        r = pick(*args)
+        assert r.returncode == 2 and message in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def test_objectives_are_the_measures_in_the_sense_an_optimizer_maximises():
+    stats = MatchStats.zeros()
+    import jax
+
+    stats = jax.tree.map(lambda a: np.stack([a] * 3), stats)
+    stats.goals = np.array([[2, 1], [0, 3], [1, 1]], np.int32)
+    v = np.asarray(objective_values(stats, ("goals_against", "goals_for", "goal_difference", "points")))
+    m = per_match(stats, FitnessParams())
+    np.testing.assert_array_equal(v[:, 0], -m["goals_against"])
+    np.testing.assert_array_equal(v[:, 1:], np.stack([m["goals_for"], m["goal_difference"], m["points"]], axis=1))
+
+
+def test_pick_keeps_to_its_constraint():
+    def row(name, ga, gf):
+        return {"name": name, "strategy": [0.0], "measures": {m: {"mean": v} for m, v in
+                (("goals_against", ga), ("goals_for", gf), ("goal_difference", gf - ga), ("points", 1.0), ("fitness", 0.0))}}
+
+    record = {"contestants": [row("KKBase", 1.0, 1.0), row("a", 1.2, 2.5), row("b", 0.9, 1.4), row("c", 0.5, 0.6)]}
+    assert front.pick(record)["name"] == "b"  # a scores most but concedes more than KKBase
+    assert front.pick(record, no_worse=())["name"] == "a"
+    assert front.pick(record, "goals_against")["name"] == "c"
+    assert front.pick({"contestants": record["contestants"][:2]})["name"] == "KKBase"
+    with pytest.raises(ValueError, match="unknown measure"):
+        front.pick(record, "possession")
