@@ -142,6 +142,10 @@ class NSGA2Config:
     reevaluate: bool = True
     """The population plays the generation's matches too, and every estimate pools all the matches
     an individual has played (false: each keeps its first estimate)."""
+    start: str = ""
+    """A strategy (a file, a run directory or a shipped name) that joins the first population beside
+    X_seed: a warm start from an earlier run (for koalas-full also a koalas strategy, attacking as
+    KKBase); "" for none."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -388,6 +392,13 @@ def _check(cfg: Config, src: str) -> None:
         need(0 <= eta <= 1000, key, f"must be in [0, 1000], got {eta}")
     need(0 <= ns.mutation_rate <= 1, "nsga2.mutation_rate", f"must be in [0, 1] (0: 1 / dimension), got {ns.mutation_rate}")
     need(0 < ns.sigma <= 1, "nsga2.sigma", f"must be in (0, 1] (a fraction of each gene's range), got {ns.sigma}")
+    if ns.start:
+        from feaso_jax.teams.strategy import named_strategy, vector_for
+
+        try:
+            vector_for(named_strategy(ns.start)[1], home_team(ev.home), ns.start)
+        except UserError as e:
+            need(False, "nsga2.start", str(e))
     need(ea.algorithm != "nsga2" or not ad.population, "adversary.population",
          "the adversary co-evolves with a single-objective optimizer; set it to 0 with nsga2")
     survivors = {"feaso": ea.population, "es": es.population, "cmaes": cm.population, "nsga2": ns.population}[ea.algorithm]

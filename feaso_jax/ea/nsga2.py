@@ -35,6 +35,8 @@ from feaso_jax.ea import operators as op
 from feaso_jax.ea import pareto
 from feaso_jax.ea.history import History
 from feaso_jax.evaluation.pfem import home_space
+from feaso_jax.teams import home_team
+from feaso_jax.teams.strategy import named_strategy, vector_for
 
 
 @dataclasses.dataclass(frozen=True)
@@ -181,9 +183,19 @@ def _samples(match_objectives):
     return jnp.moveaxis(jnp.asarray(match_objectives, jnp.float32), -1, 1).reshape(c, k, cols * p)
 
 
+def start_vector(cfg: Config):
+    """The strategy of ``nsga2.start`` in the home team's space, or None."""
+    if not cfg.nsga2.start:
+        return None
+    return vector_for(named_strategy(cfg.nsga2.start)[1], home_team(cfg.evaluation.home), "nsga2.start")
+
+
 @functools.partial(jax.jit, static_argnums=0)
 def ask_initial(cfg: Config, key):
-    return init_ask(algorithm(cfg), jax.random.split(key)[1], home_space(cfg.evaluation).x_seed)
+    """X_seed, then (``nsga2.start``) the warm start, then draws around X_seed."""
+    first = init_ask(algorithm(cfg), jax.random.split(key)[1], home_space(cfg.evaluation).x_seed)
+    start = start_vector(cfg)
+    return first if start is None else first.at[1].set(jnp.asarray(start, jnp.float32))
 
 
 @functools.partial(jax.jit, static_argnums=0)

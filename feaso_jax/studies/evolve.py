@@ -129,7 +129,7 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
     if cfg.adversary.population:  # the race plays the final hall of fame too
         arena = dataclasses.replace(arena, archive=np.asarray(local.archive))
     if hasattr(get(cfg.ea.algorithm), "objectives"):  # a front: every member of it re-measured
-        strategies, names = front_mod.contestants(local, arena.home.space)
+        strategies, names = front_mod.contestants(local, arena.home.space, cfg.nsga2.objectives)
         hooks.say(f"front of {len(names) - 1} strategies and KKBase on {cfg.race.confirm_matches} fresh matches each per opponent ...")
         front = front_mod.race_front(arena, strategies, names, cfg.nsga2.objectives, cfg.race.confirm_matches, seed, params,
                                      progress=Path(out) / run_mod.FRONT_PROGRESS, writes=primary,

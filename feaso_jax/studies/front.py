@@ -41,9 +41,9 @@ MEASURED = ("goals_against", "goals_for", "goal_difference", "points", "fitness"
 DEFAULT_AIM, DEFAULT_NO_WORSE = "goal_difference", ("goals_against",)
 
 
-def contestants(state, space) -> tuple[np.ndarray, list[str]]:
-    """KKBase, then the final population's first front by its pooled objectives, distinct,
-    in the order of the first objective (best first)."""
+def contestants(state, space, objectives: tuple[str, ...]) -> tuple[np.ndarray, list[str]]:
+    """KKBase, then the final population's first front by its pooled ``objectives``, distinct,
+    in the order of the first objective (best first), each named with its estimates in the run."""
     pop = np.asarray(jax.device_get(state.population), np.float32)
     obj = np.asarray(jax.device_get(state.objectives), np.float64)
     seed = np.asarray(space.x_seed, np.float32)
@@ -53,7 +53,8 @@ def contestants(state, space) -> tuple[np.ndarray, list[str]]:
         if pop[i].tobytes() not in seen:
             seen.add(pop[i].tobytes())
             strategies.append(pop[i])
-            names.append(f"front #{len(names)} (" + ", ".join(f"{v:+.3f}" for v in obj[i]) + " in the run)")
+            names.append(f"front #{len(names)} (" + ", ".join(f"{o.replace('_', ' ')} {_signed(o, v) + 0.0:.3f}"
+                                                              for o, v in zip(objectives, obj[i])) + " in the run)")
     return np.stack(strategies), names
 
 

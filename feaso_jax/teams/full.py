@@ -31,6 +31,7 @@ the two is the same (``tests/test_full_team.py``). Its ``koalas`` part is a ``ko
 from __future__ import annotations
 
 import jax.numpy as jnp
+import numpy as np
 
 from feaso_jax.engine.policy import StrategySpace, Team
 from feaso_jax.teams import home
@@ -84,6 +85,13 @@ def full_act(x, obs, key):
 def defence(x):
     """The ``koalas`` strategy (9,) of a full strategy ``x`` (20,): its Table 1 distances."""
     return x[..., :9]
+
+
+def with_attack(x, attack=None):
+    """The full strategy (20,) of the ``koalas`` strategy ``x`` (9,) attacking with ``attack``
+    (11,; KKBase's by default): a defence evolved alone, as a member of the full space."""
+    attack = ATTACK.seed if attack is None else attack
+    return np.concatenate([np.asarray(x, np.float32), np.asarray(attack, np.float32)])
 
 
 FULL = Team(

@@ -81,6 +81,18 @@ def named_strategy(text: str) -> tuple[Path, Strategy, Path | None]:
     return file, load_strategy(file), run_dir
 
 
+def vector_for(strategy: Strategy, team: Team, what: str) -> np.ndarray:
+    """``strategy`` as a vector of ``team``'s space: its own, or for ``koalas-full`` a ``koalas``
+    strategy with KKBase's attack (``teams.full.with_attack``); ``what`` names it in the error."""
+    from feaso_jax.teams.full import FULL, with_attack
+
+    if strategy.team.name == team.name:
+        return strategy.x
+    if team is FULL and strategy.team is HOME:
+        return np.asarray(with_attack(strategy.x), np.float32)
+    raise StrategyFileError(f"{what}: a strategy of team {strategy.team.name!r}, not of {team.name!r}")
+
+
 def _vector(path: Path, data: dict, space: StrategySpace) -> np.ndarray:
     unknown = sorted(set(data) - set(space.names))
     if unknown:
