@@ -143,9 +143,9 @@ class NSGA2Config:
     """The population plays the generation's matches too, and every estimate pools all the matches
     an individual has played (false: each keeps its first estimate)."""
     start: str = ""
-    """A strategy (a file, a run directory or a shipped name) that joins the first population beside
-    X_seed: a warm start from an earlier run (for koalas-full also a koalas strategy, attacking as
-    KKBase); "" for none."""
+    """A warm start: a strategy (a file, a run directory or a shipped name; for koalas-full also a
+    koalas strategy, attacking as KKBase) that the first population is drawn around, beside X_seed
+    itself in slot 0; "" for none (the draws are around X_seed)."""
 
 
 @dataclasses.dataclass(frozen=True)

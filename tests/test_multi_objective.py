@@ -158,3 +158,32 @@ def test_pick_keeps_to_its_constraint():
     assert front.pick({"contestants": record["contestants"][:2]})["name"] == "KKBase"
     with pytest.raises(ValueError, match="unknown measure"):
         front.pick(record, "possession")
+
+
+def test_a_warm_start_joins_the_first_population(tmp_path):
+    from feaso_jax import config
+    from feaso_jax.ea import nsga2
+    from feaso_jax.teams.full import SPACE, with_attack
+    from feaso_jax.teams import home_team
+    from feaso_jax.teams.strategy import named_strategy, save_strategy
+
+    data = {"ea": {"algorithm": "nsga2", "generations": 1}, "evaluation": {"home": "koalas-full", "opponents": ["direct"]},
+            "nsga2": {"population": 6, "start": "robust-general"}}
+    cfg = config.from_dict(data)
+    import jax
+
+    first = np.asarray(nsga2.ask_initial(cfg, jax.random.PRNGKey(0)))
+    general = named_strategy("robust-general")[1].x
+    np.testing.assert_array_equal(first[0], np.asarray(SPACE.x_seed))
+    np.testing.assert_allclose(first[1], with_attack(general))  # its defence, KKBase's attack
+    np.testing.assert_array_equal(first[1, 9:], np.asarray(SPACE.x_seed)[9:])
+    spread = np.abs(first[2:] - first[1]).mean(0) / (np.asarray(SPACE.hi) - np.asarray(SPACE.lo))
+    assert 0.02 < spread.mean() < 0.2  # the rest of the population drawn around the start
+    full = tmp_path / "full.json"
+    save_strategy(full, first[2], home_team(cfg.evaluation.home))
+    for home, start, message in (("koalas", str(full), "a strategy of team 'koalas-full', not of 'koalas'"),
+                                 ("koalas-full", str(tmp_path / "missing.json"), "no such strategy file")):
+        bad = {**data, "evaluation": {"home": home, "opponents": ["direct"]}, "nsga2": {"population": 6, "start": start}}
+        with pytest.raises(config.ConfigError, match=f"nsga2.start: .*{message}"):
+            config.from_dict(bad)
+

@@ -192,10 +192,13 @@ def start_vector(cfg: Config):
 
 @functools.partial(jax.jit, static_argnums=0)
 def ask_initial(cfg: Config, key):
-    """X_seed, then (``nsga2.start``) the warm start, then draws around X_seed."""
-    first = init_ask(algorithm(cfg), jax.random.split(key)[1], home_space(cfg.evaluation).x_seed)
-    start = start_vector(cfg)
-    return first if start is None else first.at[1].set(jnp.asarray(start, jnp.float32))
+    """X_seed and draws around it; with a warm start (``nsga2.start``), X_seed, the start and
+    draws around the start."""
+    seed, start = home_space(cfg.evaluation).x_seed, start_vector(cfg)
+    if start is None:
+        return init_ask(algorithm(cfg), jax.random.split(key)[1], seed)
+    first = init_ask(algorithm(cfg), jax.random.split(key)[1], jnp.asarray(start, jnp.float32))
+    return jnp.concatenate([seed[None], first[:-1]])
 
 
 @functools.partial(jax.jit, static_argnums=0)
