@@ -163,8 +163,8 @@ def test_pick_keeps_to_its_constraint():
 def test_a_warm_start_joins_the_first_population(tmp_path):
     from feaso_jax import config
     from feaso_jax.ea import nsga2
-    from feaso_jax.teams.full import SPACE, with_attack
     from feaso_jax.teams import home_team
+    from feaso_jax.teams.full import SPACE, with_attack
     from feaso_jax.teams.strategy import named_strategy, save_strategy
 
     data = {"ea": {"algorithm": "nsga2", "generations": 1}, "evaluation": {"home": "koalas-full", "opponents": ["direct"]},

@@ -9,10 +9,10 @@ import os
 import sys
 
 from feaso_jax.cli import arguments as arg
-from feaso_jax.cli import benchmark, evolve, export, formation, match, opponents, output, pick, replay, score, search, sweep
+from feaso_jax.cli import benchmark, evolve, export, formation, match, opponents, output, pick, replay, score, scout, search, sweep
 from feaso_jax.errors import UserError
 
-SUBCOMMANDS = (match, opponents, evolve, pick, sweep, benchmark, search, score, replay, formation, export)
+SUBCOMMANDS = (match, opponents, evolve, pick, sweep, benchmark, search, score, scout, replay, formation, export)
 """The subcommands in the order ``feaso --help`` lists them: each a module of this package with
 ``add(sub)`` (its arguments, ``func`` its ``run(args) -> exit code``)."""
 

@@ -1,0 +1,91 @@
+"""`feaso scout`: an opponent's match logs to a style of the attack-style space that plays like it."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from feaso_jax.cli import arguments as arg
+from feaso_jax.errors import UserError
+
+DESCRIPTION = (
+    "Scout a team from its match logs: measure how it plays (positions only: depth, length, width, "
+    "possession, pressing, where it has the ball, flank use, speeds, goals) and fit the style of the "
+    "attack-style space whose simulated matches against KKBase play the same way (CMA-ES on the "
+    "distance between the logs' measures and the model's). Writes DIR/opponent.json (a style file: "
+    "a team wherever one is named), DIR/scout.md and DIR/scout.json (each measure: the logs', the "
+    "model's, and whether they agree; the style dimensions the logs cannot identify)."
+)
+"""What the subcommand does (its --help)."""
+
+EXAMPLES = [
+    "feaso scout rival-logs/ --side RivalTeam --out scouted",
+    "feaso scout match1.log.gz match2.log.gz --side right --out scouted --generations 20",
+    "feaso evolve --config scout_cpu --set 'evaluation.opponents=[\"scouted/opponent.json\"]'",
+]
+"""Command lines for its --help."""
+
+
+def add(sub) -> None:
+    """The ``scout`` subcommand's arguments."""
+    s = arg.command(sub, "scout", DESCRIPTION, EXAMPLES, "fit a style of the attack-style space to a team's match logs")
+    s.add_argument("paths", nargs="+", metavar="LOG", help="SimSpark or .rcg logs (plain, .gz, .bz2), directories or archives")
+    s.add_argument("--side", required=True, help="the scouted team: left, right, or its name in the logs")
+    s.add_argument("--out", type=arg.path, required=True, help="a new (or empty) directory for the report and opponent.json")
+    s.add_argument("--generations", type=arg.positive_int, default=12, help="CMA-ES generations of the fit")
+    s.add_argument("--population", type=arg.bounded(int, lambda v: 4 <= v <= 1024, "expected an integer",
+                                                    "expected a population in [4, 1024], got {v}"), default=12,
+                   help="styles per generation")
+    s.add_argument("--matches", type=arg.positive_int, default=16, help="simulated matches per style and generation")
+    s.add_argument("--seconds", type=arg.positive_float, default=120.0, help="game time of each simulated match, s")
+    s.add_argument("--check-matches", type=arg.positive_int, default=64, help="fresh matches of the fitted style for the report")
+    s.add_argument("--seed", type=arg.seed, default=0, help="seed of the simulated matches")
+    s.add_argument("--json", action="store_true", help="print scout.json")
+    arg.add_physics(s)
+    s.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from feaso_jax import files
+    from feaso_jax.logs import sources
+    from feaso_jax.studies import scout
+
+    out = Path(args.out)
+    files.writable_output(out)
+
+    def warn(message):
+        print(f"feaso scout: warning: {message}", file=sys.stderr)
+
+    measures, names, skipped = scout.log_measures(sources.match_logs(args.paths, warn), args.side, warn)
+    for name, why in skipped:
+        warn(f"{name}: {why}; skipped")
+    if not len(names):
+        raise UserError(f"no usable log of side {args.side!r} among {len(skipped)} "
+                        f"({'see the warnings' if skipped else 'no match logs found'})")
+    print(f"{len(names)} logs of {args.side}; fitting a style over {args.generations} generations ...", file=sys.stderr)
+    engine = arg.engine(args.physics)
+    fs = scout.FitSettings(generations=args.generations, population=args.population, matches=args.matches,
+                           seconds=args.seconds, check_matches=args.check_matches)
+    fitted = scout.fit(engine, measures, fs, args.seed,
+                       on_generation=lambda g, d: print(f"generation {g}/{args.generations}: best distance {d:.3f}", file=sys.stderr))
+    checked = scout.check(engine, measures, fitted["style"], fs, args.seed)
+    result = {"side": args.side, "logs": names, "skipped": [{"log": n, "reason": r} for n, r in skipped],
+              "fit": {"style": scout.style_dict(fitted["style"]), "distance": fitted["distance"], "history": fitted["history"],
+                      "settings": {"generations": fs.generations, "population": fs.population, "matches": fs.matches,
+                                   "seconds": fs.seconds, "seed": args.seed, "home": fs.home}},
+              "check": checked}
+    with files.atomic_directory(out) as tmp:
+        (tmp / "opponent.json").write_text(json.dumps(result["fit"]["style"], indent=2) + "\n")
+        (tmp / "scout.json").write_text(json.dumps(files.finite(result), indent=1) + "\n")
+        (tmp / "scout.md").write_text(scout.markdown({**result, "fit": fitted}, names, skipped))
+        scout.figure(checked, tmp / "scout.png")
+    if args.json:
+        print(json.dumps(files.finite(result), indent=1))
+        return 0
+    agree = sum(r["agree"] for r in checked["measures"] if r["given"])
+    given = sum(r["given"] for r in checked["measures"])
+    blind = [d["dimension"] for d in checked["dimensions"] if not d["identified"]]
+    print(f"wrote {out}/opponent.json: {agree} of {given} measures agree with the logs on {fs.check_matches} fresh matches; "
+          f"not identified: {', '.join(blind) or 'none'} (scout.md)")
+    return 0

@@ -1,0 +1,84 @@
+"""Scouting (``logs.play_style``, ``studies.scout``, `feaso scout`): the play-style measures are the
+same from an engine match and from its SimSpark log; a style is fitted back from the logs of a
+known style; the real logs in tests/data are reported, not fitted. Real matches and logs."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from feaso_jax.engine import rollout
+from feaso_jax.logs import play_style, simspark_writer
+from feaso_jax.studies import scout
+from feaso_jax.teams import get_team, home_side
+from feaso_jax.teams.styles import SPACE, imitation
+
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
+DATA = Path(__file__).parent / "data"
+
+
+def feaso(*args):
+    return subprocess.run([sys.executable, "-m", "feaso_jax", *args], capture_output=True, text=True, env=ENV, timeout=900)
+
+
+def test_a_match_and_its_simspark_log_give_the_same_measures(engine, tmp_path):
+    keys = rollout.match_keys(1, jnp.arange(2))
+    h, hp = home_side("base", keys)
+    _, frames = jax.device_get(rollout.play_matches(engine, h, get_team("wings"), hp, (), keys, 60.0, record=True))
+    direct = np.asarray(play_style.measure_matches(frames, engine.decision_dt, side=1))
+    assert np.isfinite(direct[:, [0, 1, 2, 3, 6, 8]]).all()
+    for i in range(2):
+        simspark_writer.write(tmp_path / f"m{i}.log.gz", jax.tree.map(lambda a: a[i], frames), ("home", "away"))
+    measured, names, skipped = scout.log_measures(((str(p), None) for p in sorted(tmp_path.glob("*.log.gz"))), "right")
+    assert not skipped and len(names) == 2
+    np.testing.assert_allclose(measured, direct, rtol=5e-3, atol=1e-3)  # the log keeps positions to the millimetre
+    # the other side, and by the team's name in the log
+    left, _, _ = scout.log_measures([(str(tmp_path / "m0.log.gz"), None)], "home")
+    np.testing.assert_allclose(left[0], np.asarray(play_style.measure_matches(frames, engine.decision_dt, side=0))[0], rtol=5e-3, atol=1e-3)
+
+
+def test_a_fit_recovers_a_style_that_plays_like_the_logs(engine):
+    true = np.asarray(imitation("wings"))
+    logs_measures = scout.simulate(engine, true[None], 32, 120.0, 99, 7, 0)[0]  # 32 "logs" of a known style
+    fs = scout.FitSettings(generations=6, population=10, matches=10, check_matches=32, probe_matches=8)
+    fitted = scout.fit(engine, logs_measures, fs, seed=0)
+    start = scout.distance(scout.simulate(engine, np.asarray(SPACE.x_seed)[None], 10, 120.0, 0, 5, 0), fitted["target"], fitted["scale"])
+    assert fitted["distance"] < 0.3 < start[0], (fitted["distance"], start)
+    c = scout.check(engine, logs_measures, fitted["style"], fs)
+    assert sum(r["agree"] for r in c["measures"]) >= 5, c["measures"]  # a small budget: 9 of 11 with 8 generations of 12 matches
+    assert len(c["dimensions"]) == SPACE.dim
+
+
+def test_scout_writes_a_style_file_that_names_a_team(tmp_path):
+    lg = tmp_path / "logs"
+    r = feaso("match", "--home", "base", "--opponent", "swarm", "--matches", "6", "--seconds", "70", "--logs", str(lg))
+    assert r.returncode == 0, r.stderr
+    out = tmp_path / "scouted"
+    r = feaso("scout", str(lg), str(DATA), "--side", "right", "--out", str(out), "--generations", "2", "--population", "4",
+              "--matches", "3", "--seconds", "60", "--check-matches", "6")
+    assert r.returncode == 0, r.stderr
+    assert "sparkmonitor.log.gz: the right side has 0 players" in r.stderr and "demo.log.gz: too short" in r.stderr
+    style = json.loads((out / "opponent.json").read_text())
+    assert style["team"] == "styles" and set(style) == {"team", *SPACE.names}
+    report = json.loads((out / "scout.json").read_text())
+    assert len(report["logs"]) == 6 and {s["log"] for s in report["skipped"]} >= {str(DATA / "demo.log.gz")}
+    assert [m["measure"] for m in report["check"]["measures"]] == list(play_style.MEASURES)
+    assert "Not identified by these logs" in (out / "scout.md").read_text() and (out / "scout.png").stat().st_size > 1000
+    r = feaso("match", "--opponent", str(out / "opponent.json"), "--matches", "2", "--seconds", "20")
+    assert r.returncode == 0, r.stderr  # the style plays wherever a team is named
+
+
+def test_no_usable_log_is_one_line_and_exit_2(tmp_path):
+    r = feaso("scout", str(DATA), "--side", "right", "--out", str(tmp_path / "x"))
+    assert r.returncode == 2 and not (tmp_path / "x").exists()
+    errors = [line for line in r.stderr.splitlines() if "error" in line]
+    assert len(errors) == 1 and "no usable log of side 'right'" in errors[0], r.stderr
+    assert "Traceback" not in r.stderr and "goalieTeam_0.rcg.gz: the right side has 1 player" in r.stderr
+    r = feaso("scout", str(DATA / "sparkmonitor.log.gz"), "--side", "Nobody", "--out", str(tmp_path / "y"))
+    assert r.returncode == 2 and "team 'Nobody' does not play in it" in r.stderr
+
