@@ -232,7 +232,8 @@ def figure(record: dict, path: Path) -> Path:
     ax.plot(x[p, 0], y[p, 0], "o", markersize=16, markerfacecolor="none", markeredgecolor="black", label="picked")
     ax.set_xlabel(MEASURES[mx])
     ax.set_ylabel(MEASURES[my])
-    ax.set_title(f"Front against {', '.join(record['opponents'])}, {rows[0]['measures'][mx]['n']} fresh matches each")
+    ax.set_title(f"The raced front: {rows[0]['measures'][mx]['n']} fresh matches each\nagainst {', '.join(record['opponents'])}",
+                 fontsize=10)
     ax.legend(fontsize=8)
     fig.tight_layout()
     _save(fig, path)

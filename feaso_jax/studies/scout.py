@@ -252,3 +252,31 @@ def figure(checked: dict, path) -> None:
     ax.legend(fontsize=8)
     fig.tight_layout()
     _save(fig, path)
+
+
+def recovery(engine, points: int, logs: int, fs: FitSettings = FitSettings(), seed: int = 0, on_point=None) -> dict:
+    """Parameter recovery: ``points`` styles drawn uniformly from the box, each measured on ``logs``
+    simulated matches of ``fs.seconds`` against ``fs.home`` (the logs: an engine match and its
+    SimSpark log give the same measures), fitted back (``fit``) and checked (``check``). Returns
+    per point the true and the fitted style, the distance, the measures that agree and the
+    dimensions the logs cannot identify, and over the points how often each measure agrees and
+    each dimension is identified."""
+    truth = np.asarray(SPACE.random(jax.random.fold_in(jax.random.PRNGKey(seed), SCOUT_STREAM), points))
+    rows = []
+    for p in range(points):
+        measured = simulate(engine, truth[p][None], logs, fs.seconds, seed, 8 + p, 0, fs.home)[0]
+        fitted = fit(engine, measured, fs, seed + 1 + p)
+        c = check(engine, measured, fitted["style"], fs, seed + 1 + p)
+        given = [r for r in c["measures"] if r["given"]]
+        rows.append({"true": dict(zip(SPACE.names, truth[p].tolist())), "fitted": dict(zip(SPACE.names, fitted["style"].tolist())),
+                     "distance": fitted["distance"], "agree": [r["measure"] for r in given if r["agree"]],
+                     "disagree": [r["measure"] for r in given if not r["agree"]],
+                     "not_identified": [d["dimension"] for d in c["dimensions"] if not d["identified"]]})
+        if on_point is not None:
+            on_point(p, rows[-1])
+    return {
+        "points": points, "logs": logs, "settings": dataclasses.asdict(fs), "seed": seed, "rows": rows,
+        "agree_share": {m: float(np.mean([m in r["agree"] for r in rows])) for m in play_style.MEASURES},
+        "all_agree": int(sum(not r["disagree"] for r in rows)),
+        "identified_share": {d: float(np.mean([d not in r["not_identified"] for r in rows])) for d in SPACE.names},
+    }

@@ -1,0 +1,49 @@
+"""Scouting's parameter recovery: styles drawn from the attack-style space, measured on simulated
+logs, fitted back by ``feaso scout``'s fit and checked (``studies.scout.recovery``). Prints one
+JSON document: per point the true and fitted style, the measures that agree with the logs, the
+dimensions the logs cannot identify; over the points, each measure's share of agreement.
+
+    python perf/scout_recovery.py --points 20 --logs 40
+"""
+
+from __future__ import annotations
+
+import feaso_jax
+
+feaso_jax.configure_cpu()  # the CLI's CPU set-up, before the engine's modules start JAX
+
+import argparse
+import json
+import sys
+import time
+
+import jax
+
+from feaso_jax import compile_cache
+from feaso_jax.engine.model import load_engine
+from feaso_jax.engine.params import EngineParams
+from feaso_jax.studies import scout
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--points", type=int, default=20)
+    ap.add_argument("--logs", type=int, default=40, help="simulated logs per style")
+    ap.add_argument("--generations", type=int, default=12)
+    ap.add_argument("--population", type=int, default=12)
+    ap.add_argument("--matches", type=int, default=16, help="matches per style and generation of the fit")
+    ap.add_argument("--seconds", type=float, default=120.0)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+    compile_cache.enable()
+    fs = scout.FitSettings(generations=args.generations, population=args.population, matches=args.matches, seconds=args.seconds)
+    start = time.time()
+    out = scout.recovery(load_engine(EngineParams()), args.points, args.logs, fs, args.seed,
+                         on_point=lambda p, r: print(f"point {p}: distance {r['distance']:.3f}, disagree {r['disagree']}, "
+                                                     f"not identified {r['not_identified']} ({time.time() - start:.0f} s)",
+                                                     file=sys.stderr, flush=True))
+    print(json.dumps({"device": jax.devices()[0].device_kind, "seconds": time.time() - start, **out}, indent=1))
+
+
+if __name__ == "__main__":
+    main()
