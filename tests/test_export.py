@@ -167,10 +167,11 @@ def _test_balls():
 
 @pytest.mark.parametrize("name", shipped.names("strategy"))
 def test_every_shipped_strategy_is_inside_its_box_and_plays(capsys, name):
-    """A shipped evolved strategy (``--home NAME``) is a point of the home team's box other than
-    KKBase, and plays matches under its name."""
-    x = load_strategy(shipped.resolve(name, "strategy")).x
-    assert np.all(x >= HOME.space.lo) and np.all(x <= HOME.space.hi) and not np.array_equal(x, KKBASE)
+    """A shipped evolved strategy (``--home NAME``) is a point of its team's box (``koalas`` or
+    ``koalas-full``) other than KKBase, and plays matches under its name."""
+    strategy = load_strategy(shipped.resolve(name, "strategy"))
+    space, x = strategy.team.space, strategy.x
+    assert np.all(x >= space.lo) and np.all(x <= space.hi) and not np.array_equal(x, space.x_seed)
     code, out, err = feaso(capsys, "match", "--home", name, "--matches", "2", "--seconds", "5", "--json")
     assert code == 0, err
     assert len(json.loads(out)["per_match"]) == 2

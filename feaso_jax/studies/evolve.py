@@ -151,7 +151,9 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
             run_mod.write_front(out, front, arena.home)
         if check is not None:
             run_mod.write_adversary(out, check)
-        plots = run_figures(local, Path(out) / "plots", race, arena.home, check, front)
+        plots = run_figures(local, Path(out) / "plots", race, arena.home, check, None if front is None else front["pick"]["strategy"])
+        if front is not None:
+            plots.append(front_mod.figure(front, Path(out) / "plots" / "front.png"))
     return {"state": local, "race": race, "adversary": check, "front": front, "plots": plots}
 
 

@@ -213,9 +213,9 @@ def csv_text(record: dict, space) -> str:
 def figure(record: dict, path: Path) -> Path:
     """The raced contestants in the plane of the run's first two objectives' measures, with their
     confidence intervals: the raced front joined, KKBase's point marked, the pick circled."""
-    from feaso_jax.studies.plots import _pyplot, _save
+    from feaso_jax.studies.figures import pyplot, save
 
-    plt = _pyplot()
+    plt = pyplot()
     mx, my = record["objectives"][:2]
     rows = record["contestants"]
     get = lambda m: np.array([[r["measures"][m]["mean"], r["measures"][m]["low"], r["measures"][m]["high"]] for r in rows])
@@ -236,5 +236,5 @@ def figure(record: dict, path: Path) -> Path:
                  fontsize=10)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    _save(fig, path)
+    save(fig, path)
     return path

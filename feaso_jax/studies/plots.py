@@ -11,18 +11,8 @@ import numpy as np
 
 from feaso_jax.engine.field import FIELD
 from feaso_jax.files import atomic_output
-
-
-def _save(fig, path) -> None:
-    """Write ``fig`` to ``path`` whole or not at all (a full disk leaves the old figure), then
-    free it."""
-    plt = _pyplot()
-
-    try:
-        with atomic_output(path) as tmp:
-            fig.savefig(tmp, dpi=90)
-    finally:
-        plt.close(fig)
+from feaso_jax.studies.figures import pyplot as _pyplot
+from feaso_jax.studies.figures import save as _save
 
 
 def _pitch(ax):
@@ -79,15 +69,6 @@ def formation_figure(team, strategy, balls, path, title="KKBase"):
     fig.tight_layout()
     _save(fig, path)
     return path
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def bsf_asf_figure(rows, path, race=None):
@@ -391,11 +372,11 @@ def adversary_figure(record: dict, path):
     return path
 
 
-def run_figures(state, plot_dir, race, home, adversary=None, front=None):
+def run_figures(state, plot_dir, race, home, adversary=None, best=None):
     """All of a run's figures (called when `feaso evolve` ends) for its ``home`` team, the
-    answer being the race's winner when there was a race, the front's pick for a
-    multi-objective run, else the best-so-far, and the adversary's check and the raced front
-    when the run had them. Returns the files written."""
+    answer being ``best`` when given (a multi-objective run's pick), else the race's winner when
+    there was a race, else the best-so-far, and the adversary's check when the run had one.
+    Returns the files written."""
     import jax
 
     from feaso_jax.studies.run_dir import history_rows
@@ -403,14 +384,12 @@ def run_figures(state, plot_dir, race, home, adversary=None, front=None):
     plot_dir.mkdir(parents=True, exist_ok=True)
     h = jax.device_get(state.history)
     g = int(state.generation)
-    best = race["winner"]["strategy"] if race is not None else front["pick"]["strategy"] if front is not None else h.best
-    if front is not None:
-        from feaso_jax.studies.front import figure as front_figure
+    if best is None:
+        best = h.best if race is None else race["winner"]["strategy"]
     return [
         bsf_asf_figure(history_rows(state), plot_dir / "bsf_asf.png", race),
         strategy_bars_figure(best, home.space, plot_dir / "best_vs_seed.png"),
         population_figure(h.population, h.fitness, sorted({0, g}), plot_dir / "population.png", home.space),
         formation_figure(home, best, [(-10.0, 5.0), (-3.0, -4.0), (6.0, 0.0)], plot_dir / "formation.png", title="evolved"),
         *([adversary_figure(adversary, plot_dir / "adversary.png")] if adversary is not None else []),
-        *([front_figure(front, plot_dir / "front.png")] if front is not None else []),
     ]

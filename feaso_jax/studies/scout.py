@@ -233,9 +233,9 @@ def markdown(result: dict, names: list[str], skipped: list) -> str:
 def figure(checked: dict, path) -> None:
     """The logs' and the model's mean of every measure side by side with their CIs, each measure
     in units of the logs' mean (1 = the logs)."""
-    from feaso_jax.studies.plots import _pyplot, _save
+    from feaso_jax.studies.figures import pyplot, save
 
-    plt = _pyplot()
+    plt = pyplot()
     rows = [r for r in checked["measures"] if r["given"]]
     fig, ax = plt.subplots(figsize=(8.0, 3.8))
     for i, r in enumerate(rows):
@@ -251,7 +251,7 @@ def figure(checked: dict, path) -> None:
     ax.set_title(f"{checked['logs']} logs against the fitted style ({checked['matches']} matches); * disagree")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    _save(fig, path)
+    save(fig, path)
 
 
 def recovery(engine, points: int, logs: int, fs: FitSettings = FitSettings(), seed: int = 0, on_point=None) -> dict:
