@@ -161,8 +161,11 @@ def load(path) -> dict:
         if not isinstance(record, dict) or not isinstance(record["contestants"], list) or not record["contestants"]:
             raise ValueError
         for row in record["contestants"]:
-            [row["measures"][m]["mean"] for m in MEASURED], len(row["strategy"])
-        record["home"]
+            if not isinstance(row["strategy"], list) or not all(isinstance(row["measures"][m]["mean"], (int, float))
+                                                                for m in MEASURED):
+                raise ValueError
+        if not isinstance(record["home"], str):
+            raise ValueError
     except (ValueError, KeyError, TypeError):
         raise UserError(f"{file}: not a front file of `feaso evolve` (front.json)") from None
     return record
