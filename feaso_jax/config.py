@@ -127,8 +127,9 @@ class CMAESConfig:
 @dataclasses.dataclass(frozen=True)
 class NSGA2Config:
     objectives: tuple[str, ...] = ("goals_against", "goals_for")
-    """The per-match measures the front is made of, each mean per match (``feaso objectives``
-    lists them; goals against is minimised, the others maximised); two or more."""
+    """The per-match measures the front is made of, each mean per match: two or more of
+    goals_against and possession_against (minimised), goals_for, goal_difference, points, fitness
+    and out_of_danger (``engine.stats.OBJECTIVES``, the benchmark's measures)."""
     population: int = 16
     """Individuals kept between generations; as many offspring are made each generation (even)."""
     crossover_eta: float = 15.0

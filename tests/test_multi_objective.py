@@ -146,6 +146,14 @@ def test_objectives_are_the_measures_in_the_sense_an_optimizer_maximises():
     np.testing.assert_array_equal(v[:, 1:], np.stack([m["goals_for"], m["goal_difference"], m["points"]], axis=1))
 
 
+def test_picks_measures_are_the_front_races():
+    from feaso_jax.cli.pick import MEASURE_NAMES
+    from feaso_jax.engine.stats import OBJECTIVES
+
+    assert MEASURE_NAMES == front.MEASURED and set(front.MEASURED) <= set(OBJECTIVES)
+    assert front.measured(("goals_against", "possession_against")) == (*front.MEASURED, "possession_against")
+
+
 def test_pick_keeps_to_its_constraint():
     def row(name, ga, gf):
         return {"name": name, "strategy": [0.0], "measures": {m: {"mean": v} for m, v in

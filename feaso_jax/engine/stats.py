@@ -195,23 +195,17 @@ def per_match(stats, params: FitnessParams) -> dict[str, np.ndarray]:
     }
 
 
-OBJECTIVES = {
-    "goals_against": "goals against per match (minimised)",
-    "goals_for": "goals for per match",
-    "goal_difference": "goal difference per match",
-    "points": "points per match: 3 a win, 1 a draw, 0 a loss",
-    "fitness": "fitness f(x) per match (Eq. 4)",
-    "possession": "possession (the nearest player is a home player), fraction",
-    "out_of_danger": "out-of-danger ratio C_LR2 / (C_LR1 + C_LR2)",
-}
-"""The per-match measures a multi-objective run (``[nsga2] objectives``) can be told, each
-maximised except goals against."""
-MINIMISED = frozenset({"goals_against"})
+OBJECTIVES = {name: MEASURES[name] for name in ("goals_against", "goals_for", "goal_difference", "points", "fitness",
+                                               "possession_against", "out_of_danger")}
+"""The per-match measures (``MEASURES``) a multi-objective run (``[nsga2] objectives``) can be
+told: the same names and values a benchmark and a front race report."""
+MINIMISED = frozenset({"goals_against", "possession_against"})
+"""The measures whose smaller value is the better (an optimizer is told them negated)."""
 
 
 def objective_values(stats: MatchStats, names: tuple[str, ...], params: FitnessParams = FitnessParams()):
     """(..., len(names)) float32: each of ``OBJECTIVES`` ``names`` per match, in the sense an
-    optimizer maximises (a minimised measure negated). Jittable."""
+    optimizer maximises (a minimised measure negated): ``per_match``'s values, jittable."""
     terms = fitness_terms(stats, params)
     home, away = stats.goals[..., 0].astype(jnp.float32), stats.goals[..., 1].astype(jnp.float32)
     values = {
@@ -220,7 +214,7 @@ def objective_values(stats: MatchStats, names: tuple[str, ...], params: FitnessP
         "goal_difference": home - away,
         "points": jnp.where(home > away, 3.0, jnp.where(home == away, 1.0, 0.0)),
         "fitness": fitness_total(terms),
-        "possession": terms["possession"],
+        "possession_against": 1.0 - terms["possession"],
         "out_of_danger": terms["out_of_danger"],
     }
     return jnp.stack([-values[n] if n in MINIMISED else values[n] for n in names], axis=-1).astype(jnp.float32)

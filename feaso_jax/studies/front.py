@@ -37,7 +37,8 @@ FRONT_STREAM = 0xF407_0000
 """First index of the front race's match keys (seed, FRONT_STREAM, 0, opponent, i): above any
 generation number, apart from the race's and the confirmation's streams."""
 MEASURED = ("goals_against", "goals_for", "goal_difference", "points", "fitness")
-"""What the front race reports per contestant (``engine.stats.MEASURES``), each a mean per match."""
+"""What the front race reports per contestant (``engine.stats.MEASURES``), each a mean per match,
+and the run's objectives besides (``measured``)."""
 DEFAULT_AIM, DEFAULT_NO_WORSE = "goal_difference", ("goals_against",)
 
 
@@ -58,10 +59,16 @@ def contestants(state, space, objectives: tuple[str, ...]) -> tuple[np.ndarray, 
     return np.stack(strategies), names
 
 
+def measured(objectives) -> tuple[str, ...]:
+    """The measures a front race of a run with these ``objectives`` reports: ``MEASURED``, then any
+    objective not among them."""
+    return MEASURED + tuple(o for o in objectives if o not in MEASURED)
+
+
 def _identity(arena: Arena, strategies, names, objectives, matches, seed, params) -> str:
     return files.identity(strategies, [arena.home.name, list(arena.opponent_names), arena.styles, arena.seconds,
-                                       repr(arena.engine.params), names, list(objectives), list(MEASURED), matches, seed,
-                                       repr(params), "front"])
+                                       repr(arena.engine.params), names, list(objectives), list(measured(objectives)), matches,
+                                       seed, repr(params), "front"])
 
 
 def race_front(arena: Arena, strategies, names: list[str], objectives: tuple[str, ...], matches: int, seed: int,
@@ -74,25 +81,26 @@ def race_front(arena: Arena, strategies, names: list[str], objectives: tuple[str
     if not np.array_equal(strategies[0], np.asarray(arena.home.space.x_seed, np.float32)):
         raise ValueError("row 0 of a front race must be the home team's seed (KKBase), the reference")
     identity = _identity(arena, strategies, names, objectives, matches, seed, params)
-    played = _load(progress, identity)
+    reported = measured(objectives)
+    played = _load(progress, identity, reported)
     for i in range(len(strategies)):
         if i < len(played):
             continue
         if on_contestant is not None:
             on_contestant(i, len(strategies))
-        got = play_common(arena, strategies[i:i + 1], matches, FRONT_STREAM, 0, seed, params, MEASURED)
-        played.append({m: got[m][0].reshape(-1).tolist() for m in MEASURED})
+        got = play_common(arena, strategies[i:i + 1], matches, FRONT_STREAM, 0, seed, params, reported)
+        played.append({m: got[m][0].reshape(-1).tolist() for m in reported})
         if progress is not None and writes:
             files.keep(progress, identity, {"played": played})
     return _record(arena, strategies, names, objectives, matches, seed, played)
 
 
-def _load(progress: Path | None, identity: str) -> list:
+def _load(progress: Path | None, identity: str, reported) -> list:
     if progress is None:
         return []
     try:
         saved = files.kept(Path(progress), identity)
-        return [] if saved is None else [{m: list(p[m]) for m in MEASURED} for p in saved["played"]]
+        return [] if saved is None else [{m: list(p[m]) for m in reported} for p in saved["played"]]
     except (ValueError, KeyError, TypeError) as e:
         warnings.warn(f"{progress} is unreadable ({type(e).__name__}); the front race starts again", stacklevel=2)
         return []
@@ -103,15 +111,16 @@ def _signed(measure: str, value):
 
 
 def _record(arena, strategies, names, objectives, matches, seed, played) -> dict:
-    per = [{m: np.asarray(p[m], np.float64) for m in MEASURED} for p in played]
+    reported = measured(objectives)
+    per = [{m: np.asarray(p[m], np.float64) for m in reported} for p in played]
     means = np.array([[_signed(o, per[i][o].mean()) for o in objectives] for i in range(len(per))])
     on_front = pareto.front_mask(means)
     rows = []
     for i, name in enumerate(names):
         rows.append({
             "name": name, "strategy": strategies[i].tolist(), "on_front": bool(on_front[i]),
-            "measures": {m: significance.mean_ci(per[i][m]) for m in MEASURED},
-            "versus_kkbase": {m: significance.compare(per[i][m], per[0][m]) for m in MEASURED} if i else None,
+            "measures": {m: significance.mean_ci(per[i][m]) for m in reported},
+            "versus_kkbase": {m: significance.compare(per[i][m], per[0][m]) for m in reported} if i else None,
         })
     front = [i for i in range(len(names)) if on_front[i] and i]
     record = {
@@ -174,14 +183,15 @@ def load(path) -> dict:
 def markdown(record: dict) -> str:
     """The front race as Markdown: every contestant's measures and difference to KKBase."""
     n = record["contestants"][0]["measures"]["goals_against"]["n"]
+    reported = measured(record["objectives"])
     lines = [f"# Front of {len(record['contestants']) - 1} strategies against {', '.join(record['opponents'])}", "",
              f"Objectives: {', '.join(record['objectives'])}. Re-measured on {n} fresh matches of {record['seconds']:g} s "
              f"per contestant (the run did not select on them); KKBase plays the same matches.", "",
-             "| contestant | on the front | " + " | ".join(MEASURES[m] for m in MEASURED) + " |",
-             "| --- | --- |" + " --- |" * len(MEASURED)]
+             "| contestant | on the front | " + " | ".join(MEASURES[m] for m in reported) + " |",
+             "| --- | --- |" + " --- |" * len(reported)]
     for row in record["contestants"]:
         cells = []
-        for m in MEASURED:
+        for m in reported:
             x, v = row["measures"][m], row["versus_kkbase"]
             cells.append(f"{x['mean']:.3f}" + ("" if v is None else f" ({v[m]['mean_difference']:+.3f}, "
                                                                    f"p {significance.format_p(v[m]['paired']['p'], 'nan')})"))
@@ -199,13 +209,13 @@ def csv_text(record: dict, space) -> str:
     its strategy's parameters."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    head = ["name", "on_front", "picked"]
-    for m in MEASURED:
+    head, reported = ["name", "on_front", "picked"], measured(record["objectives"])
+    for m in reported:
         head += [m, f"{m}_low", f"{m}_high", f"{m}_difference", f"{m}_p"]
     w.writerow(head + list(space.names))
     for i, row in enumerate(record["contestants"]):
         cells = [row["name"], int(row["on_front"]), int(i == record["pick"]["index"])]
-        for m in MEASURED:
+        for m in reported:
             x, v = row["measures"][m], (row["versus_kkbase"] or {}).get(m)
             cells += [f"{x['mean']:.6g}", f"{x['low']:.6g}", f"{x['high']:.6g}",
                       "" if v is None else f"{v['mean_difference']:.6g}", "" if v is None else f"{v['paired']['p']:.3g}"]
