@@ -24,3 +24,10 @@ ALGORITHMS = {"feaso": ga, "es": es, "cmaes": cmaes, "nsga2": nsga2}
 
 def get(name: str):
     return ALGORITHMS[name]
+
+
+def objectives_of(cfg) -> tuple[str, ...]:
+    """The measures ``cfg``'s optimizer is told per match when it optimises several (its
+    ``objectives(cfg)``), or () for one told Eq. 4's fitness."""
+    alg = get(cfg.ea.algorithm)
+    return alg.objectives(cfg) if hasattr(alg, "objectives") else ()

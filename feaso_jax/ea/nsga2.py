@@ -139,9 +139,12 @@ def step_tell(alg: NSGA2, s: NSGA2State, candidates, samples) -> NSGA2State:
 @dataclasses.dataclass
 class FrontState:
     search: NSGA2State
-    fitness: jax.Array  # (n,) the sum of each individual's objectives (the history's scalar)
-    seed_objectives: jax.Array  # (k,) X_seed's objectives in generation 0 (KKBase's point)
     history: History
+
+    @property
+    def fitness(self):
+        """(n,) the sum of each individual's objectives (the history's scalar)."""
+        return self.search.objectives.sum(-1)
 
     @property
     def population(self):
@@ -205,8 +208,7 @@ def ask_initial(cfg: Config, key):
 def tell_initial(cfg: Config, key, candidates, match_objectives) -> FrontState:
     s = init_tell(algorithm(cfg), key, candidates, _samples(match_objectives))
     fitness = s.objectives.sum(-1)
-    history = History.start(cfg.ea.generations, s.population, fitness, fitness[0], match_objectives[..., 0].size)
-    return FrontState(s, fitness, s.objectives[0], history)
+    return FrontState(s, History.start(cfg.ea.generations, s.population, fitness, fitness[0], match_objectives[..., 0].size))
 
 
 @functools.partial(jax.jit, static_argnums=0)
@@ -218,10 +220,9 @@ def ask(cfg: Config, s: FrontState):
 def tell(cfg: Config, s: FrontState, candidates, match_objectives) -> FrontState:
     alg = algorithm(cfg)
     samples = _samples(match_objectives)
-    new = step_tell(alg, s.search, candidates, samples)
-    fitness = new.objectives.sum(-1)
+    front = FrontState(step_tell(alg, s.search, candidates, samples), s.history)
     offspring = samples[: alg.offspring].mean(-1).sum(-1)
-    history = s.history.record(new.generation, new.population, fitness, candidates[: alg.offspring], offspring,
+    history = s.history.record(front.generation, front.population, front.fitness, candidates[: alg.offspring], offspring,
                                match_objectives[..., 0].size)
-    return FrontState(new, fitness, s.seed_objectives, history)
+    return FrontState(front.search, history)
 

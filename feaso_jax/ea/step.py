@@ -11,7 +11,7 @@ import jax
 import numpy as np
 
 from feaso_jax.config import Config
-from feaso_jax.ea import get
+from feaso_jax.ea import get, objectives_of
 from feaso_jax.evaluation import pfem
 from feaso_jax.evaluation.pfem import Arena, match_inputs
 
@@ -27,7 +27,7 @@ def defence_plan(cfg: Config, seed: int, key, state, arena: Arena, archive=None)
     else:
         cands, g, tell, first = alg.ask(cfg, state), state.generation + 1, alg.tell, state
     inputs = match_inputs(cfg.evaluation, np.int32(seed), g, cands, archive)
-    names = alg.objectives(cfg) if hasattr(alg, "objectives") else ()
+    names = objectives_of(cfg)
     return cands, inputs, lambda stats: tell_state(cfg, arena.mesh, tell, names, first, cands, stats, arena.reference)
 
 

@@ -21,7 +21,7 @@ import jax
 import numpy as np
 
 from feaso_jax.config import Config
-from feaso_jax.ea import get
+from feaso_jax.ea import get, objectives_of
 from feaso_jax.ea.generation import Run, advance, state_shape
 from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.errors import UserError
@@ -128,10 +128,11 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
     race, front, params = None, None, FitnessParams(cfg.evaluation.penalty_fraction)
     if cfg.adversary.population:  # the race plays the final hall of fame too
         arena = dataclasses.replace(arena, archive=np.asarray(local.archive))
-    if hasattr(get(cfg.ea.algorithm), "objectives"):  # a front: every member of it re-measured
-        strategies, names = front_mod.contestants(local, arena.home.space, cfg.nsga2.objectives)
+    objectives = objectives_of(cfg)
+    if objectives:  # a front: every member of it re-measured
+        strategies, names = front_mod.contestants(local, arena.home.space, objectives)
         hooks.say(f"front of {len(names) - 1} strategies and KKBase on {cfg.race.confirm_matches} fresh matches each per opponent ...")
-        front = front_mod.race_front(arena, strategies, names, cfg.nsga2.objectives, cfg.race.confirm_matches, seed, params,
+        front = front_mod.race_front(arena, strategies, names, objectives, cfg.race.confirm_matches, seed, params,
                                      progress=Path(out) / run_mod.FRONT_PROGRESS, writes=primary,
                                      on_contestant=hooks.front)
     elif cfg.race.candidates:

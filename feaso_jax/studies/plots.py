@@ -11,8 +11,7 @@ import numpy as np
 
 from feaso_jax.engine.field import FIELD
 from feaso_jax.files import atomic_output
-from feaso_jax.studies.figures import pyplot as _pyplot
-from feaso_jax.studies.figures import save as _save
+from feaso_jax.studies.figures import pyplot, save
 
 
 def _pitch(ax):
@@ -53,7 +52,7 @@ def formation_figure(team, strategy, balls, path, title="KKBase"):
 
     vector = jnp.asarray(strategy, jnp.float32)  # one jitted call for every panel: op by op it took seconds
     every = np.asarray(jax.jit(jax.vmap(lambda b: formation_targets(team, vector, b)))(jnp.asarray(balls, jnp.float32)))
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(balls), figsize=(5.2 * len(balls), 3.9), squeeze=False)
     for ax, ball, targets in zip(axes[0], balls, every):
         _pitch(ax)
@@ -67,7 +66,7 @@ def formation_figure(team, strategy, balls, path, title="KKBase"):
         ax.set_title(f"ball at ({ball[0]:g}, {ball[1]:g}) m", fontsize=10)
     fig.suptitle(f"{title}: role targets (home attacks to the right; dashed: ball to own goal)", fontsize=11)
     fig.tight_layout()
-    _save(fig, path)
+    save(fig, path)
     return path
 
 
@@ -75,7 +74,7 @@ def bsf_asf_figure(rows, path, race=None):
     """Paper Fig. 9: best-so-far and average-so-far fitness per generation, with KKBase's; after
     a race (``studies.race``), the winner's and KKBase's mean fitness on the fresh confirmation
     matches, with the winner's confidence interval, at the right end."""
-    plt = _pyplot()
+    plt = pyplot()
     g = [r["generation"] for r in rows]
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     ax.plot(g, [r["bsf"] for r in rows], "o-", label="best so far (BSF)")
@@ -92,14 +91,14 @@ def bsf_asf_figure(rows, path, race=None):
     ax.legend()
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    _save(fig, path)
+    save(fig, path)
     return path
 
 
 def strategy_bars_figure(best, space, path):
     """Paper Fig. 13: the evolved strategy next to the seed of its ``space``, gene by gene, with
     the difference."""
-    plt = _pyplot()
+    plt = pyplot()
     best, seed = np.asarray(best), np.asarray(space.x_seed)
     x = np.arange(space.dim)
     fig, ax = plt.subplots(figsize=(7.5, 4.0))
@@ -111,7 +110,7 @@ def strategy_bars_figure(best, space, path):
     ax.set_ylabel(_unit_label(space))
     ax.legend()
     fig.tight_layout()
-    _save(fig, path)
+    save(fig, path)
     return path
 
 
@@ -122,7 +121,7 @@ def _unit_label(space) -> str:
 def population_figure(population, fitness, generations, path, space):
     """Paper Fig. 10: the population of two generations, each individual a line across the
     genes of ``space``, coloured by its fitness."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(generations), figsize=(5.5 * len(generations), 3.8), sharey=True, squeeze=False, layout="constrained")
     f_all = np.concatenate([np.asarray(fitness[g]) for g in generations])
     norm = plt.Normalize(np.nanmin(f_all), np.nanmax(f_all))
@@ -133,7 +132,7 @@ def population_figure(population, fitness, generations, path, space):
         ax.tick_params(axis="x", rotation=30)
     axes[0][0].set_ylabel(_unit_label(space))
     fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap="viridis"), ax=axes[0].tolist(), label="fitness")
-    _save(fig, path)
+    save(fig, path)
     return path
 
 
@@ -145,7 +144,7 @@ def benchmark_figure(tables, path):
 
     from feaso_jax.studies.benchmark import HOME_TEAMS
 
-    plt = _pyplot()
+    plt = pyplot()
     opponents = [t["opponent"] for t in tables]
     x = np.arange(len(opponents))
     width = 0.8 / len(HOME_TEAMS)
@@ -169,7 +168,7 @@ def benchmark_figure(tables, path):
                 ax.annotate(f"p={c['welch']['p']:.2g}", (i, top), ha="center", va="bottom", fontsize=7)
     axes[0].legend(fontsize=8)
     fig.tight_layout()
-    _save(fig, path)
+    save(fig, path)
     return path
 
 
@@ -180,7 +179,7 @@ def generalisation_figure(summary: dict, path):
     from feaso_jax.studies.generalisation import axes_that_matter
     from feaso_jax.teams.styles import STYLES
 
-    plt = _pyplot()
+    plt = pyplot()
     a, b = axes_that_matter(summary)
     rows = summary["per_style"]
     x = np.array([r["style"][a] for r in rows])
@@ -199,7 +198,7 @@ def generalisation_figure(summary: dict, path):
     ax.set_ylabel(f"{b} ({units[b]})")
     ax.set_title(f"{summary['styles']} fresh styles, {summary['matches_per_style']} matches each per team", fontsize=10)
     fig.tight_layout()
-    _save(fig, path)
+    save(fig, path)
     return path
 
 
@@ -209,7 +208,7 @@ def search_figure(races: dict, space, path):
     (middle), with 95 % CIs and the paired p (blue: better than KKBase, red: worse, grey: not
     resolved); and each winner's strategy next to KKBase's, gene by
     gene, inside the box's bounds (right), so a person sees where the better defences lie."""
-    plt = _pyplot()
+    plt = pyplot()
     opponents = list(races)
     y = np.arange(len(opponents))[::-1]
     fig, axes = plt.subplots(1, 3, figsize=(14.0, 0.6 * len(opponents) + 2.6), gridspec_kw={"width_ratios": (1, 1, 1.6)})
@@ -239,7 +238,7 @@ def search_figure(races: dict, space, path):
     ax.set_title("each race's winner", fontsize=10)
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
-    _save(fig, path)
+    save(fig, path)
     return path
 
 
@@ -247,7 +246,7 @@ def sweep_axis_figure(axis: str, lines: list[dict], path):
     """One swept axis (``sweep_report.axis_lines``): the EA's final BSF against KKBase's score
     in the same evaluation (left), and the gain of the run's best over KKBase on fresh matches
     (right), each as mean ± sd over the seeds, with every seed's value as a dot."""
-    plt = _pyplot()
+    plt = pyplot()
     xs = [p["x"] for line in lines for p in line["points"]]
     numeric = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in xs)
     ticks = list(dict.fromkeys(xs)) if not numeric else None
@@ -279,7 +278,7 @@ def sweep_axis_figure(axis: str, lines: list[dict], path):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     fig.tight_layout()
-    _save(fig, path)
+    save(fig, path)
     return path
 
 
@@ -287,7 +286,7 @@ def landscape_figure(panels: dict, xs, ys, x_name: str, y_name: str, marks: dict
     """Heatmaps of a 2-D strategy slice (``feaso_jax.studies.landscape``): one panel per
     {title: (len(ys), len(xs)) array}, with ``marks`` {label: (x, y)} (KKBase, an evolved
     strategy) drawn on every panel."""
-    plt = _pyplot()
+    plt = pyplot()
     cols = min(len(panels), 2)
     rows = -(-len(panels) // cols)
     fig, axes = plt.subplots(rows, cols, figsize=(5.0 * cols, 4.0 * rows), squeeze=False, layout="constrained")
@@ -304,7 +303,7 @@ def landscape_figure(panels: dict, xs, ys, x_name: str, y_name: str, marks: dict
     for ax in list(axes.flat)[len(panels):]:
         ax.axis("off")
     axes[0][0].legend(fontsize=8, loc="upper right")
-    _save(fig, path)
+    save(fig, path)
     return path
 
 
@@ -317,7 +316,7 @@ def replay_gif(frames, path, title="", seconds_per_image=0.5, fps=10):
     from feaso_jax.engine import playmodes as pm
     from feaso_jax.engine.model import N_PER_TEAM
 
-    plt = _pyplot()
+    plt = pyplot()
     t = np.asarray(frames.time)
     dt = float(t[1] - t[0]) if len(t) > 1 else 1.0
     idx = np.arange(0, len(t), max(1, round(seconds_per_image / dt)))
@@ -350,7 +349,7 @@ def adversary_figure(record: dict, path):
     """The adversary's check (``studies.adversary_report``): KKBase's goals against per match
     against the archive and fresh styles with their CIs, and each generation's best attack's
     goals per match against the defences it played."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, (left, right) = plt.subplots(1, 2, figsize=(9.6, 3.8))
     rows = [("archive", record["kkbase_vs_archive"], "#c0392b"), ("fresh styles", record["kkbase_vs_fresh"], "#7f8c8d")]
     for i, (_, s, colour) in enumerate(rows):
@@ -368,7 +367,7 @@ def adversary_figure(record: dict, path):
     right.set_title("the adversary against the current defences", fontsize=10)
     right.grid(alpha=0.3)
     fig.tight_layout()
-    _save(fig, path)
+    save(fig, path)
     return path
 
 

@@ -134,7 +134,8 @@ def _cmaes_config(fs: FitSettings) -> config_mod.Config:
 
 def fit(engine, measures: np.ndarray, fs: FitSettings = FitSettings(), seed: int = 0, on_generation=None) -> dict:
     """The style that plays like the logs' ``measures`` (n, K) (module doc). Returns {"style" (13,),
-    "distance" (its distance on fresh matches), "history": [(generation, best distance)]}."""
+    "distance" (its distance on fresh matches), "history": [(generation, best distance)],
+    "target" and "scale" (K,): the logs' means and spreads the distance is taken in}."""
     import warnings
 
     with warnings.catch_warnings():

@@ -24,8 +24,9 @@ danger_x        m     the taker clears while the ball is behind this x (-7.5: Le
 =============== ===== ==========================================================================
 
 At its seed the team is KKBase, the ``koalas`` team playing Table 1's seed: every match of
-the two is the same (``tests/test_full_team.py``). Its ``koalas`` part is a ``koalas`` strategy:
-``defence`` gives it, and a defence exported from a full strategy is the nine distances.
+the two is the same (``tests/test_full_team.py``). Its first nine numbers are a ``koalas``
+strategy (``defence``), and a ``koalas`` strategy is a full one with KKBase's attack
+(``with_attack``).
 """
 
 from __future__ import annotations

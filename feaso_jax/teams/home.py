@@ -26,9 +26,10 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from feaso_jax.engine.field import FIELD, clip_to_field, in_penalty_area
-from feaso_jax.engine.policy import LIVE_BALL, OUR_RESTART, StrategySpace, Team, TeamAction, behind_ball, nearest_player, with_player
+from feaso_jax.engine.field import FIELD, clip_to_field
+from feaso_jax.engine.policy import LIVE_BALL, OUR_RESTART, StrategySpace, Team, TeamAction, behind_ball, with_player
 from feaso_jax.engine.vectors import norm
+from feaso_jax.teams.opponents import taker
 from feaso_jax.teams.scripted import SHOT_AIM
 
 STRATEGY_NAMES = ("lm_x", "rm_x", "ld_x", "rd_x", "ld_dy", "rd_dy", "cd_ball", "ls_ball", "rs_ball")
@@ -114,12 +115,10 @@ def home_act(x, obs, key):
 def take_ball(obs, target, aim):
     """The koalas' ball taking: the player nearest the ball (the goalkeeper only while the ball is
     in its penalty area) walks behind it and kicks it to ``aim``; the others go to ``target``."""
-    keeper_may = in_penalty_area(obs.ball_pos)
-    available = ~obs.own_fallen & ((jnp.arange(11) != G) | keeper_may)
-    taker = nearest_player(obs.own_pos, obs.ball_pos, available)
+    i = taker(obs)
     takes = (obs.situation == LIVE_BALL) | (obs.situation == OUR_RESTART)
-    target = jnp.where(takes, with_player(target, taker, behind_ball(obs.ball_pos, aim, 0.3)), target)
-    kick = (jnp.arange(11) == taker) & takes
+    target = jnp.where(takes, with_player(target, i, behind_ball(obs.ball_pos, aim, 0.3)), target)
+    kick = (jnp.arange(11) == i) & takes
     return TeamAction(target=target, kick=kick, aim=jnp.broadcast_to(aim, (11, 2)))
 
 
