@@ -29,18 +29,19 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--points", type=int, default=20)
     ap.add_argument("--logs", type=int, default=40, help="simulated logs per style")
-    ap.add_argument("--generations", type=int, default=12)
-    ap.add_argument("--population", type=int, default=12)
-    ap.add_argument("--matches", type=int, default=16, help="matches per style and generation of the fit")
+    ap.add_argument("--table", type=int, default=1024, help="styles of the reference table")
+    ap.add_argument("--iterations", type=int, default=12)
+    ap.add_argument("--design", type=int, default=32, help="styles per iteration of the local search")
+    ap.add_argument("--matches", type=int, default=8, help="matches per design style")
     ap.add_argument("--seconds", type=float, default=120.0)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     compile_cache.enable()
-    fs = scout.FitSettings(generations=args.generations, population=args.population, matches=args.matches, seconds=args.seconds)
+    fs = scout.FitSettings(table=args.table, iterations=args.iterations, design=args.design, matches=args.matches, seconds=args.seconds)
     start = time.time()
     out = scout.recovery(load_engine(EngineParams()), args.points, args.logs, fs, args.seed,
                          on_point=lambda p, r: print(f"point {p}: distance {r['distance']:.3f}, disagree {r['disagree']}, "
-                                                     f"not identified {r['not_identified']} ({time.time() - start:.0f} s)",
+                                                     f"truth disagrees {r['true_disagree']}, not identified {r['not_identified']} ({time.time() - start:.0f} s)",
                                                      file=sys.stderr, flush=True))
     print(json.dumps({"device": jax.devices()[0].device_kind, "seconds": time.time() - start, **out}, indent=1))
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -12,8 +13,8 @@ from feaso_jax.errors import UserError
 DESCRIPTION = (
     "Scout a team from its match logs: measure how it plays (positions only: depth, length, width, "
     "possession, pressing, where it has the ball, flank use, speeds, goals) and fit the style of the "
-    "attack-style space whose simulated matches against KKBase play the same way (CMA-ES on the "
-    "distance between the logs' measures and the model's). Writes DIR/opponent.json (a style file: "
+    "attack-style space whose simulated matches against KKBase play the same way (a reference table of "
+    "simulated styles finds the region, a trust-region search on common-key designs the style). Writes DIR/opponent.json (a style file: "
     "a team wherever one is named), DIR/scout.md and DIR/scout.json (each measure: the logs', the "
     "model's, and whether they agree; the style dimensions the logs cannot identify)."
 )
@@ -21,7 +22,7 @@ DESCRIPTION = (
 
 EXAMPLES = [
     "feaso scout rival-logs/ --side RivalTeam --out scouted",
-    "feaso scout match1.log.gz match2.log.gz --side right --out scouted --generations 20",
+    "feaso scout match1.log.gz match2.log.gz --side right --out scouted --iterations 12",
     "feaso evolve --config scout_cpu --set 'evaluation.opponents=[\"scouted/opponent.json\"]'",
 ]
 """Command lines for its --help."""
@@ -33,11 +34,13 @@ def add(sub) -> None:
     s.add_argument("paths", nargs="+", metavar="LOG", help="SimSpark or .rcg logs (plain, .gz, .bz2), directories or archives")
     s.add_argument("--side", required=True, help="the scouted team: left, right, or its name in the logs")
     s.add_argument("--out", type=arg.path, required=True, help="a new (or empty) directory for the report and opponent.json")
-    s.add_argument("--generations", type=arg.positive_int, default=12, help="CMA-ES generations of the fit")
-    s.add_argument("--population", type=arg.bounded(int, lambda v: 4 <= v <= 1024, "expected an integer",
-                                                    "expected a population in [4, 1024], got {v}"), default=12,
-                   help="styles per generation")
-    s.add_argument("--matches", type=arg.positive_int, default=16, help="simulated matches per style and generation")
+    s.add_argument("--table", type=arg.positive_int, default=1024, help="styles of the reference table (a Sobol sample of the box)")
+    s.add_argument("--table-matches", type=arg.positive_int, default=4, help="matches of each reference-table style")
+    s.add_argument("--iterations", type=arg.positive_int, default=12, help="iterations of the local search")
+    s.add_argument("--design", type=arg.bounded(int, lambda v: 4 <= v <= 1024, "expected an integer",
+                                                "expected a design of [4, 1024] styles, got {v}"), default=32,
+                   help="styles played around the centre in each iteration")
+    s.add_argument("--matches", type=arg.positive_int, default=8, help="simulated matches of each design style")
     s.add_argument("--seconds", type=arg.positive_float, default=120.0, help="game time of each simulated match, s")
     s.add_argument("--check-matches", type=arg.positive_int, default=64, help="fresh matches of the fitted style for the report")
     s.add_argument("--seed", type=arg.seed, default=0, help="seed of the simulated matches")
@@ -63,17 +66,18 @@ def run(args) -> int:
     if not len(names):
         raise UserError(f"no usable log of side {args.side!r} among {len(skipped)} "
                         f"({'see the warnings' if skipped else 'no match logs found'})")
-    print(f"{len(names)} logs of {args.side}; fitting a style over {args.generations} generations ...", file=sys.stderr)
     engine = arg.engine(args.physics)
-    fs = scout.FitSettings(generations=args.generations, population=args.population, matches=args.matches,
-                           seconds=args.seconds, check_matches=args.check_matches)
-    fitted = scout.fit(engine, measures, fs, args.seed,
-                       on_generation=lambda g, d: print(f"generation {g}/{args.generations}: best distance {d:.3f}", file=sys.stderr))
+    fs = scout.FitSettings(table=args.table, table_matches=args.table_matches, iterations=args.iterations, design=args.design,
+                           matches=args.matches, seconds=args.seconds, check_matches=args.check_matches)
+    print(f"{len(names)} logs of {args.side}; a reference table of {fs.table} styles x {fs.table_matches} matches ...", file=sys.stderr)
+    table = scout.reference_table(engine, fs, args.seed)
+    fitted = scout.fit(engine, measures, fs, args.seed, table,
+                       on_iteration=lambda i, d: print(f"iteration {i + 1}/{fs.iterations}: distance {d:.3f}", file=sys.stderr))
     checked = scout.check(engine, measures, fitted["style"], fs, args.seed)
     result = {"side": args.side, "logs": names, "skipped": [{"log": n, "reason": r} for n, r in skipped],
               "fit": {"style": scout.style_dict(fitted["style"]), "distance": fitted["distance"], "history": fitted["history"],
-                      "settings": {"generations": fs.generations, "population": fs.population, "matches": fs.matches,
-                                   "seconds": fs.seconds, "seed": args.seed, "home": fs.home}},
+                      "start": scout.style_dict(fitted["start"]),
+                      "settings": {**dataclasses.asdict(fs), "seed": args.seed}},
               "check": checked}
     with files.atomic_directory(out) as tmp:
         (tmp / "opponent.json").write_text(json.dumps(result["fit"]["style"], indent=2) + "\n")

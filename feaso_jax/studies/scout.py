@@ -4,17 +4,31 @@
 1. ``log_measures``: every usable log of the team is reduced to the play-style measures of
    ``logs.play_style`` (positions only: a log has no kicks). A log that cannot be used (not a
    log, no play, too short, the side missing) is named with its reason and skipped.
-2. ``fit``: simulation-based fitting. CMA-ES (``ea.cmaes``, on the style box scaled to [0, 1])
-   searches for the style whose simulated matches against ``home`` (KKBase by default: the
-   defence a team's logs were recorded against, as near as we know it) give the logs' mean
-   measures. A candidate's distance is the mean over the measures of the squared difference
-   of its mean and the logs' mean, each in units of the logs' spread per match; every candidate
-   of a generation plays the same keys (common random numbers), and the fitted style is the best
-   by distance of the last generations' candidates after a re-measure on fresh matches.
+2. ``fit``: simulation-based fitting, against ``home`` (KKBase by default: the defence a
+   team's logs were recorded against, as near as we know it). A style's distance to the logs
+   is the mean over the measures of the squared gap between its mean and the logs' mean, each
+   in units of the logs' spread per match (``scales``).
+
+   a. A reference table (``reference_table``): a Sobol sample of the style box, a few matches
+      each, and a quadratic response surface of every measure over the box (``surrogate``).
+      It knows no log, so one table serves every team scouted with the same settings. The
+      surface's nearest style to the logs is the start: it finds the right region of a
+      13-dimensional box, not the last fraction of a spread (its error is about half a spread).
+   b. A noisy trust-region Gauss-Newton search from there: each iteration plays a Sobol design
+      of styles around the centre on common keys, fits every measure's mean and gradient at the
+      centre by least squares over the design (the regression averages the matches' noise
+      over all the design's points), and steps to the bounded least-squares solution of the
+      linearised gaps (``scipy.optimize.lsq_linear``) within the radius. A centre worse than
+      the best so far is left for the best, whose estimates are then pooled (one lucky
+      estimate does not stand for ever), and the radius shrinks.
+   c. The best few centres by their estimates are re-measured on fresh matches, and the best
+      of those is the fit (the winner's curse: the least distance of a noisy search is biased).
 3. ``check``: the fitted style on fresh matches, each measure's mean and CI beside the logs',
-   agreeing when Welch's test does not tell them apart at 5 %; and, per style dimension, whether
-   moving it across its range (the others at the fit) moves any measure by more than the logs'
-   CI: a dimension that moves none is one the logs cannot identify.
+   agreeing when Welch's test does not tell them apart at 5 % after Holm's adjustment over the
+   measures (a true style disagrees somewhere in about 5 % of checks, not in 1 - 0.95^11 = 43 %);
+   and, per style dimension, whether moving it across its range (the others at the fit) moves
+   any measure by more than the logs' CI: a dimension that moves none is one the logs cannot
+   identify.
 """
 
 from __future__ import annotations
@@ -26,8 +40,6 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from feaso_jax import config as config_mod
-from feaso_jax.ea import cmaes
 from feaso_jax.engine import rollout
 from feaso_jax.logs import play_style
 from feaso_jax.studies import significance
@@ -46,15 +58,18 @@ PAD = 1024
 
 @dataclasses.dataclass(frozen=True)
 class FitSettings:
-    """The fit's budget: CMA-ES generations and population, matches per candidate, their length
-    (s), the step size (a fraction of each style range), the fresh matches of the check and of
-    each dimension's probe, and the home side the styles play against."""
+    """The fit's budget: the reference table's styles and matches per style; the local search's
+    iterations, design points per iteration and matches per point, and its first trust radius (a
+    fraction of every style range); the matches' length (s); the fresh matches of the check and
+    of each dimension's probe; and the home side the styles play against."""
 
-    generations: int = 12
-    population: int = 12
-    matches: int = 16
+    table: int = 1024
+    table_matches: int = 4
+    iterations: int = 12
+    design: int = 32
+    matches: int = 8
+    radius: float = 0.3
     seconds: float = 120.0
-    sigma: float = 0.3
     check_matches: int = 64
     probe_matches: int = 16
     home: str = "base"
@@ -118,50 +133,158 @@ def distance(sim, target, scale):
     """(S,) each style's mean over the measures of ((its mean - the logs' mean) / the logs' spread)^2
     (``sim`` (S, matches, K)); measures the logs do not give are left out, and one the style's
     matches never give counts as 4 (two spreads away)."""
-    mean = np.nanmean(sim, axis=1)
+    return _distance(np.nanmean(sim, axis=1), target, scale)
+
+
+def _distance(mean, target, scale):
     ok = np.isfinite(target) & (scale > 0)
-    z = (mean[:, ok] - target[ok]) / scale[ok]
-    return np.nanmean(np.where(np.isnan(z), 2.0, z) ** 2, axis=1)
+    z = (mean[..., ok] - target[ok]) / scale[ok]
+    return np.nanmean(np.where(np.isnan(z), 2.0, z) ** 2, axis=-1)
 
 
-def _cmaes_config(fs: FitSettings) -> config_mod.Config:
-    return config_mod.Config(
-        ea=config_mod.EAConfig(algorithm="cmaes", generations=fs.generations),
-        evaluation=config_mod.EvaluationConfig(home=STYLES.name, opponents=("statue",), replicas=1, aggregate="mean"),
-        cmaes=config_mod.CMAESConfig(population=fs.population, sigma=fs.sigma),
-    )
+def _unit(z):
+    lo, hi = np.asarray(SPACE.lo), np.asarray(SPACE.hi)
+    return (lo + np.clip(z, 0.0, 1.0) * (hi - lo)).astype(np.float32)
 
 
-def fit(engine, measures: np.ndarray, fs: FitSettings = FitSettings(), seed: int = 0, on_generation=None) -> dict:
-    """The style that plays like the logs' ``measures`` (n, K) (module doc). Returns {"style" (13,),
-    "distance" (its distance on fresh matches), "history": [(generation, best distance)],
-    "target" and "scale" (K,): the logs' means and spreads the distance is taken in}."""
+TABLE_CHUNK = 128
+"""Styles of the reference table simulated per call (their recorded frames bound the memory)."""
+
+
+def reference_table(engine, fs: FitSettings = FitSettings(), seed: int = 0) -> dict:
+    """The reference table: ``fs.table`` styles spread over the box (a scrambled Sobol sequence,
+    ``scipy.stats.qmc``), each measured in ``fs.table_matches`` matches against ``fs.home``.
+    Returns {"z": (N, 13) the styles scaled to [0, 1], "measures": (N, m, K)}. It depends on
+    no log: one table serves every team scouted with the same settings."""
+    from scipy.stats import qmc
+
+    z = qmc.Sobol(SPACE.dim, scramble=True, seed=seed).random(fs.table)
+    chunks = [simulate(engine, _unit(z[i:i + TABLE_CHUNK]), fs.table_matches, fs.seconds, seed, 4, i, fs.home)
+              for i in range(0, fs.table, TABLE_CHUNK)]
+    return {"z": z, "measures": np.concatenate(chunks)}
+
+
+def _quadratic(z):
+    """Features of a quadratic response surface in the scaled box: 1, z_i, z_i z_j (i <= j)."""
+    i, j = np.triu_indices(z.shape[-1])
+    return np.concatenate([np.ones((*z.shape[:-1], 1)), z, z[..., i] * z[..., j]], axis=-1)
+
+
+RIDGE = 1e-2
+"""Ridge penalty of the reference table's response surface (its features are O(1) in the box)."""
+
+
+def surrogate(table: dict) -> np.ndarray:
+    """(F, K) a quadratic response surface of every measure's mean over the table's styles, fitted by
+    ridge least squares, per measure on the styles whose matches give it."""
+    mean = _nanmean(table["measures"], 1)
+    f = _quadratic(table["z"])
+    coef = np.zeros((f.shape[1], mean.shape[1]))
+    for k in range(mean.shape[1]):
+        ok = np.isfinite(mean[:, k])
+        a = f[ok]
+        coef[:, k] = np.linalg.solve(a.T @ a + RIDGE * np.eye(f.shape[1]), a.T @ mean[ok, k])
+    return coef
+
+
+def _nanmean(a, axis):
     import warnings
 
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # a measure no log gives: all-NaN means
-        target, scale = np.nanmean(measures, 0), np.nanstd(measures, 0, ddof=1) if len(measures) > 1 else np.nanstd(measures, 0)
-    scale = np.where(np.isfinite(scale) & (scale > 0), scale, np.nanmax(np.abs(measures), 0) * 0.1 + 1e-3)
-    cfg, key = _cmaes_config(fs), jax.random.PRNGKey(seed)
-    state, history, tried = None, [], []
+        warnings.simplefilter("ignore", RuntimeWarning)  # a measure no match gives: all-NaN means
+        return np.nanmean(a, axis)
+
+
+def scales(measures: np.ndarray, table: dict) -> np.ndarray:
+    """(K,) the units the distance is taken in: the logs' spread per match of every measure, but at
+    least a quarter of the table's pooled spread within a style (a measure the logs show as
+    constant, a team that never scores, would otherwise weigh without bound)."""
+    import warnings
+
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        for g in range(fs.generations + 1):
-            styles = cmaes.ask_initial(cfg, key) if state is None else cmaes.ask(cfg, state)
-            d = distance(simulate(engine, styles, fs.matches, fs.seconds, seed, 0, g, fs.home), target, scale)
-            score = jnp.asarray(-d, jnp.float32)[:, None, None]
-            state = cmaes.tell_initial(cfg, key, styles, score) if state is None else cmaes.tell(cfg, state, styles, score)
-            tried += [(float(x), np.asarray(s)) for x, s in zip(d, np.asarray(styles))]
-            history.append((g, float(np.min(d))))
-            if on_generation is not None:
-                on_generation(g, float(np.min(d)))
-        # the winner's curse: re-measure the best few, and the search's mean, on fresh matches
-        tried.sort(key=lambda t: t[0])
-        finalists = np.stack([np.asarray(cmaes.centre(cfg, state))] + [s for _, s in tried[:5]])
-        d = distance(simulate(engine, finalists, fs.matches, fs.seconds, seed, 1, 0, fs.home), target, scale)
-    best = int(np.argmin(d))
-    return {"style": finalists[best].astype(np.float32), "distance": float(d[best]), "history": history,
-            "target": target, "scale": scale}
+        logs = np.nanstd(measures, 0, ddof=1) if len(measures) > 1 else np.full(measures.shape[1], np.nan)
+        pooled = np.sqrt(np.nanmean(np.nanvar(table["measures"], 1, ddof=1), 0))
+    floor = np.where(np.isfinite(pooled) & (pooled > 0), 0.25 * pooled, 1e-3)
+    return np.where(np.isfinite(logs), np.maximum(logs, floor), floor)
+
+
+def _surrogate_start(coef, target, scale, seed: int):
+    """The scaled style that the response surface puts nearest the logs: the best of 20 000 random
+    points, polished by bounded L-BFGS-B from the best eight."""
+    from scipy.optimize import minimize
+
+    def d(z):
+        return _distance(_quadratic(z) @ coef, target, scale)
+
+    z = np.random.default_rng(seed).random((20_000, SPACE.dim))
+    starts = z[np.argsort(d(z))[:8]]
+    polished = [minimize(lambda v: float(d(v[None])[0]), s, bounds=[(0.0, 1.0)] * SPACE.dim, method="L-BFGS-B") for s in starts]
+    return min(polished, key=lambda r: r.fun).x
+
+
+def _local_model(design, mean, centre):
+    """(a (K,), J (K, 13)): each measure's mean at ``centre`` and its gradient, by least squares over
+    the design's points on the measures they give."""
+    a, jac = np.zeros(mean.shape[1]), np.zeros((mean.shape[1], design.shape[1]))
+    x = np.concatenate([np.ones((len(design), 1)), design - centre], axis=1)
+    for k in range(mean.shape[1]):
+        ok = np.isfinite(mean[:, k])
+        if ok.sum() > x.shape[1] // 2:
+            sol = np.linalg.lstsq(x[ok], mean[ok, k], rcond=None)[0]
+            a[k], jac[k] = sol[0], sol[1:]
+        else:
+            a[k] = np.nanmean(mean[:, k]) if ok.any() else np.nan
+    return a, jac
+
+
+SHRINK, MIN_RADIUS = 0.7, 0.02
+"""The local search's trust radius shrinks by this factor after a worse centre, to at least this."""
+FINALISTS = 4
+"""Centres re-measured on fresh matches at the end of the fit."""
+
+
+def fit(engine, measures: np.ndarray, fs: FitSettings = FitSettings(), seed: int = 0, table: dict | None = None,
+        on_iteration=None) -> dict:
+    """The style that plays like the logs' ``measures`` (n, K) (module doc). ``table``: a
+    ``reference_table`` of the same settings, else one is simulated. Returns {"style" (13,),
+    "distance" (its distance on fresh matches), "start" (the response surface's style),
+    "history": [(iteration, distance at the centre, trust radius)], "target" and "scale" (K,)}."""
+    from scipy.optimize import lsq_linear
+    from scipy.stats import qmc
+
+    table = reference_table(engine, fs, seed) if table is None else table
+    target, scale = _nanmean(measures, 0), scales(measures, table)
+    start = _surrogate_start(surrogate(table), target, scale, seed)
+    centre, radius, best, back, history, centres = start, fs.radius, None, False, [], []
+    for it in range(fs.iterations):
+        u = qmc.Sobol(SPACE.dim, scramble=True, seed=seed * 1000 + it).random(fs.design - 1)
+        design = np.clip(np.concatenate([centre[None], centre + radius * (2 * u - 1)]), 0.0, 1.0)
+        mean = _nanmean(simulate(engine, _unit(design), fs.matches, fs.seconds, seed, 0, it, fs.home), 1)
+        a, jac = _local_model(design, mean, centre)
+        d = float(_distance(a, target, scale))
+        history.append((it, d, radius))
+        centres.append((d, centre.copy()))
+        if on_iteration is not None:
+            on_iteration(it, d)
+        if back:  # the best centre again: its estimates pooled, and a step from it
+            best, back = ((best[0] * best[2] + d) / (best[2] + 1), best[1], best[2] + 1), False
+        elif best is not None and d > best[0]:  # the step made it worse: back, and a smaller region
+            centre, radius, back = best[1], max(radius * SHRINK, MIN_RADIUS), True
+            continue
+        else:
+            best = (d, centre.copy(), 1)
+        ok = np.isfinite(target) & np.isfinite(a) & (scale > 0)
+        w = 1.0 / scale[ok]
+        step = lsq_linear(jac[ok] * w[:, None], (target[ok] - a[ok]) * w,
+                          bounds=(np.maximum(-radius, -centre), np.minimum(radius, 1.0 - centre)))
+        centre = centre + step.x
+    # the winner's curse: the best few centres by their noisy estimates, re-measured on fresh matches
+    centres.sort(key=lambda t: t[0])
+    finalists = _unit(np.stack([c for _, c in centres[:FINALISTS]]))
+    fresh = distance(simulate(engine, finalists, fs.check_matches, fs.seconds, seed, 1, 0, fs.home), target, scale)
+    style, fresh = finalists[int(np.argmin(fresh))], float(np.min(fresh))
+    return {"style": style, "distance": fresh, "start": _unit(start), "history": history, "target": target, "scale": scale}
 
 
 def check(engine, measures: np.ndarray, style, fs: FitSettings = FitSettings(), seed: int = 0, confidence: float = 0.95) -> dict:
@@ -173,9 +296,14 @@ def check(engine, measures: np.ndarray, style, fs: FitSettings = FitSettings(), 
     for k, name in enumerate(play_style.MEASURES):
         a, b = measures[:, k][np.isfinite(measures[:, k])], model[:, k][np.isfinite(model[:, k])]
         logs_ci, model_ci = significance.mean_ci(a, confidence), significance.mean_ci(b, confidence)
-        p = significance.welch_t_test(a, b)["p"] if len(a) > 1 and len(b) > 1 else math.nan
-        rows.append({"measure": name, "unit": play_style.UNITS[k], "logs": logs_ci, "model": model_ci, "p": p,
-                     "agree": bool(math.isfinite(p) and p >= 1 - confidence), "given": bool(len(a))})
+        rows.append({"measure": name, "unit": play_style.UNITS[k], "logs": logs_ci, "model": model_ci, "p": _welch_p(a, b),
+                     "given": bool(len(a))})
+    given = [r for r in rows if r["given"] and math.isfinite(r["p"])]
+    for r, adjusted in zip(given, significance.holm([r["p"] for r in given])):
+        r["holm_p"] = float(adjusted)
+    for r in rows:
+        r.setdefault("holm_p", math.nan)
+        r["agree"] = bool(math.isfinite(r["holm_p"]) and r["holm_p"] >= 1 - confidence)
     probes = []
     lo, hi = np.asarray(SPACE.lo), np.asarray(SPACE.hi)
     ends = []
@@ -193,10 +321,19 @@ def check(engine, measures: np.ndarray, style, fs: FitSettings = FitSettings(), 
             a, b = a[np.isfinite(a)], b[np.isfinite(b)]
             if len(a) < 2 or len(b) < 2 or not np.isfinite(half[k]):
                 continue
-            if abs(b.mean() - a.mean()) > half[k] and significance.welch_t_test(a, b)["p"] < 0.01:
+            if abs(b.mean() - a.mean()) > half[k] and _welch_p(a, b) < 0.01:
                 by.append(play_style.MEASURES[k])
         probes.append({"dimension": name, "identified": bool(by), "moves": by})
     return {"measures": rows, "dimensions": probes, "matches": fs.check_matches, "logs": int(len(measures))}
+
+
+def _welch_p(a, b) -> float:
+    """Welch's p of mean(a) = mean(b); two constant samples are equal (p = 1) or not (p = 0)."""
+    if len(a) < 2 or len(b) < 2:
+        return math.nan
+    if np.ptp(a) == 0 and np.ptp(b) == 0:
+        return float(a[0] == b[0])
+    return float(significance.welch_t_test(a, b)["p"])
 
 
 def style_dict(style) -> dict:
@@ -258,20 +395,25 @@ def figure(checked: dict, path) -> None:
 def recovery(engine, points: int, logs: int, fs: FitSettings = FitSettings(), seed: int = 0, on_point=None) -> dict:
     """Parameter recovery: ``points`` styles drawn uniformly from the box, each measured on ``logs``
     simulated matches of ``fs.seconds`` against ``fs.home`` (the logs: an engine match and its
-    SimSpark log give the same measures), fitted back (``fit``) and checked (``check``). Returns
-    per point the true and the fitted style, the distance, the measures that agree and the
+    SimSpark log give the same measures), fitted back (``fit``, one reference table for all) and
+    checked (``check``). The true style is checked against its own logs too, on the same fresh
+    keys: how often the truth itself agrees is the ceiling of the test. Returns per point the
+    true and the fitted style, the distance, the measures that agree (fitted and true) and the
     dimensions the logs cannot identify, and over the points how often each measure agrees and
     each dimension is identified."""
     truth = np.asarray(SPACE.random(jax.random.fold_in(jax.random.PRNGKey(seed), SCOUT_STREAM), points))
+    table = reference_table(engine, fs, seed + 10_000)
     rows = []
     for p in range(points):
         measured = simulate(engine, truth[p][None], logs, fs.seconds, seed, 8 + p, 0, fs.home)[0]
-        fitted = fit(engine, measured, fs, seed + 1 + p)
+        fitted = fit(engine, measured, fs, seed + 1 + p, table)
         c = check(engine, measured, fitted["style"], fs, seed + 1 + p)
+        own = check(engine, measured, truth[p], dataclasses.replace(fs, probe_matches=2), seed + 1 + p)["measures"]
         given = [r for r in c["measures"] if r["given"]]
         rows.append({"true": dict(zip(SPACE.names, truth[p].tolist())), "fitted": dict(zip(SPACE.names, fitted["style"].tolist())),
                      "distance": fitted["distance"], "agree": [r["measure"] for r in given if r["agree"]],
                      "disagree": [r["measure"] for r in given if not r["agree"]],
+                     "true_disagree": [r["measure"] for r in own if r["given"] and not r["agree"]],
                      "not_identified": [d["dimension"] for d in c["dimensions"] if not d["identified"]]})
         if on_point is not None:
             on_point(p, rows[-1])
@@ -279,5 +421,6 @@ def recovery(engine, points: int, logs: int, fs: FitSettings = FitSettings(), se
         "points": points, "logs": logs, "settings": dataclasses.asdict(fs), "seed": seed, "rows": rows,
         "agree_share": {m: float(np.mean([m in r["agree"] for r in rows])) for m in play_style.MEASURES},
         "all_agree": int(sum(not r["disagree"] for r in rows)),
+        "true_all_agree": int(sum(not r["true_disagree"] for r in rows)),
         "identified_share": {d: float(np.mean([d not in r["not_identified"] for r in rows])) for d in SPACE.names},
     }
