@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 
 import jax
 import jax.numpy as jnp
@@ -188,8 +189,6 @@ def surrogate(table: dict) -> np.ndarray:
 
 
 def _nanmean(a, axis):
-    import warnings
-
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # a measure no match gives: all-NaN means
         return np.nanmean(a, axis)
@@ -199,8 +198,6 @@ def scales(measures: np.ndarray, table: dict) -> np.ndarray:
     """(K,) the units the distance is taken in: the logs' spread per match of every measure, but at
     least a quarter of the table's pooled spread within a style (a measure the logs show as
     constant, a team that never scores, would otherwise weigh without bound)."""
-    import warnings
-
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         logs = np.nanstd(measures, 0, ddof=1) if len(measures) > 1 else np.full(measures.shape[1], np.nan)
@@ -258,7 +255,9 @@ def fit(engine, measures: np.ndarray, fs: FitSettings = FitSettings(), seed: int
     start = _surrogate_start(surrogate(table), target, scale, seed)
     centre, radius, best, back, history, centres = start, fs.radius, None, False, [], []
     for it in range(fs.iterations):
-        u = qmc.Sobol(SPACE.dim, scramble=True, seed=seed * 1000 + it).random(fs.design - 1)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # Sobol's balance wants 2^k points; the centre is one more
+            u = qmc.Sobol(SPACE.dim, scramble=True, seed=seed * 1000 + it).random(fs.design - 1)
         design = np.clip(np.concatenate([centre[None], centre + radius * (2 * u - 1)]), 0.0, 1.0)
         mean = _nanmean(simulate(engine, _unit(design), fs.matches, fs.seconds, seed, 0, it, fs.home), 1)
         a, jac = _local_model(design, mean, centre)
