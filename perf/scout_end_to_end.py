@@ -52,7 +52,7 @@ def counter_of(team: str, out: Path, args) -> Path:
     name = Path(team).stem if team.endswith(".json") or ":" in team else team
     root = out / name
     logs, scouted, run = root / "logs", root / "scouted", root / "counter"
-    if not (logs / f"match-{args.logs - 1}.log.gz").exists():
+    if not (scouted / "opponent.json").exists() and not (logs / f"match-{args.logs - 1}.log.gz").exists():
         shutil.rmtree(logs, ignore_errors=True)  # a recording that was stopped half-way
         feaso("match", "--home", "base", "--opponent", team, "--matches", str(args.logs), "--seconds", str(args.log_seconds),
               "--seed", str(args.seed), "--logs", str(logs))

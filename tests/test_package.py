@@ -111,3 +111,32 @@ def test_the_wheel_installs_and_plays_outside_the_repository(tmp_path):
     assert json.loads((away / "run" / "best.json").read_text())["team"] == "koalas"
     assert len((away / "run" / "history.csv").read_text().splitlines()) == 1 + 3
     assert run("--version").stdout.strip() == f"feaso {wheel.name.split('-')[1]}"
+
+
+def test_dependencies_are_ranges_and_the_constraints_pin_a_combination_inside_them():
+    """pyproject.toml asks for ranges (the package installs beside other JAX projects);
+    constraints.txt pins the combination this suite proves, each pin inside its range, and it is
+    the combination installed here."""
+    import tomllib
+    from importlib.metadata import version
+
+    from packaging.requirements import Requirement
+
+    project = tomllib.loads(open("pyproject.toml", "rb").read().decode())["project"]
+    wanted = {Requirement(r).name: Requirement(r) for r in project["dependencies"] + project["optional-dependencies"]["mjx"]}
+    assert not [r for r in wanted.values() if any(s.operator == "==" for s in r.specifier)]
+    pins = [Requirement(line) for line in open("constraints.txt").read().splitlines() if line and not line.startswith("#")]
+    assert {p.name for p in pins} <= set(wanted) and len(pins) >= 5
+    for p in pins:
+        (pinned,) = [s.version for s in p.specifier]
+        assert wanted[p.name].specifier.contains(pinned), (p, wanted[p.name])
+        assert version(p.name) == pinned, f"{p.name} {version(p.name)} is installed, constraints.txt pins {pinned}"
+
+
+def test_mjx_physics_without_mujoco_mjx_installed_names_the_extra():
+    code = ("import sys; sys.modules['mujoco.mjx'] = None\n"
+            "from feaso_jax.engine import physics\n"
+            "from feaso_jax.errors import UserError\n"
+            "try:\n    physics._mjx()\nexcept UserError as e:\n    print(e)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=ENV, timeout=120)
+    assert r.returncode == 0 and "pip install 'feaso_jax[mjx]'" in r.stdout, r.stdout + r.stderr

@@ -45,13 +45,27 @@ def test_a_match_and_its_simspark_log_give_the_same_measures(engine, tmp_path):
 def test_a_fit_recovers_a_style_that_plays_like_the_logs(engine):
     true = np.asarray(imitation("wings"))
     logs_measures = scout.simulate(engine, true[None], 32, 120.0, 99, 7, 0)[0]  # 32 "logs" of a known style
-    fs = scout.FitSettings(generations=6, population=10, matches=10, check_matches=32, probe_matches=8)
-    fitted = scout.fit(engine, logs_measures, fs, seed=0)
-    start = scout.distance(scout.simulate(engine, np.asarray(SPACE.x_seed)[None], 10, 120.0, 0, 5, 0), fitted["target"], fitted["scale"])
-    assert fitted["distance"] < 0.3 < start[0], (fitted["distance"], start)
+    fs = scout.FitSettings(table=128, table_matches=2, iterations=5, design=16, matches=4, check_matches=32, probe_matches=4)
+    table = scout.reference_table(engine, fs, seed=3)
+    assert table["z"].shape == (128, SPACE.dim) and table["measures"].shape == (128, 2, len(play_style.MEASURES))
+    fitted = scout.fit(engine, logs_measures, fs, seed=0, table=table)
+    seed_distance = scout.distance(scout.simulate(engine, np.asarray(SPACE.x_seed)[None], 32, 120.0, 0, 5, 0),
+                                   fitted["target"], fitted["scale"])[0]
+    assert fitted["distance"] < 0.3 < seed_distance, (fitted["distance"], seed_distance)  # direct's imitation is far
+    assert len(fitted["history"]) == fs.iterations and np.all(np.asarray(SPACE.clip(fitted["style"])) == fitted["style"])
     c = scout.check(engine, logs_measures, fitted["style"], fs)
-    assert sum(r["agree"] for r in c["measures"]) >= 5, c["measures"]  # a small budget: 9 of 11 with 8 generations of 12 matches
+    assert sum(r["agree"] for r in c["measures"]) >= 8, c["measures"]
+    assert all(0 <= r["p"] <= r["holm_p"] <= 1 for r in c["measures"])  # Holm's adjustment only raises a p
     assert len(c["dimensions"]) == SPACE.dim
+
+
+def test_the_distance_has_a_floor_for_a_measure_the_logs_show_constant():
+    logs = np.ones((40, 3))
+    logs[:, 1] = np.arange(40)  # one measure spreads, two are constant (a team that never scores)
+    table = {"measures": np.stack([np.full((8, 4), v) + np.arange(4) * 0.5 for v in range(3)], -1)}
+    scale = scout.scales(logs, table)
+    assert scale[1] == np.std(np.arange(40), ddof=1) and scale[0] == scale[2] == 0.25 * np.std(np.arange(4) * 0.5, ddof=1)
+    assert scout._welch_p(np.zeros(5), np.zeros(9)) == 1.0 and scout._welch_p(np.zeros(5), np.ones(9)) == 0.0
 
 
 def test_scout_writes_a_style_file_that_names_a_team(tmp_path):
@@ -59,8 +73,8 @@ def test_scout_writes_a_style_file_that_names_a_team(tmp_path):
     r = feaso("match", "--home", "base", "--opponent", "swarm", "--matches", "6", "--seconds", "70", "--logs", str(lg))
     assert r.returncode == 0, r.stderr
     out = tmp_path / "scouted"
-    r = feaso("scout", str(lg), str(DATA), "--side", "right", "--out", str(out), "--generations", "2", "--population", "4",
-              "--matches", "3", "--seconds", "60", "--check-matches", "6")
+    r = feaso("scout", str(lg), str(DATA), "--side", "right", "--out", str(out), "--table", "16", "--table-matches", "1",
+              "--iterations", "2", "--design", "6", "--matches", "2", "--seconds", "60", "--check-matches", "6")
     assert r.returncode == 0, r.stderr
     assert "sparkmonitor.log.gz: the right side has 0 players" in r.stderr and "demo.log.gz: too short" in r.stderr
     style = json.loads((out / "opponent.json").read_text())

@@ -74,8 +74,13 @@ class Ball:
 def _mjx():
     """MuJoCo MJX, imported on first use: the ``ball`` backend never needs it, and importing it
     costs every process about a second (and a notice on stdout when warp is absent)."""
-    with contextlib.redirect_stdout(io.StringIO()):
-        from mujoco import mjx
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):
+            from mujoco import mjx
+    except ImportError as e:
+        from feaso_jax.errors import UserError
+
+        raise UserError(f"--physics mjx needs MuJoCo MJX, which is not installed ({e}): pip install 'feaso_jax[mjx]'") from None
     return mjx
 
 
