@@ -485,6 +485,18 @@ def test_an_empty_path_is_refused_not_the_default(args):
     assert e.value.code == 2
 
 
+LONG = "a" * 300  # one path component over the 255 bytes a file name may have
+
+
+@pytest.mark.parametrize("args", [["benchmark", "--strategy", LONG + ".json"], ["evolve", "--config", LONG + ".toml"],
+                                  ["evolve", "--out", LONG], ["score", LONG + ".log"], ["export", LONG + ".json", "--format", "paramfile"],
+                                  ["scout", LONG, "--side", "left", "--out", "x" + LONG]])
+def test_a_path_component_over_255_bytes_is_one_line(args, tmp_path):
+    r = subprocess.run([sys.executable, "-m", "feaso_jax", *args], capture_output=True, text=True, env=ENV, cwd=tmp_path, timeout=300)
+    assert r.returncode in (1, 2) and "Traceback" not in r.stderr, r.stderr
+    assert r.stderr.strip().count("\n") == 0 and "File name too long" in r.stderr, r.stderr
+
+
 @pytest.mark.parametrize("after", [1.0, 2.5, 5.0])
 def test_ctrl_c_at_any_moment_ends_with_one_line(after):
     """Ctrl-C while the command imports, compiles or plays: exit code 130 and one line, never a

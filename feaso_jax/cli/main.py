@@ -45,6 +45,9 @@ def main(argv=None) -> int:
         interrupts.handled = True
         print("feaso: interrupted", file=sys.stderr)
         return 130
+    except OSError as e:  # an argument's path the system cannot even look at (a name over 255 bytes)
+        print(f"feaso: error: {e.strerror or e}" + (f": {e.filename}" if e.filename else ""), file=sys.stderr)
+        return 2
     from feaso_jax import compile_cache
 
     prog = interrupts.prog = f"feaso {args.command}"
