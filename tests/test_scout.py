@@ -34,11 +34,12 @@ def test_a_match_and_its_simspark_log_give_the_same_measures(engine, tmp_path):
     assert np.isfinite(direct[:, [0, 1, 2, 3, 6, 8]]).all()
     for i in range(2):
         simspark_writer.write(tmp_path / f"m{i}.log.gz", jax.tree.map(lambda a: a[i], frames), ("home", "away"))
-    measured, names, skipped = scout.log_measures(((str(p), None) for p in sorted(tmp_path.glob("*.log.gz"))), "right")
-    assert not skipped and len(names) == 2
+    measured, names, skipped, seconds = scout.log_measures(((str(p), None) for p in sorted(tmp_path.glob("*.log.gz"))), "right")
+    assert not skipped and len(names) == 2 and np.allclose(seconds, 60.0, atol=0.5)
+    assert scout.match_seconds(seconds) == 60.0 and scout.match_seconds([300.0, 297.0, 600.0]) == 300.0
     np.testing.assert_allclose(measured, direct, rtol=5e-3, atol=1e-3)  # the log keeps positions to the millimetre
     # the other side, and by the team's name in the log
-    left, _, _ = scout.log_measures([(str(tmp_path / "m0.log.gz"), None)], "home")
+    left, _, _, _ = scout.log_measures([(str(tmp_path / "m0.log.gz"), None)], "home")
     np.testing.assert_allclose(left[0], np.asarray(play_style.measure_matches(frames, engine.decision_dt, side=0))[0], rtol=5e-3, atol=1e-3)
 
 

@@ -41,7 +41,8 @@ def add(sub) -> None:
                                                 "expected a design of [4, 1024] styles, got {v}"), default=32,
                    help="styles played around the centre in each iteration")
     s.add_argument("--matches", type=arg.positive_int, default=8, help="simulated matches of each design style")
-    s.add_argument("--seconds", type=arg.positive_float, default=120.0, help="game time of each simulated match, s")
+    s.add_argument("--seconds", type=arg.positive_float, default=None,
+                   help="game time of each simulated match, s (default: the logs' median game time, to 10 s)")
     s.add_argument("--check-matches", type=arg.positive_int, default=64, help="fresh matches of the fitted style for the report")
     s.add_argument("--seed", type=arg.seed, default=0, help="seed of the simulated matches")
     s.add_argument("--json", action="store_true", help="print scout.json")
@@ -60,7 +61,7 @@ def run(args) -> int:
     def warn(message):
         print(f"feaso scout: warning: {message}", file=sys.stderr)
 
-    measures, names, skipped = scout.log_measures(sources.match_logs(args.paths, warn), args.side, warn)
+    measures, names, skipped, played = scout.log_measures(sources.match_logs(args.paths, warn), args.side, warn)
     for name, why in skipped:
         warn(f"{name}: {why}; skipped")
     if not len(names):
@@ -68,9 +69,11 @@ def run(args) -> int:
                         f"({'see the warnings' if skipped else 'no match logs found'})")
     engine = arg.engine(args.physics)
     fs = scout.FitSettings(table=args.table, table_matches=args.table_matches, iterations=args.iterations, design=args.design,
-                           matches=args.matches, seconds=args.seconds, check_matches=args.check_matches)
-    print(f"{len(names)} logs of {args.side}; a reference table of {fs.table} styles x {fs.table_matches} matches ...", file=sys.stderr)
-    table = scout.reference_table(engine, fs, args.seed)
+                           matches=args.matches, seconds=args.seconds or scout.match_seconds(played), check_matches=args.check_matches)
+    print(f"{len(names)} logs of {args.side}; a reference table of {fs.table} styles x {fs.table_matches} matches of {fs.seconds:g} s ...",
+          file=sys.stderr)
+    table = scout.reference_table(engine, fs, args.seed, on_chunk=lambda done: print(f"reference table: {done}/{fs.table} styles",
+                                                                                      file=sys.stderr))
     fitted = scout.fit(engine, measures, fs, args.seed, table,
                        on_iteration=lambda i, d: print(f"iteration {i + 1}/{fs.iterations}: distance {d:.3f}", file=sys.stderr))
     checked = scout.check(engine, measures, fitted["style"], fs, args.seed)

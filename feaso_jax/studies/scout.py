@@ -83,13 +83,13 @@ def _pad(a, fill):
 
 
 def log_measures(logs, side: str, warn=lambda message: None):
-    """(measures (n, K) of the usable logs, their names, [(name, reason)] of the skipped) of the
-    team on ``side`` ("left", "right" or a team name the logs give) in ``logs`` ((name, rows)
+    """(measures (n, K) of the usable logs, their names, [(name, reason)] of the skipped, (n,) each
+    usable log's game time, s) of the team on ``side`` ("left", "right" or a team name the logs give) in ``logs`` ((name, rows)
     pairs, ``logs.sources.match_logs``)."""
     from feaso_jax.logs import read
     from feaso_jax.logs.sexp import LogFormatError
 
-    rows, names, skipped = [], [], []
+    rows, names, skipped, seconds = [], [], [], []
     for name, lines in logs:
         try:
             info, frames = read(name, lines)
@@ -115,7 +115,15 @@ def log_measures(logs, side: str, warn=lambda message: None):
         arrays = (_pad(ball, 0.0), _pad(team, np.nan), _pad(other, np.nan), _pad(counted, False))
         rows.append(np.asarray(play_style.measure(*(jnp.asarray(a) for a in arrays), goals, dt=round(dt, 6))))
         names.append(name)
-    return np.array(rows, np.float64).reshape(-1, len(play_style.MEASURES)), names, skipped
+        seconds.append(float(len(counted) * dt))
+    return np.array(rows, np.float64).reshape(-1, len(play_style.MEASURES)), names, skipped, np.array(seconds)
+
+
+def match_seconds(seconds) -> float:
+    """The simulated matches' length for logs of these ``seconds`` of game time: their median, to 10 s,
+    in [60, 600]. A measure's spread per match shrinks with the match's length (and the share of
+    kick-offs in it changes its mean), so the model plays matches as long as the logs'."""
+    return float(min(max(round(float(np.median(seconds)) / 10) * 10, MIN_SECONDS), 600.0))
 
 
 def simulate(engine, styles, matches: int, seconds: float, seed: int, stage: int, generation: int, home: str = "base"):
@@ -148,20 +156,26 @@ def _unit(z):
     return (lo + np.clip(z, 0.0, 1.0) * (hi - lo)).astype(np.float32)
 
 
-TABLE_CHUNK = 128
-"""Styles of the reference table simulated per call (their recorded frames bound the memory)."""
+TABLE_CALL = {"cpu": 512}
+"""Matches of the reference table per device call on a backend (their recorded frames bound the
+memory on a CPU; a GPU's call costs about the same for a few hundred matches and for 8 192, the
+default for any other backend)."""
 
 
-def reference_table(engine, fs: FitSettings = FitSettings(), seed: int = 0) -> dict:
+def reference_table(engine, fs: FitSettings = FitSettings(), seed: int = 0, on_chunk=None) -> dict:
     """The reference table: ``fs.table`` styles spread over the box (a scrambled Sobol sequence,
     ``scipy.stats.qmc``), each measured in ``fs.table_matches`` matches against ``fs.home``.
     Returns {"z": (N, 13) the styles scaled to [0, 1], "measures": (N, m, K)}. It depends on
-    no log: one table serves every team scouted with the same settings."""
+    no log: one table serves every team scouted with the same settings. ``on_chunk(styles done)``
+    follows its progress."""
     from scipy.stats import qmc
 
     z = qmc.Sobol(SPACE.dim, scramble=True, seed=seed).random(fs.table)
-    chunks = [simulate(engine, _unit(z[i:i + TABLE_CHUNK]), fs.table_matches, fs.seconds, seed, 4, i, fs.home)
-              for i in range(0, fs.table, TABLE_CHUNK)]
+    chunks, chunk = [], max(1, TABLE_CALL.get(jax.default_backend(), 8192) // fs.table_matches)
+    for i in range(0, fs.table, chunk):
+        chunks.append(simulate(engine, _unit(z[i:i + chunk]), fs.table_matches, fs.seconds, seed, 4, i, fs.home))
+        if on_chunk is not None:
+            on_chunk(min(i + chunk, fs.table))
     return {"z": z, "measures": np.concatenate(chunks)}
 
 
@@ -348,14 +362,15 @@ def markdown(result: dict, names: list[str], skipped: list) -> str:
     lines = [f"# Scouting report: {c['logs']} logs", "",
              f"Fitted style: distance {result['fit']['distance']:.3f} (mean squared gap in the logs' spreads) on fresh matches; "
              f"checked on {c['matches']} more.", "",
-             "| measure | unit | logs [95 % CI] | model [95 % CI] | Welch p | agree |", "| --- | --- | --- | --- | --- | --- |"]
+             "| measure | unit | logs [95 % CI] | model [95 % CI] | Welch p | Holm p | agree |", "| --- | --- | --- | --- | --- | --- | --- |"]
     for r in c["measures"]:
         if not r["given"]:
-            lines.append(f"| {r['measure']} | {r['unit']} | not in the logs | {r['model']['mean']:.3f} | | |")
+            lines.append(f"| {r['measure']} | {r['unit']} | not in the logs | {r['model']['mean']:.3f} | | | |")
             continue
         lines.append(f"| {r['measure']} | {r['unit']} | {r['logs']['mean']:.3f} [{r['logs']['low']:.3f}, {r['logs']['high']:.3f}] | "
                      f"{r['model']['mean']:.3f} [{r['model']['low']:.3f}, {r['model']['high']:.3f}] | "
-                     f"{significance.format_p(r['p'], 'nan')} | {'yes' if r['agree'] else '**no**'} |")
+                     f"{significance.format_p(r['p'], 'nan')} | {significance.format_p(r['holm_p'], 'nan')} | "
+                     f"{'yes' if r['agree'] else '**no**'} |")
     blind = [d["dimension"] for d in c["dimensions"] if not d["identified"]]
     lines += ["", "Style dimensions the logs identify (moving one across its range changes a measure by more than the "
               "logs' CI): " + ", ".join(f"`{d['dimension']}` ({', '.join(d['moves'])})" for d in c["dimensions"] if d["identified"]),
