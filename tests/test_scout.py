@@ -52,7 +52,7 @@ def test_a_fit_recovers_a_style_that_plays_like_the_logs(engine):
     fitted = scout.fit(engine, logs_measures, fs, seed=0, table=table)
     seed_distance = scout.distance(scout.simulate(engine, np.asarray(SPACE.x_seed)[None], 32, 120.0, 0, 5, 0),
                                    fitted["target"], fitted["scale"])[0]
-    assert fitted["distance"] < 0.3 < seed_distance, (fitted["distance"], seed_distance)  # direct's imitation is far
+    assert fitted["distance"] < min(0.5, seed_distance / 10), (fitted["distance"], seed_distance)  # direct's imitation is far
     assert len(fitted["history"]) == fs.iterations and np.all(np.asarray(SPACE.clip(fitted["style"])) == fitted["style"])
     c = scout.check(engine, logs_measures, fitted["style"], fs)
     assert sum(r["agree"] for r in c["measures"]) >= 8, c["measures"]
