@@ -162,3 +162,17 @@ def test_same_football_as_mjx_on_1024_matches():
     assert result["same"], {k: (r["a"], r["b"], r["p_holm"]) for k, r in result["statistics"].items() if r["p_holm"] < 0.05}
     assert np.mean(mjx_stats["kicks_opponent"]) > 2  # the matches had football in them (2.8 kicks in 20 s)
     assert abs(result["statistics"]["kicks_opponent"]["difference"]) < 0.1 * np.mean(mjx_stats["kicks_opponent"])
+
+
+def test_both_backends_have_the_physics_interface():
+    """``engine.physics.Physics`` is the interface the engine plays through: both backends have its
+    methods with its parameters."""
+    import inspect
+
+    from feaso_jax.engine import physics
+
+    wanted = {n: inspect.signature(f) for n, f in vars(physics.Physics).items() if inspect.isfunction(f) and not n.startswith("_")}
+    assert set(wanted) == {"init", "place", "set_velocity", "halt", "step"}
+    for backend in (physics.BallPhysics, physics.MjxPhysics):
+        for name, sig in wanted.items():
+            assert list(inspect.signature(getattr(backend, name)).parameters) == list(sig.parameters), (backend, name)

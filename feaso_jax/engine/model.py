@@ -15,7 +15,7 @@ import mujoco
 from feaso_jax import shipped
 from feaso_jax.engine.field import FIELD, Field
 from feaso_jax.engine.params import EngineParams
-from feaso_jax.engine.physics import make_physics
+from feaso_jax.engine.physics import Physics, make_physics
 
 ASSET_PATH = Path(os.environ.get("FEASO_ASSET", shipped.MODEL))
 N_PER_TEAM = 11
@@ -33,7 +33,7 @@ class Engine:
     mj_model: mujoco.MjModel
     params: EngineParams
     field: Field
-    physics: object  # the ball's physics backend (engine.physics, chosen by EngineParams.physics)
+    physics: Physics  # the ball's physics backend (engine.physics, chosen by EngineParams.physics)
 
     @property
     def physics_dt(self) -> float:

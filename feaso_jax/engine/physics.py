@@ -32,6 +32,7 @@ import contextlib
 import dataclasses
 import functools
 import io
+from typing import Protocol
 
 import jax
 import jax.numpy as jnp
@@ -40,6 +41,34 @@ import numpy as np
 
 from feaso_jax.engine.params import PHYSICS
 from feaso_jax.engine.vectors import dot
+
+
+class BallState(Protocol):
+    """A backend's ball: a pytree whose position and velocity (m, m/s) the engine reads."""
+
+    @property
+    def pos(self) -> jax.Array: ...
+
+    @property
+    def vel(self) -> jax.Array: ...
+
+
+class Physics(Protocol):
+    """The interface the engine plays through (``Engine.physics``): a ball state that the engine
+    starts, places (a kick-off, a throw-in), kicks (a new velocity), stops where ``stop`` is true,
+    and advances one physics step with the 22 players' bodies at ``mocap_xy`` (22, 2) m. Every
+    method is a pure function of its arguments, vmapped over matches."""
+
+    def init(self, ball_xy, z, ball_vel_xy, mocap_xy) -> BallState: ...
+
+    def place(self, b: BallState, xy, z) -> BallState: ...
+
+    def set_velocity(self, b: BallState, vel) -> BallState: ...
+
+    def halt(self, b: BallState, stop) -> BallState: ...
+
+    def step(self, b: BallState, mocap_xy) -> BallState: ...
+
 
 NEWTON_ITERATIONS = 3  # exact for a fixed set of active contacts; 3 settle the set for the ground + 2 obstacles
 
