@@ -76,6 +76,13 @@ def test_evolve_and_benchmark_from_python(tmp_path):
     assert record["tables"][0]["opponent"] == "direct" and record["tables"][0]["matches"] == 4
 
 
+def test_the_pymoo_example_runs(tmp_path):
+    r = subprocess.run([sys.executable, str(ROOT / "examples" / "pymoo_loop.py"), "2", "4", "1", "10"],
+                       capture_output=True, text=True, cwd=tmp_path, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.count("generation ") == 2 and "best fitness" in r.stdout and "warning" not in r.stderr.lower()
+
+
 def test_the_evosax_example_runs(tmp_path):
     r = subprocess.run([sys.executable, str(ROOT / "examples" / "evosax_loop.py"), "2", "4", "1", "10"],
                        capture_output=True, text=True, cwd=tmp_path, timeout=600)
