@@ -86,6 +86,8 @@ positive_int = bounded(int, lambda v: 1 <= v <= MAX_COUNT, "expected a positive 
 
 index = bounded(int, lambda v: 0 <= v < 2**31, "expected a match index", "match index must be in [0, 2^31), got {v}")
 """A match index: 0 .. 2^31 - 1 (the jitted keys take an int32)."""
+process_id = bounded(int, lambda v: 0 <= v < 65536, "expected a process number", "a process number must be in [0, 65536), got {v}")
+"""A process of a distributed run: 0 .. N - 1."""
 
 
 positive_float = bounded(float, lambda v: 0 < v <= MAX_SECONDS, "expected a positive number",

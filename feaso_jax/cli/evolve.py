@@ -43,7 +43,7 @@ def add(sub) -> None:
                    help="override one config value, e.g. --set ea.population=50 (repeatable; recorded in config.toml)")
     e.add_argument("--coordinator", default=None, help="HOST:PORT of process 0 to run as one of several processes (jax.distributed), or slurm; also $FEASO_COORDINATOR")
     e.add_argument("--num-processes", type=arg.positive_int, default=None, help="how many processes take part (also $FEASO_NUM_PROCESSES)")
-    e.add_argument("--process-id", type=int, default=None, help="this process, 0 .. N-1 (also $FEASO_PROCESS_ID); 0 writes the run directory")
+    e.add_argument("--process-id", type=arg.process_id, default=None, help="this process, 0 .. N-1 (also $FEASO_PROCESS_ID); 0 writes the run directory")
     e.set_defaults(func=run)
 
 
