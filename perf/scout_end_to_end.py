@@ -125,7 +125,13 @@ def main(argv=None):
         run = counter_of(team, args.out, args)
         if "compare" not in args.steps:
             continue
-        rows.append(compare(team, run, args))
+        kept = run.parent / "compare.json"  # each team's comparison kept, so a stopped study keeps what it measured
+        same = {"matches": args.matches, "seconds": args.seconds, "seed": args.seed, "against": args.against}
+        row = json.loads(kept.read_text()) if kept.exists() else None
+        if row is None or row.get("settings") != same:
+            row = {**compare(team, run, args), "settings": same}
+            files.atomic_write(kept, json.dumps(files.finite(row), indent=1) + "\n")
+        rows.append(row)
         print(f"{team}: compared ({time.time() - start:.0f} s)", file=sys.stderr, flush=True)
     if not rows:
         return
