@@ -41,9 +41,9 @@ MEASURES = ("goals_against", "goals_for", "goal_difference")
 
 
 def feaso(*args) -> None:
-    """One `feaso` command, its output passed through; a failure stops the study."""
+    """One `feaso` command, its output passed through to stderr; a failure stops the study."""
     print("+ feaso " + " ".join(args), file=sys.stderr, flush=True)
-    if subprocess.run([sys.executable, "-m", "feaso_jax", *args]).returncode:
+    if subprocess.run([sys.executable, "-m", "feaso_jax", *args], stdout=sys.stderr).returncode:  # stdout: the JSON alone
         sys.exit(f"scout_end_to_end: feaso {args[0]} failed (its message above); run again to go on from there")
 
 

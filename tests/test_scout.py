@@ -97,3 +97,26 @@ def test_no_usable_log_is_one_line_and_exit_2(tmp_path):
     r = feaso("scout", str(DATA / "sparkmonitor.log.gz"), "--side", "Nobody", "--out", str(tmp_path / "y"))
     assert r.returncode == 2 and "team 'Nobody' does not play in it" in r.stderr
 
+
+
+def test_the_end_to_end_study_goes_on_where_it_stopped(tmp_path):
+    """perf/scout_end_to_end.py at a tiny size: logs, a scout, a counter and the comparison; run
+    again, it plays nothing and reports the same."""
+    tiny = ["--teams", "direct", "--out", str(tmp_path / "e2e"), "--logs", "3", "--log-seconds", "70", "--matches", "6",
+            "--seconds", "20"]
+    for s in ("ea.generations=1", "ea.population=4", "ea.parents=2", "ea.random_injections=1", "evaluation.replicas=1",
+              "evaluation.styles=1", "evaluation.match_seconds=20", "race.candidates=2", "race.matches=2", "race.confirm_matches=4"):
+        tiny += ["--set", s]
+    tiny += ["--scout", "--table", "16", "--table-matches", "1", "--iterations", "2", "--design", "8", "--matches", "2",
+             "--check-matches", "4"]
+    script = [sys.executable, str(Path(__file__).parent.parent / "perf" / "scout_end_to_end.py"), *tiny]
+    first = subprocess.run(script, capture_output=True, text=True, env=ENV, timeout=900)
+    assert first.returncode == 0, first.stderr
+    report = json.loads(first.stdout)
+    (row,) = report["rows"]
+    assert row["team"] == "direct" and row["matches"] == 6 and len(row["tests"]) == 6  # 3 measures x (KKBase, robust-general)
+    assert all(0 <= t["p"] <= t["holm_p"] <= 1 for t in row["tests"])
+    assert (tmp_path / "e2e" / "report.md").read_text().count("| direct |") == 6
+    again = subprocess.run(script, capture_output=True, text=True, env=ENV, timeout=900)
+    assert again.returncode == 0 and "+ feaso" not in again.stderr, again.stderr  # every step was there
+    assert json.loads(again.stdout)["rows"] == report["rows"]
