@@ -43,8 +43,8 @@ def main(argv=None) -> int:
         xla_cpu.unroll_threefry()  # and the threefry lowering, before anything is lowered
     except KeyboardInterrupt:
         interrupts.handled = True
-        print("feaso: interrupted", file=sys.stderr)
-        return 130
+        print("feaso: interrupted", file=sys.stderr, flush=True)
+        os._exit(130)  # at once, as below: parsing a team name imports JAX, and tearing it down half-imported can crash
     except OSError as e:  # an argument's path the system cannot even look at (a name over 255 bytes)
         print(f"feaso: error: {e.strerror or e}" + (f": {e.filename}" if e.filename else ""), file=sys.stderr)
         return 2
