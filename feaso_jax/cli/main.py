@@ -46,7 +46,7 @@ def main(argv=None) -> int:
         print("feaso: interrupted", file=sys.stderr, flush=True)
         os._exit(130)  # at once, as below: parsing a team name imports JAX, and tearing it down half-imported can crash
     except OSError as e:  # an argument's path the system cannot even look at (a name over 255 bytes)
-        print(f"feaso: error: {e.strerror or e}" + (f": {e.filename}" if e.filename else ""), file=sys.stderr)
+        print(f"feaso: error: {_system_refusal(e)}", file=sys.stderr)
         return 2
     from feaso_jax import compile_cache
 
@@ -72,9 +72,13 @@ def main(argv=None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
     except OSError as e:  # the machine refused (a full disk, a file size limit): outputs are whole or absent
-        where = f": {e.filename}" if e.filename else ""
-        print(f"{prog}: error: {e.strerror or e}{where}", file=sys.stderr)
+        print(f"{prog}: error: {_system_refusal(e)}", file=sys.stderr)
         return 1
+
+
+def _system_refusal(e: OSError) -> str:
+    """What the system refused, and on which path: ``File name too long: PATH``."""
+    return f"{e.strerror or e}" + (f": {e.filename}" if e.filename else "")
 
 
 if __name__ == "__main__":

@@ -300,10 +300,10 @@ def fit(engine, measures: np.ndarray, fs: FitSettings = FitSettings(), seed: int
     return {"style": style, "distance": fresh, "start": _unit(start), "history": history, "target": target, "scale": scale}
 
 
-def check(engine, measures: np.ndarray, style, fs: FitSettings = FitSettings(), seed: int = 0, confidence: float = 0.95) -> dict:
-    """The fitted ``style`` against the logs (module doc, step 3): per measure the logs' and the
-    model's mean and CI on ``check_matches`` fresh matches and whether they agree; per style
-    dimension the measures that moving it across its range changes by more than the logs' CI."""
+def agreement(engine, measures: np.ndarray, style, fs: FitSettings = FitSettings(), seed: int = 0,
+              confidence: float = 0.95) -> list[dict]:
+    """Per measure the logs' and ``style``'s mean and CI on ``fs.check_matches`` fresh matches,
+    Welch's p, Holm's over the measures, and whether they agree (module doc, step 3)."""
     model = simulate(engine, np.asarray(style)[None], fs.check_matches, fs.seconds, seed, 2, 0, fs.home)[0]
     rows = []
     for k, name in enumerate(play_style.MEASURES):
@@ -317,6 +317,15 @@ def check(engine, measures: np.ndarray, style, fs: FitSettings = FitSettings(), 
     for r in rows:
         r.setdefault("holm_p", math.nan)
         r["agree"] = bool(math.isfinite(r["holm_p"]) and r["holm_p"] >= 1 - confidence)
+    return rows
+
+
+def check(engine, measures: np.ndarray, style, fs: FitSettings = FitSettings(), seed: int = 0, confidence: float = 0.95) -> dict:
+    """The fitted ``style`` against the logs (module doc, step 3): per measure the logs' and the
+    model's mean and CI on ``check_matches`` fresh matches and whether they agree (``agreement``);
+    per style dimension the measures that moving it across its range changes by more than the
+    logs' CI."""
+    rows = agreement(engine, measures, style, fs, seed, confidence)
     probes = []
     lo, hi = np.asarray(SPACE.lo), np.asarray(SPACE.hi)
     ends = []
@@ -422,7 +431,7 @@ def recovery(engine, points: int, logs: int, fs: FitSettings = FitSettings(), se
         measured = simulate(engine, truth[p][None], logs, fs.seconds, seed, 8 + p, 0, fs.home)[0]
         fitted = fit(engine, measured, fs, seed + 1 + p, table)
         c = check(engine, measured, fitted["style"], fs, seed + 1 + p)
-        own = check(engine, measured, truth[p], dataclasses.replace(fs, probe_matches=2), seed + 1 + p)["measures"]
+        own = agreement(engine, measured, truth[p], fs, seed + 1 + p)
         given = [r for r in c["measures"] if r["given"]]
         rows.append({"true": dict(zip(SPACE.names, truth[p].tolist())), "fitted": dict(zip(SPACE.names, fitted["style"].tolist())),
                      "distance": fitted["distance"], "agree": [r["measure"] for r in given if r["agree"]],
