@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from feaso_jax import userfiles
+from feaso_jax.ea import ALGORITHMS
 from feaso_jax.engine.params import PHYSICS, EngineParams
 from feaso_jax.errors import UserError
 from feaso_jax.userfiles import FLOAT32_MAX
@@ -331,8 +332,8 @@ def _check(cfg: Config, src: str) -> None:
             raise ConfigError(f"{src}: {key}: {what}")
 
     need(ev.physics in PHYSICS, "evaluation.physics", f"must be one of {', '.join(map(repr, PHYSICS))}, got {ev.physics!r}")
-    need(ea.algorithm in ("feaso", "es", "cmaes", "nsga2"), "ea.algorithm",
-         f'must be "feaso", "es", "cmaes" or "nsga2", got {ea.algorithm!r}')
+    need(ea.algorithm in ALGORITHMS, "ea.algorithm",
+         f"must be one of {', '.join(map(repr, ALGORITHMS))} (``feaso_jax.ea.ALGORITHMS``), got {ea.algorithm!r}")
     need(1 <= ea.generations <= 100_000, "ea.generations", f"must be in [1, 100000], got {ea.generations}")
     need(2 <= ea.population <= 100_000, "ea.population", f"must be in [2, 100000], got {ea.population}")
     need(2 <= ea.parents <= ea.population, "ea.parents", f"r must be in [2, population={ea.population}], got {ea.parents}")
@@ -402,8 +403,8 @@ def _check(cfg: Config, src: str) -> None:
             need(False, "nsga2.start", str(e))
     need(ea.algorithm != "nsga2" or not ad.population, "adversary.population",
          "the adversary co-evolves with a single-objective optimizer; set it to 0 with nsga2")
-    survivors = {"feaso": ea.population, "es": es.population, "cmaes": cm.population, "nsga2": ns.population}[ea.algorithm]
-    need(1 <= ad.defences <= survivors, "adversary.defences",
+    survivors = getattr(cfg, ALGORITHMS[ea.algorithm].table).population
+    need(not ad.population or 1 <= ad.defences <= survivors, "adversary.defences",
          f"must be in [1, {survivors}] (the defences of the population), got {ad.defences}")
     problem = team_error(bm.training_opponent)
     need(problem is None, "benchmark.training_opponent", problem)

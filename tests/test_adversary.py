@@ -1,4 +1,4 @@
-"""Co-evolution (``ea.adversary``): the adversary finds a fixed defence's hole, a co-evolving
+"""Co-evolution (``evolution.adversary``): the adversary finds a fixed defence's hole, a co-evolving
 run's state (defence, adversary, hall of fame) is checkpointed and resumed bit for bit, and
 `feaso evolve` writes the adversary's check. Real matches throughout."""
 
@@ -12,10 +12,10 @@ import jax.numpy as jnp
 import numpy as np
 
 from feaso_jax import config
-from feaso_jax.ea import adversary
-from feaso_jax.ea.generation import Run, advance, state_shape
 from feaso_jax.engine import rollout
 from feaso_jax.evaluation import batching, pfem
+from feaso_jax.evolution import adversary
+from feaso_jax.evolution.generation import Run, advance, state_shape
 from feaso_jax.studies import run_dir, significance
 from feaso_jax.teams.home import UPPER
 from feaso_jax.teams.styles import SPACE, STYLES

@@ -8,12 +8,12 @@ import numpy as np
 
 from feaso_jax import config
 from feaso_jax.ea.estimates import Estimates
-from feaso_jax.ea.generation import Run, advance
 from feaso_jax.engine import rollout
 from feaso_jax.engine.policy import mixture
 from feaso_jax.engine.stats import pfem_aggregate
 from feaso_jax.evaluation import batching
 from feaso_jax.evaluation.pfem import make_arena, match_fitness, match_inputs, play
+from feaso_jax.evolution.generation import Run, advance
 from feaso_jax.teams.home import KKBASE
 from feaso_jax.teams.opponents import OPPONENTS
 from feaso_jax.teams.scripted import STATUE
@@ -88,7 +88,7 @@ def test_an_initial_population_bigger_than_a_generation_shares_its_compiled_call
     """The paper's shape (generation 0: the population and X_seed, 33 matches; later: 24) is
     played as calls of the later size, so the whole run compiles one batched match; the history
     is the one generation 0 played as a single call gives."""
-    from feaso_jax.ea.generation import call_size
+    from feaso_jax.evolution.generation import call_size
 
     cfg = config.Config(
         ea=config.EAConfig(generations=2, population=10, parents=6, random_injections=2),

@@ -1,12 +1,13 @@
-"""The package's layers import only downwards: engine (FCM) <- teams, logs <- evaluation
-(PFEM) <- ea (EAEM) <- studies <- api <- cli. A module may import its own layer and those below."""
+"""The package's layers import only downwards: engine (FCM) <- ea (optimizers, no football) <- teams,
+logs, config <- evaluation (PFEM) <- evolution (EAEM) <- studies <- api <- cli. A module may import
+its own layer and those below."""
 
 import ast
 from pathlib import Path
 
 PACKAGE = Path(__file__).parents[1] / "feaso_jax"
 
-LAYERS = ["engine|errors|files|userfiles|shipped|xla_cpu", "teams|logs|config|compile_cache", "evaluation", "ea", "studies", "api", "cli|__main__"]
+LAYERS = ["engine|errors|files|userfiles|shipped|xla_cpu", "ea", "teams|logs|config|compile_cache", "evaluation", "evolution", "studies", "api", "cli|__main__"]
 """Lowest first; names in one entry share a layer."""
 
 

@@ -171,6 +171,7 @@ def test_pick_keeps_to_its_constraint():
 def test_a_warm_start_joins_the_first_population(tmp_path):
     from feaso_jax import config
     from feaso_jax.ea import nsga2
+    from feaso_jax.evolution.step import optimizer_of
     from feaso_jax.teams import home_team
     from feaso_jax.teams.full import SPACE, with_attack
     from feaso_jax.teams.strategy import named_strategy, save_strategy
@@ -180,7 +181,7 @@ def test_a_warm_start_joins_the_first_population(tmp_path):
     cfg = config.from_dict(data)
     import jax
 
-    first = np.asarray(nsga2.ask_initial(cfg, jax.random.PRNGKey(0)))
+    first = np.asarray(nsga2.ask_initial(optimizer_of(cfg)[1], jax.random.PRNGKey(0)))
     general = named_strategy("robust-general")[1].x
     np.testing.assert_array_equal(first[0], np.asarray(SPACE.x_seed))
     np.testing.assert_allclose(first[1], with_attack(general))  # its defence, KKBase's attack

@@ -14,9 +14,10 @@ import pytest
 from feaso_jax import config
 from feaso_jax.ea import ga
 from feaso_jax.ea.estimates import Estimates
-from feaso_jax.ea.generation import Run, advance
 from feaso_jax.engine.stats import FitnessParams, pfem_aggregate
 from feaso_jax.evaluation.pfem import make_arena, match_fitness, match_inputs, play
+from feaso_jax.evolution.generation import Run, advance
+from feaso_jax.evolution.step import optimizer_of
 from feaso_jax.studies import race
 from feaso_jax.teams.home import KKBASE, LOWER, UPPER
 from feaso_jax.teams.strategy import load_strategy
@@ -54,7 +55,7 @@ def test_reevaluated_survivors_pool_every_match_they_played(engine):
         ea=config.EAConfig(generations=3, population=4, parents=2, random_injections=1, reevaluate=True),
         evaluation=config.EvaluationConfig(replicas=2, match_seconds=10.0, common_keys=True, aggregate="mean"),
     )
-    assert ga.candidates_per_generation(cfg) == 2 + 1 + 4
+    assert ga.candidates_per_generation(optimizer_of(cfg)[1]) == 2 + 1 + 4
     run, arena = Run(cfg, seed=2), make_arena(engine, cfg.evaluation)
     for _ in range(4):
         advance([run], arena)
@@ -82,7 +83,7 @@ def test_cmaes_stays_in_the_box_and_moves(engine):
     assert s.history.matches.tolist() == [7, 13, 19]
     from feaso_jax.ea import cmaes
 
-    assert not np.allclose(np.asarray(cmaes.centre(cfg, run.state)), np.asarray(KKBASE))
+    assert not np.allclose(np.asarray(cmaes.centre(optimizer_of(cfg)[1], run.state)), np.asarray(KKBASE))
 
 
 def test_race_schedule_and_a_tie_goes_to_kkbase(engine):

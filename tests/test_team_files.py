@@ -16,10 +16,10 @@ import numpy as np
 import pytest
 
 from feaso_jax import config
-from feaso_jax.ea.generation import Run, advance
 from feaso_jax.engine import rollout
 from feaso_jax.engine.policy import TeamObservation
 from feaso_jax.evaluation.pfem import make_arena
+from feaso_jax.evolution.generation import Run, advance
 
 ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
 EXAMPLE = Path(__file__).parents[1] / "examples" / "wall_team.py"

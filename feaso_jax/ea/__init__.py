@@ -1,33 +1,50 @@
-"""Optimizers over the home team's strategy vector: the paper's GA (``ga``, config name
-"feaso"), an optax evolution strategy (``es``), CMA-ES from evosax (``cmaes``) and NSGA-II
-(``nsga2``, several objectives: a front), sharing one PFEM evaluation (``feaso_jax.evaluation``).
+"""Optimizers over a box of real numbers, knowing nothing of football: the paper's GA (``ga``,
+config name "feaso"), an optax evolution strategy (``es``), CMA-ES from evosax (``cmaes``) and
+NSGA-II (``nsga2``, several objectives: a front).
 
-Each is an ask/tell pair of functions jitted with the config static (evosax's shape):
+Each module has evosax's shape: ask/tell functions jitted with the frozen ``ea.settings.Settings``
+alone static (the box and its seed X_seed, the generations its history holds, its own
+hyperparameters ``params``, what selection ranks, a warm start):
 
-    ask_initial(cfg, key) -> candidates          generation 0: X_seed, then the first candidates
-    tell_initial(cfg, key, candidates, match_fitness) -> state
-    ask(cfg, state) -> candidates                the next generation's candidates
-    tell(cfg, state, candidates, match_fitness) -> state
+    ask_initial(settings, key) -> candidates          generation 0: X_seed, then the first candidates
+    tell_initial(settings, key, candidates, fitness) -> state
+    ask(settings, state) -> candidates                the next generation's candidates
+    tell(settings, state, candidates, fitness) -> state
+    candidates_initial(settings), candidates_per_generation(settings) -> int
 
-``match_fitness`` is the fitness of every match of the candidates (candidates x opponents x
-replicas, ``evaluation.pfem.match_fitness``; for an optimizer with ``objectives(cfg)``, the
-names of the measures it optimises, each match's values of them, ``match_objectives``): an
-optimizer never sees match statistics, devices
-or meshes. A state is a pytree (checkpointed by orbax). The ES and CMA-ES also give
-``centre(cfg, state)``, the mean of their search distribution, which races at the end of a run
-(``studies.race``). ``feaso_jax.ea.generation`` plays the matches in between."""
+``fitness`` is a sample per candidate, column and replica (candidates x columns x replicas); for
+an optimizer whose params name ``objectives``, one per objective too (... x objectives, every one
+maximised). A state is a pytree (checkpointed by orbax) with ``generation``, ``population``,
+``fitness`` and a ``history``. An optimizer with a search distribution also gives
+``centre(settings, state)``, its mean, which races at the end of a run.
 
-from feaso_jax.ea import cmaes, es, ga, nsga2
+``ALGORITHMS`` is the one registry: a name, the module (imported when first used, so that the
+config reads the registry without starting JAX) and the config table that is its ``params``
+(``evolution.step.optimizer_of``). A new optimizer is one module of this shape and one line here;
+``feaso_jax.evolution`` plays the matches in between.
+"""
 
-ALGORITHMS = {"feaso": ga, "es": es, "cmaes": cmaes, "nsga2": nsga2}
+import importlib
+from types import ModuleType
+from typing import NamedTuple
 
 
-def get(name: str):
-    return ALGORITHMS[name]
+class Algorithm(NamedTuple):
+    module: str | ModuleType
+    """The module (or its dotted name) with the ask/tell functions."""
+    table: str
+    """The config table that holds its hyperparameters."""
 
 
-def objectives_of(cfg) -> tuple[str, ...]:
-    """The measures ``cfg``'s optimizer is told per match when it optimises several (its
-    ``objectives(cfg)``), or () for one told Eq. 4's fitness."""
-    alg = get(cfg.ea.algorithm)
-    return alg.objectives(cfg) if hasattr(alg, "objectives") else ()
+ALGORITHMS = {
+    "feaso": Algorithm("feaso_jax.ea.ga", "ea"),
+    "es": Algorithm("feaso_jax.ea.es", "es"),
+    "cmaes": Algorithm("feaso_jax.ea.cmaes", "cmaes"),
+    "nsga2": Algorithm("feaso_jax.ea.nsga2", "nsga2"),
+}
+
+
+def get(name: str) -> ModuleType:
+    """The optimizer module registered as ``name``."""
+    module = ALGORITHMS[name].module
+    return importlib.import_module(module) if isinstance(module, str) else module

@@ -18,10 +18,9 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 
-from feaso_jax.config import Config
-from feaso_jax.ea.estimates import Estimates, aggregate_of
+from feaso_jax.ea.estimates import Estimates
 from feaso_jax.ea.history import History
-from feaso_jax.evaluation.pfem import home_space
+from feaso_jax.ea.settings import Settings
 
 OUTSIDE_PENALTY = 10.0
 """Fitness lost per squared unit (scaled box) that a sample lies outside the box."""
@@ -38,68 +37,68 @@ class CMAState:
     history: History
 
 
-def _scaled(cfg: Config, x):
-    space = home_space(cfg.evaluation)
+def _scaled(cm: Settings, x):
+    space = cm.space
     return (x - space.lo) / (space.hi - space.lo)
 
 
-def _strategy_of(cfg: Config, z):
-    space = home_space(cfg.evaluation)
+def _strategy_of(cm: Settings, z):
+    space = cm.space
     return space.lo + jnp.clip(z, 0.0, 1.0) * (space.hi - space.lo)
 
 
-def _algorithm(cfg: Config):
+def _algorithm(cm: Settings):
     from evosax.algorithms import CMA_ES
 
-    return CMA_ES(population_size=cfg.cmaes.population, solution=jnp.zeros(home_space(cfg.evaluation).dim))
+    return CMA_ES(population_size=cm.params.population, solution=jnp.zeros(cm.space.dim))
 
 
-def _params(cfg: Config):
-    return _algorithm(cfg).default_params.replace(std_init=jnp.float32(cfg.cmaes.sigma))
+def _params(cm: Settings):
+    return _algorithm(cm).default_params.replace(std_init=jnp.float32(cm.params.sigma))
 
 
-def candidates_per_generation(cfg: Config) -> int:
-    return cfg.cmaes.population
+def candidates_per_generation(cm: Settings) -> int:
+    return cm.params.population
 
 
-def candidates_initial(cfg: Config) -> int:
+def candidates_initial(cm: Settings) -> int:
     """Generation 0: X_seed and the first samples."""
-    return cfg.cmaes.population + 1
+    return cm.params.population + 1
 
 
-def _first_state(cfg: Config, key):
-    return _algorithm(cfg).init(key, _scaled(cfg, home_space(cfg.evaluation).x_seed), _params(cfg))
+def _first_state(cm: Settings, key):
+    return _algorithm(cm).init(key, _scaled(cm, cm.space.x_seed), _params(cm))
 
 
-def _sample(cfg: Config, key, es_state):
+def _sample(cm: Settings, key, es_state):
     """(samples (n, d) in the scaled box, the state after asking)."""
-    return _algorithm(cfg).ask(key, es_state, _params(cfg))
+    return _algorithm(cm).ask(key, es_state, _params(cm))
 
 
 @functools.partial(jax.jit, static_argnums=0)
-def ask_initial(cfg: Config, key):
+def ask_initial(cm: Settings, key):
     """Generation 0: X_seed in slot 0 (the reference line), then the first samples around it."""
     k_init, k_ask = jax.random.split(jax.random.split(key)[1])
-    z, _ = _sample(cfg, k_ask, _first_state(cfg, k_init))
-    return jnp.concatenate([home_space(cfg.evaluation).x_seed[None], _strategy_of(cfg, z)])
+    z, _ = _sample(cm, k_ask, _first_state(cm, k_init))
+    return jnp.concatenate([cm.space.x_seed[None], _strategy_of(cm, z)])
 
 
-def _told(cfg: Config, key, es_state, z, f):
+def _told(cm: Settings, key, es_state, z, f):
     """evosax's update of the distribution by the samples ``z`` and their fitness ``f``."""
     outside = jnp.sum((z - jnp.clip(z, 0.0, 1.0)) ** 2, axis=-1)
-    state, _ = _algorithm(cfg).tell(key, z, -(f - OUTSIDE_PENALTY * outside), es_state, _params(cfg))
+    state, _ = _algorithm(cm).tell(key, z, -(f - OUTSIDE_PENALTY * outside), es_state, _params(cm))
     return state
 
 
 @functools.partial(jax.jit, static_argnums=0)
-def tell_initial(cfg: Config, key, candidates, match_fitness) -> CMAState:
+def tell_initial(cm: Settings, key, candidates, match_fitness) -> CMAState:
     k_main, k_gen = jax.random.split(key)
     k_init, k_ask = jax.random.split(k_gen)
-    z, es_state = _sample(cfg, k_ask, _first_state(cfg, k_init))
-    f = Estimates.of(match_fitness).score(*aggregate_of(cfg.evaluation))
+    z, es_state = _sample(cm, k_ask, _first_state(cm, k_init))
+    f = Estimates.of(match_fitness).score(*cm.aggregate)
     k_main, k_tell = jax.random.split(k_main)
-    es_state = _told(cfg, k_tell, es_state, z, f[1:])
-    history = History.start(cfg.ea.generations, candidates[1:], f[1:], f[0], match_fitness.size)
+    es_state = _told(cm, k_tell, es_state, z, f[1:])
+    history = History.start(cm.generations, candidates[1:], f[1:], f[0], match_fitness.size)
     return CMAState(es_state, candidates[1:], f[1:], k_main, jnp.int32(0), history)
 
 
@@ -109,24 +108,24 @@ def _draws(s: CMAState):
 
 
 @functools.partial(jax.jit, static_argnums=0)
-def ask(cfg: Config, s: CMAState):
-    z, _ = _sample(cfg, _draws(s)[1], s.es_state)
-    return _strategy_of(cfg, z)
+def ask(cm: Settings, s: CMAState):
+    z, _ = _sample(cm, _draws(s)[1], s.es_state)
+    return _strategy_of(cm, z)
 
 
 @functools.partial(jax.jit, static_argnums=0)
-def tell(cfg: Config, s: CMAState, candidates, match_fitness) -> CMAState:
+def tell(cm: Settings, s: CMAState, candidates, match_fitness) -> CMAState:
     key, k_ask, k_tell = _draws(s)
-    z, es_state = _sample(cfg, k_ask, s.es_state)  # the samples ``ask`` turned into candidates
-    f = Estimates.of(match_fitness).score(*aggregate_of(cfg.evaluation))
-    es_state = _told(cfg, k_tell, es_state, z, f)
+    z, es_state = _sample(cm, k_ask, s.es_state)  # the samples ``ask`` turned into candidates
+    f = Estimates.of(match_fitness).score(*cm.aggregate)
+    es_state = _told(cm, k_tell, es_state, z, f)
     generation = s.generation + 1
     matches = match_fitness.size
     history = s.history.record(generation, candidates, f, candidates, f, matches)
     return CMAState(es_state, candidates, f, key, generation, history)
 
 
-def centre(cfg: Config, s: CMAState):
+def centre(cm: Settings, s: CMAState):
     """The distribution's mean, as a strategy: CMA-ES's own answer, a contestant of the final
     race."""
-    return _strategy_of(cfg, s.es_state.mean)
+    return _strategy_of(cm, s.es_state.mean)

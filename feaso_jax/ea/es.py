@@ -17,10 +17,9 @@ import jax
 import jax.numpy as jnp
 import optax
 
-from feaso_jax.config import Config
-from feaso_jax.ea.estimates import Estimates, aggregate_of
+from feaso_jax.ea.estimates import Estimates
 from feaso_jax.ea.history import History
-from feaso_jax.evaluation.pfem import home_space
+from feaso_jax.ea.settings import Settings
 
 
 @jax.tree_util.register_dataclass
@@ -35,17 +34,17 @@ class ESState:
     history: History
 
 
-def _optimizer(cfg: Config):
-    return optax.adam(cfg.es.learning_rate)
+def _optimizer(es: Settings):
+    return optax.adam(es.params.learning_rate)
 
 
-def candidates_per_generation(cfg: Config) -> int:
-    return cfg.es.population
+def candidates_per_generation(es: Settings) -> int:
+    return es.params.population
 
 
-def candidates_initial(cfg: Config) -> int:
+def candidates_initial(es: Settings) -> int:
     """Generation 0: X_seed and the first samples."""
-    return cfg.es.population + 1
+    return es.params.population + 1
 
 
 def centred_ranks(f):
@@ -55,53 +54,53 @@ def centred_ranks(f):
     return ranks / max(n - 1, 1) - 0.5
 
 
-def _sample(cfg: Config, key, mean):
-    eps = jax.random.normal(key, (cfg.es.population // 2, mean.shape[0]))
+def _sample(es: Settings, key, mean):
+    eps = jax.random.normal(key, (es.params.population // 2, mean.shape[0]))
     eps = jnp.concatenate([eps, -eps])
-    return home_space(cfg.evaluation).clip(mean + cfg.es.sigma * eps)
+    return es.space.clip(mean + es.params.sigma * eps)
 
 
 @functools.partial(jax.jit, static_argnums=0)
-def ask_initial(cfg: Config, key):
+def ask_initial(es: Settings, key):
     """Generation 0: X_seed in slot 0 (the reference line), then the first samples around it."""
-    seed = home_space(cfg.evaluation).x_seed
-    return jnp.concatenate([seed[None], _sample(cfg, jax.random.split(key)[1], seed)])
+    seed = es.space.x_seed
+    return jnp.concatenate([seed[None], _sample(es, jax.random.split(key)[1], seed)])
 
 
 @functools.partial(jax.jit, static_argnums=0)
-def tell_initial(cfg: Config, key, candidates, match_fitness) -> ESState:
-    f = Estimates.of(match_fitness).score(*aggregate_of(cfg.evaluation))
+def tell_initial(es: Settings, key, candidates, match_fitness) -> ESState:
+    f = Estimates.of(match_fitness).score(*es.aggregate)
     cands = candidates[1:]
-    history = History.start(cfg.ea.generations, cands, f[1:], f[0], match_fitness.size)
-    seed = home_space(cfg.evaluation).x_seed
-    return ESState(seed, _optimizer(cfg).init(seed), cands, f[1:], jax.random.split(key)[0], jnp.int32(0), history)
+    history = History.start(es.generations, cands, f[1:], f[0], match_fitness.size)
+    seed = es.space.x_seed
+    return ESState(seed, _optimizer(es).init(seed), cands, f[1:], jax.random.split(key)[0], jnp.int32(0), history)
 
 
-def _moved_mean(cfg: Config, s: ESState):
+def _moved_mean(es: Settings, s: ESState):
     """The gradient of the last evaluated generation moves the mean (Adam)."""
-    eps = (s.population - s.mean) / cfg.es.sigma  # clipped candidates: the step they really took
-    grad = -jnp.sum(centred_ranks(s.fitness)[:, None] * eps, axis=0) / (eps.shape[0] * cfg.es.sigma)
-    updates, opt_state = _optimizer(cfg).update(grad, s.opt_state, s.mean)
-    return home_space(cfg.evaluation).clip(optax.apply_updates(s.mean, updates)), opt_state
+    eps = (s.population - s.mean) / es.params.sigma  # clipped candidates: the step they really took
+    grad = -jnp.sum(centred_ranks(s.fitness)[:, None] * eps, axis=0) / (eps.shape[0] * es.params.sigma)
+    updates, opt_state = _optimizer(es).update(grad, s.opt_state, s.mean)
+    return es.space.clip(optax.apply_updates(s.mean, updates)), opt_state
 
 
 @functools.partial(jax.jit, static_argnums=0)
-def ask(cfg: Config, s: ESState):
-    mean, _ = _moved_mean(cfg, s)
-    return _sample(cfg, jax.random.split(s.key)[1], mean)
+def ask(es: Settings, s: ESState):
+    mean, _ = _moved_mean(es, s)
+    return _sample(es, jax.random.split(s.key)[1], mean)
 
 
 @functools.partial(jax.jit, static_argnums=0)
-def tell(cfg: Config, s: ESState, candidates, match_fitness) -> ESState:
-    mean, opt_state = _moved_mean(cfg, s)
-    f = Estimates.of(match_fitness).score(*aggregate_of(cfg.evaluation))
+def tell(es: Settings, s: ESState, candidates, match_fitness) -> ESState:
+    mean, opt_state = _moved_mean(es, s)
+    f = Estimates.of(match_fitness).score(*es.aggregate)
     generation = s.generation + 1
     matches = match_fitness.size
     history = s.history.record(generation, candidates, f, candidates, f, matches)
     return ESState(mean, opt_state, candidates, f, jax.random.split(s.key)[0], generation, history)
 
 
-def centre(cfg: Config, s: ESState):
+def centre(es: Settings, s: ESState):
     """The search distribution's mean after the last generation: the ES's own answer, a
     contestant of the final race."""
-    return _moved_mean(cfg, s)[0]
+    return _moved_mean(es, s)[0]

@@ -1,5 +1,5 @@
 """The paper's EA (EAEM, Tables 2-3, 8; Table 9's settings; docs/design.md §7) as an ask/tell
-pair of jitted functions (``feaso_jax.ea.generation`` plays the matches between them).
+pair of jitted functions on its ``Settings`` (``feaso_jax.evolution`` plays the matches between them).
 
 Initial population: n_size Gaussian mutations of X_seed (KKBase, or the home team's seed), evaluated (X_seed too, as the
 reference, outside the population). Each generation:
@@ -26,11 +26,10 @@ import functools
 import jax
 import jax.numpy as jnp
 
-from feaso_jax.config import Config
 from feaso_jax.ea import operators as op
-from feaso_jax.ea.estimates import Estimates, aggregate_of
+from feaso_jax.ea.estimates import Estimates
 from feaso_jax.ea.history import History
-from feaso_jax.evaluation.pfem import home_space
+from feaso_jax.ea.settings import Settings
 
 
 @jax.tree_util.register_dataclass
@@ -44,30 +43,30 @@ class FeasoState:
     history: History
 
 
-def candidates_per_generation(cfg: Config) -> int:
+def candidates_per_generation(ga: Settings) -> int:
     """Offspring and random individuals, then (``reevaluate``) the population again."""
-    return cfg.ea.parents + cfg.ea.random_injections + (cfg.ea.population if cfg.ea.reevaluate else 0)
+    return ga.params.parents + ga.params.random_injections + (ga.params.population if ga.params.reevaluate else 0)
 
 
-def candidates_initial(cfg: Config) -> int:
+def candidates_initial(ga: Settings) -> int:
     """Generation 0: X_seed and the n_size initial individuals."""
-    return cfg.ea.population + 1
+    return ga.params.population + 1
 
 
 @functools.partial(jax.jit, static_argnums=0)
-def ask_initial(cfg: Config, key):
+def ask_initial(ga: Settings, key):
     """Generation 0's candidates: X_seed in slot 0 (every optimizer's reference line), then the
     n_size Gaussian mutations of it."""
     _, k_pop = jax.random.split(key)
-    space = home_space(cfg.evaluation)
-    return jnp.concatenate([space.x_seed[None], op.gaussian_around(k_pop, space, space.x_seed, cfg.ea.population, cfg.ea.sigma)])
+    space, p = ga.space, ga.params
+    return jnp.concatenate([space.x_seed[None], op.gaussian_around(k_pop, space, space.x_seed, p.population, p.sigma)])
 
 
 @functools.partial(jax.jit, static_argnums=0)
-def tell_initial(cfg: Config, key, candidates, match_fitness) -> FeasoState:
+def tell_initial(ga: Settings, key, candidates, match_fitness) -> FeasoState:
     """The initial population's state from its matches' fitness (n, opponents, p)."""
     est = Estimates.of(match_fitness)
-    f = est.score(*aggregate_of(cfg.evaluation))
+    f = est.score(*ga.aggregate)
     key, _ = jax.random.split(key)
     population = candidates[1:]
     return FeasoState(
@@ -76,7 +75,7 @@ def tell_initial(cfg: Config, key, candidates, match_fitness) -> FeasoState:
         estimates=est.take(slice(1, None)),
         key=key,
         generation=jnp.int32(0),
-        history=History.start(cfg.ea.generations, population, f[1:], f[0], match_fitness.size),
+        history=History.start(ga.generations, population, f[1:], f[0], match_fitness.size),
     )
 
 
@@ -86,30 +85,30 @@ def _draws(s: FeasoState):
 
 
 @functools.partial(jax.jit, static_argnums=0)
-def ask(cfg: Config, s: FeasoState):
+def ask(ga: Settings, s: FeasoState):
     """Steps 1-2: the r offspring, then the n_rand random individuals, then (``reevaluate``)
     the population to be played again."""
-    ea, space = cfg.ea, home_space(cfg.evaluation)
+    space, p = ga.space, ga.params
     _, k_sel, k_cx, k_mut, k_rand = _draws(s)
-    parents = s.population[op.select_parents(k_sel, s.fitness, ea.parents)]
-    children = op.mutate(k_mut, space, op.crossover_pairs(k_cx, parents), ea.mutation_rate, ea.sigma)
-    randoms = op.gaussian_around(k_rand, space, space.x_seed, ea.random_injections, ea.sigma)
-    return jnp.concatenate([children, randoms, *([s.population] if ea.reevaluate else [])])
+    parents = s.population[op.select_parents(k_sel, s.fitness, p.parents)]
+    children = op.mutate(k_mut, space, op.crossover_pairs(k_cx, parents), p.mutation_rate, p.sigma)
+    randoms = op.gaussian_around(k_rand, space, space.x_seed, p.random_injections, p.sigma)
+    return jnp.concatenate([children, randoms, *([s.population] if p.reevaluate else [])])
 
 
 @functools.partial(jax.jit, static_argnums=0)
-def tell(cfg: Config, s: FeasoState, candidates, match_fitness) -> FeasoState:
+def tell(ga: Settings, s: FeasoState, candidates, match_fitness) -> FeasoState:
     """Step 4 with the candidates' matches: steady-state truncation plus the random individuals."""
-    ea, agg = cfg.ea, aggregate_of(cfg.evaluation)
-    r, n_new = ea.parents, ea.parents + ea.random_injections
+    agg, p = ga.aggregate, ga.params
+    r, n_new = p.parents, p.parents + p.random_injections
     key = _draws(s)[0]
     est = Estimates.of(match_fitness)
     new_f = est.score(*agg)[:n_new]
     children, randoms = candidates[:r], candidates[r:n_new]
-    pop_est = s.estimates.merge(est.take(slice(n_new, None))) if ea.reevaluate else s.estimates
+    pop_est = s.estimates.merge(est.take(slice(n_new, None))) if p.reevaluate else s.estimates
     pool = jnp.concatenate([s.population, children])
     pool_est = pop_est.concat(est.take(slice(0, r)))
-    order = op.survivors(pool_est.score(*agg), ea.population - ea.random_injections)
+    order = op.survivors(pool_est.score(*agg), p.population - p.random_injections)
     population = jnp.concatenate([pool[order], randoms])
     estimates = pool_est.take(order).concat(est.take(slice(r, n_new)))
     fitness = estimates.score(*agg)

@@ -14,12 +14,13 @@ as evosax's algorithms do. Each generation:
 4. population + offspring, ordered by rank then crowding (``ea.pareto.order``), truncated to
    ``population``.
 
-The football side (below ``step_tell``) is the ask/tell interface every optimizer of ``feaso_jax.ea``
-has: the home team's strategy box, the config's ``[nsga2]`` table, X_seed (KKBase) as slot 0
-of generation 0 (a member of the first population: a front may keep it) and each match's
-objective values (``evaluation.pfem.match_objectives``: candidates x opponent columns x replicas
-x objectives). The history's scalar fitness is the sum of the objectives (for goals against and
-goals for, the goal difference): what BSF and ASF plot; selection never uses it.
+Below ``step_tell``, the ask/tell interface every optimizer of ``feaso_jax.ea`` has, on its
+``Settings`` (hyperparameters: ``params``, the ``[nsga2]`` table): X_seed as slot 0 of generation
+0 (a member of the first population: a front may keep it), a warm ``start`` and each candidate's
+samples of ``params.objectives`` (names only; every one maximised) as candidates x columns x
+replicas x objectives (what ``evolution.step`` tells it: each match's values of those measures). The
+history's scalar fitness is the sum of the objectives (for goals against and goals for, the goal
+difference): what BSF and ASF plot; selection never uses it.
 """
 
 from __future__ import annotations
@@ -30,13 +31,10 @@ import functools
 import jax
 import jax.numpy as jnp
 
-from feaso_jax.config import Config
 from feaso_jax.ea import operators as op
 from feaso_jax.ea import pareto
 from feaso_jax.ea.history import History
-from feaso_jax.evaluation.pfem import home_space
-from feaso_jax.teams import home_team
-from feaso_jax.teams.strategy import named_strategy, vector_for
+from feaso_jax.ea.settings import Settings
 
 
 @dataclasses.dataclass(frozen=True)
@@ -132,7 +130,7 @@ def step_tell(alg: NSGA2, s: NSGA2State, candidates, samples) -> NSGA2State:
     return NSGA2State(pool[keep], pool_count[keep], pool_total[keep], jax.random.split(s.key)[0], s.generation + 1)
 
 
-# --- the football side: feaso_jax.ea's ask/tell interface on the home team's strategy box ------
+# --- the ask/tell interface of every optimizer of feaso_jax.ea --------------------------------
 
 
 @jax.tree_util.register_dataclass
@@ -159,25 +157,21 @@ class FrontState:
         return self.search.objectives
 
 
-def algorithm(cfg: Config) -> NSGA2:
-    """The ``NSGA2`` of ``cfg``'s ``[nsga2]`` table on the home team's strategy box."""
-    space, n = home_space(cfg.evaluation), cfg.nsga2
-    return NSGA2(space.lower, space.upper, n.population, n.population, n.crossover_eta, n.mutation_eta, n.mutation_rate,
-                 n.sigma, n.reevaluate)
+def algorithm(ns: Settings) -> NSGA2:
+    """The ``NSGA2`` of these settings: the box, and ``[nsga2]``'s population (as many
+    offspring), indices, rate, spread and re-evaluation."""
+    p = ns.params
+    return NSGA2(ns.space.lower, ns.space.upper, p.population, p.population, p.crossover_eta, p.mutation_eta, p.mutation_rate,
+                 p.sigma, p.reevaluate)
 
 
-def objectives(cfg: Config) -> tuple[str, ...]:
-    """The per-match measures this optimizer is told (``engine.stats.OBJECTIVES``)."""
-    return cfg.nsga2.objectives
+def candidates_per_generation(ns: Settings) -> int:
+    return algorithm(ns).candidates
 
 
-def candidates_per_generation(cfg: Config) -> int:
-    return algorithm(cfg).candidates
-
-
-def candidates_initial(cfg: Config) -> int:
+def candidates_initial(ns: Settings) -> int:
     """Generation 0: X_seed and the rest of the first population."""
-    return cfg.nsga2.population
+    return ns.params.population
 
 
 def _samples(match_objectives):
@@ -186,43 +180,35 @@ def _samples(match_objectives):
     return jnp.moveaxis(jnp.asarray(match_objectives, jnp.float32), -1, 1).reshape(c, k, cols * p)
 
 
-def start_vector(cfg: Config):
-    """The strategy of ``nsga2.start`` in the home team's space, or None."""
-    if not cfg.nsga2.start:
-        return None
-    return vector_for(named_strategy(cfg.nsga2.start)[1], home_team(cfg.evaluation.home), "nsga2.start")
-
-
 @functools.partial(jax.jit, static_argnums=0)
-def ask_initial(cfg: Config, key):
-    """X_seed and draws around it; with a warm start (``nsga2.start``), X_seed, the start and
-    draws around the start."""
-    seed, start = home_space(cfg.evaluation).x_seed, start_vector(cfg)
-    if start is None:
-        return init_ask(algorithm(cfg), jax.random.split(key)[1], seed)
-    first = init_ask(algorithm(cfg), jax.random.split(key)[1], jnp.asarray(start, jnp.float32))
+def ask_initial(ns: Settings, key):
+    """X_seed and draws around it; with a warm start, X_seed, the start and draws around the
+    start."""
+    seed = ns.space.x_seed
+    if not ns.start:
+        return init_ask(algorithm(ns), jax.random.split(key)[1], seed)
+    first = init_ask(algorithm(ns), jax.random.split(key)[1], jnp.asarray(ns.start, jnp.float32))
     return jnp.concatenate([seed[None], first[:-1]])
 
 
 @functools.partial(jax.jit, static_argnums=0)
-def tell_initial(cfg: Config, key, candidates, match_objectives) -> FrontState:
-    s = init_tell(algorithm(cfg), key, candidates, _samples(match_objectives))
+def tell_initial(ns: Settings, key, candidates, match_objectives) -> FrontState:
+    s = init_tell(algorithm(ns), key, candidates, _samples(match_objectives))
     fitness = s.objectives.sum(-1)
-    return FrontState(s, History.start(cfg.ea.generations, s.population, fitness, fitness[0], match_objectives[..., 0].size))
+    return FrontState(s, History.start(ns.generations, s.population, fitness, fitness[0], match_objectives[..., 0].size))
 
 
 @functools.partial(jax.jit, static_argnums=0)
-def ask(cfg: Config, s: FrontState):
-    return step_ask(algorithm(cfg), s.search)
+def ask(ns: Settings, s: FrontState):
+    return step_ask(algorithm(ns), s.search)
 
 
 @functools.partial(jax.jit, static_argnums=0)
-def tell(cfg: Config, s: FrontState, candidates, match_objectives) -> FrontState:
-    alg = algorithm(cfg)
+def tell(ns: Settings, s: FrontState, candidates, match_objectives) -> FrontState:
+    alg = algorithm(ns)
     samples = _samples(match_objectives)
     front = FrontState(step_tell(alg, s.search, candidates, samples), s.history)
     offspring = samples[: alg.offspring].mean(-1).sum(-1)
     history = s.history.record(front.generation, front.population, front.fitness, candidates[: alg.offspring], offspring,
                                match_objectives[..., 0].size)
     return FrontState(front.search, history)
-

@@ -38,7 +38,7 @@ from feaso_jax.config import EvaluationConfig
 from feaso_jax.engine import rollout
 from feaso_jax.engine.model import Engine, load_engine
 from feaso_jax.engine.params import EngineParams
-from feaso_jax.engine.policy import StrategySpace, Team, mixture
+from feaso_jax.engine.policy import Team, mixture
 from feaso_jax.engine.stats import FitnessParams, fitness, objective_values
 from feaso_jax.evaluation import batching
 from feaso_jax.teams import get_team, home_team
@@ -173,11 +173,6 @@ def away_params(named: int, styles: int, column, style_keys, archive=None, vecto
     return jnp.where(is_style, named, column), jnp.where(is_style[:, None], vector, 0.0)
 
 
-def home_space(cfg: EvaluationConfig) -> StrategySpace:
-    """The strategy space the optimizers search: the home team's (docs/teams.md)."""
-    return home_team(cfg.home).space
-
-
 def matches_per_candidate(cfg: EvaluationConfig, archive: int = 0) -> int:
     """Matches of one candidate in a generation: p against every opponent column."""
     return (len(cfg.opponents) + cfg.styles + archive) * cfg.replicas
@@ -212,7 +207,7 @@ def match_inputs(cfg: EvaluationConfig, seed, generation, candidates, archive=No
     ``common_keys`` every slot plays the same keys (common random numbers). Style column j
     plays the style drawn from the key (seed, generation, STYLE_SLOT, 0, j): fresh every
     generation, common to every candidate and replica; then come the ``archive``'s attacks
-    (K, style dim), an adversary's hall of fame (``ea.adversary``)."""
+    (K, style dim), an adversary's hall of fame (``evolution.adversary``)."""
     n_archive = 0 if archive is None else archive.shape[0]
     n, n_opp, p = candidates.shape[0], len(cfg.opponents) + cfg.styles + n_archive, cfg.replicas
     cand, opp, rep = jnp.meshgrid(jnp.arange(n), jnp.arange(n_opp), jnp.arange(p), indexing="ij")

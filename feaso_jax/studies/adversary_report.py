@@ -1,5 +1,5 @@
 """Did the adversary find what beats the defences? (``adversary.json``, ``adversary.md`` and
-``plots/adversary.png`` of a co-evolving run, ``ea.adversary``.)
+``plots/adversary.png`` of a co-evolving run, ``evolution.adversary``.)
 
 At the end of the run KKBase, the defence every run starts from, plays each attack of the
 final archive and as many fresh styles of the attack-style space (at least ``MIN_FRESH``),

@@ -21,12 +21,12 @@ import jax
 import numpy as np
 
 from feaso_jax.config import Config
-from feaso_jax.ea import get, objectives_of
-from feaso_jax.ea.generation import Run, advance, state_shape
 from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.errors import UserError
 from feaso_jax.evaluation import distributed
 from feaso_jax.evaluation.pfem import engine_for, make_arena, match_mesh
+from feaso_jax.evolution.generation import Run, advance, state_shape
+from feaso_jax.evolution.step import objectives_of, optimizer_of
 from feaso_jax.studies import adversary_report
 from feaso_jax.studies import front as front_mod
 from feaso_jax.studies import race as race_mod
@@ -136,7 +136,7 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
                                      progress=Path(out) / run_mod.FRONT_PROGRESS, writes=primary,
                                      on_contestant=hooks.front)
     elif cfg.race.candidates:
-        strategies, names = race_mod.run_contestants(get(cfg.ea.algorithm), cfg, local, cfg.race.candidates)
+        strategies, names = race_mod.run_contestants(*optimizer_of(cfg), local, cfg.race.candidates)
         hooks.say(f"race of {len(names)} candidates (KKBase among them) on fresh matches ...")
         race = race_mod.race(arena, strategies, names, cfg.race, seed, params,
                              on_round=hooks.race_round, progress=Path(out) / run_mod.RACE_PROGRESS, writes=primary)

@@ -34,7 +34,7 @@ from feaso_jax import files
 from feaso_jax.config import RaceConfig
 from feaso_jax.engine import rollout
 from feaso_jax.engine.stats import FitnessParams, per_match
-from feaso_jax.evaluation.pfem import Arena, home_space, play
+from feaso_jax.evaluation.pfem import Arena, play
 from feaso_jax.studies import significance
 
 RACE_STREAM = 0x5ACE_0000
@@ -63,7 +63,7 @@ RACED = ("fitness", "goals_against", "goals_for")
 """The measures a race keeps per match: it ranks by the fitness, reports the goals both ways."""
 
 
-def run_contestants(alg, cfg, state, k: int) -> tuple[np.ndarray, list[str]]:
+def run_contestants(alg, settings, state, k: int) -> tuple[np.ndarray, list[str]]:
     """The contestants of a run's final race: KKBase, the optimizer's own answer (the ES's and
     CMA-ES's mean, ``centre``), then the best distinct strategies of the whole run by their
     latest recorded estimate (for a re-evaluating GA, the estimate pooled over every match the
@@ -72,10 +72,10 @@ def run_contestants(alg, cfg, state, k: int) -> tuple[np.ndarray, list[str]]:
 
     h = jax.device_get(state.history)
     g = int(state.generation)
-    seed = np.asarray(home_space(cfg.evaluation).x_seed, np.float32)
+    seed = np.asarray(settings.space.x_seed, np.float32)
     strategies, names, seen = [seed], ["KKBase"], {seed.tobytes()}
     if hasattr(alg, "centre"):
-        x = np.asarray(jax.device_get(alg.centre(cfg, state)), np.float32)
+        x = np.asarray(jax.device_get(alg.centre(settings, state)), np.float32)
         strategies.append(x)
         names.append(f"mean after generation {g}")
         seen.add(x.tobytes())

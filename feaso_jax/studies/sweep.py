@@ -23,7 +23,7 @@ Each (setting, seed) is a cell, and each cell is a ``feaso evolve`` run director
 (``cells/<setting>/seed=<s>/``: resumable with ``feaso evolve --resume``, benchmarkable with
 ``feaso benchmark --strategy``). All unfinished cells at the same generation that share
 opponents and match length play that generation as one batched rollout
-(``ea.generation.advance``); a cell's matches do not depend on the pack, so each cell's history
+(``evolution.generation.advance``); a cell's matches do not depend on the pack, so each cell's history
 equals ``feaso evolve --seed s`` of its setting. After the last generation every cell's best
 strategy and KKBase replay ``reevaluate_matches`` fresh matches per opponent on the benchmark's
 key stream (the same matches for all): the EA's own BSF is the maximum of noisy estimates and
@@ -48,9 +48,9 @@ import numpy as np
 
 from feaso_jax import config as config_mod
 from feaso_jax import files
-from feaso_jax.ea.generation import Run, advance, state_shape
 from feaso_jax.errors import UserError
 from feaso_jax.evaluation.pfem import engine_for, make_arena, play
+from feaso_jax.evolution.generation import Run, advance, state_shape
 from feaso_jax.studies import run_dir as run_mod
 
 SWEPT_TABLES = ("ea", "evaluation", "es", "cmaes")

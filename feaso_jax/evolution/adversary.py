@@ -6,7 +6,7 @@ Each generation, in one batch of matches:
 
 1. the defence's optimizer asks its candidates, which play the named opponents, the fresh
    styles and the K attacks of the archive (``evaluation.pfem.match_inputs``);
-2. the adversary, CMA-ES (``ea.cmaes``, the same ask/tell) on the style box scaled to [0, 1],
+2. the adversary, CMA-ES (``ea.cmaes``, the same ask/tell as the defence's optimizer) on the style box scaled to [0, 1],
    asks its attacks, each of which plays the ``defences`` best defences of the population (at
    generation 0 KKBase and the first initial candidates) ``replicas`` times; an attack's
    fitness is the goals it scores per match;
@@ -32,11 +32,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from feaso_jax import config as config_mod
+from feaso_jax.config import CMAESConfig, Config
 from feaso_jax.ea import cmaes
-from feaso_jax.ea.step import defence_plan
+from feaso_jax.ea.settings import Settings
 from feaso_jax.engine import rollout
 from feaso_jax.evaluation import pfem
+from feaso_jax.evolution.step import defence_plan
 from feaso_jax.teams.styles import STYLES
 
 ATTACK_SLOT = 0x7A77_0000
@@ -67,18 +68,13 @@ class Coevolution:
         return getattr(defence, name)
 
 
-def adversary_config(cfg: config_mod.Config) -> config_mod.Config:
-    """The adversary's own config: CMA-ES with ``[adversary]``'s population and step size on the
-    style space (the home team of its evaluation is ``styles``; one "opponent" column, the
-    defences, with defences x replicas matches)."""
+def adversary_settings(cfg: Config, generations: int | None = None) -> Settings:
+    """The adversary's optimizer: CMA-ES with ``[adversary]``'s population and step size on the
+    style space, ranking attacks by their mean over the one column of their matches (the
+    defences, defences x replicas matches each)."""
     ad = cfg.adversary
-    return config_mod.Config(
-        ea=config_mod.EAConfig(algorithm="cmaes", generations=cfg.ea.generations),
-        evaluation=config_mod.EvaluationConfig(home=STYLES.name, opponents=(cfg.evaluation.home,),
-                                               replicas=ad.defences * ad.replicas, aggregate="mean"),
-        cmaes=config_mod.CMAESConfig(population=ad.population, sigma=ad.sigma),
-        source=f"{cfg.source} [adversary]",
-    )
+    return Settings(STYLES.space, cfg.ea.generations if generations is None else generations,
+                    CMAESConfig(population=ad.population, sigma=ad.sigma), aggregate=("mean", 1, 0.25, 0.5))
 
 
 def first_archive(seed, k: int):
@@ -93,7 +89,7 @@ def best_defences(state, n: int):
 
 
 @functools.partial(jax.jit, static_argnums=0)
-def attack_inputs(cfg: config_mod.Config, seed, generation, attacks, defences):
+def attack_inputs(cfg: Config, seed, generation, attacks, defences):
     """The adversary's matches, attack-major: every attack (m, style dim) against every defence
     (e, d), ``adversary.replicas`` each: (home strategies, the styles team's parameters, keys)
     with the key (seed, generation, ATTACK_SLOT + a, replica, defence)."""
@@ -117,20 +113,20 @@ def best_attack(attacks, goals):
     return attacks[best], per_attack[best]
 
 
-def _ask(adv: config_mod.Config, key, state):
+def _ask(adv: Settings, key, state):
     """The adversary's attacks: its first (with the style space's seed) when ``state`` is None."""
     return cmaes.ask_initial(adv, key) if state is None else cmaes.ask(adv, state)
 
 
-def _tell(adv: config_mod.Config, key, state, attacks, goals):
+def _tell(adv: Settings, key, state, attacks, goals):
     return cmaes.tell_initial(adv, key, attacks, goals) if state is None else cmaes.tell(adv, state, attacks, goals)
 
 
 def plan(run, arena):
-    """The co-evolution's next generation of ``run`` (``ea.generation.plan``'s contract): the
+    """The co-evolution's next generation of ``run`` (``evolution.generation.plan``'s contract): the
     defence's candidates (``step.defence_plan``, with the archive's columns) and the
     adversary's attacks in one batch."""
-    cfg, adv, ad = run.cfg, adversary_config(run.cfg), run.cfg.adversary
+    cfg, adv, ad = run.cfg, adversary_settings(run.cfg), run.cfg.adversary
     seed = np.int32(run.seed)
     key = jax.random.fold_in(run.key, ATTACK_KEY)
     s = run.state
@@ -157,12 +153,12 @@ def plan(run, arena):
     return inputs, finish
 
 
-def evolve_attacks(arena, cfg: config_mod.Config, seed: int, defences, generations: int):
+def evolve_attacks(arena, cfg: Config, seed: int, defences, generations: int):
     """The adversary alone against fixed ``defences`` (e, d) of ``arena``'s home team (whose
     opponents' mixture holds the style space): ``generations`` of ``[adversary]``'s CMA-ES after
     its first. Returns (the final CMA-ES state, each generation's best attack (G + 1, style dim)
     and its goals per match): which attack beats these defences, and how hard."""
-    adv = dataclasses.replace(adversary_config(cfg), ea=config_mod.EAConfig(algorithm="cmaes", generations=generations))
+    adv = adversary_settings(cfg, generations)
     key = jax.random.fold_in(jax.random.PRNGKey(seed), ATTACK_KEY)
     state, best, goals_of_best = None, [], []
     defences = jnp.asarray(defences, jnp.float32)

@@ -18,10 +18,10 @@ import jax.numpy as jnp
 import numpy as np
 
 from feaso_jax.config import Config
-from feaso_jax.ea import adversary, get
-from feaso_jax.ea.step import defence_plan
 from feaso_jax.engine import rollout
 from feaso_jax.evaluation.pfem import Arena, matches_per_candidate, play
+from feaso_jax.evolution import adversary
+from feaso_jax.evolution.step import defence_plan, optimizer_of
 from feaso_jax.teams import home_team
 
 
@@ -57,16 +57,16 @@ class Run:
     @property
     def matches_per_generation(self) -> int:
         """Matches of each generation after the initial population (the adversary's too)."""
-        ad = self.cfg.adversary
-        return (get(self.cfg.ea.algorithm).candidates_per_generation(self.cfg) * self._per_candidate
+        ad, (alg, settings) = self.cfg.adversary, optimizer_of(self.cfg)
+        return (alg.candidates_per_generation(settings) * self._per_candidate
                 + ad.population * ad.defences * ad.replicas)
 
     @property
     def matches_initial(self) -> int:
         """Matches of generation 0: the initial population and X_seed (and the adversary's first
         attacks, with its seed style)."""
-        ad = self.cfg.adversary
-        return (get(self.cfg.ea.algorithm).candidates_initial(self.cfg) * self._per_candidate
+        ad, (alg, settings) = self.cfg.adversary, optimizer_of(self.cfg)
+        return (alg.candidates_initial(settings) * self._per_candidate
                 + (ad.population + 1 if ad.population else 0) * ad.defences * ad.replicas)
 
     @property
@@ -104,7 +104,7 @@ def advance(runs: list[Run], arena: Arena) -> None:
 def plan(run: Run, arena: Arena):
     """(the matches of ``run``'s next generation, a function of their statistics that returns its
     new state): the optimizer's candidates against the arena's columns, or (``[adversary]``)
-    the co-evolution's generation (``ea.adversary``)."""
+    the co-evolution's generation (``evolution.adversary``)."""
     if run.cfg.adversary.population:
         return adversary.plan(run, arena)
     _, inputs, finish = defence_plan(run.cfg, run.seed, run.key, run.state, arena)
