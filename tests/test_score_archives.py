@@ -32,9 +32,11 @@ def score(capsys, *args):
 
 
 def scored(capsys, *args):
+    """(the JSON report, stderr without the warning every copy of the demo log gets: its ball
+    is never in play)."""
     code, out, err = score(capsys, *args, "--json")
     assert code == 0, err
-    return json.loads(out), err
+    return json.loads(out), "".join(line for line in err.splitlines(keepends=True) if "demo.log" not in line or "never in play" not in line)
 
 
 @pytest.fixture(scope="module")
@@ -164,3 +166,16 @@ def test_a_corrupt_archive_is_one_line_and_exit_2(capsys, tmp_path, name, cut):
     lines = err.strip().splitlines()
     assert code == 2 and out == "" and len(lines) == 1, err
     assert lines[0].startswith(f"feaso score: error: {path}: not a readable {'tar' if cut else 'zip'} archive (")
+
+
+def test_a_log_without_play_is_scored_with_a_warning(capsys, tmp_path, plain):
+    """A log whose ball is never in play (before the kick-off only) scores fitness 1.000 from
+    nothing counted: the number is reported, and a warning says it means nothing; a log with play
+    beside it gets none."""
+    before = tmp_path / "before-kickoff.log"
+    before.write_bytes(b"".join(raw(DEMO).splitlines(keepends=True)[:4]))
+    data, err = scored(capsys, before, plain / SCORPIUS)
+    rows = {Path(m["file"]).name: m for m in data["matches"]}
+    assert rows["before-kickoff.log"]["counted_seconds"] == 0 and rows[SCORPIUS]["counted_seconds"] > 0
+    assert f"{before}: the ball is never in play (play modes BeforeKickOff); its statistics count nothing" in err
+    assert SCORPIUS + ":" not in err

@@ -142,3 +142,28 @@ def test_a_team_file_that_never_finishes_importing_is_one_line(tmp_path, monkeyp
 def test_a_missing_team_file_in_a_config_is_a_config_error(tmp_path):
     with pytest.raises(config.ConfigError, match="nowhere.py: no such team file"):
         config.from_dict({"ea": {"generations": 1}, "evaluation": {"opponents": [f"{tmp_path}/nowhere.py:T"]}}, "x.toml")
+
+
+def test_a_policy_that_turns_non_finite_mid_match_is_counted_and_a_warning(tmp_path):
+    """A team file that passes the kick-off check and returns NaN targets after 5 s: its
+    players stand still from then on, every such decision step is counted in the match's
+    statistics, and ``feaso match`` says so on stderr (its numbers are not football)."""
+    from feaso_jax.cli import main
+
+    path = tmp_path / "late_nan.py"
+    path.write_text("import jax.numpy as jnp\nfrom feaso_jax.engine.policy import Team, TeamAction\n"
+                    "def act(p, o, k):\n"
+                    "    late = jnp.where(o.time > 5.0, jnp.nan, 0.0)\n"
+                    "    return TeamAction(o.own_pos + late, jnp.zeros(11, bool), o.own_pos)\n"
+                    "LATE = Team('late', 'NaN after 5 s', act)\n")
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        main(["match", "--opponent", f"{path}:LATE", "--matches", "2", "--seconds", "10", "--json"])
+    rows = json.loads(out.getvalue())["per_match"]
+    assert len(rows) == 2
+    for row in rows:
+        assert row["invalid_decisions"]["home"] == 0
+        assert 40 <= row["invalid_decisions"]["opponent"] <= 55  # the steps after 5 s of 10 (0.1 s each)
+    warning = err.getvalue()
+    assert f"the opponent {path}:LATE: its policy gave non-finite targets or aims in" in warning
+    assert "decision steps of 2 of 2 matches, where its players stood still" in warning and "the home team" not in warning

@@ -69,6 +69,9 @@ def run(args) -> int:
             "seconds_per_frame": round(dt, 6),
             **score.summary(stats, dt),
         }
+        if not out["counted_seconds"]:
+            warn(f"{name}: the ball is never in play (play modes {', '.join(info.play_modes) or 'none'}); its statistics count "
+                 f"nothing and its fitness {out['fitness']:.3f} says nothing of the teams")
         matches.append(out)
         if single is None:
             single = len(args.paths) == 1 and name == os.fspath(args.paths[0])

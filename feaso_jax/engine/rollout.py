@@ -157,16 +157,22 @@ class Intent:
     target: jax.Array  # (22, 2) where each player walks to, m
     kick: jax.Array  # (22,) bool: kick when the ball is kickable
     aim: jax.Array  # (22, 2) where a kick should send the ball
+    invalid: jax.Array  # (2,) int: 1 where a team gave a non-finite target or aim for any player
 
 
 def _decide(home: Team, away: Team, home_params, away_params, s: MatchState, k_home, k_away) -> Intent:
-    """Phase 1: both policies act on their own view (the right team's rotated by 180 deg)."""
+    """Phase 1: both policies act on their own view (the right team's rotated by 180 deg). A
+    player whose target or aim is not a number (a team file's NaN) stands where it is and does
+    not kick, and the step is counted against its team (``MatchStats.invalid_decisions``)."""
     a_home = home.decide(home_params, _observe(s, True), k_home)
     a_away = away.decide(away_params, _observe(s, False), k_away)
+    target, aim = jnp.concatenate([a_home.target, -a_away.target]), jnp.concatenate([a_home.aim, -a_away.aim])
+    ok = jnp.isfinite(target).all(-1) & jnp.isfinite(aim).all(-1)
     return Intent(
-        target=clip_to_field(jnp.concatenate([a_home.target, -a_away.target]), margin=0.5),
-        kick=jnp.concatenate([a_home.kick, a_away.kick]),
-        aim=jnp.concatenate([a_home.aim, -a_away.aim]),
+        target=clip_to_field(jnp.where(ok[:, None], target, s.pos), margin=0.5),
+        kick=jnp.concatenate([a_home.kick, a_away.kick]) & ok,
+        aim=jnp.where(ok[:, None], aim, 0.0),
+        invalid=jnp.stack([~ok[:N_PER_TEAM].all(), ~ok[N_PER_TEAM:].all()]).astype(jnp.int32),
     )
 
 
@@ -347,6 +353,7 @@ def step(engine: Engine, home: Team, away: Team, home_params, away_params, s: Ma
     with jax.named_scope("count"):
         counted = ~pm.mode_in(s.mode, pm.STOPPED)
         stats = count_cycle(s.stats, s.ball.pos[0:2], s.pos[:N_PER_TEAM], s.pos[N_PER_TEAM:], counted, engine.field.region_edges)
+        stats = dataclasses.replace(stats, invalid_decisions=stats.invalid_decisions + intent.invalid)
     return dataclasses.replace(s, key=key, stats=stats)
 
 

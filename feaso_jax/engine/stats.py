@@ -32,6 +32,7 @@ class MatchStats:
     falls: jax.Array  # (2,) int falls per team
     passes: jax.Array  # (2,) int: the ball went from one player to a teammate >= PASS_METRES away
     scoring_distance: jax.Array  # (2,) float: sum over goals of the scoring kick's distance to goal, m
+    invalid_decisions: jax.Array  # (2,) int: decision steps in which a team's policy gave a non-finite target or aim
 
     @staticmethod
     def zeros() -> "MatchStats":
@@ -49,6 +50,7 @@ class MatchStats:
             falls=z2,
             passes=z2,
             scoring_distance=jnp.zeros(2, jnp.float32),
+            invalid_decisions=z2,
         )
 
 
@@ -105,11 +107,24 @@ def summaries(stats: MatchStats, cycle_seconds: float, params: "FitnessParams | 
                     side: (round(s["scoring_distance"][i][j] / s["goals"][i][j], 3) if s["goals"][i][j] else None)
                     for j, side in enumerate(("home", "opponent"))
                 },
+                "invalid_decisions": pair("invalid_decisions"),
                 "fitness": total[i],
                 "fitness_terms": {k: v[i] for k, v in terms.items()},
             }
         )
     return rows
+
+
+def invalid_warning(stats: MatchStats, home: str, away: str) -> str | None:
+    """A line for each side whose policy gave a non-finite target or aim (NaN, inf) in some
+    decision steps of a batch of matches (those players stood where they were and did not kick,
+    ``rollout._decide``), or None when every decision was a number: such matches are not the
+    team's football, and their statistics say nothing of it."""
+    steps = np.asarray(stats.invalid_decisions).reshape(-1, 2)
+    lines = [f"{side} {name}: its policy gave non-finite targets or aims in {int(steps[:, j].sum())} decision steps of "
+             f"{int((steps[:, j] > 0).sum())} of {len(steps)} matches, where its players stood still"
+             for j, (side, name) in enumerate((("the home team", home), ("the opponent", away))) if steps[:, j].any()]
+    return "; ".join(lines) or None
 
 
 @dataclasses.dataclass(frozen=True)

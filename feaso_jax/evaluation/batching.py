@@ -9,6 +9,7 @@ a call holds is decided here, so that a match's result depends on neither (``LAN
 from __future__ import annotations
 
 import time
+import warnings
 
 import jax
 import numpy as np
@@ -17,6 +18,7 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from feaso_jax.engine import rollout
 from feaso_jax.engine.model import Engine
 from feaso_jax.engine.policy import Team
+from feaso_jax.engine.stats import invalid_warning
 
 
 def compile_matches(engine: Engine, home: Team, away: Team, home_params, away_params, keys, seconds: float):
@@ -82,7 +84,8 @@ def play_batches(engine: Engine, home: Team, away: Team, home_params, away_param
     for, on the other matches or on the device. Over a ``mesh`` each call's matches are sharded
     on ``"matches"`` and every process gets every result.
 
-    ``on_batch(done, total)`` is called after each device call (a progress display). Returns
+    ``on_batch(done, total)`` is called after each device call (a progress display). A side
+    whose policy gave non-finite decisions is a warning (``stats.invalid_warning``). Returns
     (``MatchStats`` on the host with a leading axis of ``len(keys)``, compile seconds, play
     seconds after the compile)."""
     total = int(keys.shape[0])
@@ -103,6 +106,9 @@ def play_batches(engine: Engine, home: Team, away: Team, home_params, away_param
         if on_batch is not None:
             on_batch(start + n, total)
     stats = jax.tree.map(lambda *a: np.concatenate(a), *parts)
+    invalid = invalid_warning(stats, home.name, away.name)
+    if invalid:
+        warnings.warn(invalid, stacklevel=2)
     return stats, compile_s, time.perf_counter() - t0
 
 
