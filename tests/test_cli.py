@@ -119,3 +119,57 @@ def test_every_subcommand_explains_itself():
     assert [m.__name__.rsplit(".", 1)[1] for m in SUBCOMMANDS] == list(sub.choices)
     match = " ".join(sub.choices["match"].format_help().split())
     assert "number of matches (default: 8)" in match and "fold_in(seed, i) (default: 0)" in match
+
+
+def _flags():
+    """{flag: {subcommand: its argparse action}} over every subcommand, hidden spellings apart."""
+    import argparse
+
+    from feaso_jax.cli.main import build_parser
+
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    flags: dict[str, dict] = {}
+    for name, parser in sub.choices.items():
+        for action in parser._actions:
+            for flag in action.option_strings:
+                if flag.startswith("--") and flag != "--help" and action.help is not argparse.SUPPRESS:
+                    flags.setdefault(flag, {})[name] = action
+    return flags
+
+
+def test_every_subcommand_uses_one_word_for_one_thing():
+    """docs/cli.md's vocabulary: --opponent one team, --opponents several, --home a team, --side a
+    side, and the shared flags described in the same words on every subcommand."""
+    from feaso_jax.cli import arguments as arg
+
+    flags = _flags()
+    for name, a in flags["--opponents"].items():
+        assert a.type is arg.opponent_list, f"{name} --opponents is not a comma-separated list"
+    for name, a in flags["--opponent"].items():
+        assert a.nargs is None and not a.__class__.__name__.startswith("_Append"), f"{name} --opponent takes more than one team"
+    for name, a in flags["--home"].items():
+        assert not a.choices, f"{name} --home is a side ({a.choices}), not a team: call it --side"
+    assert {n for n, a in flags.get("--side", {}).items()} >= {"score", "scout"}
+    words = {"--seconds": "game time", "--batch-size": "matches per device call", "--json": "print", "--set": "override one",
+             "--physics": "the ball's physics"}
+    for flag, phrase in words.items():
+        for name, a in flags[flag].items():
+            assert phrase in a.help, f"{name} {flag}: {a.help!r} does not say {phrase!r}"
+    for name, a in flags["--seed"].items():
+        assert "seed" in a.help or "key" in a.help, f"{name} --seed: {a.help!r}"
+    plays = {"match", "opponents", "evolve", "benchmark", "search", "scout", "replay"}
+    assert plays <= set(flags["--physics"]), f"no --physics on {sorted(plays - set(flags['--physics']))}"
+    assert len({tuple(a.choices) for a in flags["--physics"].values()}) == 1
+
+
+def test_the_old_spellings_still_work(tmp_path):
+    """``score --home`` (now --side) and ``opponents --opponent`` (now --opponents) are accepted, hidden."""
+    from feaso_jax.cli.main import build_parser
+
+    parser = build_parser()
+    assert parser.parse_args(["score", "x.log", "--home", "right"]).side == "right"
+    assert parser.parse_args(["score", "x.log"]).side == "left"
+    old = parser.parse_args(["opponents", "--opponent", "swarm", "--opponent", "wings"])
+    assert old.one_by_one == ["swarm", "wings"] and old.opponents is None
+    assert parser.parse_args(["opponents", "--opponents", "swarm,wings"]).opponents == ("swarm", "wings")
+    assert "--home" not in parser._subparsers._group_actions[0].choices["score"].format_help()

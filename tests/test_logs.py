@@ -32,7 +32,7 @@ def feaso(*args):
 
 
 def scored(path, home="left"):
-    r = feaso("score", str(path), "--home", home, "--json")
+    r = feaso("score", str(path), "--home", home, "--json")  # the old spelling of --side, still accepted
     assert r.returncode == 0, r.stderr
     return json.loads(r.stdout)
 

@@ -49,7 +49,7 @@ def plain(tmp_path_factory):
 
 
 def reference(capsys, plain, name, home="left"):
-    out, _ = scored(capsys, plain / name, "--home", home)
+    out, _ = scored(capsys, plain / name, "--side", home)
     return out
 
 
@@ -95,7 +95,7 @@ def test_a_tar_bz2_with_two_logs_and_a_readme(capsys, plain, tmp_path):
         _tar_member(tar, "round1/README.txt", b"the first round\n")
         _tar_member(tar, f"round1/{SCORPIUS}", raw(SCORPIUS))
     for home in ("left", "right"):
-        result, err = scored(capsys, path, "--home", home)
+        result, err = scored(capsys, path, "--side", home)
         check(capsys, plain, result, [(f"{path}:round1/{RCG}.gz", RCG), (f"{path}:round1/{SCORPIUS}", SCORPIUS)], home)
         assert err.strip() == f"feaso score: warning: {path}:round1/README.txt: skipped, not a .log or .rcg log (plain, .gz or .bz2)"
     assert result["summary"]["goals_against"]["mean"] == 2.0  # the goalie's side lets in four in one of two

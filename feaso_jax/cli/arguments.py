@@ -41,11 +41,25 @@ def engine(physics: str):
 
 
 def add_physics(p, with_default: bool = True) -> None:
+    """``--physics``; without a default, the config's ``evaluation.physics`` unless given."""
     from feaso_jax.engine.params import PHYSICS
 
     p.add_argument("--physics", choices=PHYSICS, default=PHYSICS[0] if with_default else None,
                    help="the ball's physics: ball (MuJoCo's contact model for the one free body) or mjx (MJX's full pipeline, "
-                        "the reference engine); the same football")
+                        "the reference engine); the same football" + ("" if with_default else " (default: the config's evaluation.physics)"))
+
+
+def physics_override(args) -> list[str]:
+    """``--set`` with ``--physics`` added as ``evaluation.physics`` (the commands whose engine is
+    the config's)."""
+    return [*args.set, f'evaluation.physics="{args.physics}"'] if args.physics else list(args.set)
+
+
+def old_spelling(p, flag: str, dest: str, **kwargs) -> None:
+    """A flag's earlier spelling, still accepted for a release and left out of ``--help`` (one
+    vocabulary: ``--opponent`` one team, ``--opponents`` several, ``--home`` a team, ``--side`` a
+    side; ``tests/test_cli.py`` checks every subcommand against it)."""
+    p.add_argument(flag, dest=dest, help=argparse.SUPPRESS, default=argparse.SUPPRESS, **kwargs)
 
 
 def command(sub, name: str, description: str, examples: list[str], help: str, fill: bool = True):

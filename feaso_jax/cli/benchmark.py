@@ -41,6 +41,7 @@ def add(sub) -> None:
     b.add_argument("--style-matches", type=arg.positive_int, default=None, help="matches per home team against each fresh style (default 32)")
     b.add_argument("--batch-size", type=arg.positive_int, default=None, help="matches per device call (default: an opponent's all)")
     b.add_argument("--out", type=arg.path, default=None, help="output directory (default RUN/benchmark for a run directory, else runs/benchmark-<time>)")
+    arg.add_physics(b, with_default=False)
     b.add_argument("--json", action="store_true", help="print benchmark.json instead of the tables")
     b.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE",
                    help="override one config value, e.g. --set benchmark.matches=1000 (repeatable)")
@@ -57,8 +58,9 @@ def run(args) -> int:
                                ("style_matches", args.style_matches)) if v is not None}
     if args.matches is not None:
         flags["training_matches"] = 0  # --matches N: N against every opponent
-    cfg = (config_mod.load(args.config, required=(), overrides=args.set) if args.config
-           else config_mod.from_dict(config_mod.apply_overrides({}, args.set), "--set" if args.set else "<defaults>"))
+    sets = arg.physics_override(args)
+    cfg = (config_mod.load(args.config, required=(), overrides=sets) if args.config
+           else config_mod.from_dict(config_mod.apply_overrides({}, sets), "--set" if sets else "<defaults>"))
     cfg = config_mod.replace(cfg, "benchmark", "command line", **flags)
     bm = cfg.benchmark
     out = Path(args.out or (run_dir / "benchmark" if run_dir else os.path.join("runs", "benchmark-" + time.strftime("%Y%m%d-%H%M%S"))))

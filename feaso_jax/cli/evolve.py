@@ -41,6 +41,7 @@ def add(sub) -> None:
     e.add_argument("--log-json", action="store_true", help="print one JSON line per generation on stdout")
     e.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE",
                    help="override one config value, e.g. --set ea.population=50 (repeatable; recorded in config.toml)")
+    arg.add_physics(e, with_default=False)
     e.add_argument("--coordinator", default=None, help="HOST:PORT of process 0 to run as one of several processes (jax.distributed), or slurm; also $FEASO_COORDINATOR")
     e.add_argument("--num-processes", type=arg.positive_int, default=None, help="how many processes take part (also $FEASO_NUM_PROCESSES)")
     e.add_argument("--process-id", type=arg.process_id, default=None, help="this process, 0 .. N-1 (also $FEASO_PROCESS_ID); 0 writes the run directory")
@@ -50,8 +51,9 @@ def add(sub) -> None:
 def run(args) -> int:
     from feaso_jax.evaluation import distributed
 
-    if args.resume and (args.config or args.out or args.seed is not None or args.set):
-        raise UserError("--resume DIR continues that run with its own config, seed and directory; drop --config/--out/--seed/--set")
+    if args.resume and (args.config or args.out or args.seed is not None or args.set or args.physics):
+        raise UserError("--resume DIR continues that run with its own config, seed and directory; "
+                        "drop --config/--out/--seed/--set/--physics")
     # before anything touches a device (importing the teams does)
     distributed.initialize(args.coordinator, args.num_processes, args.process_id,
                            say=lambda message: print(f"feaso evolve: {message}", file=sys.stderr, flush=True))
@@ -72,7 +74,7 @@ def run(args) -> int:
         except UserError:
             generations = "?"  # api.evolve refuses the directory, on every process alike
     else:
-        cfg = config_mod.load(args.config or arg.config_path("quick"), overrides=args.set)
+        cfg = config_mod.load(args.config or arg.config_path("quick"), overrides=arg.physics_override(args))
         seed, generations = (0 if args.seed is None else args.seed), cfg.ea.generations
         out = args.out or os.path.join("runs", time.strftime("%Y%m%d-%H%M%S"))
     args.run_dir = out

@@ -15,7 +15,7 @@ DESCRIPTION = (
 
 EXAMPLES = [
     'feaso opponents',
-    'feaso opponents --profile --matches 128 --seconds 300 --opponent swarm',
+    'feaso opponents --profile --matches 128 --seconds 300 --opponents swarm,wings',
 ]
 """Command lines for its --help."""
 
@@ -28,7 +28,8 @@ def add(sub) -> None:
     o.add_argument("--matches", type=arg.positive_int, default=64, help="matches per row of the profile")
     o.add_argument("--seconds", type=arg.positive_float, default=120.0, help="game time per profile match, s")
     o.add_argument("--seed", type=arg.seed, default=0, help="seed of the profile's matches")
-    o.add_argument("--opponent", type=arg.team_name, action="append", help="profile only this team (repeat; default: the five opponents)")
+    o.add_argument("--opponents", type=arg.opponent_list, default=None, help="comma-separated teams to profile (default: the five opponents)")
+    arg.old_spelling(o, "--opponent", "one_by_one", type=arg.team_name, action="append")
     arg.add_physics(o)
     o.set_defaults(func=run)
 
@@ -38,7 +39,8 @@ def run(args) -> int:
     from feaso_jax.teams.opponents import OPPONENTS, TRAINING_OPPONENT
 
     if args.profile:
-        return _profile_opponents(args, [get_team(n) for n in args.opponent] if args.opponent else OPPONENTS)
+        names = args.opponents or getattr(args, "one_by_one", None)
+        return _profile_opponents(args, [get_team(n) for n in names] if names else OPPONENTS)
 
     from feaso_jax.teams.home import HOME
     from feaso_jax.teams.styles import STYLES

@@ -15,7 +15,7 @@ DESCRIPTION = (
 """What the subcommand does (its --help)."""
 
 EXAMPLES = [
-    'feaso score match.log.gz --home right',
+    'feaso score match.log.gz --side right',
     'feaso score competition.tar.bz2 --json',
 ]
 """Command lines for its --help."""
@@ -29,7 +29,8 @@ def add(sub) -> None:
                     help="a SimSpark monitor log or an .rcg game log (plain, .gz or .bz2), a directory of logs (recursively), "
                          "or an archive of them (.zip, .tar, .tar.gz/.tgz, .tar.bz2); several logs: one line per match "
                          "and the mean with a 95 %% confidence interval")
-    sc.add_argument("--home", choices=("left", "right"), default="left", help="which team the fitness is for")
+    sc.add_argument("--side", choices=("left", "right"), default="left", help="the side of the team the fitness is for")
+    arg.old_spelling(sc, "--home", "side", choices=("left", "right"))
     sc.add_argument("--json", action="store_true", help="print the statistics as JSON")
     sc.set_defaults(func=run)
 
@@ -50,17 +51,17 @@ def run(args) -> int:
         found += 1
         try:
             info, frames = logs.read(name, rows)
-            stats, dt = score.score_frames(frames, info, args.home, name)
+            stats, dt = score.score_frames(frames, info, args.side, name)
         except logs.LogFormatError as e:
             if name in explicit:
                 raise
             warn(f"{e}; skipped")
             continue
-        h = 0 if args.home == "left" else 1
+        h = 0 if args.side == "left" else 1
         out = {
             "file": name,
             "format": info.format,
-            "home_side": args.home,
+            "home_side": args.side,
             "teams": {"home": info.teams[h], "opponent": info.teams[1 - h]},
             "players": {"home": len(info.players[h]), "opponent": len(info.players[1 - h])},
             "score": {"home": info.score[h], "opponent": info.score[1 - h]},
@@ -89,7 +90,7 @@ def run(args) -> int:
             json.dump(out, sys.stdout, indent=1)
             sys.stdout.write("\n")
             return 0
-        print(f"{out['file']} ({out['format']}, {out['frames']} frames): {t['home'] or '?'} (home, {args.home}) {out['score']['home']} : {out['score']['opponent']} {t['opponent'] or '?'}")
+        print(f"{out['file']} ({out['format']}, {out['frames']} frames): {t['home'] or '?'} (home, {args.side}) {out['score']['home']} : {out['score']['opponent']} {t['opponent'] or '?'}")
         print(f"  players: {out['players']['home']} home, {out['players']['opponent']} opponent")
         print(f"  play modes: {' -> '.join(out['play_modes'])}")
         fg = out["first_goal_against_s"]
@@ -98,14 +99,14 @@ def run(args) -> int:
         print(f"  fitness f(x) {out['fitness']:.3f} = " + " ".join(f"{k} {v:.3f}" for k, v in out["fitness_terms"].items()))
         return 0
     keys = ("goals_for", "goals_against", "fitness")
-    summary = {"matches": len(matches), "home_side": args.home, "confidence": 0.95}
+    summary = {"matches": len(matches), "home_side": args.side, "confidence": 0.95}
     for k in keys:  # nan (no interval from one match) is null in JSON
         summary[k] = finite(mean_ci([float(m[k]) for m in matches], 0.95))
     if args.json:
         json.dump({"matches": matches, "summary": summary}, sys.stdout, indent=1)
         sys.stdout.write("\n")
         return 0
-    print(f"{len(matches)} match{'es' if len(matches) > 1 else ''}, home {args.home}: mean per match [95 % confidence interval]")
+    print(f"{len(matches)} match{'es' if len(matches) > 1 else ''}, home {args.side}: mean per match [95 % confidence interval]")
     for k in keys:
         s = summary[k]
         ci = f"[{s['low']:.3f}, {s['high']:.3f}]" if s["low"] is not None else "[no interval from one match]"
