@@ -1,5 +1,5 @@
-"""`feaso export` (issue 19): a strategy as a parameter file, a formation table and a NumPy
-module, each read back and checked against the JAX policy it comes from."""
+"""`feaso export`: a strategy as a parameter file, a formation table, a librcsc formation, a NumPy
+module and a C header, each read back (or compiled) and checked against the JAX policy it comes from."""
 
 import csv
 import io
@@ -244,6 +244,9 @@ def test_a_team_file_strategy_exports_as_paramfile_and_formation_not_python(caps
         (["base", "--format", "formation", "--step", "0"], "the grid step must be in"),
         (["base", "--format", "paramfile", "--step", "2"], "--step applies only to --format formation"),
         (["statue", "--format", "paramfile"], "declares no strategy space"),
+        (["base", "--format", "c", "--field", "2d"], "--field applies only to --format librcsc"),
+        (["base", "--format", "librcsc", "--field", "4d"], "invalid choice: '4d'"),
+        ([WALL_SPEC, "--format", "c"], "the c format needs the built-in home team (koalas)"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(capsys, tmp_path, args, message):
@@ -252,3 +255,128 @@ def test_bad_input_is_one_line_and_exit_2(capsys, tmp_path, args, message):
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("feaso export: error: ") and message in lines[0], err
     assert list(tmp_path.iterdir()) == []
+
+
+# ---------------------------------------------------------------- librcsc formation, C header
+
+
+def _read_librcsc(text):
+    """A librcsc CSV formation read by librcsc's own rules (``rcsc::FormationParserCSV`` and
+    ``FormationData``): '#' lines skipped; Method, RoleNumber, RoleName (11 non-empty), RoleType
+    (G/DF/MF/FW), SymmetryNumber (-1 .. 11, pairs consistent), Marker, SetplayMarker, SampleData,
+    Size (1 .. 128), the idx header, then rows i, ball, 11 players; samples at least 0.5 apart.
+    Returns (role names, symmetry numbers, balls (n, 2), players (n, 11, 2))."""
+    lines = [line for line in text.splitlines() if line and not line.startswith("#")]
+    tags = ["Method", "RoleNumber", "RoleName", "RoleType", "SymmetryNumber", "Marker", "SetplayMarker"]
+    fields = [line.split(",") for line in lines[:7]]
+    assert [f[0] for f in fields] == tags and fields[0][1] == "DelaunayTriangulation"
+    names, types, pairs = fields[2][1:], fields[3][1:], [int(v) for v in fields[4][1:]]
+    assert len(names) == 11 and all(n and len(n) < 32 for n in names)
+    assert len(types) == 11 and set(types) <= {"G", "DF", "MF", "FW"} and types.count("G") == 1
+    assert len(pairs) == 11 and all(-1 <= p <= 11 and p != i + 1 for i, p in enumerate(pairs))
+    for p in pairs:
+        if p > 0:
+            assert pairs[p - 1] == -1 and pairs.count(p) == 1  # a right role names its left partner
+    assert lines[7] == "SampleData" and lines[8].startswith("Size,") and lines[9].startswith("idx,")
+    size = int(lines[8].split(",")[1])
+    rows = [line.split(",") for line in lines[10:]]
+    assert 1 <= size <= 128 and len(rows) == size
+    assert [int(r[0]) for r in rows] == list(range(size)) and all(len(r) == 25 for r in rows)
+    data = np.array([[float(v) for v in r[1:]] for r in rows])
+    balls = data[:, :2]
+    apart = np.linalg.norm(balls[:, None] - balls[None], axis=-1) + np.eye(size) * 1e9
+    assert apart.min() >= 0.5
+    return names, pairs, balls, data[:, 2:].reshape(-1, 11, 2)
+
+
+def _delaunay(balls, players, query):
+    """librcsc's DelaunayTriangulation at run time: the triangle of samples around each ball of
+    ``query``, the players' positions interpolated linearly inside it."""
+    from scipy.spatial import Delaunay
+
+    tri = Delaunay(balls)
+    simplex = tri.find_simplex(query)
+    assert (simplex >= 0).all()  # the samples cover the field
+    t = tri.transform[simplex]
+    b = np.einsum("nij,nj->ni", t[:, :2], query - t[:, 2])
+    return np.einsum("nk,nkrc->nrc", np.c_[b, 1 - b.sum(1)], players[tri.simplices[simplex]])
+
+
+@pytest.mark.parametrize("field", ["3d", "2d"])
+def test_librcsc_formation_reads_as_librcsc_reads_it_and_holds_the_policy(capsys, tmp_path, field):
+    from feaso_jax.studies.export import formation_targets_on
+
+    out = tmp_path / "defense-formation.conf"
+    code, _, err = feaso(capsys, "export", "robust-general", "--format", "librcsc", "--field", field, "--out", out)
+    assert code == 0, err
+    names, pairs, balls, players = _read_librcsc(out.read_text())
+    assert names[0] == "Goalie" and names[10] == "CenterBack" and pairs[2:4] == [-1, 3]  # LF left, RF its partner
+    scale = np.array([1.0, 1.0]) if field == "3d" else np.array([52.5 / 15, -34.0 / 10])
+    assert np.abs(balls).max(0).tolist() == pytest.approx((np.array([15.0, 10.0]) * np.abs(scale)).tolist())
+    strategy = load_strategy(shipped.resolve("robust-general", "strategy"))
+    own = balls / scale  # back in the team's frame
+    np.testing.assert_allclose(players / scale, formation_targets_on(strategy, own), atol=0.006 / np.abs(scale).min())
+    rng = np.random.default_rng(7)
+    query = rng.uniform([-15, -10], [15, 10], (1000, 2))
+    error = np.linalg.norm(_delaunay(own, players / scale, query) - formation_targets_on(strategy, query), axis=-1)
+    assert error.mean() < 0.1 and np.percentile(error, 95) < 0.5  # docs/export.md: 0.04 m, 0.30 m
+
+
+def test_librcsc_formation_of_a_team_file(capsys, tmp_path):
+    code, out, err = feaso(capsys, "export", WALL_SPEC, "--format", "librcsc")
+    assert code == 0, err
+    _, _, balls, players = _read_librcsc(out)
+    wall = get_team(WALL_SPEC)
+    from feaso_jax.studies.export import formation_targets_on
+    from feaso_jax.teams.strategy import Strategy
+
+    np.testing.assert_allclose(players, formation_targets_on(Strategy(wall, np.asarray(wall.space.x_seed)), balls), atol=0.006)
+
+
+_C_WRAPPER = r"""
+#include "feaso_koalas.h"
+void targets(double bx, double by, double *out) { feaso_role_targets(bx, by, (double (*)[2]) out); }
+"""
+
+
+@pytest.mark.parametrize("compiler", ["cc", "c++"])
+def test_c_header_compiles_and_reproduces_role_targets(capsys, tmp_path, other, compiler):
+    import ctypes
+    import shutil
+
+    if shutil.which(compiler) is None:
+        pytest.skip(f"no {compiler} on this machine")
+    code, _, err = feaso(capsys, "export", other, "--format", "c", "--out", tmp_path / "feaso_koalas.h")
+    assert code == 0, err
+    (tmp_path / "wrapper.c").write_text(_C_WRAPPER if compiler == "cc" else 'extern "C" {' + _C_WRAPPER + "}")
+    flags = ["-std=c99", "-pedantic"] if compiler == "cc" else ["-std=c++11", "-x", "c++"]
+    lib = tmp_path / "libfeaso.so"
+    r = subprocess.run([compiler, *flags, "-Wall", "-Wextra", "-Werror", "-O2", "-shared", "-fPIC", "-o", str(lib),
+                        str(tmp_path / "wrapper.c"), "-lm"], capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert r.returncode == 0, r.stderr
+    so = ctypes.CDLL(str(lib))
+    so.targets.argtypes = [ctypes.c_double, ctypes.c_double, ctypes.POINTER(ctypes.c_double)]
+    balls = _test_balls()
+    got = np.zeros((len(balls), 11, 2))
+    for i, (bx, by) in enumerate(balls):
+        buf = (ctypes.c_double * 22)()
+        so.targets(bx, by, buf)
+        got[i] = np.frombuffer(buf, np.float64).reshape(11, 2)
+    np.testing.assert_allclose(got, _jax_targets(load_strategy(other).x, balls), atol=1e-4)
+
+
+def test_python_module_is_vectorised_and_takes_other_distances(capsys, tmp_path, other):
+    out = tmp_path / "kk.py"
+    code, _, err = feaso(capsys, "export", other, "--format", "python", "--out", out)
+    assert code == 0, err
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("kk_vector", out)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    balls = _test_balls()
+    batch = module.role_targets(balls)
+    assert batch.shape == (len(balls), 11, 2)
+    np.testing.assert_allclose(batch, _jax_targets(load_strategy(other).x, balls), atol=1e-5)
+    np.testing.assert_allclose(module.role_targets(balls.reshape(-1, 1, 2))[:, 0], batch)  # any leading shape
+    np.testing.assert_allclose(module.role_targets(balls, np.asarray(KKBASE)), _jax_targets(KKBASE, balls), atol=1e-5)

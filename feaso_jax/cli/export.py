@@ -1,4 +1,5 @@
-"""`feaso export`: a strategy as a parameter file, a formation table or a NumPy module."""
+"""`feaso export`: a strategy as a parameter file, a formation table, a librcsc formation, a NumPy
+module or a C header."""
 
 from __future__ import annotations
 
@@ -9,18 +10,25 @@ from pathlib import Path
 from feaso_jax.cli import arguments as arg
 from feaso_jax.errors import UserError
 
+FORMATS = ("paramfile", "formation", "librcsc", "python", "c")
+"""``studies.export.FORMATS``, named here so that --help needs no import of the study."""
+
 DESCRIPTION = (
     "Export a strategy in a form a RoboCup 3D agent can use:\n"
     "  paramfile  key<TAB>value lines, as UT Austin Villa's agents load (any team with a strategy space)\n"
-    "  formation  CSV of the eleven role targets on a grid of ball positions, in the spirit of\n"
-    "             HELIOS' formation files (any team with a strategy space)\n"
-    "  python     a NumPy-only module with the strategy and role_targets(ball) (the koalas team only)\n"
-    "Coordinates are metres in the team's own frame (own goal at x = -15)."
+    "  formation  CSV of the eleven role targets on a grid of ball positions (any team with a strategy space)\n"
+    "  librcsc    a DelaunayTriangulation formation file that HELIOS' agents (librcsc) load; --field 2d\n"
+    "             scales it to rcssserver's 105 x 68 m pitch (any team with a strategy space)\n"
+    "  python     a NumPy-only module with the strategy and a vectorised role_targets(balls) (koalas only)\n"
+    "  c          a C/C++ header with feaso_role_targets(ball_x, ball_y, targets) (koalas only)\n"
+    "Coordinates are metres in the team's own frame (own goal at x = -15) unless --field 2d."
 )
 """What the subcommand does (its --help, laid out as written)."""
 EXAMPLES = [
     "feaso export robust-direct --format paramfile --out robust-direct.txt",
     "feaso export runs/20250101-120000 --format formation --step 0.5 --out formation.csv",
+    "feaso export robust-general --format librcsc --field 2d --out defense-formation.conf",
+    "feaso export robust-general --format c --out feaso_koalas.h",
 ]
 """Command lines for its --help."""
 
@@ -28,15 +36,16 @@ EXAMPLES = [
 def add(sub) -> None:
     """The ``export`` subcommand's arguments."""
     x = arg.command(sub, "export", DESCRIPTION, EXAMPLES,
-                    "write a strategy for RoboCup agents: a parameter file, a formation table or a NumPy module",
+                    "write a strategy for RoboCup agents: a parameter file, a formation table or file, NumPy or C",
                     fill=False)
     x.add_argument("strategy", metavar="STRATEGY", type=_export_strategy,
                    help="a strategy .json file, a run directory (its best.json), base (KKBase), a shipped strategy "
                         "(robust-direct), or a team with a strategy space (its seed)")
-    x.add_argument("--format", required=True, choices=("paramfile", "formation", "python"),
-                   help="paramfile, formation or python")
+    x.add_argument("--format", required=True, choices=FORMATS, help=", ".join(FORMATS))
     x.add_argument("--out", type=arg.path, default=None, metavar="PATH", help="file to write (atomically; default: stdout)")
     x.add_argument("--step", type=_export_step, default=None, help="grid step of --format formation, m (default 1)")
+    x.add_argument("--field", choices=("3d", "2d"), default=None,
+                   help="--format librcsc: the SimSpark pitch in the team's frame (3d, the default) or rcssserver's (2d)")
     x.set_defaults(func=run)
 
 
@@ -82,8 +91,10 @@ def run(args) -> int:
 
     if args.step is not None and args.format != "formation":
         raise UserError("--step applies only to --format formation")
+    if args.field is not None and args.format != "librcsc":
+        raise UserError("--field applies only to --format librcsc")
     source, strategy = args.strategy
-    text = export.export(strategy, args.format, 1.0 if args.step is None else args.step, source)
+    text = export.export(strategy, args.format, 1.0 if args.step is None else args.step, source, args.field or "3d")
     if args.out is None:
         sys.stdout.write(text)
         return 0

@@ -9,8 +9,10 @@ text for an agent outside feaso_jax:
 - ``formation_csv``: the eleven role targets on a grid of ball positions, a formation table in
   the spirit of HELIOS' formation files (any team with a strategy space); the agent needs no
   geometry, only a lookup or an interpolation between grid points;
-- ``python_module``: a NumPy-only module with the FEASO team's ``role_targets`` and the nine
-  distances (the ``koalas`` team only).
+- ``librcsc``: a formation file HELIOS' agents load (``studies.export_librcsc``; any team);
+- ``python_module``: a NumPy-only module with the FEASO team's vectorised ``role_targets`` and
+  the nine distances (the ``koalas`` team only);
+- ``c``: the same policy as a C header for C and C++ agents (``studies.export_c``; ``koalas``).
 
 Every number is written as the shortest decimal that reads back as the very float32 the JAX
 policy plays (``_number``): for a strategy file that is the file's own number.
@@ -26,11 +28,12 @@ import numpy as np
 from feaso_jax.engine.field import FIELD, clip_to_field
 from feaso_jax.engine.policy import ROLE_NAMES
 from feaso_jax.errors import UserError
+from feaso_jax.studies import export_c, export_librcsc
 from feaso_jax.studies.provenance import version
 from feaso_jax.teams.home import HOME, STRATEGY_NAMES
 from feaso_jax.teams.strategy import Strategy
 
-FORMATS = ("paramfile", "formation", "python")
+FORMATS = ("paramfile", "formation", "librcsc", "python", "c")
 """The formats of ``feaso export --format``."""
 MIN_STEP, MAX_STEP = 0.05, 2 * FIELD.half_length
 """The finest and the coarsest grid of ``formation_csv``, m (0.05 m: 601 x 401 rows)."""
@@ -99,6 +102,20 @@ def ball_grid(step: float = 1.0) -> np.ndarray:
     return np.array([(x, y) for x in xs for y in ys], np.float64)
 
 
+def formation_targets_on(strategy: Strategy, balls) -> np.ndarray:
+    """Where the team playing ``strategy`` stands (n, 11, 2) for each ball of ``balls`` (n, 2),
+    m in its frame: ``engine.policy.formation_targets`` (its targets while the other side
+    restarts, so nobody goes for the ball) clipped as the engine clips them, in one vmapped call."""
+    import jax
+    import jax.numpy as jnp
+
+    from feaso_jax.engine.policy import formation_targets
+
+    team, x = strategy.team, jnp.asarray(strategy.x, jnp.float32)
+    play = jax.jit(jax.vmap(lambda b: clip_to_field(formation_targets(team, x, b), margin=TARGET_MARGIN)))
+    return np.asarray(play(jnp.asarray(balls, jnp.float32)))
+
+
 def formation_csv(strategy: Strategy, step: float = 1.0, source: str | None = None) -> str:
     """The team's formation as a table: where each of the eleven roles stands for each ball
     position of a grid over the field, like the ball-and-players samples of HELIOS' formation
@@ -112,15 +129,8 @@ def formation_csv(strategy: Strategy, step: float = 1.0, source: str | None = No
     the team's own frame, own goal at x = -15), the header ``ball_x,ball_y,G_x,G_y,...,CD_x,CD_y``
     (roles in ``ROLE_NAMES`` order), then one row per ball position (``ball_grid(step)``). Works
     for any team with a strategy space."""
-    import jax
-    import jax.numpy as jnp
-
-    from feaso_jax.engine.policy import formation_targets
-
     balls = ball_grid(step)
-    team, x = strategy.team, jnp.asarray(strategy.x, jnp.float32)
-    play = jax.jit(jax.vmap(lambda b: clip_to_field(formation_targets(team, x, b), margin=TARGET_MARGIN)))
-    targets = np.asarray(play(jnp.asarray(balls, jnp.float32)))
+    team, targets = strategy.team, formation_targets_on(strategy, balls)
     lines = [
         f"# feaso_jax {_version()}: formation of team {team.name} (strategy: {_source(strategy, source)}), "
         f"one row per ball position on a grid of step {step:g} m and the field's edges; {FRAME}",
@@ -136,12 +146,14 @@ r"""FEASO defensive positioning of the Karachi Koalas team (koalas), exported by
 
 Strategy: $source.
 
-``role_targets(ball)`` gives the eleven role targets (11, 2), in the order of ``ROLE_NAMES``, for
-a ball at ``ball`` (x, y). Coordinates: $frame.
+``role_targets(balls)`` gives the eleven role targets, in the order of ``ROLE_NAMES``, for
+balls at ``balls`` (..., 2) (x, y): an array (..., 11, 2), one ball or many at once;
+``role_targets(balls, x)`` with nine distances ``x`` (in ``STRATEGY``'s order) instead of this
+strategy's. Coordinates: $frame.
 
-A copy of feaso_jax.teams.home.role_targets (docs/design.md, section 4) with this strategy's nine
-distances; it needs only NumPy. An agent playing on the right mirrors: ball (x, y) -> (-x, -y),
-targets back the same way.
+A vectorised copy of feaso_jax.teams.home.role_targets (docs/design.md, section 4) with this
+strategy's nine distances; it needs only NumPy. An agent playing on the right mirrors: ball
+(x, y) -> (-x, -y), targets back the same way.
 """
 
 import numpy as np
@@ -158,52 +170,65 @@ STRATEGY = {$strategy}
 
 def _rotate(v, angle):
     c, s = np.cos(angle), np.sin(angle)
-    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
+    return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]], axis=-1)
 
 
-def role_targets(ball):
-    """Where each of the eleven roles stands for a ball at ``ball`` (x, y), m: an array (11, 2)."""
-    ball = np.asarray(ball, dtype=np.float64).reshape(2)
+def role_targets(balls, x=None):
+    """Where each of the eleven roles stands for balls at ``balls`` (..., 2), m: (..., 11, 2)."""
+    lm_x, rm_x, ld_x, rd_x, ld_dy, rd_dy, cd_ball, ls_ball, rs_ball = (
+        list(STRATEGY.values()) if x is None else [float(v) for v in np.asarray(x).reshape(9)])
+    ball = np.asarray(balls, dtype=np.float64)
     hl, hw = HALF_LENGTH, HALF_WIDTH
-    bx, by = ball[0], ball[1]
+    bx, by = ball[..., 0], ball[..., 1]
     to_goal = OWN_GOAL - ball
-    dist_goal = float(np.hypot(to_goal[0], to_goal[1]))
-    u = to_goal / max(dist_goal, 1e-6)
-    cd = ball + min(CD_BALL, dist_goal) * u
+    dist_goal = np.hypot(to_goal[..., 0], to_goal[..., 1])[..., None]
+    u = to_goal / np.maximum(dist_goal, 1e-6)
+    cd = ball + np.minimum(cd_ball, dist_goal) * u
     # facing from the ball toward the own goal (toward -x), the team's left (+y) is a clockwise turn
-    ls = ball + LS_BALL * _rotate(u, -np.pi / 4)
-    rs = ball + RS_BALL * _rotate(u, np.pi / 4)
+    ls = ball + ls_ball * _rotate(u, -np.pi / 4)
+    rs = ball + rs_ball * _rotate(u, np.pi / 4)
     forward_x = np.clip(bx + 3.0, -2.0, hl - 3.0)
-    targets = np.array(
+    full = np.ones_like(bx)
+
+    def at(px, py):
+        return np.stack([px * full, py * full], axis=-1)
+
+    targets = np.stack(
         [
-            [-hl + 0.5, np.clip(0.3 * by, -0.9, 0.9)],  # G
-            [np.clip(bx + 1.5, -3.0, hl - 2.0), np.clip(by, -6.0, 6.0)],  # MA
-            [forward_x, np.clip(4.0 + 0.3 * by, -hw, hw)],  # LF
-            [forward_x, np.clip(-4.0 + 0.3 * by, -hw, hw)],  # RF
+            at(-hl + 0.5, np.clip(0.3 * by, -0.9, 0.9)),  # G
+            at(np.clip(bx + 1.5, -3.0, hl - 2.0), np.clip(by, -6.0, 6.0)),  # MA
+            at(forward_x, np.clip(4.0 + 0.3 * by, -hw, hw)),  # LF
+            at(forward_x, np.clip(-4.0 + 0.3 * by, -hw, hw)),  # RF
             ls,  # LS
             rs,  # RS
-            [-hl + LM_X, np.clip(0.5 * by + 5.0, -hw, hw)],  # LM
-            [-hl + RM_X, np.clip(0.5 * by - 5.0, -hw, hw)],  # RM
-            [-hl + LD_X, cd[1] + LD_DY],  # LD
-            [-hl + RD_X, cd[1] - RD_DY],  # RD
+            at(-hl + lm_x, np.clip(0.5 * by + 5.0, -hw, hw)),  # LM
+            at(-hl + rm_x, np.clip(0.5 * by - 5.0, -hw, hw)),  # RM
+            at(-hl + ld_x, cd[..., 1] + ld_dy),  # LD
+            at(-hl + rd_x, cd[..., 1] - rd_dy),  # RD
             cd,  # CD
-        ]
+        ],
+        axis=-2,
     )
     return np.clip(targets, [-hl, -hw], [hl, hw])
 ''')
 
 
+def _koalas_values(strategy: Strategy, fmt: str) -> dict[str, str]:
+    """The nine distances as written, for the formats that copy the FEASO team's geometry (a
+    ``UserError`` for another team)."""
+    if strategy.team is not HOME or tuple(strategy.team.space.names) != STRATEGY_NAMES:
+        raise UserError(f"the {fmt} format needs the built-in home team (koalas), whose role_targets it copies; "
+                        f"this strategy is of team {strategy.team.name} (use --format paramfile, formation or librcsc)")
+    return dict(zip(STRATEGY_NAMES, (_number(v) for v in np.asarray(strategy.x).tolist())))
+
+
 def python_module(strategy: Strategy, source: str | None = None) -> str:
     """The FEASO team's positioning as a self-contained Python module for an agent written in
-    Python (or a reference to port to C++): the nine distances as constants and
-    ``role_targets(ball) -> np.ndarray (11, 2)``, a NumPy-only copy of
-    ``teams.home.role_targets`` with the field's numbers written in, so it imports neither jax
-    nor feaso_jax. Only for the ``koalas`` team, whose geometry it copies (``UserError``
-    otherwise)."""
-    if strategy.team is not HOME or tuple(strategy.team.space.names) != STRATEGY_NAMES:
-        raise UserError(f"the python format needs the built-in home team (koalas), whose role_targets it copies; "
-                        f"this strategy is of team {strategy.team.name} (use --format paramfile or formation)")
-    values = dict(zip(STRATEGY_NAMES, (_number(v) for v in np.asarray(strategy.x).tolist())))
+    Python: the nine distances as constants and ``role_targets(balls, x=None) -> np.ndarray
+    (..., 11, 2)``, a vectorised NumPy-only copy of ``teams.home.role_targets`` with the field's
+    numbers written in (``x``, nine distances, replaces the exported ones), so it imports
+    neither jax nor feaso_jax. Only for the ``koalas`` team, whose geometry it copies."""
+    values = _koalas_values(strategy, "python")
     return _PYTHON.substitute(
         version=_version(),
         source=_source(strategy, source),
@@ -216,12 +241,18 @@ def python_module(strategy: Strategy, source: str | None = None) -> str:
     )
 
 
-def export(strategy: Strategy, fmt: str, step: float = 1.0, source: str | None = None) -> str:
-    """The text of ``strategy`` in format ``fmt`` (one of ``FORMATS``)."""
+def export(strategy: Strategy, fmt: str, step: float = 1.0, source: str | None = None, field: str = "3d") -> str:
+    """The text of ``strategy`` in format ``fmt`` (one of ``FORMATS``); ``field`` ("3d" or "2d")
+    for librcsc."""
     if fmt == "paramfile":
         return paramfile(strategy, source)
     if fmt == "formation":
         return formation_csv(strategy, step, source)
+    if fmt == "librcsc":
+        return export_librcsc.formation(strategy, lambda balls: formation_targets_on(strategy, balls), field,
+                                        _source(strategy, source))
     if fmt == "python":
         return python_module(strategy, source)
+    if fmt == "c":
+        return export_c.header(_koalas_values(strategy, "c"), _version(), _source(strategy, source), FRAME)
     raise UserError(f"unknown export format {fmt!r} (choose from {', '.join(FORMATS)})")
