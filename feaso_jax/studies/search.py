@@ -14,6 +14,7 @@ from the last finished round of a search that was stopped, and ends with the sam
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import warnings
 from pathlib import Path
@@ -22,7 +23,7 @@ import numpy as np
 from scipy.stats import qmc
 
 from feaso_jax import files
-from feaso_jax.config import EvaluationConfig, RaceConfig
+from feaso_jax.config import EvaluationConfig, RaceConfig, SearchTable
 from feaso_jax.engine.policy import StrategySpace
 from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.errors import UserError
@@ -44,11 +45,9 @@ def sobol_points(space: StrategySpace, n: int, seed: int) -> np.ndarray:
 SETUP = "search-setup.json"
 """The settings of the search in a directory, for ``--resume``."""
 
-DEFAULTS = {"points": 64, "home": "koalas", "opponents": ("direct",), "matches": 8, "eta": 4, "confirm": 200,
-            "seconds": 300.0, "seed": 0, "batch_size": 0, "physics": "ball"}
-"""A search's settings (``feaso search``'s flags) and their defaults: Sobol points, the home team
-whose box is searched, the opponents (a race each), the race's first-round matches, eta and
-confirmation matches, the match length in s, the seed, matches per device call, the physics."""
+DEFAULTS = {f.name: f.default for f in dataclasses.fields(SearchTable)}
+"""A search's settings (``feaso search``'s flags) and their defaults (``config.SearchTable``,
+docs/config.md)."""
 
 
 def checked(setup: dict, source: str) -> dict:

@@ -58,23 +58,6 @@ SWEPT_TABLES = ("ea", "evaluation", "es", "cmaes")
 
 DESIGNS = ("grid", "one_at_a_time")
 
-@dataclasses.dataclass(frozen=True)
-class SweepTable:
-    """The ``[sweep]`` table of a sweep file (its ``axes`` sub-tables are read by ``_axes``)."""
-
-    seeds: tuple[int, ...] = (0,)
-    """Every setting runs once per seed (distinct integers)."""
-    design: str = "grid"
-    """"grid" (every combination of the axes) or "one_at_a_time" (each axis alone around the base)."""
-    reevaluate_matches: int = 50
-    """Fresh matches per opponent that re-score each run's best strategy (0: none)."""
-    reevaluate_seed: int = 0
-    """Seed of the re-evaluation's match keys (the benchmark's stream)."""
-    batch_size: int = 0
-    """Matches per device call, 0 for a whole generation of every cell at once."""
-    checkpoint_every: int = 1
-    """Generations between a cell's checkpoints (the last is always kept); a crash replays at most this many."""
-
 
 class SweepError(UserError):
     """A sweep file or directory that cannot be used (one line; `feaso sweep` exits with 2)."""
@@ -249,7 +232,7 @@ def parse(text: str, source: str, overrides=()) -> Sweep:
     if not isinstance(sweep, dict):
         _fail(source, "no [sweep] table (a sweep file is an experiment config plus [sweep]; see experiments/sweep_quick.toml)")
     try:
-        table = config_mod.read_table(SweepTable, "sweep", sweep, source, nested=("axes",))
+        table = config_mod.read_table(config_mod.SweepTable, "sweep", sweep, source, nested=("axes",))
     except config_mod.ConfigError as e:
         raise SweepError(str(e)) from None
     axes_table = sweep.get("axes")
