@@ -22,7 +22,7 @@ import jax
 from feaso_jax import compile_cache
 from feaso_jax.engine.model import load_engine
 from feaso_jax.engine.params import EngineParams
-from feaso_jax.studies import scout
+from feaso_jax.studies import scout, scout_fit
 
 
 def main(argv=None):
@@ -37,7 +37,7 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     compile_cache.enable()
-    fs = scout.FitSettings(table=args.table, iterations=args.iterations, design=args.design, matches=args.matches, seconds=args.seconds)
+    fs = scout_fit.FitSettings(table=args.table, iterations=args.iterations, design=args.design, matches=args.matches, seconds=args.seconds)
     start = time.time()
     out = scout.recovery(load_engine(EngineParams()), args.points, args.logs, fs, args.seed,
                          on_point=lambda p, r: print(f"point {p}: distance {r['distance']:.3f}, disagree {r['disagree']}, "

@@ -139,10 +139,10 @@ def test_shipped_experiments_load():
     assert (paper.ea.generations, paper.ea.parents, paper.ea.mutation_rate, paper.ea.random_injections) == (25, 6, 0.3, 2)
     assert (paper.ea.population, paper.ea.sigma, paper.evaluation.replicas, paper.evaluation.match_seconds) == (10, 2.0, 3, 300.0)
     assert paper.evaluation.opponents == ("direct",)
-    from feaso_jax.studies import sweep
+    from feaso_jax.studies import sweep_file
 
     for path in Path("experiments").glob("*.toml"):  # benchmark configs hold only [benchmark]
         if path.stem.startswith("sweep_"):  # an experiment config plus [sweep]
-            assert sweep.load(path).settings
+            assert sweep_file.load(path).settings
         else:
             config.load(path, required=() if path.stem.endswith("_benchmark") else config.REQUIRED)

@@ -14,7 +14,7 @@ import numpy as np
 
 from feaso_jax.engine import rollout
 from feaso_jax.logs import play_style, simspark_writer
-from feaso_jax.studies import scout
+from feaso_jax.studies import scout, scout_fit
 from feaso_jax.teams import get_team, home_side
 from feaso_jax.teams.styles import SPACE, imitation
 
@@ -45,12 +45,12 @@ def test_a_match_and_its_simspark_log_give_the_same_measures(engine, tmp_path):
 
 def test_a_fit_recovers_a_style_that_plays_like_the_logs(engine):
     true = np.asarray(imitation("wings"))
-    logs_measures = scout.simulate(engine, true[None], 32, 120.0, 99, 7, 0)[0]  # 32 "logs" of a known style
-    fs = scout.FitSettings(table=128, table_matches=2, iterations=5, design=16, matches=4, check_matches=32, probe_matches=4)
-    table = scout.reference_table(engine, fs, seed=3)
+    logs_measures = scout_fit.simulate(engine, true[None], 32, 120.0, 99, 7, 0)[0]  # 32 "logs" of a known style
+    fs = scout_fit.FitSettings(table=128, table_matches=2, iterations=5, design=16, matches=4, check_matches=32, probe_matches=4)
+    table = scout_fit.reference_table(engine, fs, seed=3)
     assert table["z"].shape == (128, SPACE.dim) and table["measures"].shape == (128, 2, len(play_style.MEASURES))
-    fitted = scout.fit(engine, logs_measures, fs, seed=0, table=table)
-    seed_distance = scout.distance(scout.simulate(engine, np.asarray(SPACE.x_seed)[None], 32, 120.0, 0, 5, 0),
+    fitted = scout_fit.fit(engine, logs_measures, fs, seed=0, table=table)
+    seed_distance = scout_fit.distance(scout_fit.simulate(engine, np.asarray(SPACE.x_seed)[None], 32, 120.0, 0, 5, 0),
                                    fitted["target"], fitted["scale"])[0]
     assert fitted["distance"] < min(0.5, seed_distance / 10), (fitted["distance"], seed_distance)  # direct's imitation is far
     assert len(fitted["history"]) == fs.iterations and np.all(np.asarray(SPACE.clip(fitted["style"])) == fitted["style"])
@@ -64,7 +64,7 @@ def test_the_distance_has_a_floor_for_a_measure_the_logs_show_constant():
     logs = np.ones((40, 3))
     logs[:, 1] = np.arange(40)  # one measure spreads, two are constant (a team that never scores)
     table = {"measures": np.stack([np.full((8, 4), v) + np.arange(4) * 0.5 for v in range(3)], -1)}
-    scale = scout.scales(logs, table)
+    scale = scout_fit.scales(logs, table)
     assert scale[1] == np.std(np.arange(40), ddof=1) and scale[0] == scale[2] == 0.25 * np.std(np.arange(4) * 0.5, ddof=1)
     assert scout._welch_p(np.zeros(5), np.zeros(9)) == 1.0 and scout._welch_p(np.zeros(5), np.ones(9)) == 0.0
 

@@ -14,7 +14,7 @@ import pytest
 from conftest import TINY
 
 from feaso_jax import cli
-from feaso_jax.studies import sweep
+from feaso_jax.studies import sweep, sweep_file
 
 SWEEP = TINY + """
 [sweep]
@@ -170,21 +170,21 @@ def test_cell_directories_stay_under_the_sweep_whatever_the_values(tmp_path):
     cells/, never a path of its own; a very long one is cut and keeps a digest; two values that
     would share a directory are refused before anything is written."""
     wall = Path(__file__).parents[1] / "examples" / "wall_team.py"
-    sw = sweep.parse(TINY + f'[sweep]\n[sweep.axes.home]\n"evaluation.home" = ["{wall}:WALL", "koalas"]\n'
+    sw = sweep_file.parse(TINY + f'[sweep]\n[sweep.axes.home]\n"evaluation.home" = ["{wall}:WALL", "koalas"]\n'
                      '[sweep.axes.k]\n"ea.sigma" = [1.0]\n', "s.toml")
     root = Path("/sweep")
     for setting in sw.settings:
         cell = sw.cell_dir(root, setting, 0)
         assert cell.parent.parent == root / "cells" and "/" not in setting.name and setting.name not in (".", "..")
     assert sw.settings[0].name == "home=" + str(wall).replace("/", "_") + "_WALL,k=1"
-    assert sweep._cell_name("x" * 500) != sweep._cell_name("x" * 499) and len(sweep._cell_name("x" * 500)) == sweep.MAX_CELL_NAME
+    assert sweep_file._cell_name("x" * 500) != sweep_file._cell_name("x" * 499) and len(sweep_file._cell_name("x" * 500)) == sweep_file.MAX_CELL_NAME
     team = (Path(__file__).parents[1] / "examples" / "wall_team.py").read_text()
     (tmp_path / "a").mkdir()
     (tmp_path / "a" / "t.py").write_text(team)
     (tmp_path / "a_t.py").write_text(team)
     twins = f'[sweep]\n[sweep.axes.home]\n"evaluation.home" = ["{tmp_path}/a/t.py:WALL", "{tmp_path}/a_t.py:WALL"]\n'
     with pytest.raises(sweep.SweepError, match="two settings would share the cell"):
-        sweep.parse(TINY + twins, "s.toml")
+        sweep_file.parse(TINY + twins, "s.toml")
 
 
 def test_resume_and_config_together_are_refused(tmp_path, capsys):
@@ -195,7 +195,7 @@ def test_resume_and_config_together_are_refused(tmp_path, capsys):
 
 
 def test_one_at_a_time_varies_each_axis_alone_around_the_base():
-    sw = sweep.load(Path(__file__).parents[1] / "experiments" / "sweep_paper.toml")
+    sw = sweep_file.load(Path(__file__).parents[1] / "experiments" / "sweep_paper.toml")
     names = [s.name for s in sw.settings]
     # Table 9's setting once, then each axis's other values (5-15, 1-5, 0.1-0.5)
     assert names == ["base", "population=5", "population=15", "replicas=1", "replicas=2", "replicas=4", "replicas=5",
@@ -204,13 +204,13 @@ def test_one_at_a_time_varies_each_axis_alone_around_the_base():
     assert (pop5.population, pop5.parents, pop5.random_injections, pop5.mutation_rate) == (5, 4, 1, 0.3)
     assert sw.settings[3].cfg.evaluation.replicas == 1 and sw.settings[3].cfg.ea.population == 10
     assert sw.values(sw.settings[0]) == {"population": 10, "replicas": 3, "mutation_rate": 0.3}
-    grid = sweep.parse(TINY + '[sweep]\n[sweep.axes.a]\n"ea.sigma" = [1.0, 2.0]\n[sweep.axes.b]\n"evaluation.replicas" = [1, 2, 3]\n', "g")
+    grid = sweep_file.parse(TINY + '[sweep]\n[sweep.axes.a]\n"ea.sigma" = [1.0, 2.0]\n[sweep.axes.b]\n"evaluation.replicas" = [1, 2, 3]\n', "g")
     assert len(grid.settings) == 6 and grid.settings[0].name == "a=1,b=1"
     assert np.all([s.cfg.ea.generations == 3 for s in grid.settings])
 
 
 def test_set_overrides_a_sweep_file_and_a_resume_applies_them_again(tmp_path, capsys):
-    sw = sweep.parse(SWEEP, "s.toml", ["sweep.seeds=[7]", "ea.generations=2"])
+    sw = sweep_file.parse(SWEEP, "s.toml", ["sweep.seeds=[7]", "ea.generations=2"])
     assert sw.seeds == (7,) and all(s.cfg.ea.generations == 2 for s in sw.settings) and "--set sweep.seeds=[7]" in sw.source
     sweep.create(tmp_path / "sw", sw).close()
     info = json.loads((tmp_path / "sw" / "sweep.json").read_text())
@@ -218,7 +218,7 @@ def test_set_overrides_a_sweep_file_and_a_resume_applies_them_again(tmp_path, ca
     again = sweep.open_existing(tmp_path / "sw")
     assert again.seeds == (7,) and again.settings[0].cfg.ea.generations == 2
     with pytest.raises(sweep.SweepError, match="ea.population"):
-        sweep.parse(SWEEP, "s.toml", ["ea.population=1"])
+        sweep_file.parse(SWEEP, "s.toml", ["ea.population=1"])
     path = tmp_path / "s.toml"
     path.write_text(SWEEP)
     assert cli.main(["sweep", "--config", str(path), "--set", "ea.popsize=3", "--out", str(tmp_path / "never")]) == 2

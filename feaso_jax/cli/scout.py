@@ -53,7 +53,7 @@ def add(sub) -> None:
 def run(args) -> int:
     from feaso_jax import files
     from feaso_jax.logs import sources
-    from feaso_jax.studies import scout
+    from feaso_jax.studies import scout, scout_fit
 
     out = Path(args.out)
     files.writable_output(out)
@@ -68,13 +68,13 @@ def run(args) -> int:
         raise UserError(f"no usable log of side {args.side!r} among {len(skipped)} "
                         f"({'see the warnings' if skipped else 'no match logs found'})")
     engine = arg.engine(args.physics)
-    fs = scout.FitSettings(table=args.table, table_matches=args.table_matches, iterations=args.iterations, design=args.design,
+    fs = scout_fit.FitSettings(table=args.table, table_matches=args.table_matches, iterations=args.iterations, design=args.design,
                            matches=args.matches, seconds=args.seconds or scout.match_seconds(played), check_matches=args.check_matches)
     print(f"{len(names)} logs of {args.side}; a reference table of {fs.table} styles x {fs.table_matches} matches of {fs.seconds:g} s ...",
           file=sys.stderr)
-    table = scout.reference_table(engine, fs, args.seed, on_chunk=lambda done: print(f"reference table: {done}/{fs.table} styles",
+    table = scout_fit.reference_table(engine, fs, args.seed, on_chunk=lambda done: print(f"reference table: {done}/{fs.table} styles",
                                                                                       file=sys.stderr))
-    fitted = scout.fit(engine, measures, fs, args.seed, table,
+    fitted = scout_fit.fit(engine, measures, fs, args.seed, table,
                        on_iteration=lambda i, d: print(f"iteration {i + 1}/{fs.iterations}: distance {d:.3f}", file=sys.stderr))
     checked = scout.check(engine, measures, fitted["style"], fs, args.seed)
     result = {"side": args.side, "logs": names, "skipped": [{"log": n, "reason": r} for n, r in skipped],

@@ -34,7 +34,7 @@ from feaso_jax.engine import playmodes as pm
 from feaso_jax.engine.field import clip_to_field
 from feaso_jax.engine.model import N_PER_TEAM, N_PLAYERS, Engine
 from feaso_jax.engine.policy import KICKOFF_FORMATION, LIVE_BALL, OUR_RESTART, Team, TeamObservation, situation_for, with_player
-from feaso_jax.engine.stats import PASS_METRES, MatchStats, count_cycle
+from feaso_jax.engine.stats import MatchStats, count_cycle, count_events, count_pass, count_team
 from feaso_jax.engine.vectors import norm
 
 TEAM_OF = jnp.arange(N_PLAYERS) >= N_PER_TEAM  # False: left (home), True: right
@@ -130,25 +130,6 @@ def _observe(s: MatchState, left: bool) -> TeamObservation:
     )
 
 
-def _count(counts, team_mask, flag):
-    """Add 1 to the team's entry of a (2,) counter where ``flag``."""
-    return counts + jnp.stack([flag & ~team_mask, flag & team_mask]).astype(jnp.int32)
-
-
-def _on_ball(last_player, last_pos, passes, happened, player, where):
-    """A player had the ball at ``where``: count a pass when it took it over from a teammate
-    at least ``PASS_METRES`` away (stats.PASS_METRES). Returns (last player, spot, passes)."""
-    is_pass = (
-        happened
-        & (last_player >= 0)
-        & (player != last_player)
-        & (TEAM_OF[player] == TEAM_OF[jnp.maximum(last_player, 0)])
-        & (norm(where - last_pos) >= PASS_METRES)
-    )
-    passes = _count(passes, TEAM_OF[player], is_pass)
-    return jnp.where(happened, player, last_player), jnp.where(happened, where, last_pos), passes
-
-
 @jax.tree_util.register_dataclass
 @dataclasses.dataclass
 class Intent:
@@ -197,7 +178,7 @@ def _kick(engine: Engine, s: MatchState, intent: Intent, kick_noise, key):
     noise = jnp.where(kicker_right, kick_noise[1], kick_noise[0])
     kick_v = kicks.kick_velocity(key, s.pos[kicker], s.heading[kicker], ball, kick_aim[kicker], p, field.ball_radius, noise)
     mode = jnp.where(kicked & pm.mode_in(s.mode, referee.RESTART_MODES), pm.PLAY_ON, s.mode)
-    last_player, last_player_pos, passes = _on_ball(s.last_player, s.last_player_pos, s.stats.passes, kicked, kicker, ball)
+    last_player, last_player_pos, passes = count_pass(s.last_player, s.last_player_pos, s.stats.passes, kicked, kicker, ball, TEAM_OF)
 
     b = jax.lax.cond(pm.mode_in(mode, referee.RESTART_MODES),
                      lambda b: physics.place(b, s.restart_pos, field.ball_radius), lambda b: b, s.ball)
@@ -214,7 +195,7 @@ def _kick(engine: Engine, s: MatchState, intent: Intent, kick_noise, key):
         last_player=last_player,
         last_player_pos=last_player_pos,
         kick_pos=jnp.where(kicked, with_player(s.kick_pos, kicker_right.astype(jnp.int32), ball), s.kick_pos),  # the kicking team's row
-        stats=dataclasses.replace(s.stats, kicks=_count(s.stats.kicks, kicker_right, kicked), passes=passes),
+        stats=dataclasses.replace(s.stats, kicks=count_team(s.stats.kicks, kicker_right, kicked), passes=passes),
     ), release
 
 
@@ -258,7 +239,7 @@ def _fall_and_touch(engine: Engine, s: MatchState, released, key) -> MatchState:
     touch_d = norm(s.pos - ball)
     toucher = jnp.argmin(touch_d)
     touched = (s.mode == pm.PLAY_ON) & (touch_d[toucher] < p.touch_distance)
-    last_player, last_player_pos, passes = _on_ball(s.last_player, s.last_player_pos, s.stats.passes, touched, toucher, ball)
+    last_player, last_player_pos, passes = count_pass(s.last_player, s.last_player_pos, s.stats.passes, touched, toucher, ball, TEAM_OF)
     return dataclasses.replace(
         s,
         fallen_timer=fallen_timer,
@@ -290,7 +271,7 @@ def _judge(engine: Engine, s: MatchState, event, event_pos) -> MatchState:
     spot = jnp.where(goal_over, jnp.zeros(2), spot)
     new_restart = changed & pm.mode_in(new_mode, referee.RESTART_MODES)
     restart_pos = jnp.where(new_restart, spot, s.restart_pos)
-    stats = _count_events(s.stats, mode, new_mode, time, s.kick_pos, field)
+    stats = count_events(s.stats, mode, new_mode, time, s.kick_pos, field)
     b = jax.lax.cond(new_restart, lambda b: engine.physics.place(b, restart_pos, field.ball_radius), lambda b: b, s.ball)
     beam_pos, beam_heading = _kickoff_positions()
     pos = jnp.where(goal_over, beam_pos, s.pos)
@@ -307,29 +288,6 @@ def _judge(engine: Engine, s: MatchState, event, event_pos) -> MatchState:
         last_player=jnp.where(goal_over, -1, s.last_player),
         time=time,
         stats=stats,
-    )
-
-
-def _count_events(stats: MatchStats, mode, new_mode, time, kick_pos, field) -> MatchStats:
-    """The referee's decision counted: goals (with the first goal against's time and the
-    scoring kick's distance to the goal) and the kick-ins, corners and goal kicks awarded."""
-    changed = new_mode != mode
-    scored_right = changed & (new_mode == pm.GOAL_RIGHT)
-    scored_left = changed & (new_mode == pm.GOAL_LEFT)
-    to_goal = jnp.stack([norm(kick_pos[0] - jnp.array([field.half_length, 0.0])),
-                         norm(kick_pos[1] + jnp.array([field.half_length, 0.0]))])
-
-    def awarded(counts, left, right):
-        return _count(counts, new_mode == right, changed & pm.mode_in(new_mode, (left, right)))
-
-    return dataclasses.replace(
-        stats,
-        goals=stats.goals + jnp.stack([scored_left, scored_right]).astype(jnp.int32),
-        first_goal_against_s=jnp.where(scored_right & (stats.goals[1] == 0), time, stats.first_goal_against_s),
-        scoring_distance=stats.scoring_distance + jnp.where(jnp.stack([scored_left, scored_right]), to_goal, 0.0),
-        kick_ins=awarded(stats.kick_ins, pm.KICK_IN_LEFT, pm.KICK_IN_RIGHT),
-        corners=awarded(stats.corners, pm.CORNER_KICK_LEFT, pm.CORNER_KICK_RIGHT),
-        goal_kicks=awarded(stats.goal_kicks, pm.GOAL_KICK_LEFT, pm.GOAL_KICK_RIGHT),
     )
 
 

@@ -13,6 +13,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from feaso_jax.engine import playmodes as pm
 from feaso_jax.engine.field import FIELD, REGION_NAMES, region_index
 from feaso_jax.engine.vectors import norm
 
@@ -57,6 +58,49 @@ class MatchStats:
 PASS_METRES = 2.0
 """A change of the player on the ball counts as a pass when the ball travelled at least this far
 between the two players' touches (closer hand-overs are scrambles, not passes)."""
+
+
+def count_team(counts, team_mask, flag):
+    """Add 1 to the team's entry of a (2,) counter where ``flag``."""
+    return counts + jnp.stack([flag & ~team_mask, flag & team_mask]).astype(jnp.int32)
+
+
+def count_pass(last_player, last_pos, passes, happened, player, where, team_of):
+    """A player had the ball at ``where``: count a pass when it took it over from a teammate
+    at least ``PASS_METRES`` away (``team_of``: each player's team, True for the right one).
+    Returns (last player, spot, passes)."""
+    is_pass = (
+        happened
+        & (last_player >= 0)
+        & (player != last_player)
+        & (team_of[player] == team_of[jnp.maximum(last_player, 0)])
+        & (norm(where - last_pos) >= PASS_METRES)
+    )
+    passes = count_team(passes, team_of[player], is_pass)
+    return jnp.where(happened, player, last_player), jnp.where(happened, where, last_pos), passes
+
+
+def count_events(stats: MatchStats, mode, new_mode, time, kick_pos, field) -> MatchStats:
+    """The referee's decision counted: goals (with the first goal against's time and the
+    scoring kick's distance to the goal) and the kick-ins, corners and goal kicks awarded."""
+    changed = new_mode != mode
+    scored_right = changed & (new_mode == pm.GOAL_RIGHT)
+    scored_left = changed & (new_mode == pm.GOAL_LEFT)
+    to_goal = jnp.stack([norm(kick_pos[0] - jnp.array([field.half_length, 0.0])),
+                         norm(kick_pos[1] + jnp.array([field.half_length, 0.0]))])
+
+    def awarded(counts, left, right):
+        return count_team(counts, new_mode == right, changed & pm.mode_in(new_mode, (left, right)))
+
+    return dataclasses.replace(
+        stats,
+        goals=stats.goals + jnp.stack([scored_left, scored_right]).astype(jnp.int32),
+        first_goal_against_s=jnp.where(scored_right & (stats.goals[1] == 0), time, stats.first_goal_against_s),
+        scoring_distance=stats.scoring_distance + jnp.where(jnp.stack([scored_left, scored_right]), to_goal, 0.0),
+        kick_ins=awarded(stats.kick_ins, pm.KICK_IN_LEFT, pm.KICK_IN_RIGHT),
+        corners=awarded(stats.corners, pm.CORNER_KICK_LEFT, pm.CORNER_KICK_RIGHT),
+        goal_kicks=awarded(stats.goal_kicks, pm.GOAL_KICK_LEFT, pm.GOAL_KICK_RIGHT),
+    )
 
 
 def count_cycle(stats: MatchStats, ball_xy, home_xy, away_xy, counted, edges=FIELD.region_edges) -> MatchStats:

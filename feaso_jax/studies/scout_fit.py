@@ -1,0 +1,229 @@
+"""Scouting's fit (docs/scouting.md): the style of the attack-style space whose simulated matches
+measure like a team's logs, by simulation-based fitting against ``home`` (KKBase by default: the
+defence a team's logs were recorded against, as near as we know it). A style's distance to the
+logs is the mean over the measures of the squared gap between its mean and the logs' mean, each
+in units of the logs' spread per match (``scales``).
+
+1. A reference table (``reference_table``): a Sobol sample of the style box, a few matches
+   each, and a quadratic response surface of every measure over the box (``surrogate``). It
+   knows no log, so one table serves every team scouted with the same settings. The surface's
+   nearest style to the logs is the start: it finds the right region of a 13-dimensional box,
+   not the last fraction of a spread (its error is about half a spread).
+2. A noisy trust-region Gauss-Newton search from there: each iteration plays a Sobol design of
+   styles around the centre on common keys, fits every measure's mean and gradient at the
+   centre by least squares over the design (the regression averages the matches' noise over
+   all the design's points), and steps to the bounded least-squares solution of the linearised
+   gaps (``scipy.optimize.lsq_linear``) within the radius. A centre worse than the best so far
+   is left for the best, whose estimates are then pooled (one lucky estimate does not stand for
+   ever), and the radius shrinks.
+3. The best few centres by their estimates are re-measured on fresh matches, and the best of
+   those is the fit (the winner's curse: the least distance of a noisy search is biased).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from feaso_jax.engine import rollout
+from feaso_jax.logs import play_style
+from feaso_jax.teams import home_side
+from feaso_jax.teams.styles import SPACE, STYLES
+
+SCOUT_STREAM = 0x5C07_0000
+"""First index of the scouting matches' keys (seed, SCOUT_STREAM + stage, generation, i)."""
+@dataclasses.dataclass(frozen=True)
+class FitSettings:
+    """The fit's budget: the reference table's styles and matches per style; the local search's
+    iterations, design points per iteration and matches per point, and its first trust radius (a
+    fraction of every style range); the matches' length (s); the fresh matches of the check and
+    of each dimension's probe; and the home side the styles play against."""
+
+    table: int = 1024
+    table_matches: int = 4
+    iterations: int = 12
+    design: int = 32
+    matches: int = 8
+    radius: float = 0.3
+    seconds: float = 120.0
+    check_matches: int = 64
+    probe_matches: int = 16
+    home: str = "base"
+
+
+def simulate(engine, styles, matches: int, seconds: float, seed: int, stage: int, generation: int, home: str = "base"):
+    """(styles, matches, K) the measures of every style (S, 13) in ``matches`` matches of
+    ``seconds`` against ``home``; every style plays the same keys."""
+    styles = jnp.asarray(styles, jnp.float32)
+    s, i = np.meshgrid(np.arange(styles.shape[0]), np.arange(matches), indexing="ij")
+    keys = rollout.match_keys(seed, SCOUT_STREAM + stage, generation, i.reshape(-1))
+    h, hp = home_side(home, keys)
+    _, frames = rollout.play_matches(engine, h, STYLES, hp, styles[s.reshape(-1)], keys, seconds, record=True)
+    m = play_style.measure_matches(frames, engine.decision_dt, side=1)
+    return np.asarray(m, np.float64).reshape(styles.shape[0], matches, -1)
+
+
+def distance(sim, target, scale):
+    """(S,) each style's mean over the measures of ((its mean - the logs' mean) / the logs' spread)^2
+    (``sim`` (S, matches, K)); measures the logs do not give are left out, and one the style's
+    matches never give counts as 4 (two spreads away)."""
+    return _distance(np.nanmean(sim, axis=1), target, scale)
+
+
+def _distance(mean, target, scale):
+    ok = np.isfinite(target) & (scale > 0)
+    z = (mean[..., ok] - target[ok]) / scale[ok]
+    return np.nanmean(np.where(np.isnan(z), 2.0, z) ** 2, axis=-1)
+
+
+def _unit(z):
+    lo, hi = np.asarray(SPACE.lo), np.asarray(SPACE.hi)
+    return (lo + np.clip(z, 0.0, 1.0) * (hi - lo)).astype(np.float32)
+
+
+TABLE_CALL = {"cpu": 512}
+"""Matches of the reference table per device call on a backend (their recorded frames bound the
+memory on a CPU; a GPU's call costs about the same for a few hundred matches and for 8 192, the
+default for any other backend)."""
+
+
+def reference_table(engine, fs: FitSettings = FitSettings(), seed: int = 0, on_chunk=None) -> dict:
+    """The reference table: ``fs.table`` styles spread over the box (a scrambled Sobol sequence,
+    ``scipy.stats.qmc``), each measured in ``fs.table_matches`` matches against ``fs.home``.
+    Returns {"z": (N, 13) the styles scaled to [0, 1], "measures": (N, m, K)}. It depends on
+    no log: one table serves every team scouted with the same settings. ``on_chunk(styles done)``
+    follows its progress."""
+    from scipy.stats import qmc
+
+    z = qmc.Sobol(SPACE.dim, scramble=True, seed=seed).random(fs.table)
+    chunks, chunk = [], max(1, TABLE_CALL.get(jax.default_backend(), 8192) // fs.table_matches)
+    for i in range(0, fs.table, chunk):
+        chunks.append(simulate(engine, _unit(z[i:i + chunk]), fs.table_matches, fs.seconds, seed, 4, i, fs.home))
+        if on_chunk is not None:
+            on_chunk(min(i + chunk, fs.table))
+    return {"z": z, "measures": np.concatenate(chunks)}
+
+
+def _quadratic(z):
+    """Features of a quadratic response surface in the scaled box: 1, z_i, z_i z_j (i <= j)."""
+    i, j = np.triu_indices(z.shape[-1])
+    return np.concatenate([np.ones((*z.shape[:-1], 1)), z, z[..., i] * z[..., j]], axis=-1)
+
+
+RIDGE = 1e-2
+"""Ridge penalty of the reference table's response surface (its features are O(1) in the box)."""
+
+
+def surrogate(table: dict) -> np.ndarray:
+    """(F, K) a quadratic response surface of every measure's mean over the table's styles, fitted by
+    ridge least squares, per measure on the styles whose matches give it."""
+    mean = _nanmean(table["measures"], 1)
+    f = _quadratic(table["z"])
+    coef = np.zeros((f.shape[1], mean.shape[1]))
+    for k in range(mean.shape[1]):
+        ok = np.isfinite(mean[:, k])
+        a = f[ok]
+        coef[:, k] = np.linalg.solve(a.T @ a + RIDGE * np.eye(f.shape[1]), a.T @ mean[ok, k])
+    return coef
+
+
+def _nanmean(a, axis):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # a measure no match gives: all-NaN means
+        return np.nanmean(a, axis)
+
+
+def scales(measures: np.ndarray, table: dict) -> np.ndarray:
+    """(K,) the units the distance is taken in: the logs' spread per match of every measure, but at
+    least a quarter of the table's pooled spread within a style (a measure the logs show as
+    constant, a team that never scores, would otherwise weigh without bound)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        logs = np.nanstd(measures, 0, ddof=1) if len(measures) > 1 else np.full(measures.shape[1], np.nan)
+        pooled = np.sqrt(np.nanmean(np.nanvar(table["measures"], 1, ddof=1), 0))
+    floor = np.where(np.isfinite(pooled) & (pooled > 0), 0.25 * pooled, 1e-3)
+    return np.where(np.isfinite(logs), np.maximum(logs, floor), floor)
+
+
+def _surrogate_start(coef, target, scale, seed: int):
+    """The scaled style that the response surface puts nearest the logs: the best of 20 000 random
+    points, polished by bounded L-BFGS-B from the best eight."""
+    from scipy.optimize import minimize
+
+    def d(z):
+        return _distance(_quadratic(z) @ coef, target, scale)
+
+    z = np.random.default_rng(seed).random((20_000, SPACE.dim))
+    starts = z[np.argsort(d(z))[:8]]
+    polished = [minimize(lambda v: float(d(v[None])[0]), s, bounds=[(0.0, 1.0)] * SPACE.dim, method="L-BFGS-B") for s in starts]
+    return min(polished, key=lambda r: r.fun).x
+
+
+def _local_model(design, mean, centre):
+    """(a (K,), J (K, 13)): each measure's mean at ``centre`` and its gradient, by least squares over
+    the design's points on the measures they give."""
+    a, jac = np.zeros(mean.shape[1]), np.zeros((mean.shape[1], design.shape[1]))
+    x = np.concatenate([np.ones((len(design), 1)), design - centre], axis=1)
+    for k in range(mean.shape[1]):
+        ok = np.isfinite(mean[:, k])
+        if ok.sum() > x.shape[1] // 2:
+            sol = np.linalg.lstsq(x[ok], mean[ok, k], rcond=None)[0]
+            a[k], jac[k] = sol[0], sol[1:]
+        else:
+            a[k] = np.nanmean(mean[:, k]) if ok.any() else np.nan
+    return a, jac
+
+
+SHRINK, MIN_RADIUS = 0.7, 0.02
+"""The local search's trust radius shrinks by this factor after a worse centre, to at least this."""
+FINALISTS = 4
+"""Centres re-measured on fresh matches at the end of the fit."""
+
+
+def fit(engine, measures: np.ndarray, fs: FitSettings = FitSettings(), seed: int = 0, table: dict | None = None,
+        on_iteration=None) -> dict:
+    """The style that plays like the logs' ``measures`` (n, K) (module doc). ``table``: a
+    ``reference_table`` of the same settings, else one is simulated. Returns {"style" (13,),
+    "distance" (its distance on fresh matches), "start" (the response surface's style),
+    "history": [(iteration, distance at the centre, trust radius)], "target" and "scale" (K,)}."""
+    from scipy.optimize import lsq_linear
+    from scipy.stats import qmc
+
+    table = reference_table(engine, fs, seed) if table is None else table
+    target, scale = _nanmean(measures, 0), scales(measures, table)
+    start = _surrogate_start(surrogate(table), target, scale, seed)
+    centre, radius, best, back, history, centres = start, fs.radius, None, False, [], []
+    for it in range(fs.iterations):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # Sobol's balance wants 2^k points; the centre is one more
+            u = qmc.Sobol(SPACE.dim, scramble=True, seed=seed * 1000 + it).random(fs.design - 1)
+        design = np.clip(np.concatenate([centre[None], centre + radius * (2 * u - 1)]), 0.0, 1.0)
+        mean = _nanmean(simulate(engine, _unit(design), fs.matches, fs.seconds, seed, 0, it, fs.home), 1)
+        a, jac = _local_model(design, mean, centre)
+        d = float(_distance(a, target, scale))
+        history.append((it, d, radius))
+        centres.append((d, centre.copy()))
+        if on_iteration is not None:
+            on_iteration(it, d)
+        if back:  # the best centre again: its estimates pooled, and a step from it
+            best, back = ((best[0] * best[2] + d) / (best[2] + 1), best[1], best[2] + 1), False
+        elif best is not None and d > best[0]:  # the step made it worse: back, and a smaller region
+            centre, radius, back = best[1], max(radius * SHRINK, MIN_RADIUS), True
+            continue
+        else:
+            best = (d, centre.copy(), 1)
+        ok = np.isfinite(target) & np.isfinite(a) & (scale > 0)
+        w = 1.0 / scale[ok]
+        step = lsq_linear(jac[ok] * w[:, None], (target[ok] - a[ok]) * w,
+                          bounds=(np.maximum(-radius, -centre), np.minimum(radius, 1.0 - centre)))
+        centre = centre + step.x
+    # the winner's curse: the best few centres by their noisy estimates, re-measured on fresh matches
+    centres.sort(key=lambda t: t[0])
+    finalists = _unit(np.stack([c for _, c in centres[:FINALISTS]]))
+    fresh = distance(simulate(engine, finalists, fs.check_matches, fs.seconds, seed, 1, 0, fs.home), target, scale)
+    style, fresh = finalists[int(np.argmin(fresh))], float(np.min(fresh))
+    return {"style": style, "distance": fresh, "start": _unit(start), "history": history, "target": target, "scale": scale}
