@@ -123,7 +123,8 @@ def test_dependencies_are_ranges_and_the_constraints_pin_a_combination_inside_th
     from packaging.requirements import Requirement
 
     project = tomllib.loads(open("pyproject.toml", "rb").read().decode())["project"]
-    wanted = {Requirement(r).name: Requirement(r) for r in project["dependencies"] + project["optional-dependencies"]["mjx"]}
+    extras = project["optional-dependencies"]
+    wanted = {Requirement(r).name: Requirement(r) for r in project["dependencies"] + extras["mjx"] + extras["cmaes"]}
     assert not [r for r in wanted.values() if any(s.operator == "==" for s in r.specifier)]
     pins = [Requirement(line) for line in open("constraints.txt").read().splitlines() if line and not line.startswith("#")]
     assert {p.name for p in pins} <= set(wanted) and len(pins) >= 5
@@ -140,3 +141,19 @@ def test_mjx_physics_without_mujoco_mjx_installed_names_the_extra():
             "try:\n    physics._mjx()\nexcept UserError as e:\n    print(e)\n")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=ENV, timeout=120)
     assert r.returncode == 0 and "pip install 'feaso_jax[mjx]'" in r.stdout, r.stdout + r.stderr
+
+
+def test_cmaes_without_evosax_installed_names_the_extra():
+    """evosax is the ``cmaes`` extra: without it a config that needs CMA-ES (the optimizer or the
+    adversary) is one line naming the extra, and every other config reads as before."""
+    code = ("import sys; sys.modules['evosax'] = None\n"
+            "from feaso_jax import config\n"
+            "base = {'ea': {'generations': 1}, 'evaluation': {'opponents': ['direct']}}\n"
+            "assert config.from_dict(base)\n"
+            "for extra in ({'ea': {'generations': 1, 'algorithm': 'cmaes'}}, {'adversary': {'population': 4}}):\n"
+            "    try:\n        config.from_dict({**base, **extra})\n    except config.ConfigError as e:\n        print(e)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=ENV, timeout=120)
+    lines = r.stdout.splitlines()
+    assert r.returncode == 0 and len(lines) == 2, r.stdout + r.stderr
+    assert "ea.algorithm: CMA-ES" in lines[0] and "adversary.population: CMA-ES" in lines[1]
+    assert all("pip install 'feaso_jax[cmaes]'" in line for line in lines)

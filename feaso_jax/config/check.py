@@ -3,6 +3,8 @@ wrong value is a ``ConfigError`` naming the source and the key."""
 
 from __future__ import annotations
 
+import importlib.util
+
 from feaso_jax.config.tables import Config
 from feaso_jax.ea import ALGORITHMS
 from feaso_jax.engine.params import PHYSICS
@@ -100,6 +102,10 @@ def check(cfg: Config, src: str) -> None:
             vector_for(named_strategy(ns.start)[1], home_team(ev.home), ns.start)
         except UserError as e:
             need(False, "nsga2.start", str(e))
+    if ea.algorithm == "cmaes" or ad.population:
+        missing = importlib.util.find_spec("evosax") is None
+        need(not missing, "ea.algorithm" if ea.algorithm == "cmaes" else "adversary.population",
+             "CMA-ES (the cmaes optimizer and the adversary) needs evosax, which is not installed: pip install 'feaso_jax[cmaes]'")
     need(ea.algorithm != "nsga2" or not ad.population, "adversary.population",
          "the adversary co-evolves with a single-objective optimizer; set it to 0 with nsga2")
     survivors = getattr(cfg, ALGORITHMS[ea.algorithm].table).population
