@@ -124,7 +124,7 @@ def test_dependencies_are_ranges_and_the_constraints_pin_a_combination_inside_th
 
     project = tomllib.loads(open("pyproject.toml", "rb").read().decode())["project"]
     extras = project["optional-dependencies"]
-    wanted = {Requirement(r).name: Requirement(r) for r in project["dependencies"] + extras["mjx"] + extras["cmaes"]}
+    wanted = {Requirement(r).name: Requirement(r) for r in project["dependencies"] + extras["mjx"] + extras["cmaes"] + extras["plots"]}
     assert not [r for r in wanted.values() if any(s.operator == "==" for s in r.specifier)]
     pins = [Requirement(line) for line in open("constraints.txt").read().splitlines() if line and not line.startswith("#")]
     assert {p.name for p in pins} <= set(wanted) and len(pins) >= 5
@@ -157,3 +157,46 @@ def test_cmaes_without_evosax_installed_names_the_extra():
     assert r.returncode == 0 and len(lines) == 2, r.stdout + r.stderr
     assert "ea.algorithm: CMA-ES" in lines[0] and "adversary.population: CMA-ES" in lines[1]
     assert all("pip install 'feaso_jax[cmaes]'" in line for line in lines)
+
+
+def test_without_matplotlib_figures_are_skipped_or_one_line(tmp_path):
+    """matplotlib is the ``plots`` extra: without it a run writes its results and no figures
+    (one warning), and ``feaso formation``, whose product is a figure, is one line naming the
+    extra."""
+    code = ("import sys; sys.modules['matplotlib'] = None\n"
+            "from feaso_jax.cli import main\n"
+            "sets = ['ea.generations=1', 'ea.population=2', 'ea.parents=2', 'ea.random_injections=1', 'evaluation.replicas=1',"
+            " 'evaluation.match_seconds=5']\n"
+            "print('evolve', main(['evolve', '--out', sys.argv[1] + '/run', *[a for s in sets for a in ('--set', s)]]))\n"
+            "print('formation', main(['formation', '--out', sys.argv[1] + '/f.png']))\n")
+    r = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True, env=ENV, timeout=600)
+    assert "evolve 0" in r.stdout and "formation 2" in r.stdout, r.stdout + r.stderr
+    assert (tmp_path / "run" / "best.json").exists() and not list((tmp_path / "run").glob("plots/*.png"))
+    assert r.stderr.count("no figures written: figures need matplotlib") == 1, r.stderr
+    assert "feaso formation: error: figures need matplotlib, which is not installed: pip install 'feaso_jax[plots]'" in r.stderr
+    assert not (tmp_path / "f.png").exists()
+
+
+@pytest.mark.slow
+def test_the_wheel_installs_beside_another_jax_package_at_its_newest(tmp_path):
+    """From the package index (network): the wheel with its cmaes extra in a fresh virtual
+    environment beside equinox at its newest version, letting pip choose every dependency inside
+    our ranges; the API example of docs/api.md and examples/evosax_loop.py run there."""
+    from pathlib import Path
+
+    root = Path(__file__).parents[1]
+    subprocess.run([sys.executable, "-m", "pip", "wheel", str(root), "--no-deps", "-q", "-w", str(tmp_path)], check=True, timeout=600)
+    (wheel,) = tmp_path.glob("feaso_jax-*.whl")
+    venv = tmp_path / "beside"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=300)
+    pip = subprocess.run([str(venv / "bin" / "pip"), "install", "-q", f"{wheel}[cmaes]", "equinox"], capture_output=True,
+                         text=True, timeout=1800)
+    assert pip.returncode == 0, pip.stderr
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    api = ("import equinox, feaso_jax, jax\nfeaso_jax.configure_cpu()\n"
+           "s = feaso_jax.play('base', 'direct', 4, 20.0, 0)\nprint(equinox.__version__, jax.__version__, s['goals_against'].shape)\n")
+    r = subprocess.run([str(venv / "bin" / "python"), "-c", api], capture_output=True, text=True, cwd=tmp_path, env=env, timeout=600)
+    assert r.returncode == 0 and r.stdout.strip().endswith("(4,)"), r.stderr
+    r = subprocess.run([str(venv / "bin" / "python"), str(root / "examples" / "evosax_loop.py"), "2", "8", "2", "20"],
+                       capture_output=True, text=True, cwd=tmp_path, env=env, timeout=600)
+    assert r.returncode == 0 and "best margin over KKBase" in r.stdout, r.stderr

@@ -54,6 +54,7 @@ def run(args) -> int:
     from feaso_jax import files
     from feaso_jax.logs import sources
     from feaso_jax.studies import scout, scout_fit
+    from feaso_jax.studies.figures import optional
 
     out = Path(args.out)
     files.writable_output(out)
@@ -86,7 +87,7 @@ def run(args) -> int:
         (tmp / "opponent.json").write_text(json.dumps(result["fit"]["style"], indent=2) + "\n")
         (tmp / "scout.json").write_text(json.dumps(files.finite(result), indent=1) + "\n")
         (tmp / "scout.md").write_text(scout.markdown({**result, "fit": fitted}, names, skipped))
-        scout.figure(checked, tmp / "scout.png")
+        optional(scout.figure, checked, tmp / "scout.png")
     if args.json:
         print(json.dumps(files.finite(result), indent=1))
         return 0

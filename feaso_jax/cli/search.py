@@ -73,6 +73,7 @@ def run(args) -> int:
     from feaso_jax.evaluation.pfem import match_mesh
     from feaso_jax.files import finite
     from feaso_jax.studies import provenance
+    from feaso_jax.studies.figures import optional
     from feaso_jax.studies.plots import search_figure
     from feaso_jax.teams import home_team
 
@@ -87,7 +88,7 @@ def run(args) -> int:
     files.atomic_write(out / "search.json", json.dumps(finite(result), indent=1) + "\n")
     md = search.markdown(result)
     files.atomic_write(out / "search.md", md)
-    search_figure(result["races"], home_team(setup["home"]).space, out / "search.png")
+    optional(search_figure, result["races"], home_team(setup["home"]).space, out / "search.png")
     print(md.split("\n## ")[0], end="")
     print(f"wrote {out}: search.md, search.json, search.png ({result['wall_seconds']:.0f} s on {device})", file=sys.stderr)
     return 0

@@ -20,6 +20,7 @@ from feaso_jax import files
 from feaso_jax.engine.stats import MEASURES
 from feaso_jax.files import finite
 from feaso_jax.studies.benchmark import HOME_TEAMS, POWER
+from feaso_jax.studies.figures import optional
 from feaso_jax.studies.plots import benchmark_figure, generalisation_figure
 from feaso_jax.studies.significance import format_p
 
@@ -171,10 +172,10 @@ def write(out: Path, result: dict) -> Path:
         (tmp / "benchmark.md").write_text(markdown(result))
         (tmp / "benchmark.csv").write_text(summary_csv(result))
         (tmp / "matches.csv").write_text(matches_csv(samples))
-        benchmark_figure(result["tables"], tmp / "benchmark.png")
+        optional(benchmark_figure, result["tables"], tmp / "benchmark.png")
         if "generalisation" in result:
             (tmp / "styles.csv").write_text(styles_csv(result["generalisation"]))
-            generalisation_figure(result["generalisation"], tmp / "styles.png")
+            optional(generalisation_figure, result["generalisation"], tmp / "styles.png")
     result["samples"] = samples
     if style_samples is not None:
         result["style_samples"] = style_samples

@@ -31,6 +31,7 @@ from feaso_jax.studies import adversary_report
 from feaso_jax.studies import front as front_mod
 from feaso_jax.studies import race as race_mod
 from feaso_jax.studies import run_dir as run_mod
+from feaso_jax.studies.figures import optional
 from feaso_jax.studies.plots import run_figures
 from feaso_jax.studies.progress import Rate, warnings_to
 
@@ -152,9 +153,10 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
             run_mod.write_front(out, front, arena.home)
         if check is not None:
             run_mod.write_adversary(out, check)
-        plots = run_figures(local, Path(out) / "plots", race, arena.home, check, None if front is None else front["pick"]["strategy"])
-        if front is not None:
-            plots.append(front_mod.figure(front, Path(out) / "plots" / "front.png"))
+        plots = optional(run_figures, local, Path(out) / "plots", race, arena.home, check,
+                         None if front is None else front["pick"]["strategy"]) or []
+        if front is not None and plots:
+            plots.append(optional(front_mod.figure, front, Path(out) / "plots" / "front.png"))
     return {"state": local, "race": race, "adversary": check, "front": front, "plots": plots}
 
 

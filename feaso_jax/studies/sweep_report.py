@@ -127,6 +127,7 @@ def axis_lines(sw, axis, rows: list[dict]) -> list[dict]:
 
 def write(root: Path, sw, cells, fresh: dict, wall_seconds: float, device: str) -> list[Path]:
     """summary.csv, summary.md, summary.json and plots/<axis>.png into the sweep directory."""
+    from feaso_jax.studies.figures import optional
     from feaso_jax.studies.plots import sweep_axis_figure
 
     root = Path(root)
@@ -140,5 +141,6 @@ def write(root: Path, sw, cells, fresh: dict, wall_seconds: float, device: str) 
                "wall_seconds": wall_seconds, "reevaluate_matches": sw.reevaluate_matches, "settings": settings, "cells": rows}
     atomic_write(root / "summary.json", json.dumps(finite(summary), indent=1) + "\n")
     (root / "plots").mkdir(exist_ok=True)
-    plots = [sweep_axis_figure(a.name, axis_lines(sw, a, rows), root / "plots" / f"{a.name}.png") for a in sw.axes]
+    drawn = [optional(sweep_axis_figure, a.name, axis_lines(sw, a, rows), root / "plots" / f"{a.name}.png") for a in sw.axes]
+    plots = [p for p in drawn if p is not None]
     return [root / "summary.csv", root / "summary.md", root / "summary.json", *plots]
