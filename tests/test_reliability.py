@@ -497,10 +497,12 @@ def test_a_path_component_over_255_bytes_is_one_line(args, tmp_path):
     assert r.stderr.strip().count("\n") == 0 and "File name too long" in r.stderr, r.stderr
 
 
-@pytest.mark.parametrize("after", [1.0, 2.5, 5.0])
+@pytest.mark.parametrize("after", [0.3, 0.6, 1.0, 2.5, 5.0])
 def test_ctrl_c_at_any_moment_ends_with_one_line(after):
     """Ctrl-C while the command imports, compiles or plays: exit code 130 and one line, never a
-    traceback and never an interrupt that JAX's callbacks swallow (the run would go on)."""
+    traceback and never an interrupt that JAX's callbacks swallow (the run would go on). Until the
+    arguments are read the process ends at once: an interrupt raised inside the import of JAX's
+    native modules aborted it (exit 134) or crashed it (139) about 0.2 s in."""
     p = subprocess.Popen([sys.executable, "-m", "feaso_jax", "match", "--matches", "64", "--seconds", "120"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
     time.sleep(after)

@@ -36,21 +36,21 @@ def main(argv=None) -> int:
     from feaso_jax import xla_cpu
 
     interrupts = output.Interrupts("feaso")
-    interrupts.install()  # before JAX is imported (parsing a team name imports it)
-    try:
+    try:  # a Ctrl-C until the arguments are read ends at once (``feaso_jax.cli``'s handler): parsing a team name
+        # imports JAX, and an interrupt raised inside its native modules' import aborts or crashes the process
         xla_cpu.configure()  # XLA's CPU flags, before any JAX backend starts (feaso_jax.configure_cpu)
         args = build_parser().parse_args(argv)
         xla_cpu.unroll_threefry()  # and the threefry lowering, before anything is lowered
-    except KeyboardInterrupt:
-        interrupts.handled = True
+    except KeyboardInterrupt:  # the handler above replaced by the caller's (main called from Python)
         print("feaso: interrupted", file=sys.stderr, flush=True)
-        os._exit(130)  # at once, as below: parsing a team name imports JAX, and tearing it down half-imported can crash
+        os._exit(130)
     except OSError as e:  # an argument's path the system cannot even look at (a name over 255 bytes)
         print(f"feaso: error: {_system_refusal(e)}", file=sys.stderr)
         return 2
     from feaso_jax import compile_cache
 
     prog = interrupts.prog = f"feaso {args.command}"
+    interrupts.install()  # from here a Ctrl-C is a KeyboardInterrupt, and the line says how to go on
     try:
         with output.warnings_as_lines(prog):
             compile_cache.enable()
