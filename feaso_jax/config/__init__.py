@@ -47,7 +47,7 @@ from feaso_jax.userfiles import FLOAT32_MAX
 
 __all__ = ["AdversaryConfig", "BenchmarkConfig", "CMAESConfig", "Config", "ConfigError", "EAConfig", "ESConfig",
            "EvaluationConfig", "NSGA2Config", "RaceConfig", "SearchTable", "SweepTable", "TABLES", "apply_overrides",
-           "field_docs", "from_dict", "load", "read_table", "read_text", "reference_markdown", "replace"]
+           "field_docs", "from_dict", "load", "parse_toml", "read_table", "read_text", "reference_markdown", "replace"]
 
 
 def _short(value) -> str:
@@ -169,17 +169,22 @@ def load(path: str | Path, required=REQUIRED, overrides=()) -> Config:
     """Read and validate an experiment TOML file that states the ``required`` keys, with the
     ``--set`` ``overrides`` applied (the config's ``source`` names them)."""
     path = Path(path)
-    text = read_text(path)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{path}: not valid TOML: {e}") from None
-    except RecursionError:
-        raise ConfigError(f"{path}: nested too deeply to be a config") from None
-    except ValueError:  # a number of more than 4 300 digits
-        raise ConfigError(f"{path}: holds a number too long to read") from None
+    data = parse_toml(read_text(path), str(path))
     source = str(path) + "".join(f" --set {o}" for o in overrides)
     return from_dict(apply_overrides(data, overrides), source, required)
+
+
+def parse_toml(text: str, source: str, error=ConfigError) -> dict:
+    """``text`` as TOML, or ``error`` with one line naming ``source``: not TOML, nested too deeply
+    for Python's parser, or a number too long to read (the one reader of configs and sweep files)."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise error(f"{source}: not valid TOML: {e}") from None
+    except RecursionError:
+        raise error(f"{source}: nested too deeply to be a config") from None
+    except ValueError:  # a number of more than 4 300 digits
+        raise error(f"{source}: holds a number too long to read") from None
 
 
 def field_docs() -> dict[str, list[tuple[str, str, Any, str]]]:

@@ -68,7 +68,7 @@ def _holds(path: Path, cfg: config_mod.Config, seed: int) -> bool:
         return False
     try:
         return same_config(config_mod.from_dict(tomllib.loads(info["config"]), str(path / "run.json")), cfg)
-    except (config_mod.ConfigError, tomllib.TOMLDecodeError, KeyError, TypeError):
+    except (config_mod.ConfigError, tomllib.TOMLDecodeError, KeyError, TypeError, RecursionError):
         return False
 
 
@@ -150,7 +150,7 @@ def open_existing(path: Path) -> tuple[config_mod.Config, int]:
         info = json.loads(meta.read_text(encoding="utf-8"))
         cfg = config_mod.from_dict(tomllib.loads(info["config"]), str(path / "config.toml"))
         seed = int(info["seed"])
-    except (ValueError, KeyError, TypeError, tomllib.TOMLDecodeError, UnicodeDecodeError, OSError) as e:
+    except (ValueError, KeyError, TypeError, tomllib.TOMLDecodeError, UnicodeDecodeError, OSError, RecursionError) as e:
         raise RunError(f"{path}/run.json is unreadable: {str(e).splitlines()[0][:200] if str(e) else type(e).__name__}") from None
     if not isinstance(info, dict) or not -2**31 <= seed < 2**31:
         raise RunError(f"{path}/run.json is unreadable: bad seed")

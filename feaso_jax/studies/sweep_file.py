@@ -14,7 +14,6 @@ import dataclasses
 import hashlib
 import itertools
 import re
-import tomllib
 from pathlib import Path
 
 from feaso_jax import config as config_mod
@@ -182,12 +181,7 @@ def _settings(source: str, data: dict, axes: tuple[Axis, ...], design: str) -> t
 def parse(text: str, source: str, overrides=()) -> Sweep:
     """A ``Sweep`` from a sweep file's text with the ``--set`` ``overrides`` applied (any table,
     ``sweep`` included, e.g. ``sweep.seeds=[0, 1]``); every problem is a one-line ``SweepError``."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise SweepError(f"{source}: not valid TOML: {e}") from None
-    except ValueError:  # a number of more than 4 300 digits
-        raise SweepError(f"{source}: holds a number too long to read") from None
+    data = config_mod.parse_toml(text, source, SweepError)
     overrides = tuple(overrides)
     if overrides:
         try:
