@@ -218,7 +218,11 @@ def test_special_files_and_bad_text_are_one_line(tmp_path):
     latin_json.write_bytes('{"lm_x": 9, "caf\xe9": 1}'.encode("latin-1"))
     deep = tmp_path / "deep.json"
     deep.write_text("[" * 100_000)
+    deep_toml = tmp_path / "deep.toml"  # found by the 2000-case fuzz: a sweep file ended in a RecursionError
+    deep_toml.write_text("a = " + "[" * 2000 + "]" * 2000 + "\n")
     cases = [
+        (["sweep", "--config", str(deep_toml)], "nested too deeply"),
+        (["evolve", "--config", str(deep_toml)], "nested too deeply"),
         (["evolve", "--config", str(fifo)], "not a regular file"),
         (["evolve", "--config", "/dev/zero"], "not a regular file"),
         (["evolve", "--config", str(latin)], "not UTF-8 text"),
