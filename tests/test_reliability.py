@@ -220,7 +220,11 @@ def test_special_files_and_bad_text_are_one_line(tmp_path):
     deep.write_text("[" * 100_000)
     deep_toml = tmp_path / "deep.toml"  # found by the 2000-case fuzz: a sweep file ended in a RecursionError
     deep_toml.write_text("a = " + "[" * 2000 + "]" * 2000 + "\n")
+    damaged_sweep = tmp_path / "damaged-sweep"  # the fuzz's second find: sweep.json a list, an AttributeError
+    damaged_sweep.mkdir()
+    (damaged_sweep / "sweep.json").write_text("[]")
     cases = [
+        (["sweep", "--resume", str(damaged_sweep)], "sweep.json: damaged"),
         (["sweep", "--config", str(deep_toml)], "nested too deeply"),
         (["evolve", "--config", str(deep_toml)], "nested too deeply"),
         (["evolve", "--config", str(fifo)], "not a regular file"),

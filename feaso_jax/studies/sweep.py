@@ -71,9 +71,12 @@ def open_existing(root: Path) -> Sweep:
     if not (root / "sweep.json").exists():
         raise SweepError(f"{root}: not a sweep directory (no sweep.json)")
     try:
-        overrides = json.loads((root / "sweep.json").read_text()).get("overrides", [])
-    except ValueError:
-        raise SweepError(f"{root}/sweep.json: not valid JSON") from None
+        info = json.loads((root / "sweep.json").read_text(encoding="utf-8"))
+    except (ValueError, UnicodeDecodeError, RecursionError, OSError) as e:
+        raise SweepError(f"{root}/sweep.json: unreadable ({type(e).__name__})") from None
+    overrides = info.get("overrides", []) if isinstance(info, dict) else None
+    if not isinstance(overrides, list) or not all(isinstance(o, str) for o in overrides):
+        raise SweepError(f"{root}/sweep.json: damaged (expected an object whose overrides are a list of TABLE.KEY=VALUE strings)")
     return load(root / "sweep.toml", overrides)
 
 
