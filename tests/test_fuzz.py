@@ -183,7 +183,8 @@ def _within(p: Path, root: Path) -> bool:
 def _fuzz(cases: int, tmp_path: Path, monkeypatch):
     monkeypatch.setenv("FEASO_CACHE_DIR", str(tmp_path / "cache"))
     fx = _fixtures(tmp_path)
-    kept = lambda: {p: v for p, v in _snapshot(fx).items() if "damaged-" not in str(p)}  # noqa: E731 (a resume may mend those)
+    kept = lambda: {p: v for p, v in _snapshot(fx).items()  # noqa: E731
+                    if "damaged-" not in str(p) and "adir.json" not in str(p)}  # a resume may mend those; adir.json is an --out too
     fixtures = kept()
 
     @settings(max_examples=cases, deadline=None, suppress_health_check=list(HealthCheck), database=None)
