@@ -1,7 +1,7 @@
 """The README's headline claims, re-run at reduced scale on fresh match keys (a seed no benchmark
 of the docs used): each shipped strategy against KKBase on the opponents where the README says
 it wins, paired on the same matches; the ball backend against MJX's pipeline on 300 s matches.
-Slow (``python -m pytest -m slow tests/test_claims.py``, about 15 minutes on the 2-core CPU): a
+Slow (``python -m pytest -m slow tests/test_claims.py``, 4 min 20 s on the 2-core CPU): a
 claim that does not hold on new matches fails here."""
 
 import numpy as np
