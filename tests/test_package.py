@@ -99,7 +99,10 @@ def test_the_wheel_installs_and_plays_outside_the_repository(tmp_path):
 
     names = zipfile.ZipFile(wheel).namelist()
     assert any(n.endswith(".dist-info/licenses/LICENSE") or n.endswith(".dist-info/LICENSE") for n in names), names
-    assert "feaso_jax/examples/evosax_loop.py" in names
+    assert "feaso_jax/examples/evosax_loop.py" in names and "feaso_jax/examples/sample-match.log.gz" in names
+    sample = subprocess.run([str(venv / "bin" / "feaso"), "score", str(fresh_site / "feaso_jax" / "examples" / "sample-match.log.gz"),
+                             "--json"], capture_output=True, text=True, cwd=away, env=env, timeout=600)
+    assert sample.returncode == 0 and json.loads(sample.stdout)["counted_seconds"] > 0, sample.stderr  # a log to try feaso score on
     f = run("formation", "--home", "robust-direct", "--out", "f.png")
     assert f.returncode == 0 and (away / "f.png").read_bytes()[:4] == b"\x89PNG", f.stderr
     e = run("evolve", "--config", "paper", "--set", "ea.parents=3", "--out", "never")
