@@ -231,6 +231,15 @@ def test_a_team_file_strategy_exports_as_paramfile_and_formation_not_python(caps
 # ---------------------------------------------------------------- errors
 
 
+def test_the_command_offers_the_formats_the_study_writes():
+    """``feaso export --format``'s choices are named in the command (its --help imports no study)
+    and must be ``studies.export.FORMATS``."""
+    from feaso_jax.cli import export as export_cli
+    from feaso_jax.studies import export
+
+    assert export_cli.FORMATS == export.FORMATS
+
+
 @pytest.mark.parametrize(
     "args, message",
     [

@@ -164,14 +164,6 @@ def _check(argv: list[str], root: Path, fx: Path) -> None:
     shutil.rmtree(cwd.parent, ignore_errors=True)
 
 
-def _snapshot_one(p: Path):
-    try:
-        st_ = p.lstat()
-    except OSError:
-        return None
-    return (st_.st_size, st_.st_mtime_ns, p.is_dir())
-
-
 def _within(p: Path, root: Path) -> bool:
     try:
         p.resolve().relative_to(root.resolve())

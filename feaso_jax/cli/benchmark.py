@@ -86,6 +86,7 @@ def run(args) -> int:
         print((out / "benchmark.json").read_text(), end="")
     else:
         print(benchmark_report.markdown(result), end="")
-    print(f"wrote {out}: benchmark.md, benchmark.json, benchmark.csv, matches.csv, benchmark.png"
-          + (", styles.csv, styles.png" if bm.styles else ""), file=sys.stderr)
+    written = [n for n in ("benchmark.md", "benchmark.json", "benchmark.csv", "matches.csv", "benchmark.png", "styles.csv", "styles.png")
+               if (out / n).exists()]  # the figures only where matplotlib is installed
+    print(f"wrote {out}: {', '.join(written)}", file=sys.stderr)
     return 0

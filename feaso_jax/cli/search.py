@@ -90,5 +90,6 @@ def run(args) -> int:
     files.atomic_write(out / "search.md", md)
     optional(search_figure, result["races"], home_team(setup["home"]).space, out / "search.png")
     print(md.split("\n## ")[0], end="")
-    print(f"wrote {out}: search.md, search.json, search.png ({result['wall_seconds']:.0f} s on {device})", file=sys.stderr)
+    written = [n for n in ("search.md", "search.json", "search.png") if (out / n).exists()]  # the figure only with matplotlib
+    print(f"wrote {out}: {', '.join(written)} ({result['wall_seconds']:.0f} s on {device})", file=sys.stderr)
     return 0

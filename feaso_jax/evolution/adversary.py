@@ -74,7 +74,7 @@ def adversary_settings(cfg: Config, generations: int | None = None) -> Settings:
     defences, defences x replicas matches each)."""
     ad = cfg.adversary
     return Settings(STYLES.space, cfg.ea.generations if generations is None else generations,
-                    CMAESConfig(population=ad.population, sigma=ad.sigma), aggregate=("mean", 1, 0.25, 0.5))
+                    CMAESConfig(population=ad.population, sigma=ad.sigma), aggregate=("mean",))
 
 
 def first_archive(seed, k: int):

@@ -155,8 +155,8 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
             run_mod.write_adversary(out, check)
         plots = optional(run_figures, local, Path(out) / "plots", race, arena.home, check,
                          None if front is None else front["pick"]["strategy"]) or []
-        if front is not None and plots:
-            plots.append(optional(front_mod.figure, front, Path(out) / "plots" / "front.png"))
+        drawn = optional(front_mod.figure, front, Path(out) / "plots" / "front.png") if front is not None else None
+        plots += [drawn] if drawn is not None else []
     return {"state": local, "race": race, "adversary": check, "front": front, "plots": plots}
 
 
