@@ -78,6 +78,9 @@ def test_one_writer_per_run_directory_and_ctrl_c_is_resumable(tiny, tmp_path):
     metrics = [json.loads(l) for l in (out / "metrics.jsonl").read_text().splitlines()]
     assert [m["generation"] for m in metrics] == [0, 1, 2, 3]  # generations replayed after Ctrl-C are not doubled
     assert "gen   3/3" in done.stderr  # a plain progress line although stderr is no terminal
+    lines = done.stderr.splitlines()  # and the header before the first generation's line, in a log too
+    said = [i for i, line in enumerate(lines) if line.endswith(f"run dir {out}") or line.startswith("resumed at generation")]
+    assert len(said) == 2 and said[1] < next(i for i, line in enumerate(lines) if line.startswith("gen ")), done.stderr
 
 
 def test_a_search_killed_in_its_second_race_resumes_to_the_same_answer(tmp_path):

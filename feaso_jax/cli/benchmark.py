@@ -51,6 +51,7 @@ def add(sub) -> None:
 def run(args) -> int:
     from feaso_jax import api
     from feaso_jax import config as config_mod
+    from feaso_jax import files
 
     strategy_path, strategy, run_dir = args.strategy
     flags = {k: v for k, v in (("opponents", args.opponents), ("matches", args.matches), ("seconds", args.seconds),
@@ -66,13 +67,15 @@ def run(args) -> int:
     out = Path(args.out or (run_dir / "benchmark" if run_dir else os.path.join("runs", "benchmark-" + time.strftime("%Y%m%d-%H%M%S"))))
     args.interrupted_hint = f"the same command with --out {out} goes on from the opponents it finished"
 
+    files.writable_output(out)  # refused before the header, as one line
+
     import jax
 
     from feaso_jax.studies import benchmark, benchmark_report
 
     plan = benchmark.opponent_plan(bm)
     styles = [(f"{bm.styles} styles", 2 * bm.styles * bm.style_matches)] if bm.styles else []
-    output.on_terminal(f"benchmark of {strategy_path} on {jax.devices()[0].device_kind}: " + ", ".join(f"{o} x {n}" for o, n in plan)
+    output.status(f"benchmark of {strategy_path} on {jax.devices()[0].device_kind}: " + ", ".join(f"{o} x {n}" for o, n in plan)
                        + f" matches of {bm.seconds:g} s per home team"
                        + (f", then {bm.styles} fresh styles x {bm.style_matches} for KKBase and the strategy" if bm.styles else ""))
     progress = output.MatchProgress(len(benchmark.HOME_TEAMS) * sum(n for _, n in plan) + sum(n for _, n in styles))

@@ -89,7 +89,7 @@ def run(args) -> int:
 
     with output.StopAtGeneration("feaso evolve") as stop:
         hooks = evolve.Hooks(
-            say=output.on_terminal if primary else (lambda msg: None),
+            say=output.status if primary else (lambda msg: None),
             warn=lambda msg: print(f"feaso evolve: warning: {msg}", file=sys.stderr),
             generation=on_generation,
             race_round=lambda r, n, m: output.progress(f"race round {r}: {n} contestants" + (f" x {m} matches per opponent" if n > 1 else "")),

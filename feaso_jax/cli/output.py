@@ -67,10 +67,10 @@ class MatchProgress:
         self.stream.flush()
 
 
-def on_terminal(msg: str) -> None:
-    """A status line on stderr only when it is a terminal (compiling..., the run's header)."""
-    if sys.stderr.isatty():
-        print(msg, file=sys.stderr)
+def status(msg: str) -> None:
+    """A status line on stderr, on a terminal or not (the run's header, "compiling ..."): a
+    command piped to a log says what it is doing before its first generation or batch ends."""
+    print(msg, file=sys.stderr, flush=True)
 
 
 def progress(msg: str) -> None:

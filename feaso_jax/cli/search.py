@@ -78,7 +78,7 @@ def run(args) -> int:
     from feaso_jax.teams import home_team
 
     device = jax.devices()[0].device_kind
-    output.on_terminal(f"search of {setup['points']} Sobol points and KKBase against {', '.join(setup['opponents'])} on {device}, dir {out}")
+    output.status(f"search of {setup['points']} Sobol points and KKBase against {', '.join(setup['opponents'])} on {device}, dir {out}")
     t0 = time.perf_counter()
     result = search.search(arg.engine(setup["physics"]), setup["opponents"], setup["points"], rc, setup["seconds"], setup["seed"],
                            batch_size=setup["batch_size"], mesh=match_mesh(), home=setup["home"], progress_dir=out,

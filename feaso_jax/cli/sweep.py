@@ -70,7 +70,7 @@ def run(args) -> int:
     device = f"{jax.devices()[0].device_kind} x {len(jax.devices())}"
     total = sum(sweep_mod.matches_total(c) for c in cells)
     generations = max(c.run.cfg.ea.generations for c in cells)
-    output.on_terminal(f"sweep of {len(sw.settings)} settings x {len(sw.seeds)} seeds = {len(cells)} runs on {device}: "
+    output.status(f"sweep of {len(sw.settings)} settings x {len(sw.seeds)} seeds = {len(cells)} runs on {device}: "
         f"{total} matches, dir {root}")
     rate, t0 = Rate(), time.perf_counter()  # timed from the end of the first batch (its compile)
     with output.StopAtGeneration("feaso sweep") as stop:
@@ -90,7 +90,7 @@ def run(args) -> int:
             output.progress(f"gen {g:>3}/{generations}  runs played {len(played)}, finished {row['runs_done']}/{len(cells)}"
                 f"  matches {done}/{total}  best BSF {best:.3f}{speed}")
     if sw.reevaluate_matches:
-        output.on_terminal(f"re-evaluating {len(cells)} best strategies and KKBase on {sw.reevaluate_matches} fresh matches per opponent ...")
+        output.status(f"re-evaluating {len(cells)} best strategies and KKBase on {sw.reevaluate_matches} fresh matches per opponent ...")
     fresh = sweep_mod.reevaluate(sw, cells, arenas)
     sweep_report.write(root, sw, cells, fresh, time.perf_counter() - t0, device)
     if args.log_json:

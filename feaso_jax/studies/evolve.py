@@ -80,11 +80,14 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
     run = Run(cfg, seed, distributed.replicate(jax.random.PRNGKey(seed), mesh))
     per_gen = run.matches_per_generation
     where = f"{jax.devices()[0].device_kind} x {arena.devices}" + (f" over {jax.process_count()} processes" if jax.process_count() > 1 else "")
-    hooks.say(f"{cfg.ea.algorithm} on {where}: {cfg.ea.generations} generations of {per_gen} matches of "
-              f"{cfg.evaluation.match_seconds:g} s, run dir {out}")
-    if arena.reference is not None:
-        hooks.say("KKBase's reference fitness per match (the tail counts from it): "
-                  + ", ".join(f"{n} {x:.3f}" for n, x in zip(arena.opponent_names, arena.reference)))
+
+    def header():  # said once the run is known to go on: a refused resume is one error line
+        hooks.say(f"{cfg.ea.algorithm} on {where}: {cfg.ea.generations} generations of {per_gen} matches of "
+                  f"{cfg.evaluation.match_seconds:g} s, run dir {out}")
+        if arena.reference is not None:
+            hooks.say("KKBase's reference fitness per match (the tail counts from it): "
+                      + ", ".join(f"{n} {x:.3f}" for n, x in zip(arena.opponent_names, arena.reference)))
+
     rate = Rate()
 
     def checkpoint(state):
@@ -107,6 +110,7 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
 
     if resume and run_mod.checkpoint_steps(out):
         local = _restore(run, arena, out, primary, hooks)
+        header()
         run.state = distributed.replicate(local, mesh)
         if primary:
             run_mod.write_progress(out, local, arena.home)  # the outputs of the state resumed from, whatever a crash left
@@ -115,6 +119,7 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
     else:
         if resume and primary:
             run_mod.resume_metrics(out)  # no checkpoint survived: the lines of the attempt before go
+        header()
         hooks.say("compiling and playing the initial population ...")
         advance([run], arena)
         local = checkpoint(run.state)
