@@ -30,7 +30,7 @@ from feaso_jax.engine.policy import ROLE_NAMES
 from feaso_jax.errors import UserError
 from feaso_jax.studies import export_c, export_librcsc
 from feaso_jax.studies.provenance import version
-from feaso_jax.teams.home import HOME, STRATEGY_NAMES
+from feaso_jax.teams.home import HOME, STRATEGY_NAMES, SUPPORT
 from feaso_jax.teams.strategy import Strategy
 
 FORMATS = ("paramfile", "formation", "librcsc", "python", "c")
@@ -163,6 +163,9 @@ HALF_WIDTH = $half_width
 OWN_GOAL = np.array([-HALF_LENGTH, 0.0])
 ROLE_NAMES = $role_names
 
+# KKBase's attacking support, m: the main attacker ahead of the ball, the forwards ahead and wide
+MA_AHEAD, FORWARD_AHEAD, FORWARD_WIDE = $support
+
 # the strategy: Table 1's nine distances, m
 $constants
 STRATEGY = {$strategy}
@@ -187,7 +190,7 @@ def role_targets(balls, x=None):
     # facing from the ball toward the own goal (toward -x), the team's left (+y) is a clockwise turn
     ls = ball + ls_ball * _rotate(u, -np.pi / 4)
     rs = ball + rs_ball * _rotate(u, np.pi / 4)
-    forward_x = np.clip(bx + 3.0, -2.0, hl - 3.0)
+    forward_x = np.clip(bx + FORWARD_AHEAD, -2.0, hl - 3.0)
     full = np.ones_like(bx)
 
     def at(px, py):
@@ -196,9 +199,9 @@ def role_targets(balls, x=None):
     targets = np.stack(
         [
             at(-hl + 0.5, np.clip(0.3 * by, -0.9, 0.9)),  # G
-            at(np.clip(bx + 1.5, -3.0, hl - 2.0), np.clip(by, -6.0, 6.0)),  # MA
-            at(forward_x, np.clip(4.0 + 0.3 * by, -hw, hw)),  # LF
-            at(forward_x, np.clip(-4.0 + 0.3 * by, -hw, hw)),  # RF
+            at(np.clip(bx + MA_AHEAD, -3.0, hl - 2.0), np.clip(by, -6.0, 6.0)),  # MA
+            at(forward_x, np.clip(FORWARD_WIDE + 0.3 * by, -hw, hw)),  # LF
+            at(forward_x, np.clip(-FORWARD_WIDE + 0.3 * by, -hw, hw)),  # RF
             ls,  # LS
             rs,  # RS
             at(-hl + lm_x, np.clip(0.5 * by + 5.0, -hw, hw)),  # LM
@@ -236,6 +239,7 @@ def python_module(strategy: Strategy, source: str | None = None) -> str:
         half_length=repr(float(FIELD.half_length)),
         half_width=repr(float(FIELD.half_width)),
         role_names=repr(tuple(ROLE_NAMES)),
+        support=repr(tuple(float(v) for v in SUPPORT)),
         constants="\n".join(f"{n.upper()} = {v}" for n, v in values.items()),
         strategy=", ".join(f"{n!r}: {n.upper()}" for n in values),
     )
