@@ -2,11 +2,24 @@
 
 import dataclasses
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from feaso_jax.engine.stats import FitnessParams, MatchStats, count_cycle, fitness, fitness_terms, pfem_aggregate
+from feaso_jax.engine.stats import (
+    FitnessParams,
+    MatchStats,
+    count_cycle,
+    count_team,
+    fitness,
+    fitness_terms,
+    log_fields,
+    per_match,
+    pfem_aggregate,
+    statistic,
+    summaries,
+)
 
 
 def stats(goals=(0, 0), possession=0, regions=(0, 0, 0, 0)):
@@ -77,3 +90,29 @@ def test_count_cycle_nearest_player_and_region():
 def test_bad_penalty_fraction():
     with pytest.raises(ValueError, match="penalty_fraction"):
         FitnessParams(penalty_fraction=1.5)
+
+
+def test_a_new_statistic_is_one_table_entry_plus_its_counter():
+    """Adding a statistic (here headers per team, and shots that a log would show) is its
+    entry in the table of ``MatchStats`` and the code that counts it: the value before
+    kick-off, a match's record, the keys a log determines and every measure follow."""
+
+    @jax.tree_util.register_dataclass
+    @dataclasses.dataclass
+    class WithHeaders(MatchStats):
+        headers: jax.Array = statistic("headers per team", (2,))
+        shots: jax.Array = statistic("shots per team", (2,), in_logs=True,
+                                     summary=lambda s, i, dt: {"shots_for": s["shots"][i][0]})
+
+    start = WithHeaders.zeros()
+    assert start.headers.shape == (2,) and start.headers.dtype == jnp.int32 and float(start.first_goal_against_s) == -1.0
+    flags = jnp.array([True, False, True, True])  # four touches, the last three by the right team
+    right = jnp.array([False, True, True, True])
+    counted = jax.lax.fori_loop(0, 4, lambda i, s: dataclasses.replace(s, headers=count_team(s.headers, right[i], flags[i])), start)
+    counted = dataclasses.replace(counted, goals=jnp.array([1, 2], jnp.int32), shots=jnp.array([3, 5], jnp.int32))
+    row = summaries(jax.tree.map(lambda a: a[None], counted), 0.1)[0]
+    assert row["headers"] == {"home": 1, "opponent": 2} and row["shots_for"] == 3 and row["goals_against"] == 2
+    assert log_fields(WithHeaders) == (*log_fields()[:-2], "shots_for", "fitness", "fitness_terms")
+    assert "headers" not in log_fields(WithHeaders)
+    measures = per_match(jax.tree.map(lambda a: a[None], counted), FitnessParams())
+    assert measures["goal_difference"].tolist() == [-1.0] and measures["points"].tolist() == [0.0]

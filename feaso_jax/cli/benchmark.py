@@ -49,9 +49,8 @@ def add(sub) -> None:
 
 
 def run(args) -> int:
-    from feaso_jax import api
+    from feaso_jax import api, files
     from feaso_jax import config as config_mod
-    from feaso_jax import files
 
     strategy_path, strategy, run_dir = args.strategy
     flags = {k: v for k, v in (("opponents", args.opponents), ("matches", args.matches), ("seconds", args.seconds),

@@ -8,6 +8,7 @@ strategy is scored by the same formulas on both. "Home" is the left team (docs/d
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 
 import jax
 import jax.numpy as jnp
@@ -18,41 +19,81 @@ from feaso_jax.engine.field import FIELD, REGION_NAMES, region_index
 from feaso_jax.engine.vectors import norm
 
 
+def statistic(doc: str, shape: tuple = (), dtype=jnp.int32, initial: float = 0, summary=None, in_logs: bool = False):
+    """An entry of the table of match statistics (the fields of ``MatchStats``): what it counts
+    and in which unit (``doc``), its per-match shape and dtype, its value before kick-off, how a
+    match's record shows it (``summary(s, i, cycle_seconds) -> {key: value}`` over the batch's
+    host values ``s``; by default, for a (2,) per-team count, ``{name: {"home", "opponent"}}``),
+    and whether a real match log determines it (``in_logs``: the keys ``feaso score`` reports).
+    A new statistic is one such field plus its counter in the rollout."""
+    return dataclasses.field(metadata={"doc": doc, "shape": shape, "dtype": dtype, "initial": initial,
+                                       "summary": summary, "in_logs": in_logs})
+
+
+def _first_goal(s, i, dt):
+    first = s["first_goal_against_s"][i]
+    return {"first_goal_against_s": None if first < 0 else round(first, 3)}
+
+
+def _scoring_distance(s, i, dt):
+    goals, total = s["goals"][i], s["scoring_distance"][i]
+    return {"mean_scoring_distance_m": {side: (round(total[j] / goals[j], 3) if goals[j] else None)
+                                        for j, side in enumerate(("home", "opponent"))}}
+
+
 @jax.tree_util.register_dataclass
 @dataclasses.dataclass
 class MatchStats:
-    goals: jax.Array  # (2,) int: [home (left), opponent (right)]
-    first_goal_against_s: jax.Array  # float s of game time; -1 when the opponent never scored
-    possession_home: jax.Array  # int C_ph: cycles in which the nearest player is a home player
-    cycles: jax.Array  # int T_c: counted cycles (ball in play or at a restart)
-    region_cycles: jax.Array  # (4,) int ball cycles per strip, in REGION_NAMES order
-    kicks: jax.Array  # (2,) int kicks per team
-    kick_ins: jax.Array  # (2,) int kick-ins awarded per team
-    corners: jax.Array  # (2,) int corner kicks awarded per team
-    goal_kicks: jax.Array  # (2,) int goal kicks awarded per team
-    falls: jax.Array  # (2,) int falls per team
-    passes: jax.Array  # (2,) int: the ball went from one player to a teammate >= PASS_METRES away
-    scoring_distance: jax.Array  # (2,) float: sum over goals of the scoring kick's distance to goal, m
-    invalid_decisions: jax.Array  # (2,) int: decision steps in which a team's policy gave a non-finite target or aim
+    """One match's statistics (batched: a leading axis per batch dimension), counted on the
+    device; each field is an entry of the statistics table (``statistic``)."""
 
-    @staticmethod
-    def zeros() -> "MatchStats":
-        z2 = jnp.zeros(2, jnp.int32)
-        return MatchStats(
-            goals=z2,
-            first_goal_against_s=jnp.float32(-1.0),
-            possession_home=jnp.int32(0),
-            cycles=jnp.int32(0),
-            region_cycles=jnp.zeros(4, jnp.int32),
-            kicks=z2,
-            kick_ins=z2,
-            corners=z2,
-            goal_kicks=z2,
-            falls=z2,
-            passes=z2,
-            scoring_distance=jnp.zeros(2, jnp.float32),
-            invalid_decisions=z2,
-        )
+    goals: jax.Array = statistic(
+        "goals per team, [home (left), opponent (right)]", (2,), in_logs=True,
+        summary=lambda s, i, dt: {"goals_for": s["goals"][i][0], "goals_against": s["goals"][i][1]})
+    first_goal_against_s: jax.Array = statistic(
+        "game time of the first goal against, s; -1 when the opponent never scored", dtype=jnp.float32, initial=-1.0,
+        summary=_first_goal, in_logs=True)
+    possession_home: jax.Array = statistic(
+        "C_ph: counted cycles in which the nearest player is a home player (reported as a fraction of T_c)",
+        summary=lambda s, i, dt: {"possession_home": s["possession_home"][i] / max(s["cycles"][i], 1)}, in_logs=True)
+    region_cycles: jax.Array = statistic(
+        "counted cycles with the ball in each strip, in REGION_NAMES order (reported in seconds)", (4,), in_logs=True,
+        summary=lambda s, i, dt: {"ball_seconds_per_region": {n: round(c * dt, 3) for n, c in zip(REGION_NAMES, s["region_cycles"][i])}})
+    cycles: jax.Array = statistic(
+        "T_c: counted cycles, the ball in play or at a restart (reported in seconds)", in_logs=True,
+        summary=lambda s, i, dt: {"counted_seconds": round(s["cycles"][i] * dt, 3)})
+    kicks: jax.Array = statistic("kicks per team", (2,))
+    kick_ins: jax.Array = statistic("kick-ins awarded per team", (2,))
+    corners: jax.Array = statistic("corner kicks awarded per team", (2,))
+    goal_kicks: jax.Array = statistic("goal kicks awarded per team", (2,))
+    falls: jax.Array = statistic("falls per team", (2,))
+    passes: jax.Array = statistic("passes per team: the ball went from one player to a teammate >= PASS_METRES away", (2,))
+    scoring_distance: jax.Array = statistic(
+        "sum over goals of the scoring kick's distance to goal, m, per team (reported as a mean per goal)", (2,),
+        dtype=jnp.float32, summary=_scoring_distance)
+    invalid_decisions: jax.Array = statistic(
+        "decision steps in which a team's policy gave a non-finite target or aim, per team", (2,))
+
+    @classmethod
+    def zeros(cls):
+        """One match's statistics before kick-off."""
+        return cls(**{f.name: jnp.full(f.metadata["shape"], f.metadata["initial"], f.metadata["dtype"])
+                      for f in dataclasses.fields(cls)})
+
+
+def log_fields(cls=MatchStats) -> tuple[str, ...]:
+    """The keys of a match's record (``summaries``) that a real match log determines (the
+    entries ``in_logs``), the fitness and its terms included."""
+    fields = dataclasses.fields(cls)
+    before = {f.name: [np.full(f.metadata["shape"], f.metadata["initial"], np.dtype(f.metadata["dtype"])).tolist()]
+              for f in fields}  # one match before kick-off, on the host
+    return (*(k for f in fields if f.metadata["in_logs"] for k in _summary(f)(before, 0, 1.0)), "fitness", "fitness_terms")
+
+
+def _summary(f):
+    if f.metadata["summary"] is not None:
+        return f.metadata["summary"]
+    return lambda s, i, dt: {f.name: {"home": s[f.name][i][0], "opponent": s[f.name][i][1]}}
 
 
 PASS_METRES = 2.0
@@ -122,41 +163,17 @@ def count_cycle(stats: MatchStats, ball_xy, home_xy, away_xy, counted, edges=FIE
 
 
 def summaries(stats: MatchStats, cycle_seconds: float, params: "FitnessParams | None" = None) -> list[dict]:
-    """A batch of matches' statistics as plain Python records (the `feaso match --json` rows)."""
+    """A batch of matches' statistics as plain Python records (the `feaso match --json` rows):
+    each statistic as its table entry shows it, then the fitness and its terms."""
     terms = fitness_terms(stats, params or FitnessParams())
     total = fitness_total(terms).tolist()
     terms = {k: v.tolist() for k, v in jax.device_get(terms).items()}
-    s = {k: v.tolist() for k, v in dataclasses.asdict(jax.device_get(stats)).items()}
-    rows = []
-    for i in range(len(s["cycles"])):
-        pair = lambda name: {"home": s[name][i][0], "opponent": s[name][i][1]}
-        first = s["first_goal_against_s"][i]
-        rows.append(
-            {
-                "goals_for": s["goals"][i][0],
-                "goals_against": s["goals"][i][1],
-                "first_goal_against_s": None if first < 0 else round(first, 3),
-                "possession_home": s["possession_home"][i] / max(s["cycles"][i], 1),
-                "ball_seconds_per_region": {
-                    n: round(c * cycle_seconds, 3) for n, c in zip(REGION_NAMES, s["region_cycles"][i])
-                },
-                "counted_seconds": round(s["cycles"][i] * cycle_seconds, 3),
-                "kicks": pair("kicks"),
-                "kick_ins": pair("kick_ins"),
-                "corners": pair("corners"),
-                "goal_kicks": pair("goal_kicks"),
-                "falls": pair("falls"),
-                "passes": pair("passes"),
-                "mean_scoring_distance_m": {
-                    side: (round(s["scoring_distance"][i][j] / s["goals"][i][j], 3) if s["goals"][i][j] else None)
-                    for j, side in enumerate(("home", "opponent"))
-                },
-                "invalid_decisions": pair("invalid_decisions"),
-                "fitness": total[i],
-                "fitness_terms": {k: v[i] for k, v in terms.items()},
-            }
-        )
-    return rows
+    host = jax.device_get(stats)
+    s = {f.name: np.asarray(getattr(host, f.name)).tolist() for f in dataclasses.fields(host)}
+    shown = [_summary(f) for f in dataclasses.fields(host)]
+    return [{**{k: v for summary in shown for k, v in summary(s, i, cycle_seconds).items()},
+             "fitness": total[i], "fitness_terms": {k: v[i] for k, v in terms.items()}}
+            for i in range(len(s["cycles"]))]
 
 
 def invalid_warning(stats: MatchStats, home: str, away: str) -> str | None:
@@ -224,56 +241,57 @@ def pfem_aggregate(f, axis=-1):
     return jnp.squeeze(mean - var, axis=axis)
 
 
+@dataclasses.dataclass(frozen=True)
+class Measure:
+    """One per-match measure that benchmarks, races and multi-objective runs report or select
+    on: what it means (a table's column), whether the smaller value is the better, whether an
+    optimizer can be told it (``[nsga2] objectives``), and ``value(stats, terms, xp)``: its value
+    per match from a batch of ``MatchStats`` and ``fitness_terms`` with the array module ``xp``
+    (NumPy for a report, jax.numpy inside a jitted step), so each formula is written once."""
+
+    description: str
+    value: Callable
+    minimised: bool = False
+    objective: bool = True
+
+
+def _points(stats, terms, xp):
+    home, away = stats.goals[..., 0], stats.goals[..., 1]
+    return xp.where(home > away, 3.0, xp.where(home == away, 1.0, 0.0))
+
+
 MEASURES = {
-    "goals_against": "goals against per match",
-    "first_goal_against_s": "time of the first goal against, s (matches with one)",
-    "possession_against": "possession against (nearest player is an opponent), fraction",
-    "out_of_danger": "out-of-danger ratio C_LR2 / (C_LR1 + C_LR2)",
-    "fitness": "fitness f(x) per match (Eq. 4)",
-    "goals_for": "goals for per match",
-    "goal_difference": "goal difference per match (goals for - goals against)",
-    "points": "points per match: 3 a win, 1 a draw, 0 a loss",
+    "goals_against": Measure("goals against per match", lambda s, t, xp: s.goals[..., 1], minimised=True),
+    "first_goal_against_s": Measure(
+        "time of the first goal against, s (matches with one)",
+        lambda s, t, xp: xp.where(s.first_goal_against_s >= 0, s.first_goal_against_s, xp.nan), objective=False),
+    "possession_against": Measure("possession against (nearest player is an opponent), fraction",
+                                  lambda s, t, xp: 1.0 - t["possession"], minimised=True),
+    "out_of_danger": Measure("out-of-danger ratio C_LR2 / (C_LR1 + C_LR2)", lambda s, t, xp: t["out_of_danger"]),
+    "fitness": Measure("fitness f(x) per match (Eq. 4)", lambda s, t, xp: fitness_total(t)),
+    "goals_for": Measure("goals for per match", lambda s, t, xp: s.goals[..., 0]),
+    "goal_difference": Measure("goal difference per match (goals for - goals against)",
+                               lambda s, t, xp: s.goals[..., 0] - s.goals[..., 1]),
+    "points": Measure("points per match: 3 a win, 1 a draw, 0 a loss", _points),
 }
-"""The per-match measures a benchmark, a race and the generalisation benchmark report (docs/design.md
-§6), each summarised by its mean and confidence interval."""
+"""The per-match measures (docs/design.md §6): a benchmark, a race and the generalisation
+benchmark report each by its mean and confidence interval; a multi-objective run selects on
+those marked ``objective``. A new measure is one entry here."""
+
+OBJECTIVES = {name: m.description for name, m in MEASURES.items() if m.objective}
+"""The measures a multi-objective run (``[nsga2] objectives``) can be told."""
 
 
 def per_match(stats, params: FitnessParams) -> dict[str, np.ndarray]:
-    """Each measure of ``MEASURES`` per match (``nan`` first-goal time where none was scored)."""
+    """Each of ``MEASURES`` per match, float64 NumPy (``nan`` first-goal time where none was scored)."""
+    stats = jax.device_get(stats)
     terms = {k: np.asarray(v, np.float64) for k, v in fitness_terms(stats, params).items()}
-    first = np.asarray(stats.first_goal_against_s, np.float64)
-    return {
-        "goals_against": np.asarray(stats.goals[:, 1], np.float64),
-        "first_goal_against_s": np.where(first >= 0, first, np.nan),
-        "possession_against": 1.0 - terms["possession"],
-        "out_of_danger": terms["out_of_danger"],
-        "fitness": fitness_total(terms),
-        "goals_for": np.asarray(stats.goals[:, 0], np.float64),
-        "goal_difference": np.asarray(stats.goals[:, 0], np.float64) - np.asarray(stats.goals[:, 1], np.float64),
-        "points": np.select([stats.goals[:, 0] > stats.goals[:, 1], stats.goals[:, 0] == stats.goals[:, 1]], [3.0, 1.0], 0.0),
-    }
-
-
-OBJECTIVES = {name: MEASURES[name] for name in ("goals_against", "goals_for", "goal_difference", "points", "fitness",
-                                               "possession_against", "out_of_danger")}
-"""The per-match measures (``MEASURES``) a multi-objective run (``[nsga2] objectives``) can be
-told: the same names and values a benchmark and a front race report."""
-MINIMISED = frozenset({"goals_against", "possession_against"})
-"""The measures whose smaller value is the better (an optimizer is told them negated)."""
+    return {name: np.asarray(m.value(stats, terms, np), np.float64) for name, m in MEASURES.items()}
 
 
 def objective_values(stats: MatchStats, names: tuple[str, ...], params: FitnessParams = FitnessParams()):
     """(..., len(names)) float32: each of ``OBJECTIVES`` ``names`` per match, in the sense an
     optimizer maximises (a minimised measure negated): ``per_match``'s values, jittable."""
     terms = fitness_terms(stats, params)
-    home, away = stats.goals[..., 0].astype(jnp.float32), stats.goals[..., 1].astype(jnp.float32)
-    values = {
-        "goals_against": away,
-        "goals_for": home,
-        "goal_difference": home - away,
-        "points": jnp.where(home > away, 3.0, jnp.where(home == away, 1.0, 0.0)),
-        "fitness": fitness_total(terms),
-        "possession_against": 1.0 - terms["possession"],
-        "out_of_danger": terms["out_of_danger"],
-    }
-    return jnp.stack([-values[n] if n in MINIMISED else values[n] for n in names], axis=-1).astype(jnp.float32)
+    values = [MEASURES[n].value(stats, terms, jnp).astype(jnp.float32) for n in names]
+    return jnp.stack([-v if MEASURES[n].minimised else v for n, v in zip(names, values)], axis=-1)

@@ -17,15 +17,14 @@ import jax.numpy as jnp
 import numpy as np
 
 from feaso_jax.engine.field import FIELD
-from feaso_jax.engine.stats import MatchStats, count_cycle, summaries
+from feaso_jax.engine.stats import MatchStats, count_cycle, log_fields, summaries
 from feaso_jax.logs.sexp import LogFormatError
 
 BLOCK = 512  # frames per jitted call: memory stays flat on long logs
 MAX_PLAYERS = 11
 FAR = 1e6  # position of an absent player: never the nearest to the ball
 
-LOG_FIELDS = ("goals_for", "goals_against", "first_goal_against_s", "possession_home", "ball_seconds_per_region",
-              "counted_seconds", "fitness", "fitness_terms")
+LOG_FIELDS = log_fields()
 """The per-match statistics (``stats.summaries`` keys) that a log determines."""
 
 

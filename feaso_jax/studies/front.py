@@ -28,7 +28,7 @@ import numpy as np
 
 from feaso_jax import files
 from feaso_jax.ea import pareto
-from feaso_jax.engine.stats import MEASURES, MINIMISED, FitnessParams
+from feaso_jax.engine.stats import MEASURES, FitnessParams
 from feaso_jax.evaluation.pfem import Arena
 from feaso_jax.studies import significance
 from feaso_jax.studies.race import play_common
@@ -107,7 +107,7 @@ def _load(progress: Path | None, identity: str, reported) -> list:
 
 
 def _signed(measure: str, value):
-    return -np.asarray(value) if measure in MINIMISED else np.asarray(value)
+    return -np.asarray(value) if MEASURES[measure].minimised else np.asarray(value)
 
 
 def _record(arena, strategies, names, objectives, matches, seed, played) -> dict:
@@ -187,7 +187,7 @@ def markdown(record: dict) -> str:
     lines = [f"# Front of {len(record['contestants']) - 1} strategies against {', '.join(record['opponents'])}", "",
              f"Objectives: {', '.join(record['objectives'])}. Re-measured on {n} fresh matches of {record['seconds']:g} s "
              f"per contestant (the run did not select on them); KKBase plays the same matches.", "",
-             "| contestant | on the front | " + " | ".join(MEASURES[m] for m in reported) + " |",
+             "| contestant | on the front | " + " | ".join(MEASURES[m].description for m in reported) + " |",
              "| --- | --- |" + " --- |" * len(reported)]
     for row in record["contestants"]:
         cells = []
@@ -243,8 +243,8 @@ def figure(record: dict, path: Path) -> Path:
                 markersize=14, color="tab:red", label="KKBase")
     p = record["pick"]["index"]
     ax.plot(x[p, 0], y[p, 0], "o", markersize=16, markerfacecolor="none", markeredgecolor="black", label="picked")
-    ax.set_xlabel(MEASURES[mx])
-    ax.set_ylabel(MEASURES[my])
+    ax.set_xlabel(MEASURES[mx].description)
+    ax.set_ylabel(MEASURES[my].description)
     ax.set_title(f"The raced front: {rows[0]['measures'][mx]['n']} fresh matches each\nagainst {', '.join(record['opponents'])}",
                  fontsize=10)
     ax.legend(fontsize=8)
