@@ -19,7 +19,14 @@ import jax.numpy as jnp
 from feaso_jax.engine.field import FIELD
 from feaso_jax.engine.policy import Team
 from feaso_jax.engine.vectors import norm
-from feaso_jax.teams.opponents import best_dribble, best_shot, distance_to_goal, formation, lane_clearance, take_ball
+from feaso_jax.teams.opponents import (
+    best_dribble,
+    best_shot,
+    distance_to_goal,
+    formation,
+    lane_clearance,
+    take_ball,
+)
 
 HL, HW = FIELD.half_length, FIELD.half_width
 N = 11

@@ -14,7 +14,15 @@ applies the CPU set-up before it plays; a library user who wants the same matche
 calls it first, before JAX computes anything. Everything not listed in ``__all__`` is private
 by convention."""
 
-__all__ = ["EvolveResult", "benchmark", "configure_cpu", "evolve", "fitness_function", "home_space", "play"]
+__all__ = [
+    "EvolveResult",
+    "benchmark",
+    "configure_cpu",
+    "evolve",
+    "fitness_function",
+    "home_space",
+    "play",
+]
 
 _API = {"EvolveResult", "benchmark", "evolve", "fitness_function", "home_space", "play"}
 

@@ -55,12 +55,22 @@ class EvolveResult:
 
         h = jax.device_get(self.state.history)
         g = int(self.state.generation) + 1
-        return {"generation": np.arange(g), "matches": np.asarray(h.matches[:g]), "bsf": np.asarray(h.bsf[:g]),
-                "asf": np.asarray(h.asf[:g]), "kkbase": np.full(g, float(h.seed_fitness))}
+        return {
+            "generation": np.arange(g),
+            "matches": np.asarray(h.matches[:g]),
+            "bsf": np.asarray(h.bsf[:g]),
+            "asf": np.asarray(h.asf[:g]),
+            "kkbase": np.full(g, float(h.seed_fitness)),
+        }
 
 
-def evolve(config: Config | str | Path | None = None, out: str | Path = "runs/evolve", seed: int = 0, resume: bool = False,
-           hooks=None) -> EvolveResult:
+def evolve(
+    config: Config | str | Path | None = None,
+    out: str | Path = "runs/evolve",
+    seed: int = 0,
+    resume: bool = False,
+    hooks=None,
+) -> EvolveResult:
     """Play the EA run ``seed`` of ``config`` (a ``Config``, a TOML file or a shipped config's
     name; default ``quick``) in the run directory ``out`` to its end (``studies.evolve``): a
     fresh directory, or with ``resume`` the run already in ``out``
@@ -87,8 +97,12 @@ def evolve(config: Config | str | Path | None = None, out: str | Path = "runs/ev
                 held.append(files.lock(out, "run", run_dir.RunError))
                 changed = run_dir.check_setup(out)
                 if changed:
-                    hooks.warn("resuming on another setup than the run began on (" + "; ".join(changed)
-                               + "): the rest of the run plays other matches than an uninterrupted run would")
+                    hooks.warn(
+                        "resuming on another setup than the run began on ("
+                        + "; ".join(changed)
+                        + "): the rest of the run plays other matches than an uninterrupted run "
+                        "would"
+                    )
         else:
             cfg = _config("quick" if config is None else config)
             if primary:
@@ -104,13 +118,26 @@ def evolve(config: Config | str | Path | None = None, out: str | Path = "runs/ev
     finally:
         for lock in held:
             lock.close()
-    return EvolveResult(out, result["state"], load_strategy(out / "best.json") if primary else None,
-                        result["race"], result["adversary"], result["plots"], result["front"])
+    return EvolveResult(
+        out,
+        result["state"],
+        load_strategy(out / "best.json") if primary else None,
+        result["race"],
+        result["adversary"],
+        result["plots"],
+        result["front"],
+    )
 
 
-def benchmark(strategy, config: Config | str | Path | None = None, out: str | Path = "runs/benchmark",
-              progress: Callable | None = None, on_kept: Callable | None = None, strategy_path: str | None = None,
-              **settings) -> dict:
+def benchmark(
+    strategy,
+    config: Config | str | Path | None = None,
+    out: str | Path = "runs/benchmark",
+    progress: Callable | None = None,
+    on_kept: Callable | None = None,
+    strategy_path: str | None = None,
+    **settings,
+) -> dict:
     """The paper's benchmark protocol (``studies.benchmark``) of ``strategy`` (a
     ``teams.strategy.Strategy``, a strategy file or a shipped strategy's name) written to the new
     directory ``out`` (benchmark.md, .json, .csv, matches.csv, the figures) and returned as a
@@ -132,17 +159,29 @@ def benchmark(strategy, config: Config | str | Path | None = None, out: str | Pa
     cfg = Config() if config is None else _config(config)
     cfg = replace(cfg, "benchmark", "benchmark()", **settings) if settings else cfg
     out = files.writable_output(Path(out))
-    partial = out.with_name(f".{out.name}.partial")  # the opponents played so far, until out is written
+    # the opponents played so far, until out is written
+    partial = out.with_name(f".{out.name}.partial")
     held = files.lock(partial, "benchmark")
     try:
         t0 = time.perf_counter()
-        result = benchmark_mod.run(engine_for(cfg.evaluation), strategy, cfg.benchmark, FitnessParams(cfg.evaluation.penalty_fraction),
-                                   progress or (lambda label: None), progress_dir=partial, on_kept=on_kept)
+        result = benchmark_mod.run(
+            engine_for(cfg.evaluation),
+            strategy,
+            cfg.benchmark,
+            FitnessParams(cfg.evaluation.penalty_fraction),
+            progress or (lambda label: None),
+            progress_dir=partial,
+            on_kept=on_kept,
+        )
         result = {
             "strategy_path": strategy_path or path,
             "strategy": strategy_dict(strategy.x, strategy.team),
-            "config": {**dataclasses.asdict(cfg.benchmark), "penalty_fraction": cfg.evaluation.penalty_fraction,
-                       "physics": cfg.evaluation.physics, "source": cfg.source},
+            "config": {
+                **dataclasses.asdict(cfg.benchmark),
+                "penalty_fraction": cfg.evaluation.penalty_fraction,
+                "physics": cfg.evaluation.physics,
+                "source": cfg.source,
+            },
             "device": jax.devices()[0].device_kind,
             "wall_seconds": round(time.perf_counter() - t0, 3),
             "provenance": provenance.record(),
@@ -171,14 +210,23 @@ def _home(home, keys):
     ``Strategy``, a strategy file or shipped strategy, or any team name."""
     from feaso_jax.teams import TEAMS, home_side, is_file_spec
 
-    if isinstance(home, str) and (home in ("base", "random") or home in TEAMS or is_file_spec(home)):
+    if isinstance(home, str) and (
+        home in ("base", "random") or home in TEAMS or is_file_spec(home)
+    ):
         return home_side(home, keys)
     strategy, _ = _strategy(home)
     return home_side("file", keys, strategy.x, strategy.team)
 
 
-def play(home="base", opponent: str = "direct", n: int = 8, seconds: float = 300.0, seed: int = 0,
-         physics: str = "ball", batch_size: int = 0) -> dict[str, np.ndarray]:
+def play(
+    home="base",
+    opponent: str = "direct",
+    n: int = 8,
+    seconds: float = 300.0,
+    seed: int = 0,
+    physics: str = "ball",
+    batch_size: int = 0,
+) -> dict[str, np.ndarray]:
     """``n`` matches of ``home`` ("base", "random", a strategy file, a shipped strategy, a
     ``Strategy`` or any team name) against ``opponent``, match i with the key of ``feaso match
     --seed SEED``'s match i, in one batch. Returns each per-match measure
@@ -193,16 +241,27 @@ def play(home="base", opponent: str = "direct", n: int = 8, seconds: float = 300
     from feaso_jax.teams import get_team
 
     if not 1 <= n <= 10_000_000 or not 0 < seconds <= 3600:
-        raise UserError(f"play: n must be in [1, 10000000] and seconds in (0, 3600], got n={n}, seconds={seconds}")
+        raise UserError(
+            f"play: n must be in [1, 10000000] and seconds in (0, 3600], got n={n}, "
+            f"seconds={seconds}"
+        )
     engine = engine_for(EvaluationConfig(physics=physics))
     keys = rollout.match_keys(seed, jnp.arange(n))
     team, params = _home(home, keys)
-    stats, _, _ = play_batches(engine, team, get_team(opponent), params, (), keys, seconds, batch_size)
+    stats, _, _ = play_batches(
+        engine, team, get_team(opponent), params, (), keys, seconds, batch_size
+    )
     return per_match(stats, FitnessParams())
 
 
-def fitness_function(opponents=("direct",), matches: int = 4, seconds: float = 120.0, home: str = "koalas",
-                     physics: str = "ball", batch_size: int = 0) -> Callable:
+def fitness_function(
+    opponents=("direct",),
+    matches: int = 4,
+    seconds: float = 120.0,
+    home: str = "koalas",
+    physics: str = "ball",
+    batch_size: int = 0,
+) -> Callable:
     """A batch fitness function for an optimizer of one's own (evosax, DEAP, pymoo, scipy):
     ``f(X, key) -> (n,)``, the mean fitness per match (Eq. 4; higher is better) of each row of
     ``X`` (n, d), a strategy of ``home``'s space (``home_space(...)`` gives its bounds), over
@@ -216,8 +275,15 @@ def fitness_function(opponents=("direct",), matches: int = 4, seconds: float = 1
     from feaso_jax.evaluation.pfem import engine_for, make_arena
     from feaso_jax.evaluation.pfem import play as play_arena
 
-    ev = EvaluationConfig(home=home, opponents=tuple(opponents), match_seconds=seconds, physics=physics, batch_size=batch_size)
-    replace(Config(evaluation=ev), "evaluation", "fitness_function()")  # the config's checks: teams, ranges
+    ev = EvaluationConfig(
+        home=home,
+        opponents=tuple(opponents),
+        match_seconds=seconds,
+        physics=physics,
+        batch_size=batch_size,
+    )
+    # the config's checks: teams, ranges
+    replace(Config(evaluation=ev), "evaluation", "fitness_function()")
     if not 1 <= matches <= 100_000:
         raise UserError(f"fitness_function: matches must be in [1, 100000], got {matches}")
     arena = make_arena(engine_for(ev), ev)
@@ -226,16 +292,25 @@ def fitness_function(opponents=("direct",), matches: int = 4, seconds: float = 1
     def f(X, key) -> np.ndarray:
         x = jnp.atleast_2d(jnp.asarray(X, jnp.float32))
         if x.ndim != 2 or x.shape[-1] != space.dim:
-            raise UserError(f"fitness_function: each row must have the {space.dim} parameters of {home} ({', '.join(space.names)})")
+            raise UserError(
+                f"fitness_function: each row must have the {space.dim} parameters of {home} "
+                f"({', '.join(space.names)})"
+            )
         x = space.clip(x)
         n = x.shape[0]
         keys = jax.random.split(key, columns * matches)
-        keys = jnp.asarray(jax.random.key_data(keys) if jnp.issubdtype(keys.dtype, jax.dtypes.prng_key) else keys)
+        keys = jnp.asarray(
+            jax.random.key_data(keys) if jnp.issubdtype(keys.dtype, jax.dtypes.prng_key) else keys
+        )
         column = jnp.repeat(jnp.arange(columns), matches)
         cand = jnp.repeat(jnp.arange(n), columns * matches)
         all_keys, all_columns = jnp.tile(keys, (n, 1)), jnp.tile(column, n)
         stats = play_arena(arena, x[cand], arena.away(all_columns, all_keys), all_keys)
-        return np.asarray(fitness(stats, FitnessParams(ev.penalty_fraction)), np.float64).reshape(n, -1).mean(-1)
+        return (
+            np.asarray(fitness(stats, FitnessParams(ev.penalty_fraction)), np.float64)
+            .reshape(n, -1)
+            .mean(-1)
+        )
 
     return f
 

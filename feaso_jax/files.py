@@ -1,9 +1,9 @@
-"""Writing results safely, for every study and command: a file whole or not at all
-(``atomic_write`` for text, ``atomic_output`` for a figure, a log or anything a writer makes,
-``atomic_directory`` for a set of files), work kept for a resume under an identity (``identity``, ``keep``, ``kept``),
-one writer per directory (``lock``), outputs checked before any match is played
-(``writable_output``), directories claimed for one piece of work (``claim``, ``claim_locked``),
-and JSON without nan (``finite``).
+"""Writing results safely, for every study and command: a file whole or not at all (``atomic_write``
+for text, ``atomic_output`` for a figure, a log or anything a writer makes, ``atomic_directory`` for
+a set of files), work kept for a resume under an identity (``identity``, ``keep``, ``kept``), one
+writer per directory (``lock``), outputs checked before any match is played (``writable_output``),
+directories claimed for one piece of work (``claim``, ``claim_locked``), and JSON without nan
+(``finite``).
 
 Every error here is an ``OutputError`` (or the ``error`` class the caller passes), one line
 naming the path."""
@@ -46,7 +46,9 @@ def atomic_output(path: Path):
     when the block ends, removed if it raises, so a failed write (a full disk, ``ulimit -f``, a
     crash) leaves the old file as it was, never half of a new one."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix="".join(path.suffixes[-2:]))
+    fd, tmp = tempfile.mkstemp(
+        dir=path.parent, prefix=f".{path.name}.", suffix="".join(path.suffixes[-2:])
+    )
     os.close(fd)
     try:
         yield Path(tmp)
@@ -89,7 +91,9 @@ def identity(vectors: np.ndarray, what: list) -> str:
     """A SHA-256 of ``vectors`` (float32 bytes) and the JSON of ``what``: the identity of a piece
     of work kept for a resume (a race's rounds, a benchmark's opponent), so that work kept for
     other strategies or settings is never taken back."""
-    return hashlib.sha256(np.asarray(vectors, np.float32).tobytes() + json.dumps(what).encode()).hexdigest()
+    return hashlib.sha256(
+        np.asarray(vectors, np.float32).tobytes() + json.dumps(what).encode()
+    ).hexdigest()
 
 
 def keep(path: Path, identity: str, record: dict) -> None:
@@ -136,7 +140,10 @@ def lock(path: Path, what: str = "run", error=OutputError):
         f.seek(0)
         holder = f.read().strip() or "?"
         f.close()
-        raise error(f"{path} is in use by another feaso process (pid {holder}); wait for it or choose another --out") from None
+        raise error(
+            f"{path} is in use by another feaso process (pid {holder}); wait for it or choose "
+            "another --out"
+        ) from None
     f.seek(0)
     f.truncate()
     f.write(f"{os.getpid()}\n")
@@ -144,7 +151,9 @@ def lock(path: Path, what: str = "run", error=OutputError):
     return f
 
 
-def writable_output(path: Path, what: str = "--out", error=OutputError, empty_dir: bool = True) -> Path:
+def writable_output(
+    path: Path, what: str = "--out", error=OutputError, empty_dir: bool = True
+) -> Path:
     """Check, before any match is played, that results can be written at ``path``: an empty (or
     new) directory whose parent accepts files (``empty_dir``), or a file in a writable
     directory. Nothing is left behind."""

@@ -26,7 +26,12 @@ def resolve(text: str, kind: str) -> Path:
     folder, no suffix) that is not a file here: ``--config paper``, ``--strategy robust-direct``."""
     folder, suffix = KINDS[kind]
     path = Path(text)
-    if not path.exists() and path.name == text and not text.endswith(suffix) and (ROOT / folder / (text + suffix)).is_file():
+    if (
+        not path.exists()
+        and path.name == text
+        and not text.endswith(suffix)
+        and (ROOT / folder / (text + suffix)).is_file()
+    ):
         return ROOT / folder / (text + suffix)
     return path
 
@@ -35,6 +40,11 @@ def team_file(path: Path) -> Path:
     """A team file's path, or the shipped example of that name when ``path`` is
     ``examples/NAME.py`` and no such file is here (the docs' examples, from a wheel)."""
     path = Path(path)
-    if not path.exists() and len(path.parts) == 2 and path.parts[0] == "examples" and (ROOT / path).is_file():
+    if (
+        not path.exists()
+        and len(path.parts) == 2
+        and path.parts[0] == "examples"
+        and (ROOT / path).is_file()
+    ):
         return ROOT / path
     return path

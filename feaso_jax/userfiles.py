@@ -17,7 +17,9 @@ FLOAT32_MAX = 3.4028234663852886e38
 so a larger one is refused where it is read."""
 
 
-def read_regular(path: str | os.PathLike, limit: int, what: str, fail, missing: str | None = None) -> bytes:
+def read_regular(
+    path: str | os.PathLike, limit: int, what: str, fail, missing: str | None = None
+) -> bytes:
     """Up to ``limit`` bytes of ``path``, a regular file (opened without blocking: a FIFO would
     wait for a writer forever); each failure is ``fail(message)``, an exception to raise, with
     ``missing`` (default "no such {what}") for a path that does not exist."""
@@ -37,7 +39,12 @@ def read_regular(path: str | os.PathLike, limit: int, what: str, fail, missing: 
         raise fail(f"cannot read: {e.strerror or e}") from None
 
 
-def read_text(path: str | os.PathLike, what: str, error: type[UserError] = UserError, max_bytes: int = MAX_BYTES) -> str:
+def read_text(
+    path: str | os.PathLike,
+    what: str,
+    error: type[UserError] = UserError,
+    max_bytes: int = MAX_BYTES,
+) -> str:
     """The text of ``path``, or ``error`` naming the file and the problem."""
     data = read_regular(path, max_bytes + 1, what, lambda message: error(f"{path}: {message}"))
     if len(data) > max_bytes:

@@ -10,12 +10,12 @@ Two things made a match's last bits depend on how many matches its call played (
 - LLVM contracts ``a*b + c`` into one fused multiply-add in some of the generated loops and not
   in others, which ones depending on the sizes (a call of 16 differed from one of 32).
 
-The flags of ``flags_for`` turn both off: no YNNPACK fusions, and code for AVX (no FMA instructions). Every match
-of a call padded to whole SIMD vectors (``evaluation.batching.LANES``) is then bit-identical, frame by
-frame, at every call size from 16 to 1 024 (``tests/test_rollout.py``), and the full match runs
-about 2x faster at 256 and 1 024 matches per call than with the library (its call overhead
-outweighed its work on arrays of 2, 3 or 35 numbers); the FMA-free code costs 5-10 % of that
-(``docs/engine.md``, throughput).
+The flags of ``flags_for`` turn both off: no YNNPACK fusions, and code for AVX (no FMA
+instructions). Every match of a call padded to whole SIMD vectors (``evaluation.batching.LANES``) is
+then bit-identical, frame by frame, at every call size from 16 to 1 024 (``tests/test_rollout.py``),
+and the full match runs about 2x faster at 256 and 1 024 matches per call than with the library (its
+call overhead outweighed its work on arrays of 2, 3 or 35 numbers); the FMA-free code costs 5-10 %
+of that (``docs/engine.md``, throughput).
 
 XLA reads ``XLA_FLAGS`` once, when the first backend starts, so the ``feaso`` command sets them
 before anything else (``feaso_jax.configure_cpu`` for a library user; importing the package sets
@@ -61,17 +61,24 @@ def configure(environ=os.environ, machine: str | None = None) -> tuple[str, ...]
     except (ImportError, AttributeError):
         return ()
     present = environ.get("XLA_FLAGS", "")
-    added = tuple(f for f in flags_for(machine or platform.machine()) if f.split("=")[0] not in present)
+    added = tuple(
+        f for f in flags_for(machine or platform.machine()) if f.split("=")[0] not in present
+    )
     if not added:
         return ()
     environ["XLA_FLAGS"] = " ".join([present, *added]).strip()
-    if "jax" not in sys.modules:  # no backend can have started, and importing JAX here would cost every process 2-3 s
+    # no backend can have started, and importing JAX here would cost every process 2-3 s
+    if "jax" not in sys.modules:
         return added
     from jax._src import xla_bridge
 
     if xla_bridge.backends_are_initialized():
-        warnings.warn("JAX's backends started before feaso_jax.configure_cpu(), so XLA's CPU code keeps its defaults: matches "
-                      "are slower and bit-identical only at the same call size (call it before using JAX)", stacklevel=3)
+        warnings.warn(
+            "JAX's backends started before feaso_jax.configure_cpu(), so XLA's CPU code keeps its "
+            "defaults: matches are slower and bit-identical only at the same call size (call it "
+            "before using JAX)",
+            stacklevel=3,
+        )
     return added
 
 

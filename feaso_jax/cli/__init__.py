@@ -18,6 +18,7 @@ def _interrupted_while_starting(signum, frame):
 
 signal.signal(signal.SIGINT, _interrupted_while_starting)
 
-from feaso_jax.cli.main import main  # noqa: E402  (after the handler: the import is the window it covers)
+# after the handler: the import is the window it covers
+from feaso_jax.cli.main import main  # noqa: E402
 
 __all__ = ["main"]

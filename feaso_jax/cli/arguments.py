@@ -15,8 +15,14 @@ class Help(argparse.RawDescriptionHelpFormatter):
     def _get_help_string(self, action):
         text = action.help or ""
         default = action.default
-        if "%(default)" in text or default is None or default is False or default == [] or default == argparse.SUPPRESS \
-                or not action.option_strings:
+        if (
+            "%(default)" in text
+            or default is None
+            or default is False
+            or default == []
+            or default == argparse.SUPPRESS
+            or not action.option_strings
+        ):
             return text
         return f"{text} (default: %(default)s)"
 
@@ -44,9 +50,14 @@ def add_physics(p, with_default: bool = True) -> None:
     """``--physics``; without a default, the config's ``evaluation.physics`` unless given."""
     from feaso_jax.engine.params import PHYSICS
 
-    p.add_argument("--physics", choices=PHYSICS, default=PHYSICS[0] if with_default else None,
-                   help="the ball's physics: ball (MuJoCo's contact model for the one free body) or mjx (MJX's full pipeline, "
-                        "the reference engine); the same football" + ("" if with_default else " (default: the config's evaluation.physics)"))
+    p.add_argument(
+        "--physics",
+        choices=PHYSICS,
+        default=PHYSICS[0] if with_default else None,
+        help="the ball's physics: ball (MuJoCo's contact model for the one free body) or mjx "
+        "(MJX's full pipeline, the reference engine); the same football"
+        + ("" if with_default else " (default: the config's evaluation.physics)"),
+    )
 
 
 def physics_override(args) -> list[str]:
@@ -66,8 +77,12 @@ def command(sub, name: str, description: str, examples: list[str], help: str, fi
     """The subcommand ``name`` with its one-line ``help`` (the list of ``feaso --help``), its
     ``description`` (wrapped to 100 columns unless ``fill`` is false: laid out as written) and
     its ``examples`` (each a whole command line) for its own --help."""
-    return sub.add_parser(name, help=help, description=textwrap.fill(description, 100) if fill else description,
-                          epilog="examples:\n" + "\n".join(f"  {e}" for e in examples))
+    return sub.add_parser(
+        name,
+        help=help,
+        description=textwrap.fill(description, 100) if fill else description,
+        epilog="examples:\n" + "\n".join(f"  {e}" for e in examples),
+    )
 
 
 MAX_COUNT = 10_000_000
@@ -94,21 +109,44 @@ def bounded(convert, ok, wrong: str, out_of_range: str):
     return parse
 
 
-positive_int = bounded(int, lambda v: 1 <= v <= MAX_COUNT, "expected a positive integer",
-                         f"expected a positive integer up to {MAX_COUNT}, got {{v}}")
+positive_int = bounded(
+    int,
+    lambda v: 1 <= v <= MAX_COUNT,
+    "expected a positive integer",
+    f"expected a positive integer up to {MAX_COUNT}, got {{v}}",
+)
 
 
-index = bounded(int, lambda v: 0 <= v < 2**31, "expected a match index", "match index must be in [0, 2^31), got {v}")
+index = bounded(
+    int,
+    lambda v: 0 <= v < 2**31,
+    "expected a match index",
+    "match index must be in [0, 2^31), got {v}",
+)
 """A match index: 0 .. 2^31 - 1 (the jitted keys take an int32)."""
-process_id = bounded(int, lambda v: 0 <= v < 65536, "expected a process number", "a process number must be in [0, 65536), got {v}")
+process_id = bounded(
+    int,
+    lambda v: 0 <= v < 65536,
+    "expected a process number",
+    "a process number must be in [0, 65536), got {v}",
+)
 """A process of a distributed run: 0 .. N - 1."""
 
 
-positive_float = bounded(float, lambda v: 0 < v <= MAX_SECONDS, "expected a positive number",
-                           f"expected a positive number of seconds up to {MAX_SECONDS:g}, got {{v}}")
+positive_float = bounded(
+    float,
+    lambda v: 0 < v <= MAX_SECONDS,
+    "expected a positive number",
+    f"expected a positive number of seconds up to {MAX_SECONDS:g}, got {{v}}",
+)
 
 
-seed = bounded(int, lambda v: -2**31 <= v < 2**31, "expected an integer seed", "seed must be in [-2^31, 2^31), got {v}")
+seed = bounded(
+    int,
+    lambda v: -(2**31) <= v < 2**31,
+    "expected an integer seed",
+    "seed must be in [-2^31, 2^31), got {v}",
+)
 """A run seed: an integer that fits the int32 the jitted match keys take."""
 
 
@@ -149,7 +187,8 @@ def evolvable_team(text):
 
 
 class HomeSpec(str):
-    """A ``--home`` value; ``strategy`` holds the loaded ``Strategy`` when it names a strategy file."""
+    """A ``--home`` value; ``strategy`` holds the loaded ``Strategy`` when it names a strategy
+    file."""
 
     strategy = None
 
@@ -190,8 +229,9 @@ def home_spec(text):
             raise argparse.ArgumentTypeError(str(e)) from None
         return spec
     raise argparse.ArgumentTypeError(
-        f"unknown home {text!r} (base, random, a strategy .json file, a shipped strategy ({', '.join(shipped.names('strategy'))}), "
-        f"PATH.py:NAME for a team file, or one of {', '.join(sorted(TEAMS))})"
+        f"unknown home {text!r} (base, random, a strategy .json file, a shipped strategy "
+        f"({', '.join(shipped.names('strategy'))}), PATH.py:NAME for a team file, or one of "
+        f"{', '.join(sorted(TEAMS))})"
     )
 
 

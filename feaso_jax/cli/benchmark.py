@@ -14,37 +14,92 @@ from feaso_jax.cli import output
 DESCRIPTION = (
     "The paper's section 5.3 protocol: KKRandom, KKBase and a strategy play the same fresh "
     "matches against each opponent; means with 95 % intervals, paired t-tests with Holm's "
-    'correction, and the matches a test would need to see each difference (Tables 10-14).'
+    "correction, and the matches a test would need to see each difference (Tables 10-14)."
 )
 """What the subcommand does (its --help)."""
 
 EXAMPLES = [
-    'feaso benchmark --strategy robust-direct --config robust_benchmark',
-    'feaso benchmark --strategy runs/paper --config paper_benchmark',
-    'feaso benchmark --strategy best.json --opponents direct,champion --matches 1000',
+    "feaso benchmark --strategy robust-direct --config robust_benchmark",
+    "feaso benchmark --strategy runs/paper --config paper_benchmark",
+    "feaso benchmark --strategy best.json --opponents direct,champion --matches 1000",
 ]
 """Command lines for its --help."""
 
 
 def add(sub) -> None:
     """The ``benchmark`` subcommand's arguments."""
-    b = arg.command(sub, "benchmark", DESCRIPTION, EXAMPLES, "KKRandom, KKBase and an evolved strategy on the same fresh matches, with t-tests (paper Tables 10-14)")
-    b.add_argument("--strategy", type=arg.strategy_source, required=True, help="strategy .json file, or a run directory (its best.json)")
-    b.add_argument("--config", type=arg.config_path, default=None,
-                   help="TOML with a [benchmark] table, or a shipped one by name (paper_benchmark, robust_benchmark); default 500 matches vs each opponent")
-    b.add_argument("--opponents", type=arg.opponent_list, default=None, help="comma-separated teams, or all (the five opponents)")
-    b.add_argument("--matches", type=arg.positive_int, default=None, help="matches per home team against every opponent")
-    b.add_argument("--seconds", type=arg.positive_float, default=None, help="game time per match, s")
+    b = arg.command(
+        sub,
+        "benchmark",
+        DESCRIPTION,
+        EXAMPLES,
+        "KKRandom, KKBase and an evolved strategy on the same fresh matches, with t-tests (paper "
+        "Tables 10-14)",
+    )
+    b.add_argument(
+        "--strategy",
+        type=arg.strategy_source,
+        required=True,
+        help="strategy .json file, or a run directory (its best.json)",
+    )
+    b.add_argument(
+        "--config",
+        type=arg.config_path,
+        default=None,
+        help="TOML with a [benchmark] table, or a shipped one by name (paper_benchmark, "
+        "robust_benchmark); default 500 matches vs each opponent",
+    )
+    b.add_argument(
+        "--opponents",
+        type=arg.opponent_list,
+        default=None,
+        help="comma-separated teams, or all (the five opponents)",
+    )
+    b.add_argument(
+        "--matches",
+        type=arg.positive_int,
+        default=None,
+        help="matches per home team against every opponent",
+    )
+    b.add_argument(
+        "--seconds", type=arg.positive_float, default=None, help="game time per match, s"
+    )
     b.add_argument("--seed", type=arg.seed, default=None, help="seed of the benchmark's match keys")
-    b.add_argument("--styles", type=arg.positive_int, default=None,
-                   help="also the generalisation benchmark: KKBase and the strategy against N fresh styles of the attack-style space")
-    b.add_argument("--style-matches", type=arg.positive_int, default=None, help="matches per home team against each fresh style (default 32)")
-    b.add_argument("--batch-size", type=arg.positive_int, default=None, help="matches per device call (default: an opponent's all)")
-    b.add_argument("--out", type=arg.path, default=None, help="output directory (default RUN/benchmark for a run directory, else runs/benchmark-<time>)")
+    b.add_argument(
+        "--styles",
+        type=arg.positive_int,
+        default=None,
+        help="also the generalisation benchmark: KKBase and the strategy against N fresh styles of "
+        "the attack-style space",
+    )
+    b.add_argument(
+        "--style-matches",
+        type=arg.positive_int,
+        default=None,
+        help="matches per home team against each fresh style (default 32)",
+    )
+    b.add_argument(
+        "--batch-size",
+        type=arg.positive_int,
+        default=None,
+        help="matches per device call (default: an opponent's all)",
+    )
+    b.add_argument(
+        "--out",
+        type=arg.path,
+        default=None,
+        help="output directory (default RUN/benchmark for a run directory, else "
+        "runs/benchmark-<time>)",
+    )
     arg.add_physics(b, with_default=False)
     b.add_argument("--json", action="store_true", help="print benchmark.json instead of the tables")
-    b.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE",
-                   help="override one config value, e.g. --set benchmark.matches=1000 (repeatable)")
+    b.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="TABLE.KEY=VALUE",
+        help="override one config value, e.g. --set benchmark.matches=1000 (repeatable)",
+    )
     b.set_defaults(func=run)
 
 
@@ -53,18 +108,42 @@ def run(args) -> int:
     from feaso_jax import config as config_mod
 
     strategy_path, strategy, run_dir = args.strategy
-    flags = {k: v for k, v in (("opponents", args.opponents), ("matches", args.matches), ("seconds", args.seconds),
-                               ("seed", args.seed), ("batch_size", args.batch_size), ("styles", args.styles),
-                               ("style_matches", args.style_matches)) if v is not None}
+    flags = {
+        k: v
+        for k, v in (
+            ("opponents", args.opponents),
+            ("matches", args.matches),
+            ("seconds", args.seconds),
+            ("seed", args.seed),
+            ("batch_size", args.batch_size),
+            ("styles", args.styles),
+            ("style_matches", args.style_matches),
+        )
+        if v is not None
+    }
     if args.matches is not None:
         flags["training_matches"] = 0  # --matches N: N against every opponent
     sets = arg.physics_override(args)
-    cfg = (config_mod.load(args.config, required=(), overrides=sets) if args.config
-           else config_mod.from_dict(config_mod.apply_overrides({}, sets), "--set" if sets else "<defaults>"))
+    cfg = (
+        config_mod.load(args.config, required=(), overrides=sets)
+        if args.config
+        else config_mod.from_dict(
+            config_mod.apply_overrides({}, sets), "--set" if sets else "<defaults>"
+        )
+    )
     cfg = config_mod.replace(cfg, "benchmark", "command line", **flags)
     bm = cfg.benchmark
-    out = Path(args.out or (run_dir / "benchmark" if run_dir else os.path.join("runs", "benchmark-" + time.strftime("%Y%m%d-%H%M%S"))))
-    args.interrupted_hint = f"the same command with --out {out} goes on from the opponents it finished"
+    out = Path(
+        args.out
+        or (
+            run_dir / "benchmark"
+            if run_dir
+            else os.path.join("runs", "benchmark-" + time.strftime("%Y%m%d-%H%M%S"))
+        )
+    )
+    args.interrupted_hint = (
+        f"the same command with --out {out} goes on from the opponents it finished"
+    )
 
     files.writable_output(out)  # refused before the header, as one line
 
@@ -74,21 +153,47 @@ def run(args) -> int:
 
     plan = benchmark.opponent_plan(bm)
     styles = [(f"{bm.styles} styles", 2 * bm.styles * bm.style_matches)] if bm.styles else []
-    output.status(f"benchmark of {strategy_path} on {jax.devices()[0].device_kind}: " + ", ".join(f"{o} x {n}" for o, n in plan)
-                       + f" matches of {bm.seconds:g} s per home team"
-                       + (f", then {bm.styles} fresh styles x {bm.style_matches} for KKBase and the strategy" if bm.styles else ""))
-    progress = output.MatchProgress(len(benchmark.HOME_TEAMS) * sum(n for _, n in plan) + sum(n for _, n in styles))
+    output.status(
+        f"benchmark of {strategy_path} on {jax.devices()[0].device_kind}: "
+        + ", ".join(f"{o} x {n}" for o, n in plan)
+        + f" matches of {bm.seconds:g} s per home team"
+        + (
+            f", then {bm.styles} fresh styles x {bm.style_matches} for KKBase and the strategy"
+            if bm.styles
+            else ""
+        )
+    )
+    progress = output.MatchProgress(
+        len(benchmark.HOME_TEAMS) * sum(n for _, n in plan) + sum(n for _, n in styles)
+    )
 
     def kept(opponent):
-        progress.skip(dict(styles)[opponent] if opponent in dict(styles) else dict(plan)[opponent] * len(benchmark.HOME_TEAMS))
-        output.progress(f"{opponent}: taken from the interrupted run of this benchmark (.{out.name}.partial)")
+        progress.skip(
+            dict(styles)[opponent]
+            if opponent in dict(styles)
+            else dict(plan)[opponent] * len(benchmark.HOME_TEAMS)
+        )
+        output.progress(
+            f"{opponent}: taken from the interrupted run of this benchmark (.{out.name}.partial)"
+        )
 
     result = api.benchmark(strategy, cfg, out, progress.batches, kept, strategy_path=strategy_path)
     if args.json:
         print((out / "benchmark.json").read_text(), end="")
     else:
         print(benchmark_report.markdown(result), end="")
-    written = [n for n in ("benchmark.md", "benchmark.json", "benchmark.csv", "matches.csv", "benchmark.png", "styles.csv", "styles.png")
-               if (out / n).exists()]  # the figures only where matplotlib is installed
+    written = [
+        n
+        for n in (
+            "benchmark.md",
+            "benchmark.json",
+            "benchmark.csv",
+            "matches.csv",
+            "benchmark.png",
+            "styles.csv",
+            "styles.png",
+        )
+        if (out / n).exists()
+    ]  # the figures only where matplotlib is installed
     print(f"wrote {out}: {', '.join(written)}", file=sys.stderr)
     return 0

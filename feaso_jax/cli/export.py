@@ -15,11 +15,15 @@ FORMATS = ("paramfile", "formation", "librcsc", "python", "c")
 
 DESCRIPTION = (
     "Export a strategy in a form a RoboCup 3D agent can use:\n"
-    "  paramfile  key<TAB>value lines, as UT Austin Villa's agents load (any team with a strategy space)\n"
-    "  formation  CSV of the eleven role targets on a grid of ball positions (any team with a strategy space)\n"
-    "  librcsc    a DelaunayTriangulation formation file that HELIOS' agents (librcsc) load; --field 2d\n"
+    "  paramfile  key<TAB>value lines, as UT Austin Villa's agents load (any team with a strategy "
+    "space)\n"
+    "  formation  CSV of the eleven role targets on a grid of ball positions (any team with a "
+    "strategy space)\n"
+    "  librcsc    a DelaunayTriangulation formation file that HELIOS' agents (librcsc) load; "
+    "--field 2d\n"
     "             scales it to rcssserver's 105 x 68 m pitch (any team with a strategy space)\n"
-    "  python     a NumPy-only module with the strategy and a vectorised role_targets(balls) (koalas only)\n"
+    "  python     a NumPy-only module with the strategy and a vectorised role_targets(balls) "
+    "(koalas only)\n"
     "  c          a C/C++ header with feaso_role_targets(ball_x, ball_y, targets) (koalas only)\n"
     "Coordinates are metres in the team's own frame (own goal at x = -15) unless --field 2d."
 )
@@ -35,17 +39,43 @@ EXAMPLES = [
 
 def add(sub) -> None:
     """The ``export`` subcommand's arguments."""
-    x = arg.command(sub, "export", DESCRIPTION, EXAMPLES,
-                    "write a strategy for RoboCup agents: a parameter file, a formation table or file, NumPy or C",
-                    fill=False)
-    x.add_argument("strategy", metavar="STRATEGY", type=_export_strategy,
-                   help="a strategy .json file, a run directory (its best.json), base (KKBase), a shipped strategy "
-                        "(robust-direct), or a team with a strategy space (its seed)")
+    x = arg.command(
+        sub,
+        "export",
+        DESCRIPTION,
+        EXAMPLES,
+        "write a strategy for RoboCup agents: a parameter file, a formation table or file, NumPy "
+        "or C",
+        fill=False,
+    )
+    x.add_argument(
+        "strategy",
+        metavar="STRATEGY",
+        type=_export_strategy,
+        help="a strategy .json file, a run directory (its best.json), base (KKBase), a shipped "
+        "strategy (robust-direct), or a team with a strategy space (its seed)",
+    )
     x.add_argument("--format", required=True, choices=FORMATS, help=", ".join(FORMATS))
-    x.add_argument("--out", type=arg.path, default=None, metavar="PATH", help="file to write (atomically; default: stdout)")
-    x.add_argument("--step", type=_export_step, default=None, help="grid step of --format formation, m (default 1)")
-    x.add_argument("--field", choices=("3d", "2d"), default=None,
-                   help="--format librcsc: the SimSpark pitch in the team's frame (3d, the default) or rcssserver's (2d)")
+    x.add_argument(
+        "--out",
+        type=arg.path,
+        default=None,
+        metavar="PATH",
+        help="file to write (atomically; default: stdout)",
+    )
+    x.add_argument(
+        "--step",
+        type=_export_step,
+        default=None,
+        help="grid step of --format formation, m (default 1)",
+    )
+    x.add_argument(
+        "--field",
+        choices=("3d", "2d"),
+        default=None,
+        help="--format librcsc: the SimSpark pitch in the team's frame (3d, the default) or "
+        "rcssserver's (2d)",
+    )
     x.set_defaults(func=run)
 
 
@@ -65,15 +95,17 @@ def _export_strategy(text):
     if is_file_spec(text) or text in TEAMS:
         team = get_team(arg.team_name(text))
         if team.space is None:
-            raise argparse.ArgumentTypeError(f"team {text!r} declares no strategy space: nothing to export")
+            raise argparse.ArgumentTypeError(
+                f"team {text!r} declares no strategy space: nothing to export"
+            )
         return f"the seed of team {text}", Strategy(team, np.asarray(team.space.x_seed))
     path = shipped.resolve(text, "strategy")
     if text.endswith(".json") or path.exists():
         source, strategy, _ = arg.strategy_source(text)
         return source, strategy
     raise argparse.ArgumentTypeError(
-        f"unknown strategy {text!r} (base, a strategy .json file, a run directory, a shipped strategy "
-        f"({', '.join(shipped.names('strategy'))}), or a team with a strategy space)"
+        f"unknown strategy {text!r} (base, a strategy .json file, a run directory, a shipped "
+        f"strategy ({', '.join(shipped.names('strategy'))}), or a team with a strategy space)"
     )
 
 
@@ -81,8 +113,12 @@ def _export_step(text):
     """--step of feaso export: a grid step within ``studies.export``'s bounds, m."""
     from feaso_jax.studies.export import MAX_STEP, MIN_STEP
 
-    return arg.bounded(float, lambda v: MIN_STEP <= v <= MAX_STEP, "expected a grid step in metres",
-                    f"the grid step must be in [{MIN_STEP:g}, {MAX_STEP:g}] m, got {{v}}")(text)
+    return arg.bounded(
+        float,
+        lambda v: MIN_STEP <= v <= MAX_STEP,
+        "expected a grid step in metres",
+        f"the grid step must be in [{MIN_STEP:g}, {MAX_STEP:g}] m, got {{v}}",
+    )(text)
 
 
 def run(args) -> int:
@@ -94,7 +130,9 @@ def run(args) -> int:
     if args.field is not None and args.format != "librcsc":
         raise UserError("--field applies only to --format librcsc")
     source, strategy = args.strategy
-    text = export.export(strategy, args.format, 1.0 if args.step is None else args.step, source, args.field or "3d")
+    text = export.export(
+        strategy, args.format, 1.0 if args.step is None else args.step, source, args.field or "3d"
+    )
     if args.out is None:
         sys.stdout.write(text)
         return 0

@@ -15,8 +15,8 @@ DESCRIPTION = (
 """What the subcommand does (its --help)."""
 
 EXAMPLES = [
-    'feaso formation --home robust-direct --out robust.png',
-    'feaso formation --ball -10,5 --ball 6,0',
+    "feaso formation --home robust-direct --out robust.png",
+    "feaso formation --ball -10,5 --ball 6,0",
 ]
 """Command lines for its --help."""
 
@@ -27,10 +27,25 @@ FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
 
 def add(sub) -> None:
     """The ``formation`` subcommand's arguments."""
-    f = arg.command(sub, "formation", DESCRIPTION, EXAMPLES, "plot the home team's role targets for some ball positions (paper Fig. 3)")
-    f.add_argument("--home", type=arg.home_spec, default="base",
-                   help="base (KKBase), a strategy .json file, or a team with a strategy space (PATH.py:NAME)")
-    f.add_argument("--ball", type=_ball_point, action="append", help="ball position X,Y in m (repeat; default 3 positions)")
+    f = arg.command(
+        sub,
+        "formation",
+        DESCRIPTION,
+        EXAMPLES,
+        "plot the home team's role targets for some ball positions (paper Fig. 3)",
+    )
+    f.add_argument(
+        "--home",
+        type=arg.home_spec,
+        default="base",
+        help="base (KKBase), a strategy .json file, or a team with a strategy space (PATH.py:NAME)",
+    )
+    f.add_argument(
+        "--ball",
+        type=_ball_point,
+        action="append",
+        help="ball position X,Y in m (repeat; default 3 positions)",
+    )
     f.add_argument("--out", type=arg.path, default="formation.png", help="PNG file to write")
     f.set_defaults(func=run)
 
@@ -39,7 +54,9 @@ def _ball_point(text):
     try:
         x, y = (float(v) for v in text.split(","))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a ball position X,Y in metres, got {text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f"expected a ball position X,Y in metres, got {text!r}"
+        ) from None
     from feaso_jax.engine.field import FIELD
 
     if abs(x) > FIELD.half_length or abs(y) > FIELD.half_width:
@@ -60,12 +77,17 @@ def run(args) -> int:
         team = get_team(args.home)
         team, x, title = team, team.default_params, f"{team.name} (its seed)"
     else:
-        raise UserError(f"--home must be base, a strategy .json file or a team with a strategy space, got {args.home!r}")
+        raise UserError(
+            "--home must be base, a strategy .json file or a team with a strategy space, got "
+            f"{args.home!r}"
+        )
     from feaso_jax.files import writable_output
 
     if Path(args.out).suffix.lower() not in FIGURE_SUFFIXES:
         raise UserError(f"--out {args.out}: expected a figure file ({', '.join(FIGURE_SUFFIXES)})")
     writable_output(Path(args.out), empty_dir=False)
-    formation_figure(team, x, args.ball or [(-10.0, 5.0), (-3.0, -4.0), (6.0, 0.0)], args.out, title=title)
+    formation_figure(
+        team, x, args.ball or [(-10.0, 5.0), (-3.0, -4.0), (6.0, 0.0)], args.out, title=title
+    )
     print(f"wrote {args.out}")
     return 0

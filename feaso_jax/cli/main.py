@@ -9,10 +9,37 @@ import os
 import sys
 
 from feaso_jax.cli import arguments as arg
-from feaso_jax.cli import benchmark, evolve, export, formation, match, opponents, output, pick, replay, score, scout, search, sweep
+from feaso_jax.cli import (
+    benchmark,
+    evolve,
+    export,
+    formation,
+    match,
+    opponents,
+    output,
+    pick,
+    replay,
+    score,
+    scout,
+    search,
+    sweep,
+)
 from feaso_jax.errors import UserError
 
-SUBCOMMANDS = (match, opponents, evolve, pick, sweep, benchmark, search, score, scout, replay, formation, export)
+SUBCOMMANDS = (
+    match,
+    opponents,
+    evolve,
+    pick,
+    sweep,
+    benchmark,
+    search,
+    score,
+    scout,
+    replay,
+    formation,
+    export,
+)
 """The subcommands in the order ``feaso --help`` lists them: each a module of this package with
 ``add(sub)`` (its arguments, ``func`` its ``run(args) -> exit code``)."""
 
@@ -36,21 +63,27 @@ def main(argv=None) -> int:
     from feaso_jax import xla_cpu
 
     interrupts = output.Interrupts("feaso")
-    try:  # a Ctrl-C until the arguments are read ends at once (``feaso_jax.cli``'s handler): parsing a team name
-        # imports JAX, and an interrupt raised inside its native modules' import aborts or crashes the process
-        xla_cpu.configure()  # XLA's CPU flags, before any JAX backend starts (feaso_jax.configure_cpu)
+    # a Ctrl-C until the arguments are read ends at once (``feaso_jax.cli``'s handler): parsing a
+    # team name imports JAX, and an interrupt raised inside its native modules' import aborts or
+    # crashes the process
+    try:
+        # XLA's CPU flags, before any JAX backend starts (feaso_jax.configure_cpu)
+        xla_cpu.configure()
         args = build_parser().parse_args(argv)
         xla_cpu.unroll_threefry()  # and the threefry lowering, before anything is lowered
-    except KeyboardInterrupt:  # the handler above replaced by the caller's (main called from Python)
+    # the handler above replaced by the caller's (main called from Python)
+    except KeyboardInterrupt:
         print("feaso: interrupted", file=sys.stderr, flush=True)
         os._exit(130)
-    except OSError as e:  # an argument's path the system cannot even look at (a name over 255 bytes)
+    # an argument's path the system cannot even look at (a name over 255 bytes)
+    except OSError as e:
         print(f"feaso: error: {_system_refusal(e)}", file=sys.stderr)
         return 2
     from feaso_jax import compile_cache
 
     prog = interrupts.prog = f"feaso {args.command}"
-    interrupts.install()  # from here a Ctrl-C is a KeyboardInterrupt, and the line says how to go on
+    # from here a Ctrl-C is a KeyboardInterrupt, and the line says how to go on
+    interrupts.install()
     try:
         with output.warnings_as_lines(prog):
             compile_cache.enable()
@@ -63,15 +96,19 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         interrupts.handled = True
         where = getattr(args, "run_dir", None)
-        hint = getattr(args, "interrupted_hint", None) or (f"continue with feaso {args.command} --resume {where}" if where else None)
+        hint = getattr(args, "interrupted_hint", None) or (
+            f"continue with feaso {args.command} --resume {where}" if where else None
+        )
         print(f"{prog}: interrupted" + (f"; {hint}" if hint else ""), file=sys.stderr, flush=True)
         sys.stdout.flush()
-        os._exit(130)  # at once: tearing JAX down in the middle of a compile can crash the interpreter
+        # at once: tearing JAX down in the middle of a compile can crash the interpreter
+        os._exit(130)
     except BrokenPipeError:
         # the reader went away: point stdout at nothing so the interpreter's final flush is quiet
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
-    except OSError as e:  # the machine refused (a full disk, a file size limit): outputs are whole or absent
+    # the machine refused (a full disk, a file size limit): outputs are whole or absent
+    except OSError as e:
         print(f"{prog}: error: {_system_refusal(e)}", file=sys.stderr)
         return 1
 

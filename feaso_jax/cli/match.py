@@ -12,32 +12,64 @@ from feaso_jax.cli import arguments as arg
 from feaso_jax.cli import output
 
 DESCRIPTION = (
-    'Play N matches of the home team against one opponent in one batch and print their mean '
-    'statistics (goals, possession, time in each region, the fitness of Eq. 4).'
+    "Play N matches of the home team against one opponent in one batch and print their mean "
+    "statistics (goals, possession, time in each region, the fitness of Eq. 4)."
 )
 """What the subcommand does (its --help)."""
 
 EXAMPLES = [
-    'feaso match --home robust-direct --opponent champion --matches 64 --seconds 120',
-    'feaso match --home examples/wall_team.py:WALL --opponent direct --json',
+    "feaso match --home robust-direct --opponent champion --matches 64 --seconds 120",
+    "feaso match --home examples/wall_team.py:WALL --opponent direct --json",
 ]
 """Command lines for its --help."""
 
 
 def add(sub) -> None:
     """The ``match`` subcommand's arguments."""
-    m = arg.command(sub, "match", DESCRIPTION, EXAMPLES, "play N matches in one batch and report their statistics")
-    m.add_argument(
-        "--home", type=arg.home_spec, default="base", help="home (left) team: base (KKBase), random (KKRandom), a strategy .json, a shipped strategy (robust-direct), or any team"
+    m = arg.command(
+        sub,
+        "match",
+        DESCRIPTION,
+        EXAMPLES,
+        "play N matches in one batch and report their statistics",
     )
-    m.add_argument("--opponent", type=arg.team_name, default="direct", help="opponent (right) team (see feaso opponents)")
+    m.add_argument(
+        "--home",
+        type=arg.home_spec,
+        default="base",
+        help="home (left) team: base (KKBase), random (KKRandom), a strategy .json, a shipped "
+        "strategy (robust-direct), or any team",
+    )
+    m.add_argument(
+        "--opponent",
+        type=arg.team_name,
+        default="direct",
+        help="opponent (right) team (see feaso opponents)",
+    )
     m.add_argument("--matches", type=arg.positive_int, default=8, help="number of matches")
-    m.add_argument("--seconds", type=arg.positive_float, default=300.0, help="game time per match, s")
-    m.add_argument("--seed", type=arg.seed, default=0, help="run seed; match i uses key fold_in(seed, i)")
-    m.add_argument("--batch-size", type=arg.positive_int, default=None, help="matches per device call (default: all)")
-    m.add_argument("--json", action="store_true", help="print the statistics as JSON (format in docs/cli.md)")
-    m.add_argument("--logs", type=arg.path, metavar="DIR", default=None,
-                   help="also write every match as a SimSpark monitor log DIR/match-<i>.log.gz (a new or empty directory)")
+    m.add_argument(
+        "--seconds", type=arg.positive_float, default=300.0, help="game time per match, s"
+    )
+    m.add_argument(
+        "--seed", type=arg.seed, default=0, help="run seed; match i uses key fold_in(seed, i)"
+    )
+    m.add_argument(
+        "--batch-size",
+        type=arg.positive_int,
+        default=None,
+        help="matches per device call (default: all)",
+    )
+    m.add_argument(
+        "--json", action="store_true", help="print the statistics as JSON (format in docs/cli.md)"
+    )
+    m.add_argument(
+        "--logs",
+        type=arg.path,
+        metavar="DIR",
+        default=None,
+        help="also write every match as a SimSpark monitor log DIR/match-<i>.log.gz (a new or "
+        "empty directory)",
+    )
     arg.add_physics(m)
     m.set_defaults(func=run)
 
@@ -61,13 +93,30 @@ def run(args) -> int:
 
         writable_output(Path(args.logs), "--logs")
         t0 = time.perf_counter()
-        stats = match_logs.record(engine, home, get_team(args.opponent), hp, (), keys, args.seconds, args.logs,
-                                  (args.home.display_name, args.opponent), on_batch=output.MatchProgress(args.matches).batches())
+        stats = match_logs.record(
+            engine,
+            home,
+            get_team(args.opponent),
+            hp,
+            (),
+            keys,
+            args.seconds,
+            args.logs,
+            (args.home.display_name, args.opponent),
+            on_batch=output.MatchProgress(args.matches).batches(),
+        )
         compile_s, wall = 0.0, time.perf_counter() - t0
         print(f"wrote {args.matches} logs into {args.logs}", file=sys.stderr)
     else:
         stats, compile_s, wall = play_batches(
-            engine, home, get_team(args.opponent), hp, (), keys, args.seconds, args.batch_size or 0,
+            engine,
+            home,
+            get_team(args.opponent),
+            hp,
+            (),
+            keys,
+            args.seconds,
+            args.batch_size or 0,
             on_batch=output.MatchProgress(args.matches).batches(),
         )
     rows = summaries(stats, engine.decision_dt)
@@ -80,7 +129,8 @@ def run(args) -> int:
     mean["first_goal_against_s"] = float(np.mean(firsts)) if firsts else None
     mean["matches_with_goal_against"] = len(firsts)
     mean["ball_seconds_per_region"] = {
-        k: float(np.mean([r["ball_seconds_per_region"][k] for r in rows])) for k in rows[0]["ball_seconds_per_region"]
+        k: float(np.mean([r["ball_seconds_per_region"][k] for r in rows]))
+        for k in rows[0]["ball_seconds_per_region"]
     }
     out = {
         "home": args.home,
@@ -100,11 +150,27 @@ def run(args) -> int:
         json.dump(out, sys.stdout, indent=1)
         sys.stdout.write("\n")
     else:
-        print(f"{args.home} vs {args.opponent}: {args.matches} matches of {args.seconds:g} s on {out['device']}")
+        print(
+            f"{args.home} vs {args.opponent}: {args.matches} matches of {args.seconds:g} s on "
+            f"{out['device']}"
+        )
         print(f"  goals for {mean['goals_for']:.2f}, against {mean['goals_against']:.2f} per match")
-        print(f"  home possession {100 * mean['possession_home']:.1f} %, fitness f(x) {mean['fitness']:.3f}")
+        print(
+            f"  home possession {100 * mean['possession_home']:.1f} %, fitness f(x) "
+            f"{mean['fitness']:.3f}"
+        )
         fg = mean["first_goal_against_s"]
-        print(f"  first goal against at {fg:.1f} s (mean of {len(firsts)})" if fg is not None else "  no goal against")
-        print("  ball seconds per region: " + ", ".join(f"{k} {v:.1f}" for k, v in mean["ball_seconds_per_region"].items()))
-        print(f"  compile {compile_s:.1f} s, play {wall:.1f} s ({out['env_steps_per_second']:.0f} env-steps/s)")
+        print(
+            f"  first goal against at {fg:.1f} s (mean of {len(firsts)})"
+            if fg is not None
+            else "  no goal against"
+        )
+        print(
+            "  ball seconds per region: "
+            + ", ".join(f"{k} {v:.1f}" for k, v in mean["ball_seconds_per_region"].items())
+        )
+        print(
+            f"  compile {compile_s:.1f} s, play {wall:.1f} s ({out['env_steps_per_second']:.0f} "
+            "env-steps/s)"
+        )
     return 0

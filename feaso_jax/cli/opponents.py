@@ -8,27 +8,42 @@ import sys
 from feaso_jax.cli import arguments as arg
 
 DESCRIPTION = (
-    'List the built-in opponents; with --profile, play each against statue, KKBase and KKRandom '
-    'and tabulate how it attacks (kicks, passes, scoring distance, goals).'
+    "List the built-in opponents; with --profile, play each against statue, KKBase and KKRandom "
+    "and tabulate how it attacks (kicks, passes, scoring distance, goals)."
 )
 """What the subcommand does (its --help)."""
 
 EXAMPLES = [
-    'feaso opponents',
-    'feaso opponents --profile --matches 128 --seconds 300 --opponents swarm,wings',
+    "feaso opponents",
+    "feaso opponents --profile --matches 128 --seconds 300 --opponents swarm,wings",
 ]
 """Command lines for its --help."""
 
 
 def add(sub) -> None:
     """The ``opponents`` subcommand's arguments."""
-    o = arg.command(sub, "opponents", DESCRIPTION, EXAMPLES, "list the opponent teams, one line each")
+    o = arg.command(
+        sub, "opponents", DESCRIPTION, EXAMPLES, "list the opponent teams, one line each"
+    )
     o.add_argument("--json", action="store_true", help="print the list (or the profile) as JSON")
-    o.add_argument("--profile", action="store_true", help="play each opponent against statue, KKBase and KKRandom and tabulate how it attacks")
-    o.add_argument("--matches", type=arg.positive_int, default=64, help="matches per row of the profile")
-    o.add_argument("--seconds", type=arg.positive_float, default=120.0, help="game time per profile match, s")
+    o.add_argument(
+        "--profile",
+        action="store_true",
+        help="play each opponent against statue, KKBase and KKRandom and tabulate how it attacks",
+    )
+    o.add_argument(
+        "--matches", type=arg.positive_int, default=64, help="matches per row of the profile"
+    )
+    o.add_argument(
+        "--seconds", type=arg.positive_float, default=120.0, help="game time per profile match, s"
+    )
     o.add_argument("--seed", type=arg.seed, default=0, help="seed of the profile's matches")
-    o.add_argument("--opponents", type=arg.opponent_list, default=None, help="comma-separated teams to profile (default: the five opponents)")
+    o.add_argument(
+        "--opponents",
+        type=arg.opponent_list,
+        default=None,
+        help="comma-separated teams to profile (default: the five opponents)",
+    )
     arg.old_spelling(o, "--opponent", "one_by_one", type=arg.team_name, action="append")
     arg.add_physics(o)
     o.set_defaults(func=run)
@@ -48,21 +63,42 @@ def run(args) -> int:
     def role(t):
         if t is TRAINING_OPPONENT:
             return "training"
-        return "opponent" if t in OPPONENTS else "home team" if t is HOME else "style space" if t is STYLES else "test team"
+        return (
+            "opponent"
+            if t in OPPONENTS
+            else "home team"
+            if t is HOME
+            else "style space"
+            if t is STYLES
+            else "test team"
+        )
 
     rows = []
     for t in TEAMS.values():
         speed, kick_noise = t.skill(t.default_params)
-        rows.append({"name": t.name, "role": role(t), "speed": float(speed), "kick_noise": float(kick_noise),
-                     "description": t.description})
+        rows.append(
+            {
+                "name": t.name,
+                "role": role(t),
+                "speed": float(speed),
+                "kick_noise": float(kick_noise),
+                "description": t.description,
+            }
+        )
     if args.json:
         json.dump(rows, sys.stdout, indent=1)
         sys.stdout.write("\n")
         return 0
     width = max(len(r["name"]) for r in rows)
     for r in rows:
-        tag = {"training": " (training)", "test team": " (test team)", "home team": " (the home team)"}.get(r["role"], "")
-        skill = f"speed x{r['speed']:g}, kick noise x{r['kick_noise']:g}" + (" at its seed" if r["role"] == "style space" else "")
+        tag = {
+            "training": " (training)",
+            "test team": " (test team)",
+            "home team": " (the home team)",
+        }.get(r["role"], "")
+        skill = f"speed x{r['speed']:g}, kick noise x{r['kick_noise']:g}" + (
+            " at its seed" if r["role"] == "style space" else ""
+        )
         print(f"{r['name']:<{width}}  {r['description']}{tag}; {skill}")
     return 0
 
@@ -72,11 +108,20 @@ def _profile_opponents(args, opponents) -> int:
 
     from feaso_jax.teams import profile
 
-    rows = profile.profile(arg.engine(args.physics), list(opponents), matches=args.matches, seconds=args.seconds, seed=args.seed)
+    rows = profile.profile(
+        arg.engine(args.physics),
+        list(opponents),
+        matches=args.matches,
+        seconds=args.seconds,
+        seed=args.seed,
+    )
     if args.json:
         json.dump({"device": jax.devices()[0].device_kind, "rows": rows}, sys.stdout, indent=1)
         sys.stdout.write("\n")
     else:
-        print(f"{args.matches} matches of {args.seconds:g} s per row on {jax.devices()[0].device_kind}; means per match")
+        print(
+            f"{args.matches} matches of {args.seconds:g} s per row on "
+            f"{jax.devices()[0].device_kind}; means per match"
+        )
         print(profile.markdown(rows))
     return 0

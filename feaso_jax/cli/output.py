@@ -20,7 +20,9 @@ def warnings_as_lines(prog: str):
     ``file:line: UserWarning:`` form; each message once per place it is raised from."""
     with warnings.catch_warnings():
         warnings.simplefilter("default")
-        warnings.showwarning = lambda message, *_, **__: print(f"{prog}: warning: {message}", file=sys.stderr, flush=True)
+        warnings.showwarning = lambda message, *_, **__: print(
+            f"{prog}: warning: {message}", file=sys.stderr, flush=True
+        )
         yield
 
 
@@ -94,7 +96,11 @@ class StopAtGeneration:
         if self.asked:
             raise KeyboardInterrupt
         self.asked = True
-        print(f"{self.prog}: stopping after this generation (Ctrl-C again to stop now)", file=sys.stderr, flush=True)
+        print(
+            f"{self.prog}: stopping after this generation (Ctrl-C again to stop now)",
+            file=sys.stderr,
+            flush=True,
+        )
 
     def check(self) -> None:
         """Called between generations: stop here if asked."""
@@ -128,7 +134,9 @@ class Interrupts:
     def install(self) -> None:
         signal.signal(signal.SIGINT, self._on_sigint)
         default = sys.unraisablehook
-        sys.unraisablehook = lambda report: None if isinstance(report.exc_value, KeyboardInterrupt) else default(report)
+        sys.unraisablehook = lambda report: (
+            None if isinstance(report.exc_value, KeyboardInterrupt) else default(report)
+        )
 
     def _on_sigint(self, signum, frame):
         timer = threading.Timer(self.SWALLOWED_S, self._swallowed)

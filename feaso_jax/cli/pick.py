@@ -9,10 +9,10 @@ from feaso_jax.cli import arguments as arg
 from feaso_jax.errors import UserError
 
 DESCRIPTION = (
-    "Choose one strategy of the front a multi-objective run (ea.algorithm = \"nsga2\") re-measured on fresh "
-    "matches (RUN/front.json): among the strategies whose every --no-worse measure is no worse than KKBase's, "
-    "the best --aim (or the largest weighted sum of --weight measures). The default is the run's own pick: the "
-    "best goal difference that concedes no more than KKBase."
+    'Choose one strategy of the front a multi-objective run (ea.algorithm = "nsga2") re-measured '
+    "on fresh matches (RUN/front.json): among the strategies whose every --no-worse measure is no "
+    "worse than KKBase's, the best --aim (or the largest weighted sum of --weight measures). The "
+    "default is the run's own pick: the best goal difference that concedes no more than KKBase."
 )
 """What the subcommand does (its --help)."""
 
@@ -24,7 +24,8 @@ EXAMPLES = [
 """Command lines for its --help."""
 
 MEASURE_NAMES = ("goals_against", "goals_for", "goal_difference", "points", "fitness")
-"""The measures of a raced front (``studies.front.MEASURED``, without importing it: --help stays fast)."""
+"""The measures of a raced front (``studies.front.MEASURED``, without importing it: --help stays
+fast)."""
 
 
 def _measure(text):
@@ -42,25 +43,62 @@ def _weight(text):
 
 _ANY = lambda v: True
 MEASURE = arg.bounded(_measure, _ANY, f"expected one of {', '.join(MEASURE_NAMES)}", "")
-CONSTRAINT = arg.bounded(lambda t: t if t == "none" else _measure(t), _ANY, f"expected one of {', '.join(MEASURE_NAMES)} or none", "")
-WEIGHT = arg.bounded(_weight, lambda v: math.isfinite(v[1]), f"expected MEASURE=W with MEASURE one of {', '.join(MEASURE_NAMES)}",
-                     "expected a finite weight, got {v}")
+CONSTRAINT = arg.bounded(
+    lambda t: t if t == "none" else _measure(t),
+    _ANY,
+    f"expected one of {', '.join(MEASURE_NAMES)} or none",
+    "",
+)
+WEIGHT = arg.bounded(
+    _weight,
+    lambda v: math.isfinite(v[1]),
+    f"expected MEASURE=W with MEASURE one of {', '.join(MEASURE_NAMES)}",
+    "expected a finite weight, got {v}",
+)
 
 
 def add(sub) -> None:
     """The ``pick`` subcommand's arguments."""
-    p = arg.command(sub, "pick", DESCRIPTION, EXAMPLES, "choose one strategy of a multi-objective run's front")
-    p.add_argument("run", type=arg.path, metavar="RUN", help="a finished multi-objective run directory, or its front.json")
+    p = arg.command(
+        sub, "pick", DESCRIPTION, EXAMPLES, "choose one strategy of a multi-objective run's front"
+    )
+    p.add_argument(
+        "run",
+        type=arg.path,
+        metavar="RUN",
+        help="a finished multi-objective run directory, or its front.json",
+    )
     measures = ", ".join(MEASURE_NAMES)
-    p.add_argument("--aim", type=MEASURE, default="goal_difference",
-                   help=f"the measure to make best ({measures}; goals against is minimised)")
-    p.add_argument("--no-worse", action="append", default=None, metavar="MEASURE",
-                   type=CONSTRAINT,
-                   help="a measure that must be no worse than KKBase's (repeatable; default goals_against; none for no constraint)")
-    p.add_argument("--weight", action="append", default=[], metavar="MEASURE=W",
-                   type=WEIGHT,
-                   help="aim at the largest sum of W x each measure (each in its own sense) instead of --aim (repeatable)")
-    p.add_argument("--out", type=arg.path, default=None, help="write the strategy file here (else it is printed)")
+    p.add_argument(
+        "--aim",
+        type=MEASURE,
+        default="goal_difference",
+        help=f"the measure to make best ({measures}; goals against is minimised)",
+    )
+    p.add_argument(
+        "--no-worse",
+        action="append",
+        default=None,
+        metavar="MEASURE",
+        type=CONSTRAINT,
+        help="a measure that must be no worse than KKBase's (repeatable; default goals_against; "
+        "none for no constraint)",
+    )
+    p.add_argument(
+        "--weight",
+        action="append",
+        default=[],
+        metavar="MEASURE=W",
+        type=WEIGHT,
+        help="aim at the largest sum of W x each measure (each in its own sense) instead of --aim "
+        "(repeatable)",
+    )
+    p.add_argument(
+        "--out",
+        type=arg.path,
+        default=None,
+        help="write the strategy file here (else it is printed)",
+    )
     p.add_argument("--json", action="store_true", help="print the pick as one JSON object")
     p.set_defaults(func=run)
 
@@ -82,11 +120,29 @@ def run(args) -> int:
         save_strategy(args.out, chosen["strategy"], team)
     row, base = record["contestants"][chosen["index"]], record["contestants"][0]
     if args.json:
-        print(json.dumps({**chosen, "measures": row["measures"], "versus_kkbase": row["versus_kkbase"],
-                          "strategy": strategy_dict(chosen["strategy"], team), "out": args.out and str(args.out)}))
+        print(
+            json.dumps(
+                {
+                    **chosen,
+                    "measures": row["measures"],
+                    "versus_kkbase": row["versus_kkbase"],
+                    "strategy": strategy_dict(chosen["strategy"], team),
+                    "out": args.out and str(args.out),
+                }
+            )
+        )
         return 0
-    cells = ", ".join(f"{m} {row['measures'][m]['mean']:.3f} (KKBase {base['measures'][m]['mean']:.3f})"
-                      for m in ("goals_against", "goals_for", "goal_difference"))
-    print(f"picked {chosen['name']}: {chosen['rule']}; {cells} on {row['measures']['goals_against']['n']} fresh matches")
-    print(f"wrote {args.out}" if args.out else json.dumps(strategy_dict(chosen["strategy"], team), indent=2))
+    cells = ", ".join(
+        f"{m} {row['measures'][m]['mean']:.3f} (KKBase {base['measures'][m]['mean']:.3f})"
+        for m in ("goals_against", "goals_for", "goal_difference")
+    )
+    print(
+        f"picked {chosen['name']}: {chosen['rule']}; {cells} on "
+        f"{row['measures']['goals_against']['n']} fresh matches"
+    )
+    print(
+        f"wrote {args.out}"
+        if args.out
+        else json.dumps(strategy_dict(chosen["strategy"], team), indent=2)
+    )
     return 0

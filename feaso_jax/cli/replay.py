@@ -8,27 +8,48 @@ from feaso_jax.cli import arguments as arg
 from feaso_jax.errors import UserError
 
 DESCRIPTION = (
-    'Play one match (match --match of `feaso match --seed K`) and write it as a SimSpark monitor '
-    'log for RoboViz, or as a GIF.'
+    "Play one match (match --match of `feaso match --seed K`) and write it as a SimSpark monitor "
+    "log for RoboViz, or as a GIF."
 )
 """What the subcommand does (its --help)."""
 
 EXAMPLES = [
-    'feaso replay --home robust-direct --opponent champion --out match.log.gz',
-    'feaso replay --seconds 60 --out match.gif',
+    "feaso replay --home robust-direct --opponent champion --out match.log.gz",
+    "feaso replay --seconds 60 --out match.gif",
 ]
 """Command lines for its --help."""
 
 
 def add(sub) -> None:
     """The ``replay`` subcommand's arguments."""
-    r = arg.command(sub, "replay", DESCRIPTION, EXAMPLES, "play one match and write it as a SimSpark log (RoboViz) or a GIF")
-    r.add_argument("--home", type=arg.home_spec, default="base", help="base (KKBase), random (KKRandom), a strategy .json file or a scripted team")
+    r = arg.command(
+        sub,
+        "replay",
+        DESCRIPTION,
+        EXAMPLES,
+        "play one match and write it as a SimSpark log (RoboViz) or a GIF",
+    )
+    r.add_argument(
+        "--home",
+        type=arg.home_spec,
+        default="base",
+        help="base (KKBase), random (KKRandom), a strategy .json file or a scripted team",
+    )
     r.add_argument("--opponent", type=arg.team_name, default="direct", help="opponent (right) team")
-    r.add_argument("--seed", type=arg.seed, default=0, help="the match is match --match of `feaso match --seed K`")
+    r.add_argument(
+        "--seed",
+        type=arg.seed,
+        default=0,
+        help="the match is match --match of `feaso match --seed K`",
+    )
     r.add_argument("--match", type=arg.index, default=0, help="index of the match under that seed")
     r.add_argument("--seconds", type=arg.positive_float, default=300.0, help="game time, s")
-    r.add_argument("--out", type=arg.path, required=True, help="FILE.log or FILE.log.gz (SimSpark monitor log) or FILE.gif")
+    r.add_argument(
+        "--out",
+        type=arg.path,
+        required=True,
+        help="FILE.log or FILE.log.gz (SimSpark monitor log) or FILE.gif",
+    )
     arg.add_physics(r)
     r.set_defaults(func=run)
 
@@ -44,7 +65,13 @@ def run(args) -> int:
     from feaso_jax.teams import get_team
 
     out = Path(args.out)
-    kind = "gif" if out.suffix == ".gif" else "log" if out.suffix == ".log" or out.name.endswith(".log.gz") else None
+    kind = (
+        "gif"
+        if out.suffix == ".gif"
+        else "log"
+        if out.suffix == ".log" or out.name.endswith(".log.gz")
+        else None
+    )
     if kind is None:
         raise UserError(f"--out {out}: expected a .log, .log.gz or .gif file")
     from feaso_jax.files import writable_output
@@ -53,9 +80,17 @@ def run(args) -> int:
     engine = arg.engine(args.physics)
     # match i of `feaso match --seed K`, played in a whole SIMD vector of copies (batching.LANES) as
     # every match of `feaso match` is, so that it is the very same match on the CPU too
-    keys = jnp.repeat(rollout.match_keys(args.seed, jnp.arange(args.match, args.match + 1)), batching.LANES, axis=0)
+    keys = jnp.repeat(
+        rollout.match_keys(args.seed, jnp.arange(args.match, args.match + 1)),
+        batching.LANES,
+        axis=0,
+    )
     home, hp = args.home.home_side(keys)
-    stats, frames = jax.device_get(rollout.play_matches(engine, home, get_team(args.opponent), hp, (), keys, args.seconds, record=True))
+    stats, frames = jax.device_get(
+        rollout.play_matches(
+            engine, home, get_team(args.opponent), hp, (), keys, args.seconds, record=True
+        )
+    )
     frames = jax.tree.map(lambda a: a[0], frames)
     names = (args.home.display_name, args.opponent)
     if kind == "gif":
@@ -63,5 +98,8 @@ def run(args) -> int:
     else:
         simspark_writer.write(out, frames, names)
     g = stats.goals[0]
-    print(f"wrote {out}: {names[0]} {int(g[0])} : {int(g[1])} {names[1]}, {args.seconds:g} s (seed {args.seed}, match {args.match})")
+    print(
+        f"wrote {out}: {names[0]} {int(g[0])} : {int(g[1])} {names[1]}, {args.seconds:g} s (seed "
+        f"{args.seed}, match {args.match})"
+    )
     return 0

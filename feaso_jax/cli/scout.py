@@ -1,4 +1,5 @@
-"""`feaso scout`: an opponent's match logs to a style of the attack-style space that plays like it."""
+"""`feaso scout`: an opponent's match logs to a style of the attack-style space that plays like
+it."""
 
 from __future__ import annotations
 
@@ -12,11 +13,12 @@ from feaso_jax.errors import UserError
 
 DESCRIPTION = (
     "Scout a team from its match logs: measure how it plays (positions only: depth, length, width, "
-    "possession, pressing, where it has the ball, flank use, speeds, goals) and fit the style of the "
-    "attack-style space whose simulated matches against KKBase play the same way (a reference table of "
-    "simulated styles finds the region, a trust-region search on common-key designs the style). Writes DIR/opponent.json (a style file: "
-    "a team wherever one is named), DIR/scout.md and DIR/scout.json (each measure: the logs', the "
-    "model's, and whether they agree; the style dimensions the logs cannot identify)."
+    "possession, pressing, where it has the ball, flank use, speeds, goals) and fit the style of "
+    "the attack-style space whose simulated matches against KKBase play the same way (a reference "
+    "table of simulated styles finds the region, a trust-region search on common-key designs the "
+    "style). Writes DIR/opponent.json (a style file: a team wherever one is named), DIR/scout.md "
+    "and DIR/scout.json (each measure: the logs', the model's, and whether they agree; the style "
+    "dimensions the logs cannot identify)."
 )
 """What the subcommand does (its --help)."""
 
@@ -30,20 +32,69 @@ EXAMPLES = [
 
 def add(sub) -> None:
     """The ``scout`` subcommand's arguments."""
-    s = arg.command(sub, "scout", DESCRIPTION, EXAMPLES, "fit a style of the attack-style space to a team's match logs")
-    s.add_argument("paths", nargs="+", metavar="LOG", help="SimSpark or .rcg logs (plain, .gz, .bz2), directories or archives")
-    s.add_argument("--side", required=True, help="the scouted team: left, right, or its name in the logs")
-    s.add_argument("--out", type=arg.path, required=True, help="a new (or empty) directory for the report and opponent.json")
-    s.add_argument("--table", type=arg.positive_int, default=1024, help="styles of the reference table (a Sobol sample of the box)")
-    s.add_argument("--table-matches", type=arg.positive_int, default=4, help="matches of each reference-table style")
-    s.add_argument("--iterations", type=arg.positive_int, default=12, help="iterations of the local search")
-    s.add_argument("--design", type=arg.bounded(int, lambda v: 4 <= v <= 1024, "expected an integer",
-                                                "expected a design of [4, 1024] styles, got {v}"), default=32,
-                   help="styles played around the centre in each iteration")
-    s.add_argument("--matches", type=arg.positive_int, default=8, help="simulated matches of each design style")
-    s.add_argument("--seconds", type=arg.positive_float, default=None,
-                   help="game time of each simulated match, s (default: the logs' median game time, to 10 s)")
-    s.add_argument("--check-matches", type=arg.positive_int, default=64, help="fresh matches of the fitted style for the report")
+    s = arg.command(
+        sub,
+        "scout",
+        DESCRIPTION,
+        EXAMPLES,
+        "fit a style of the attack-style space to a team's match logs",
+    )
+    s.add_argument(
+        "paths",
+        nargs="+",
+        metavar="LOG",
+        help="SimSpark or .rcg logs (plain, .gz, .bz2), directories or archives",
+    )
+    s.add_argument(
+        "--side", required=True, help="the scouted team: left, right, or its name in the logs"
+    )
+    s.add_argument(
+        "--out",
+        type=arg.path,
+        required=True,
+        help="a new (or empty) directory for the report and opponent.json",
+    )
+    s.add_argument(
+        "--table",
+        type=arg.positive_int,
+        default=1024,
+        help="styles of the reference table (a Sobol sample of the box)",
+    )
+    s.add_argument(
+        "--table-matches",
+        type=arg.positive_int,
+        default=4,
+        help="matches of each reference-table style",
+    )
+    s.add_argument(
+        "--iterations", type=arg.positive_int, default=12, help="iterations of the local search"
+    )
+    s.add_argument(
+        "--design",
+        type=arg.bounded(
+            int,
+            lambda v: 4 <= v <= 1024,
+            "expected an integer",
+            "expected a design of [4, 1024] styles, got {v}",
+        ),
+        default=32,
+        help="styles played around the centre in each iteration",
+    )
+    s.add_argument(
+        "--matches", type=arg.positive_int, default=8, help="simulated matches of each design style"
+    )
+    s.add_argument(
+        "--seconds",
+        type=arg.positive_float,
+        default=None,
+        help="game time of each simulated match, s (default: the logs' median game time, to 10 s)",
+    )
+    s.add_argument(
+        "--check-matches",
+        type=arg.positive_int,
+        default=64,
+        help="fresh matches of the fitted style for the report",
+    )
     s.add_argument("--seed", type=arg.seed, default=0, help="seed of the simulated matches")
     s.add_argument("--json", action="store_true", help="print scout.json")
     arg.add_physics(s)
@@ -62,27 +113,61 @@ def run(args) -> int:
     def warn(message):
         print(f"feaso scout: warning: {message}", file=sys.stderr)
 
-    measures, names, skipped, played = scout.log_measures(sources.match_logs(args.paths, warn), args.side, warn)
+    measures, names, skipped, played = scout.log_measures(
+        sources.match_logs(args.paths, warn), args.side, warn
+    )
     for name, why in skipped:
         warn(f"{name}: {why}; skipped")
     if not len(names):
-        raise UserError(f"no usable log of side {args.side!r} among {len(skipped)} "
-                        f"({'see the warnings' if skipped else 'no match logs found'})")
+        raise UserError(
+            f"no usable log of side {args.side!r} among {len(skipped)} "
+            f"({'see the warnings' if skipped else 'no match logs found'})"
+        )
     engine = arg.engine(args.physics)
-    fs = scout_fit.FitSettings(table=args.table, table_matches=args.table_matches, iterations=args.iterations, design=args.design,
-                           matches=args.matches, seconds=args.seconds or scout.match_seconds(played), check_matches=args.check_matches)
-    print(f"{len(names)} logs of {args.side}; a reference table of {fs.table} styles x {fs.table_matches} matches of {fs.seconds:g} s ...",
-          file=sys.stderr)
-    table = scout_fit.reference_table(engine, fs, args.seed, on_chunk=lambda done: print(f"reference table: {done}/{fs.table} styles",
-                                                                                      file=sys.stderr))
-    fitted = scout_fit.fit(engine, measures, fs, args.seed, table,
-                       on_iteration=lambda i, d: print(f"iteration {i + 1}/{fs.iterations}: distance {d:.3f}", file=sys.stderr))
+    fs = scout_fit.FitSettings(
+        table=args.table,
+        table_matches=args.table_matches,
+        iterations=args.iterations,
+        design=args.design,
+        matches=args.matches,
+        seconds=args.seconds or scout.match_seconds(played),
+        check_matches=args.check_matches,
+    )
+    print(
+        f"{len(names)} logs of {args.side}; a reference table of {fs.table} styles x "
+        f"{fs.table_matches} matches of {fs.seconds:g} s ...",
+        file=sys.stderr,
+    )
+    table = scout_fit.reference_table(
+        engine,
+        fs,
+        args.seed,
+        on_chunk=lambda done: print(f"reference table: {done}/{fs.table} styles", file=sys.stderr),
+    )
+    fitted = scout_fit.fit(
+        engine,
+        measures,
+        fs,
+        args.seed,
+        table,
+        on_iteration=lambda i, d: print(
+            f"iteration {i + 1}/{fs.iterations}: distance {d:.3f}", file=sys.stderr
+        ),
+    )
     checked = scout.check(engine, measures, fitted["style"], fs, args.seed)
-    result = {"side": args.side, "logs": names, "skipped": [{"log": n, "reason": r} for n, r in skipped],
-              "fit": {"style": scout.style_dict(fitted["style"]), "distance": fitted["distance"], "history": fitted["history"],
-                      "start": scout.style_dict(fitted["start"]),
-                      "settings": {**dataclasses.asdict(fs), "seed": args.seed}},
-              "check": checked}
+    result = {
+        "side": args.side,
+        "logs": names,
+        "skipped": [{"log": n, "reason": r} for n, r in skipped],
+        "fit": {
+            "style": scout.style_dict(fitted["style"]),
+            "distance": fitted["distance"],
+            "history": fitted["history"],
+            "start": scout.style_dict(fitted["start"]),
+            "settings": {**dataclasses.asdict(fs), "seed": args.seed},
+        },
+        "check": checked,
+    }
     with files.atomic_directory(out) as tmp:
         (tmp / "opponent.json").write_text(json.dumps(result["fit"]["style"], indent=2) + "\n")
         (tmp / "scout.json").write_text(json.dumps(files.finite(result), indent=1) + "\n")
@@ -94,6 +179,8 @@ def run(args) -> int:
     agree = sum(r["agree"] for r in checked["measures"] if r["given"])
     given = sum(r["given"] for r in checked["measures"])
     blind = [d["dimension"] for d in checked["dimensions"] if not d["identified"]]
-    print(f"wrote {out}/opponent.json: {agree} of {given} measures agree with the logs on {fs.check_matches} fresh matches; "
-          f"not identified: {', '.join(blind) or 'none'} (scout.md)")
+    print(
+        f"wrote {out}/opponent.json: {agree} of {given} measures agree with the logs on "
+        f"{fs.check_matches} fresh matches; not identified: {', '.join(blind) or 'none'} (scout.md)"
+    )
     return 0

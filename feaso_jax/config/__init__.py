@@ -45,9 +45,30 @@ from feaso_jax.config.tables import (
 )
 from feaso_jax.userfiles import FLOAT32_MAX
 
-__all__ = ["AdversaryConfig", "BenchmarkConfig", "CMAESConfig", "Config", "ConfigError", "EAConfig", "ESConfig",
-           "EvaluationConfig", "NSGA2Config", "RaceConfig", "SearchTable", "SweepTable", "TABLES", "apply_overrides",
-           "field_docs", "from_dict", "load", "parse_toml", "read_table", "read_text", "reference_markdown", "replace"]
+__all__ = [
+    "AdversaryConfig",
+    "BenchmarkConfig",
+    "CMAESConfig",
+    "Config",
+    "ConfigError",
+    "EAConfig",
+    "ESConfig",
+    "EvaluationConfig",
+    "NSGA2Config",
+    "RaceConfig",
+    "SearchTable",
+    "SweepTable",
+    "TABLES",
+    "apply_overrides",
+    "field_docs",
+    "from_dict",
+    "load",
+    "parse_toml",
+    "read_table",
+    "read_text",
+    "reference_markdown",
+    "replace",
+]
 
 
 def _short(value) -> str:
@@ -70,21 +91,36 @@ def _coerce(where: str, f: dataclasses.Field, value: Any):
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(f"{where}: expected an integer, got {_short(value)}")
         if abs(value) >= 2**63:
-            raise ConfigError(f"{where}: expected an integer of at most 19 digits, got one of {len(str(abs(value)))}")
+            raise ConfigError(
+                f"{where}: expected an integer of at most 19 digits, got one of "
+                f"{len(str(abs(value)))}"
+            )
         return value
     if want == "float":
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or not math.isfinite(value)
+        ):
             raise ConfigError(f"{where}: expected a number, got {_short(value)}")
         if abs(value) > FLOAT32_MAX:
-            raise ConfigError(f"{where}: {float(value):g} is more than float32 holds (±{FLOAT32_MAX:.4g})")
+            raise ConfigError(
+                f"{where}: {float(value):g} is more than float32 holds (±{FLOAT32_MAX:.4g})"
+            )
         return float(value)
     if want == "str":
         if not isinstance(value, str):
             raise ConfigError(f"{where}: expected a string, got {_short(value)}")
         return value
     if want == "tuple[int, ...]":
-        if not isinstance(value, list) or not value or not all(isinstance(x, int) and not isinstance(x, bool) for x in value):
-            raise ConfigError(f"{where}: expected a non-empty list of integers, got {_short(value)}")
+        if (
+            not isinstance(value, list)
+            or not value
+            or not all(isinstance(x, int) and not isinstance(x, bool) for x in value)
+        ):
+            raise ConfigError(
+                f"{where}: expected a non-empty list of integers, got {_short(value)}"
+            )
         if any(abs(x) >= 2**63 for x in value):
             raise ConfigError(f"{where}: expected integers of at most 19 digits")
         return tuple(value)
@@ -105,8 +141,16 @@ def read_table(cls, table: str, value, source: str, nested: tuple[str, ...] = ()
     fields = {f.name: f for f in dataclasses.fields(cls)}
     for key in value:
         if key not in fields and key not in nested:
-            raise ConfigError(f"{source}: unknown key {table}.{key} (known: {', '.join([*fields, *nested])})")
-    return cls(**{key: _coerce(f"{source}: {table}.{key}", fields[key], v) for key, v in value.items() if key in fields})
+            raise ConfigError(
+                f"{source}: unknown key {table}.{key} (known: {', '.join([*fields, *nested])})"
+            )
+    return cls(
+        **{
+            key: _coerce(f"{source}: {table}.{key}", fields[key], v)
+            for key, v in value.items()
+            if key in fields
+        }
+    )
 
 
 def from_dict(data: dict, source: str = "<dict>", required=()) -> Config:
@@ -114,8 +158,13 @@ def from_dict(data: dict, source: str = "<dict>", required=()) -> Config:
     ``required`` ones ("table.key") present, every value of its type and in range."""
     for table in data:
         if table not in TABLES:
-            raise ConfigError(f"{source}: unknown table [{table}] (expected {', '.join(f'[{t}]' for t in TABLES)})")
-    tables = {table: read_table(TABLES[table], table, value, source) for table, value in data.items()}
+            raise ConfigError(
+                f"{source}: unknown table [{table}] (expected "
+                f"{', '.join(f'[{t}]' for t in TABLES)})"
+            )
+    tables = {
+        table: read_table(TABLES[table], table, value, source) for table, value in data.items()
+    }
     for dotted in required:
         table, key = dotted.split(".")
         if key not in data.get(table, {}):
@@ -176,7 +225,8 @@ def load(path: str | Path, required=REQUIRED, overrides=()) -> Config:
 
 def parse_toml(text: str, source: str, error=ConfigError) -> dict:
     """``text`` as TOML, or ``error`` with one line naming ``source``: not TOML, nested too deeply
-    for Python's parser, or a number too long to read (the one reader of configs and sweep files)."""
+    for Python's parser, or a number too long to read (the one reader of configs and sweep
+    files)."""
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
@@ -203,9 +253,15 @@ def field_docs() -> dict[str, list[tuple[str, str, Any, str]]]:
         body = classes[cls.__name__].body
         docs = {}
         for a, b in zip(body, body[1:]):
-            if isinstance(a, ast.AnnAssign) and isinstance(b, ast.Expr) and isinstance(b.value, ast.Constant):
+            if (
+                isinstance(a, ast.AnnAssign)
+                and isinstance(b, ast.Expr)
+                and isinstance(b.value, ast.Constant)
+            ):
                 docs[a.target.id] = " ".join(b.value.value.split())
-        out[table] = [(f.name, f.type, f.default, docs.get(f.name, "")) for f in dataclasses.fields(cls)]
+        out[table] = [
+            (f.name, f.type, f.default, docs.get(f.name, "")) for f in dataclasses.fields(cls)
+        ]
     return out
 
 
@@ -213,8 +269,15 @@ def reference_markdown() -> str:
     """The config reference table of docs/config.md, generated from the dataclasses."""
     lines = []
     for table, fields in field_docs().items():
-        lines += [f"### [{table}]", "", "| key | type | default | meaning |", "| --- | --- | --- | --- |"]
+        lines += [
+            f"### [{table}]",
+            "",
+            "| key | type | default | meaning |",
+            "| --- | --- | --- | --- |",
+        ]
         for name, typ, default, doc in fields:
-            lines.append(f"| `{name}` | {typ} | `{toml_value(default)}` | {doc.replace('|', '/')} |")
+            lines.append(
+                f"| `{name}` | {typ} | `{toml_value(default)}` | {doc.replace('|', '/')} |"
+            )
         lines.append("")
     return "\n".join(lines)

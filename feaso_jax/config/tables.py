@@ -227,8 +227,16 @@ def toml_value(v) -> str:
     return repr(v)
 
 
-TABLES = {"ea": EAConfig, "evaluation": EvaluationConfig, "es": ESConfig, "cmaes": CMAESConfig, "nsga2": NSGA2Config, "race": RaceConfig,
-          "adversary": AdversaryConfig, "benchmark": BenchmarkConfig}
+TABLES = {
+    "ea": EAConfig,
+    "evaluation": EvaluationConfig,
+    "es": ESConfig,
+    "cmaes": CMAESConfig,
+    "nsga2": NSGA2Config,
+    "race": RaceConfig,
+    "adversary": AdversaryConfig,
+    "benchmark": BenchmarkConfig,
+}
 """The experiment config's tables, by name."""
 
 
@@ -239,7 +247,8 @@ class SweepTable:
     seeds: tuple[int, ...] = (0,)
     """Every setting runs once per seed (distinct integers)."""
     design: str = "grid"
-    """"grid" (every combination of the axes) or "one_at_a_time" (each axis alone around the base)."""
+    """"grid" (every combination of the axes) or "one_at_a_time" (each axis alone around the
+    base)."""
     reevaluate_matches: int = 50
     """Fresh matches per opponent that re-score each run's best strategy (0: none)."""
     reevaluate_seed: int = 0
@@ -247,7 +256,8 @@ class SweepTable:
     batch_size: int = 0
     """Matches per device call, 0 for a whole generation of every cell at once."""
     checkpoint_every: int = 1
-    """Generations between a cell's checkpoints (the last is always kept); a crash replays at most this many."""
+    """Generations between a cell's checkpoints (the last is always kept); a crash replays at most
+    this many."""
 
 
 @dataclasses.dataclass(frozen=True)

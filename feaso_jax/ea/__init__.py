@@ -6,9 +6,9 @@ Each module has evosax's shape: ask/tell functions jitted with the frozen ``ea.s
 alone static (the box and its seed X_seed, the generations its history holds, its own
 hyperparameters ``params``, what selection ranks, a warm start):
 
-    ask_initial(settings, key) -> candidates          generation 0: X_seed, then the first candidates
+    ask_initial(settings, key) -> candidates         generation 0: X_seed, then the first candidates
     tell_initial(settings, key, candidates, fitness) -> state
-    ask(settings, state) -> candidates                the next generation's candidates
+    ask(settings, state) -> candidates               the next generation's candidates
     tell(settings, state, candidates, fitness) -> state
     candidates_initial(settings), candidates_per_generation(settings) -> int
 

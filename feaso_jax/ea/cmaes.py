@@ -3,10 +3,10 @@ of jitted functions: an optimizer made for noisy continuous search, whose rank-b
 recombination averages the noise of many candidates into each step of the mean.
 
 The search runs in the strategy box scaled to [0, 1]^d (the genes' ranges differ from 5.5 m to
-13 m), starting at the home team's seed (KKBase) with step size ``cmaes.sigma`` (a fraction of every range). A sample
-outside the box plays clipped to it and is told its fitness minus a penalty of its squared
-distance to the box, so the distribution is steered back inside rather than piling on a
-bound. evosax minimises; the candidates' fitness is negated for it.
+13 m), starting at the home team's seed (KKBase) with step size ``cmaes.sigma`` (a fraction of
+every range). A sample outside the box plays clipped to it and is told its fitness minus a penalty
+of its squared distance to the box, so the distribution is steered back inside rather than piling
+on a bound. evosax minimises; the candidates' fitness is negated for it.
 """
 
 from __future__ import annotations

@@ -73,13 +73,23 @@ def tell_initial(es: Settings, key, candidates, match_fitness) -> ESState:
     cands = candidates[1:]
     history = History.start(es.generations, cands, f[1:], f[0], match_fitness.size)
     seed = es.space.x_seed
-    return ESState(seed, _optimizer(es).init(seed), cands, f[1:], jax.random.split(key)[0], jnp.int32(0), history)
+    return ESState(
+        seed,
+        _optimizer(es).init(seed),
+        cands,
+        f[1:],
+        jax.random.split(key)[0],
+        jnp.int32(0),
+        history,
+    )
 
 
 def _moved_mean(es: Settings, s: ESState):
     """The gradient of the last evaluated generation moves the mean (Adam)."""
     eps = (s.population - s.mean) / es.params.sigma  # clipped candidates: the step they really took
-    grad = -jnp.sum(centred_ranks(s.fitness)[:, None] * eps, axis=0) / (eps.shape[0] * es.params.sigma)
+    grad = -jnp.sum(centred_ranks(s.fitness)[:, None] * eps, axis=0) / (
+        eps.shape[0] * es.params.sigma
+    )
     updates, opt_state = _optimizer(es).update(grad, s.opt_state, s.mean)
     return es.space.clip(optax.apply_updates(s.mean, updates)), opt_state
 

@@ -36,7 +36,9 @@ class Estimates:
 
     def merge(self, other: "Estimates") -> "Estimates":
         """The same candidates' estimates over both sets of matches."""
-        return Estimates(self.count + other.count, self.total + other.total, self.total_sq + other.total_sq)
+        return Estimates(
+            self.count + other.count, self.total + other.total, self.total_sq + other.total_sq
+        )
 
     def take(self, idx) -> "Estimates":
         return jax.tree.map(lambda a: a[idx], self)
@@ -58,7 +60,9 @@ class Estimates:
         sample_var = var * self.count / jnp.maximum(self.count - 1, 1)
         return jnp.sqrt(jnp.sum(sample_var / self.count, axis=-1)) / self.count.shape[-1]
 
-    def score(self, aggregate: str, named: int = 0, tail_fraction: float = 0.25, tail_weight: float = 0.5):
+    def score(
+        self, aggregate: str, named: int = 0, tail_fraction: float = 0.25, tail_weight: float = 0.5
+    ):
         """(n,) what selection ranks: "pfem", the mean over opponents of mean - variance over the
         pooled matches (Table 4: with p matches of one generation, exactly PFEM); "mean"; or
         "tail" (``aggregate_means``)."""
@@ -68,7 +72,9 @@ class Estimates:
         return aggregate_means(mean, aggregate, named, tail_fraction, tail_weight)
 
 
-def aggregate_means(mean, aggregate: str, named: int = 0, tail_fraction: float = 0.25, tail_weight: float = 0.5):
+def aggregate_means(
+    mean, aggregate: str, named: int = 0, tail_fraction: float = 0.25, tail_weight: float = 0.5
+):
     """(n,) a score from each candidate's mean fitness per opponent column (n, columns): "tail",
     the risk-aware aggregate, (1 - tail_weight) x the mean over the columns + tail_weight x the
     mean of the worst ``tail_fraction`` of the first ``named`` columns (the named opponents, whose

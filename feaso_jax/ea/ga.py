@@ -1,8 +1,8 @@
-"""The paper's EA (EAEM, Tables 2-3, 8; Table 9's settings; docs/design.md §7) as an ask/tell
-pair of jitted functions on its ``Settings`` (``feaso_jax.evolution`` plays the matches between them).
+"""The paper's EA (EAEM, Tables 2-3, 8; Table 9's settings; docs/design.md §7) as an ask/tell pair
+of jitted functions on its ``Settings`` (``feaso_jax.evolution`` plays the matches between them).
 
-Initial population: n_size Gaussian mutations of X_seed (KKBase, or the home team's seed), evaluated (X_seed too, as the
-reference, outside the population). Each generation:
+Initial population: n_size Gaussian mutations of X_seed (KKBase, or the home team's seed), evaluated
+(X_seed too, as the reference, outside the population). Each generation:
 
 1. choose r parents by rank; cross consecutive pairs at one point; mutate each gene with
    probability k (sigma); clip to bounds;
@@ -45,7 +45,11 @@ class FeasoState:
 
 def candidates_per_generation(ga: Settings) -> int:
     """Offspring and random individuals, then (``reevaluate``) the population again."""
-    return ga.params.parents + ga.params.random_injections + (ga.params.population if ga.params.reevaluate else 0)
+    return (
+        ga.params.parents
+        + ga.params.random_injections
+        + (ga.params.population if ga.params.reevaluate else 0)
+    )
 
 
 def candidates_initial(ga: Settings) -> int:
@@ -59,7 +63,9 @@ def ask_initial(ga: Settings, key):
     n_size Gaussian mutations of it."""
     _, k_pop = jax.random.split(key)
     space, p = ga.space, ga.params
-    return jnp.concatenate([space.x_seed[None], op.gaussian_around(k_pop, space, space.x_seed, p.population, p.sigma)])
+    return jnp.concatenate(
+        [space.x_seed[None], op.gaussian_around(k_pop, space, space.x_seed, p.population, p.sigma)]
+    )
 
 
 @functools.partial(jax.jit, static_argnums=0)
@@ -116,4 +122,3 @@ def tell(ga: Settings, s: FeasoState, candidates, match_fitness) -> FeasoState:
     matches = match_fitness.size
     history = s.history.record(generation, population, fitness, candidates[:n_new], new_f, matches)
     return FeasoState(population, fitness, estimates, key, generation, history)
-

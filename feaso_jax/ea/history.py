@@ -44,7 +44,9 @@ class History:
             matches=jnp.zeros(g, jnp.int32).at[0].set(matches),
         )
 
-    def record(self, generation, population, fitness, candidates, candidate_fitness, matches) -> "History":
+    def record(
+        self, generation, population, fitness, candidates, candidate_fitness, matches
+    ) -> "History":
         """Row ``generation``: the new population and the candidates evaluated in it."""
         i = jnp.argmax(candidate_fitness)
         better = candidate_fitness[i] > self.best_fitness

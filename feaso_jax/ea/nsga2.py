@@ -1,9 +1,9 @@
 """NSGA-II (Deb et al. 2002) for noisy objectives: a front of strategies instead of one best
 (the paper's future work: attack and defence as separate objectives; docs/multi-objective.md).
 
-The algorithm (``NSGA2``, ``init_ask``/``init_tell``/``step_ask``/``step_tell``) knows nothing of football:
-it sees a box, its settings and, per candidate, samples of k objectives (every one maximised),
-as evosax's algorithms do. Each generation:
+The algorithm (``NSGA2``, ``init_ask``/``init_tell``/``step_ask``/``step_tell``) knows nothing of
+football: it sees a box, its settings and, per candidate, samples of k objectives (every one
+maximised), as evosax's algorithms do. Each generation:
 
 1. ``offspring`` parents by binary tournaments on (non-domination rank, crowding distance);
    simulated binary crossover of consecutive pairs, polynomial mutation, clipped to the box;
@@ -91,7 +91,11 @@ class NSGA2State:
 def init_ask(alg: NSGA2, key, centre):
     """The first population: ``centre`` (d,) itself, then Gaussian draws around it (std
     ``init_sigma`` x each range), clipped."""
-    noise = alg.init_sigma * (alg.hi - alg.lo) * jax.random.normal(key, (alg.population - 1, alg.lo.shape[0]))
+    noise = (
+        alg.init_sigma
+        * (alg.hi - alg.lo)
+        * jax.random.normal(key, (alg.population - 1, alg.lo.shape[0]))
+    )
     return jnp.concatenate([centre[None], jnp.clip(centre + noise, alg.lo, alg.hi)])
 
 
@@ -109,9 +113,17 @@ def step_ask(alg: NSGA2, s: NSGA2State):
     population to be evaluated again."""
     _, k_sel, k_cx, k_mut = jax.random.split(s.key, 4)
     rank = pareto.ranks(s.objectives)
-    parents = s.population[pareto.tournament(k_sel, rank, pareto.crowding(s.objectives, rank), alg.offspring)]
-    children = op.polynomial_mutation(k_mut, op.sbx_pairs(k_cx, parents, alg.lo, alg.hi, alg.crossover_eta),
-                                      alg.lo, alg.hi, alg.rate, alg.mutation_eta)
+    parents = s.population[
+        pareto.tournament(k_sel, rank, pareto.crowding(s.objectives, rank), alg.offspring)
+    ]
+    children = op.polynomial_mutation(
+        k_mut,
+        op.sbx_pairs(k_cx, parents, alg.lo, alg.hi, alg.crossover_eta),
+        alg.lo,
+        alg.hi,
+        alg.rate,
+        alg.mutation_eta,
+    )
     return jnp.concatenate([children, *([s.population] if alg.reevaluate else [])])
 
 
@@ -127,7 +139,9 @@ def step_tell(alg: NSGA2, s: NSGA2State, candidates, samples) -> NSGA2State:
     pool_count = jnp.concatenate([count, jnp.full(r, m, jnp.float32)])
     pool_total = jnp.concatenate([total, samples[:r].sum(-1)])
     keep = pareto.order(pool_total / pool_count[:, None])[: alg.population]
-    return NSGA2State(pool[keep], pool_count[keep], pool_total[keep], jax.random.split(s.key)[0], s.generation + 1)
+    return NSGA2State(
+        pool[keep], pool_count[keep], pool_total[keep], jax.random.split(s.key)[0], s.generation + 1
+    )
 
 
 # --- the ask/tell interface of every optimizer of feaso_jax.ea --------------------------------
@@ -161,8 +175,17 @@ def algorithm(ns: Settings) -> NSGA2:
     """The ``NSGA2`` of these settings: the box, and ``[nsga2]``'s population (as many
     offspring), indices, rate, spread and re-evaluation."""
     p = ns.params
-    return NSGA2(ns.space.lower, ns.space.upper, p.population, p.population, p.crossover_eta, p.mutation_eta, p.mutation_rate,
-                 p.sigma, p.reevaluate)
+    return NSGA2(
+        ns.space.lower,
+        ns.space.upper,
+        p.population,
+        p.population,
+        p.crossover_eta,
+        p.mutation_eta,
+        p.mutation_rate,
+        p.sigma,
+        p.reevaluate,
+    )
 
 
 def candidates_per_generation(ns: Settings) -> int:
@@ -195,7 +218,12 @@ def ask_initial(ns: Settings, key):
 def tell_initial(ns: Settings, key, candidates, match_objectives) -> FrontState:
     s = init_tell(algorithm(ns), key, candidates, _samples(match_objectives))
     fitness = s.objectives.sum(-1)
-    return FrontState(s, History.start(ns.generations, s.population, fitness, fitness[0], match_objectives[..., 0].size))
+    return FrontState(
+        s,
+        History.start(
+            ns.generations, s.population, fitness, fitness[0], match_objectives[..., 0].size
+        ),
+    )
 
 
 @functools.partial(jax.jit, static_argnums=0)
@@ -209,6 +237,12 @@ def tell(ns: Settings, s: FrontState, candidates, match_objectives) -> FrontStat
     samples = _samples(match_objectives)
     front = FrontState(step_tell(alg, s.search, candidates, samples), s.history)
     offspring = samples[: alg.offspring].mean(-1).sum(-1)
-    history = s.history.record(front.generation, front.population, front.fitness, candidates[: alg.offspring], offspring,
-                               match_objectives[..., 0].size)
+    history = s.history.record(
+        front.generation,
+        front.population,
+        front.fitness,
+        candidates[: alg.offspring],
+        offspring,
+        match_objectives[..., 0].size,
+    )
     return FrontState(front.search, history)

@@ -24,13 +24,19 @@ def rank_probabilities(fitness):
     """Linear rank selection: the worst of n has rank 1, the best rank n, and P(i) = rank_i /
     sum of ranks. Ties are ranked in population order."""
     n = fitness.shape[0]
-    ranks = jnp.empty(n).at[jnp.argsort(fitness, stable=True)].set(jnp.arange(1, n + 1, dtype=jnp.float32))
+    ranks = (
+        jnp.empty(n)
+        .at[jnp.argsort(fitness, stable=True)]
+        .set(jnp.arange(1, n + 1, dtype=jnp.float32))
+    )
     return ranks / jnp.sum(ranks)
 
 
 def select_parents(key, fitness, r: int):
     """Indices of ``r`` parents drawn by rank, with replacement."""
-    return jax.random.choice(key, fitness.shape[0], (r,), replace=True, p=rank_probabilities(fitness))
+    return jax.random.choice(
+        key, fitness.shape[0], (r,), replace=True, p=rank_probabilities(fitness)
+    )
 
 
 def one_point_crossover(key, a, b):
@@ -70,7 +76,11 @@ def sbx_pairs(key, parents, lo, hi, eta: float):
     a, b = parents[0::2], parents[1::2]
     k_u, k_on = jax.random.split(key)
     u = jax.random.uniform(k_u, a.shape)
-    beta = jnp.where(u <= 0.5, (2.0 * u) ** (1.0 / (eta + 1.0)), (0.5 / jnp.maximum(1.0 - u, 1e-12)) ** (1.0 / (eta + 1.0)))
+    beta = jnp.where(
+        u <= 0.5,
+        (2.0 * u) ** (1.0 / (eta + 1.0)),
+        (0.5 / jnp.maximum(1.0 - u, 1e-12)) ** (1.0 / (eta + 1.0)),
+    )
     beta = jnp.where(jax.random.bernoulli(k_on, 0.5, a.shape), beta, 1.0)
     c1 = 0.5 * ((1.0 + beta) * a + (1.0 - beta) * b)
     c2 = 0.5 * ((1.0 - beta) * a + (1.0 + beta) * b)
@@ -82,6 +92,10 @@ def polynomial_mutation(key, genomes, lo, hi, rate: float, eta: float):
     delta x its range, delta in (-1, 1) with index ``eta`` (large: small moves); clipped."""
     k_on, k_u = jax.random.split(key)
     u = jax.random.uniform(k_u, genomes.shape)
-    delta = jnp.where(u < 0.5, (2.0 * u) ** (1.0 / (eta + 1.0)) - 1.0, 1.0 - (2.0 * (1.0 - u)) ** (1.0 / (eta + 1.0)))
+    delta = jnp.where(
+        u < 0.5,
+        (2.0 * u) ** (1.0 / (eta + 1.0)) - 1.0,
+        1.0 - (2.0 * (1.0 - u)) ** (1.0 / (eta + 1.0)),
+    )
     moved = genomes + jax.random.bernoulli(k_on, rate, genomes.shape) * delta * (hi - lo)
     return jnp.clip(moved, lo, hi)

@@ -1,4 +1,5 @@
-"""Multi-objective selection as small pure functions (Deb et al. 2002, NSGA-II; docs/multi-objective.md).
+"""Multi-objective selection as small pure functions (Deb et al. 2002, NSGA-II;
+docs/multi-objective.md).
 
 Every objective is maximised (a defence's goals against enter negated), as the single-objective
 optimizers maximise Eq. 4's fitness. Points are rows of ``F`` (n, k), one column per objective.
@@ -30,7 +31,8 @@ def _finite(F):
 
 
 def dominates(a, b):
-    """Whether ``a`` (..., k) dominates ``b`` (..., k): no worse in every objective, better in one."""
+    """Whether ``a`` (..., k) dominates ``b`` (..., k): no worse in every objective, better in
+    one."""
     return jnp.all(a >= b, axis=-1) & jnp.any(a > b, axis=-1)
 
 
@@ -49,7 +51,9 @@ def ranks(F):
         front = ~done & ~dominated
         return jnp.where(front, r, rank), done | front, r + 1
 
-    rank, _, _ = jax.lax.while_loop(lambda c: ~jnp.all(c[1]), peel, (jnp.zeros(n, jnp.int32), jnp.zeros(n, bool), jnp.int32(0)))
+    rank, _, _ = jax.lax.while_loop(
+        lambda c: ~jnp.all(c[1]), peel, (jnp.zeros(n, jnp.int32), jnp.zeros(n, bool), jnp.int32(0))
+    )
     return rank
 
 

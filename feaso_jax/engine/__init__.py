@@ -1,1 +1,2 @@
-"""The match engine: pitch model, players, kicks, referee, the ball's physics and the batched rollout."""
+"""The match engine: pitch model, players, kicks, referee, the ball's physics and the batched
+rollout."""

@@ -43,7 +43,9 @@ class Field:
     def __post_init__(self) -> None:
         e = self.region_edges
         if not (len(e) == 3 and -self.half_length < e[0] < e[1] < e[2] < self.half_length):
-            raise ValueError(f"region_edges must be 3 increasing x values inside the field, got {e}")
+            raise ValueError(
+                f"region_edges must be 3 increasing x values inside the field, got {e}"
+            )
 
 
 FIELD = Field()

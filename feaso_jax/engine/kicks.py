@@ -41,7 +41,9 @@ def kick_velocity(key, pos, heading, ball, aim, p: EngineParams, ball_radius: fl
     angle_loss = p.kick_angle_loss * jnp.abs(wrap_angle(aim_dir - heading)) / jnp.pi
     margin = jnp.clip(reach(pos, ball, p, ball_radius) / jnp.maximum(p.kick_margin, 1e-6), 0.0, 1.0)
     power = (1.0 - angle_loss) * (1.0 - p.kick_distance_loss * margin)
-    speed = jnp.minimum(p.kick_speed_per_metre * distance, p.kick_max_speed) * power * p.kick_efficiency
+    speed = (
+        jnp.minimum(p.kick_speed_per_metre * distance, p.kick_max_speed) * power * p.kick_efficiency
+    )
     speed = speed * jnp.maximum(1.0 + noise * p.kick_power_noise * jax.random.normal(k_pow), 0.0)
     direction = aim_dir + noise * p.kick_dir_noise * jax.random.normal(k_dir)
     return speed * jnp.stack([jnp.cos(direction), jnp.sin(direction)])

@@ -61,7 +61,9 @@ def _check_model(m: mujoco.MjModel, path: Path) -> None:
 
 
 @functools.lru_cache(maxsize=8)
-def load_engine(params: EngineParams = EngineParams(), path: str | os.PathLike = ASSET_PATH) -> Engine:
+def load_engine(
+    params: EngineParams = EngineParams(), path: str | os.PathLike = ASSET_PATH
+) -> Engine:
     """Read and check the pitch model and build the physics backend ``params.physics`` on it."""
     path = Path(path)
     if not path.is_file():

@@ -39,7 +39,7 @@ class EngineParams:
     (another latency knob; on the CPU it leaves every match bit-identical under both backends,
     tests/test_physics.py for ``ball``)."""
 
-    # --- players (NAO, docs/engine-parameters.md §3.3) -----------------------------------------------
+    # --- players (NAO, docs/engine-parameters.md §3.3) ----------------------------------------
     max_forward_speed: float = 0.7  # m/s, UT Austin Villa 2011 sprint 0.64 -> 0.71 m/s
     max_side_speed: float = 0.4  # m/s, estimate 0.3-0.5
     max_back_speed: float = 0.5  # m/s, estimate 0.4-0.5
@@ -49,21 +49,24 @@ class EngineParams:
     body_radius: float = 0.2  # m, collision radius between players (docs/design.md §3)
     face_target_within: float = 1.0  # m: closer than this to its target a player turns to the ball
 
-    # --- kicks (magmaFatProxy, docs/engine-parameters.md §3.4) ----------------------------------------
+    # --- kicks (magmaFatProxy, docs/engine-parameters.md §3.4) --------------------------------
     kick_margin: float = 0.25  # m between the body's edge and the ball's edge to be kickable
     kick_cone: float = math.pi / 4  # rad, the ball must be within +-45 deg of the heading
     kick_speed_per_metre: float = 1.5  # fat proxy: initial speed = 1.5 x wanted distance
     kick_max_speed: float = 15.0  # m/s, fat proxy cap
-    kick_efficiency: float = 0.7  # rolling speed / kick speed (docs/engine-parameters.md §3.2, inference)
-    kick_dir_noise: float = math.radians(6.0)  # rad, sigma of the direction error (estimate 5-10 deg)
+    # rolling speed / kick speed (docs/engine-parameters.md §3.2, inference)
+    kick_efficiency: float = 0.7
+    # rad, sigma of the direction error (estimate 5-10 deg)
+    kick_dir_noise: float = math.radians(6.0)
     kick_power_noise: float = 0.12  # relative sigma of the speed error (estimate 10-20 %)
     kick_angle_loss: float = 0.25  # fat proxy: -25 % power per 180 deg between heading and aim
     kick_distance_loss: float = 0.25  # fat proxy: -25 % power at the edge of the kickable margin
-    kick_windup: float = 0.3  # s of wind-up, counted down per decision step: the ball leaves on the step
-    # in which it runs out, two 0.1 s steps after the start (FCP kick motion 0.34 s)
+    # s of wind-up, counted down per decision step: the ball leaves on the step in which it runs
+    # out, two 0.1 s steps after the start (FCP kick motion 0.34 s)
+    kick_windup: float = 0.3
     touch_distance: float = 0.3  # m centre to centre: closer counts as touching (last-touch rule)
 
-    # --- falls (docs/engine-parameters.md §3.5, estimates) ----------------------------------------------
+    # --- falls (docs/engine-parameters.md §3.5, estimates) ------------------------------------
     fall_rate_moving: float = 0.2 / 60  # 1/s while walking at full speed (0.1-0.3 per minute)
     fall_rate_contact: float = 0.5  # 1/s while an opponent is within contact_distance
     contact_distance: float = 0.45  # m centre to centre (bodies touching, 2 x 0.2 m + slack)
@@ -106,5 +109,8 @@ def with_overrides(params: EngineParams, spec: str) -> EngineParams:
             try:
                 overrides[name] = type(default)(value)
             except ValueError:
-                raise ValueError(f"engine parameter {name} must be of type {type(default).__name__}, got {value!r}") from None
+                raise ValueError(
+                    f"engine parameter {name} must be of type {type(default).__name__}, got "
+                    f"{value!r}"
+                ) from None
     return dataclasses.replace(params, **overrides)

@@ -70,7 +70,8 @@ class Physics(Protocol):
     def step(self, b: BallState, mocap_xy) -> BallState: ...
 
 
-NEWTON_ITERATIONS = 3  # exact for a fixed set of active contacts; 3 settle the set for the ground + 2 obstacles
+# exact for a fixed set of active contacts; 3 settle the set for the ground + 2 obstacles
+NEWTON_ITERATIONS = 3
 
 
 @jax.tree_util.register_dataclass
@@ -109,7 +110,10 @@ def _mjx():
     except ImportError as e:
         from feaso_jax.errors import UserError
 
-        raise UserError(f"--physics mjx needs MuJoCo MJX, which is not installed ({e}): pip install 'feaso_jax[mjx]'") from None
+        raise UserError(
+            f"--physics mjx needs MuJoCo MJX, which is not installed ({e}): pip install "
+            "'feaso_jax[mjx]'"
+        ) from None
     return mjx
 
 
@@ -127,7 +131,9 @@ class MjxPhysics:
     def init(self, ball_xy, z, ball_vel_xy, mocap_xy) -> MjxBall:
         data = _mjx().make_data(self.model)
         b = self.place(MjxBall(data), ball_xy, z)
-        data = b.data.replace(qvel=b.data.qvel.at[0:2].set(ball_vel_xy), mocap_pos=_on_mocap(mocap_xy))
+        data = b.data.replace(
+            qvel=b.data.qvel.at[0:2].set(ball_vel_xy), mocap_pos=_on_mocap(mocap_xy)
+        )
         return MjxBall(data)
 
     def place(self, b: MjxBall, xy, z) -> MjxBall:
@@ -149,10 +155,15 @@ class MjxPhysics:
 
 
 def _impedance(r, solimp):
-    """MuJoCo's constraint impedance imp(|r|) in [dmin, dmax] (solimp = dmin, dmax, width, mid, power)."""
+    """MuJoCo's constraint impedance imp(|r|) in [dmin, dmax] (solimp = dmin, dmax, width, mid,
+    power)."""
     dmin, dmax, width, mid, power = solimp
     x = jnp.abs(r) / width
-    y = jnp.where(x < mid, x**power / mid ** (power - 1), 1.0 - (1.0 - x) ** power / (1.0 - mid) ** (power - 1))
+    y = jnp.where(
+        x < mid,
+        x**power / mid ** (power - 1),
+        1.0 - (1.0 - x) ** power / (1.0 - mid) ** (power - 1),
+    )
     return jnp.where(x > 1.0, dmax, jnp.clip(dmin + y * (dmax - dmin), dmin, dmax))
 
 
@@ -164,7 +175,12 @@ def _solve3(h, g):
     D, E, F = a * f - c * c, b * c - a * e, a * d - b * b
     det = a * A + b * B + c * C
     g0, g1, g2 = g[..., 0], g[..., 1], g[..., 2]
-    return jnp.stack([A * g0 + B * g1 + C * g2, B * g0 + D * g1 + E * g2, C * g0 + E * g1 + F * g2], -1) / det[..., None]
+    return (
+        jnp.stack(
+            [A * g0 + B * g1 + C * g2, B * g0 + D * g1 + E * g2, C * g0 + E * g1 + F * g2], -1
+        )
+        / det[..., None]
+    )
 
 
 def _frame(m: mujoco.MjModel, g: int):
@@ -179,25 +195,55 @@ def _ball_contact_geoms(m: mujoco.MjModel) -> tuple[int, dict[int, list[int]]]:
     """The ball's geom and, by geom type, the geoms its contact type meets; refuses a model with
     an obstacle the backend has no distance for, or contacts of different softness."""
     ball = int(np.flatnonzero(m.geom_bodyid == 1)[0])
-    touch = [g for g in range(m.ngeom) if m.geom_bodyid[g] != 1 and (m.geom_conaffinity[g] & m.geom_contype[ball])]
-    kinds = {t: [g for g in touch if m.geom_type[g] == t] for t in (mujoco.mjtGeom.mjGEOM_PLANE, mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_BOX)}
+    touch = [
+        g
+        for g in range(m.ngeom)
+        if m.geom_bodyid[g] != 1 and (m.geom_conaffinity[g] & m.geom_contype[ball])
+    ]
+    kinds = {
+        t: [g for g in touch if m.geom_type[g] == t]
+        for t in (
+            mujoco.mjtGeom.mjGEOM_PLANE,
+            mujoco.mjtGeom.mjGEOM_CAPSULE,
+            mujoco.mjtGeom.mjGEOM_BOX,
+        )
+    }
     unsupported = sorted({int(m.geom_type[g]) for g in touch} - set(kinds))
     if unsupported:
-        raise ValueError(f"the ball backend handles planes, capsules and boxes; the model's ball touches geom types {unsupported}")
-    if not (np.allclose(m.geom_solref[[ball, *touch]], m.geom_solref[ball]) and np.allclose(m.geom_solimp[[ball, *touch]], m.geom_solimp[ball])):
-        raise ValueError("the ball backend needs one solref and one solimp for all of the ball's contacts")
+        raise ValueError(
+            "the ball backend handles planes, capsules and boxes; the model's ball touches geom "
+            f"types {unsupported}"
+        )
+    if not (
+        np.allclose(m.geom_solref[[ball, *touch]], m.geom_solref[ball])
+        and np.allclose(m.geom_solimp[[ball, *touch]], m.geom_solimp[ball])
+    ):
+        raise ValueError(
+            "the ball backend needs one solref and one solimp for all of the ball's contacts"
+        )
     for g in kinds[mujoco.mjtGeom.mjGEOM_PLANE] + kinds[mujoco.mjtGeom.mjGEOM_BOX]:
-        if m.geom_bodyid[g] != 0 or (m.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX and not np.allclose(_frame(m, g)[1], np.eye(3), atol=1e-6)):
-            raise ValueError(f"geom {g}: the ball backend's planes and (axis-aligned) boxes belong to the world")
+        if m.geom_bodyid[g] != 0 or (
+            m.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX
+            and not np.allclose(_frame(m, g)[1], np.eye(3), atol=1e-6)
+        ):
+            raise ValueError(
+                f"geom {g}: the ball backend's planes and (axis-aligned) boxes belong to the world"
+            )
     for g in kinds[mujoco.mjtGeom.mjGEOM_CAPSULE]:
         if m.geom_bodyid[g] != 0 and m.body_mocapid[m.geom_bodyid[g]] < 0:
-            raise ValueError(f"geom {g}: the ball backend's capsules belong to the world or to mocap bodies")
+            raise ValueError(
+                f"geom {g}: the ball backend's capsules belong to the world or to mocap bodies"
+            )
     return ball, kinds
 
 
 def _segments(m: mujoco.MjModel, geoms) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Capsules as (end a (n, 3), end b (n, 3), radius (n,)) in their bodies' frames."""
-    ends = [(pos - rot[:, 2] * m.geom_size[g, 1], pos + rot[:, 2] * m.geom_size[g, 1]) for g in geoms for pos, rot in [_frame(m, g)]]
+    ends = [
+        (pos - rot[:, 2] * m.geom_size[g, 1], pos + rot[:, 2] * m.geom_size[g, 1])
+        for g in geoms
+        for pos, rot in [_frame(m, g)]
+    ]
     a = np.array([e[0] for e in ends], np.float32).reshape(-1, 3)
     b = np.array([e[1] for e in ends], np.float32).reshape(-1, 3)
     return a, b, np.array([m.geom_size[g, 0] for g in geoms], np.float32)
@@ -216,20 +262,33 @@ class BallPhysics:
         self.dt, self.gravity = float(m.opt.timestep), np.asarray(m.opt.gravity, np.float32)
         self.invweight = float(m.body_invweight0[1, 0])
         # MuJoCo's K, B (solref with its 2 dt floor) and the impedance's solimp
-        timeconst, dampratio = max(float(m.geom_solref[ball, 0]), 2 * self.dt), float(m.geom_solref[ball, 1])
+        timeconst, dampratio = (
+            max(float(m.geom_solref[ball, 0]), 2 * self.dt),
+            float(m.geom_solref[ball, 1]),
+        )
         dmin, dmax, width, mid, power = (float(v) for v in m.geom_solimp[ball])
-        self.solimp = (dmin, dmax, width, mid, int(power) if power.is_integer() else power)  # an integral power as products
+        # an integral power as products
+        self.solimp = (dmin, dmax, width, mid, int(power) if power.is_integer() else power)
         self.k = 1.0 / (dmax * dmax * timeconst * timeconst * dampratio * dampratio)
         self.b = 2.0 / (dmax * timeconst)
         planes = kinds[mujoco.mjtGeom.mjGEOM_PLANE]
-        self.planes = np.array([_frame(m, g)[1][:, 2] for g in planes], np.float32).reshape(-1, 3)  # normals
-        self.plane_offsets = np.array([_frame(m, g)[1][:, 2] @ _frame(m, g)[0] for g in planes], np.float32)
+        # normals
+        self.planes = np.array([_frame(m, g)[1][:, 2] for g in planes], np.float32).reshape(-1, 3)
+        self.plane_offsets = np.array(
+            [_frame(m, g)[1][:, 2] @ _frame(m, g)[0] for g in planes], np.float32
+        )
         capsules = kinds[mujoco.mjtGeom.mjGEOM_CAPSULE]
-        players = sorted((g for g in capsules if m.geom_bodyid[g] != 0), key=lambda g: m.body_mocapid[m.geom_bodyid[g]])
+        players = sorted(
+            (g for g in capsules if m.geom_bodyid[g] != 0),
+            key=lambda g: m.body_mocapid[m.geom_bodyid[g]],
+        )
         if [int(m.body_mocapid[m.geom_bodyid[g]]) for g in players] != list(range(m.nmocap)):
             raise ValueError("the ball backend needs one capsule per mocap body")
-        self.cap_a, self.cap_b, self.cap_r = _segments(m, [g for g in capsules if m.geom_bodyid[g] == 0])
-        self.player_a, self.player_b, self.player_r = _segments(m, players)  # in the players' frames
+        self.cap_a, self.cap_b, self.cap_r = _segments(
+            m, [g for g in capsules if m.geom_bodyid[g] == 0]
+        )
+        # in the players' frames
+        self.player_a, self.player_b, self.player_r = _segments(m, players)
         boxes = kinds[mujoco.mjtGeom.mjGEOM_BOX]
         self.box_centre = np.array([_frame(m, g)[0] for g in boxes], np.float32).reshape(-1, 3)
         self.box_half = np.array([m.geom_size[g] for g in boxes], np.float32).reshape(-1, 3)
@@ -241,7 +300,10 @@ class BallPhysics:
         return Ball(b.pos, b.vel.at[0:2].set(ball_vel_xy))
 
     def place(self, b: Ball, xy, z) -> Ball:
-        return Ball(jnp.append(jnp.asarray(xy, b.pos.dtype), jnp.asarray(z, b.pos.dtype)), jnp.zeros_like(b.vel))
+        return Ball(
+            jnp.append(jnp.asarray(xy, b.pos.dtype), jnp.asarray(z, b.pos.dtype)),
+            jnp.zeros_like(b.vel),
+        )
 
     def set_velocity(self, b: Ball, vel) -> Ball:
         return Ball(b.pos, jnp.asarray(vel, b.vel.dtype))
@@ -276,7 +338,9 @@ class BallPhysics:
         d0, d1, d2 = depth[:, 0], depth[:, 1], depth[:, 2]
         axis = jnp.where((d0 <= d1) & (d0 <= d2), 0, jnp.where(d1 <= d2, 1, 2))
         inside = (d0 > 0) & (d1 > 0) & (d2 > 0)
-        toward = jnp.sign(jnp.where(axis == 0, local[:, 0], jnp.where(axis == 1, local[:, 1], local[:, 2])))
+        toward = jnp.sign(
+            jnp.where(axis == 0, local[:, 0], jnp.where(axis == 1, local[:, 1], local[:, 2]))
+        )
         face_n = jnp.stack([(axis == i) * toward for i in range(3)], -1)
         r_box = jnp.where(inside, -jnp.minimum(jnp.minimum(d0, d1), d2), out_d) - R
         n_box = jnp.where(inside[:, None], face_n, out / out_d[:, None])

@@ -29,7 +29,9 @@ def limit_body_velocity(v_body, p: EngineParams, skill=1.0):
     """Scale a body-frame velocity (forward, left) into the NAO's elliptical speed limits,
     times ``skill`` (per player: the team's speed factor)."""
     fwd_lim = jnp.where(v_body[..., 0] >= 0, p.max_forward_speed, p.max_back_speed) * skill
-    r = jnp.sqrt((v_body[..., 0] / fwd_lim) ** 2 + (v_body[..., 1] / (p.max_side_speed * skill)) ** 2)
+    r = jnp.sqrt(
+        (v_body[..., 0] / fwd_lim) ** 2 + (v_body[..., 1] / (p.max_side_speed * skill)) ** 2
+    )
     return v_body / jnp.maximum(r, 1.0)[..., None]
 
 
@@ -57,7 +59,9 @@ def move(pos, heading, vel, target, face_point, frozen, dt, p: EngineParams, ski
     desired = _rotate(v_body, heading)
     dv = desired - vel
     dv_norm = norm(dv)[..., None]
-    vel = vel + dv * jnp.minimum(1.0, p.max_accel * skill[:, None] * dt / jnp.maximum(dv_norm, 1e-9))
+    vel = vel + dv * jnp.minimum(
+        1.0, p.max_accel * skill[:, None] * dt / jnp.maximum(dv_norm, 1e-9)
+    )
     vel = jnp.where(frozen[:, None], 0.0, vel)
     return heading, vel
 

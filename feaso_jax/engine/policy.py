@@ -65,9 +65,15 @@ class TeamObservation:
         """An observation with the engine's shapes and dtypes (the kick-off, ball at the centre):
         what a policy is traced with to check it before any match."""
         return TeamObservation(
-            own_pos=KICKOFF_FORMATION, own_heading=jnp.zeros(11), own_fallen=jnp.zeros(11, bool),
-            opp_pos=KICKOFF_FORMATION * jnp.array([-1.0, -1.0]), opp_fallen=jnp.zeros(11, bool),
-            ball_pos=jnp.zeros(2), ball_vel=jnp.zeros(2), situation=jnp.int32(DEAD_BALL), time=jnp.float32(0.0),
+            own_pos=KICKOFF_FORMATION,
+            own_heading=jnp.zeros(11),
+            own_fallen=jnp.zeros(11, bool),
+            opp_pos=KICKOFF_FORMATION * jnp.array([-1.0, -1.0]),
+            opp_fallen=jnp.zeros(11, bool),
+            ball_pos=jnp.zeros(2),
+            ball_vel=jnp.zeros(2),
+            situation=jnp.int32(DEAD_BALL),
+            time=jnp.float32(0.0),
         )
 
 
@@ -94,20 +100,30 @@ class StrategySpace:
     units: tuple[str, ...] = ()  # one per name; empty: every parameter in metres
 
     def __post_init__(self) -> None:
-        as_floats = lambda v: tuple(float(a) for a in jnp.asarray(v, jnp.float32).reshape(-1).tolist())
+        as_floats = lambda v: tuple(
+            float(a) for a in jnp.asarray(v, jnp.float32).reshape(-1).tolist()
+        )
         for field in ("lower", "upper", "seed"):
             object.__setattr__(self, field, as_floats(getattr(self, field)))
         object.__setattr__(self, "names", tuple(self.names))
         object.__setattr__(self, "units", tuple(self.units) or ("m",) * len(self.names))
         n = len(self.names)
         if n == 0 or any(len(getattr(self, f)) != n for f in ("lower", "upper", "seed", "units")):
-            raise ValueError(f"a strategy space needs as many lower, upper, seed and units as names ({n})")
-        if len(set(self.names)) != n or not all(isinstance(a, str) and a.isidentifier() for a in self.names):
-            raise ValueError(f"strategy parameter names must be distinct identifiers, got {self.names}")
+            raise ValueError(
+                f"a strategy space needs as many lower, upper, seed and units as names ({n})"
+            )
+        if len(set(self.names)) != n or not all(
+            isinstance(a, str) and a.isidentifier() for a in self.names
+        ):
+            raise ValueError(
+                f"strategy parameter names must be distinct identifiers, got {self.names}"
+            )
         for name, lo, hi, x in zip(self.names, self.lower, self.upper, self.seed):
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi and lo <= x <= hi):
-                raise ValueError(f"strategy parameter {name!r}: needs finite lower < upper and the seed within them, "
-                                 f"got [{lo:g}, {hi:g}] and {x:g}")
+                raise ValueError(
+                    f"strategy parameter {name!r}: needs finite lower < upper and the seed within "
+                    f"them, got [{lo:g}, {hi:g}] and {x:g}"
+                )
 
     @property
     def dim(self) -> int:
@@ -157,14 +173,23 @@ class Team:
 
     def __post_init__(self) -> None:
         if not (0.0 < self.speed <= 2.0 and 0.0 <= self.kick_noise <= 2.0):
-            raise ValueError(f"team {self.name!r}: speed must be in (0, 2] and kick_noise in [0, 2]")
-        if self.space is not None and isinstance(self.default_params, tuple) and not self.default_params:
-            object.__setattr__(self, "default_params", self.space.x_seed)  # plays X_seed unless told otherwise
+            raise ValueError(
+                f"team {self.name!r}: speed must be in (0, 2] and kick_noise in [0, 2]"
+            )
+        if (
+            self.space is not None
+            and isinstance(self.default_params, tuple)
+            and not self.default_params
+        ):
+            # plays X_seed unless told otherwise
+            object.__setattr__(self, "default_params", self.space.x_seed)
 
     def decide(self, params, obs: TeamObservation, key) -> TeamAction:
         """``act`` with ``params``, or with the team's ``default_params`` where its side of the
         match was given none (``()``: an opponent, a scripted team)."""
-        return self.act(self.default_params if isinstance(params, tuple) and not params else params, obs, key)
+        return self.act(
+            self.default_params if isinstance(params, tuple) and not params else params, obs, key
+        )
 
     def skill(self, params):
         """(speed factor, kick-noise factor) for a match played with ``params``."""
@@ -185,12 +210,15 @@ class Mixture(Team):
     and the other members, which play their own default parameters, ignore the vector."""
 
     members: tuple = ()
-    vector_dim: int = 0  # the last member's strategy dimension when it plays each match's vector, else 0
+    # the last member's strategy dimension when it plays each match's vector, else 0
+    vector_dim: int = 0
 
     def skill(self, params):
         index, vector = params if self.vector_dim else (params, None)
         fixed = self.members[:-1] if self.vector_dim else self.members
-        skills = [t.skill(()) for t in fixed] + ([self.members[-1].skill(vector)] if self.vector_dim else [])
+        skills = [t.skill(()) for t in fixed] + (
+            [self.members[-1].skill(vector)] if self.vector_dim else []
+        )
         return jnp.stack([s[0] for s in skills])[index], jnp.stack([s[1] for s in skills])[index]
 
 
@@ -212,24 +240,41 @@ def mixture(teams, vector_team: Team | None = None) -> Mixture:
     members = teams + ((vector_team,) if dim else ())
     names = "+".join(t.name for t in members)
     default = (jnp.int32(0), jnp.zeros(dim, jnp.float32)) if dim else jnp.int32(0)
-    return Mixture(names, f"one of {', '.join(t.name for t in members)} per match", act, default, members=members,
-                   vector_dim=dim)
+    return Mixture(
+        names,
+        f"one of {', '.join(t.name for t in members)} per match",
+        act,
+        default,
+        members=members,
+        vector_dim=dim,
+    )
 
 
 def formation_targets(team: Team, params, ball):
     """Where ``team`` playing ``params`` sends its eleven players (11, 2) for a ball at ``ball``
     (2,) in its own frame while the other side restarts play, so that nobody goes for the ball:
     its formation (for the FEASO team, the role targets of paper Fig. 3)."""
-    obs = dataclasses.replace(TeamObservation.example(), ball_pos=jnp.asarray(ball, jnp.float32),
-                              situation=jnp.int32(THEIR_RESTART))
+    obs = dataclasses.replace(
+        TeamObservation.example(),
+        ball_pos=jnp.asarray(ball, jnp.float32),
+        situation=jnp.int32(THEIR_RESTART),
+    )
     return team.act(params, obs, jax.random.PRNGKey(0)).target
 
 
 def situation_for(mode, left: bool):
     """Map a SimSpark play mode to LIVE_BALL / OUR_RESTART / THEIR_RESTART / DEAD_BALL."""
-    ours, theirs = (pm.RESTARTS_LEFT, pm.RESTARTS_RIGHT) if left else (pm.RESTARTS_RIGHT, pm.RESTARTS_LEFT)
+    ours, theirs = (
+        (pm.RESTARTS_LEFT, pm.RESTARTS_RIGHT) if left else (pm.RESTARTS_RIGHT, pm.RESTARTS_LEFT)
+    )
     return jnp.where(
-        mode == pm.PLAY_ON, LIVE_BALL, jnp.where(pm.mode_in(mode, ours), OUR_RESTART, jnp.where(pm.mode_in(mode, theirs), THEIR_RESTART, DEAD_BALL))
+        mode == pm.PLAY_ON,
+        LIVE_BALL,
+        jnp.where(
+            pm.mode_in(mode, ours),
+            OUR_RESTART,
+            jnp.where(pm.mode_in(mode, theirs), THEIR_RESTART, DEAD_BALL),
+        ),
     )
 
 

@@ -1,4 +1,5 @@
-"""The referee: SimSpark's play modes, goals, restarts (docs/design.md §3, simspark-formats.md §2.3).
+"""The referee: SimSpark's play modes, goals, restarts (docs/design.md §3, simspark-formats.md
+§2.3).
 
 ``detect`` runs after every physics step (0.02 s) so that a fast ball cannot enter and leave a
 goal between two decision steps; ``judge`` runs once per decision step and turns the first
@@ -41,7 +42,9 @@ def detect(ball_xyz, field: Field):
     goal = jnp.where(x < 0, BALL_IN_LEFT_GOAL, BALL_IN_RIGHT_GOAL)
     line = jnp.where(x < 0, OUT_OVER_LEFT_GOAL_LINE, OUT_OVER_RIGHT_GOAL_LINE)
     side = jnp.abs(y) > field.half_width + field.ball_radius
-    return jnp.where(over_line, jnp.where(in_mouth, goal, line), jnp.where(side, OUT_OVER_SIDE_LINE, NO_EVENT))
+    return jnp.where(
+        over_line, jnp.where(in_mouth, goal, line), jnp.where(side, OUT_OVER_SIDE_LINE, NO_EVENT)
+    )
 
 
 def judge(event, event_pos, last_touch, field: Field):
@@ -70,8 +73,14 @@ def judge(event, event_pos, last_touch, field: Field):
             event_pos,
             event_pos,
             jnp.stack([jnp.clip(event_pos[0], -hl, hl), corner_y]),
-            jnp.where(left_touched, jnp.stack([-hl, corner_y]), jnp.array([-hl + field.goal_kick_dist, 0.0])),
-            jnp.where(left_touched, jnp.array([hl - field.goal_kick_dist, 0.0]), jnp.stack([hl, corner_y])),
+            jnp.where(
+                left_touched,
+                jnp.stack([-hl, corner_y]),
+                jnp.array([-hl + field.goal_kick_dist, 0.0]),
+            ),
+            jnp.where(
+                left_touched, jnp.array([hl - field.goal_kick_dist, 0.0]), jnp.stack([hl, corner_y])
+            ),
         ]
     )
     return modes[event], spots[event]
@@ -79,7 +88,9 @@ def judge(event, event_pos, last_touch, field: Field):
 
 def restart_side(mode):
     """0 if the left team takes the restart ``mode``, 1 if the right team does, -1 otherwise."""
-    return jnp.where(pm.mode_in(mode, pm.RESTARTS_LEFT), 0, jnp.where(pm.mode_in(mode, pm.RESTARTS_RIGHT), 1, -1))
+    return jnp.where(
+        pm.mode_in(mode, pm.RESTARTS_LEFT), 0, jnp.where(pm.mode_in(mode, pm.RESTARTS_RIGHT), 1, -1)
+    )
 
 
 def clear_players(pos, mode, ball_xy, field: Field, body_radius: float):
@@ -97,10 +108,16 @@ def clear_players(pos, mode, ball_xy, field: Field, body_radius: float):
         unit = jnp.where((dist > 1e-6)[:, None], d / jnp.maximum(dist, 1e-6)[:, None], on_spot_dir)
         return jnp.where((who & (dist < within))[:, None], ball_xy + unit * to, pos)
 
-    pos = push_out(pos, (side >= 0) & (team != side), field.free_kick_distance, field.free_kick_move_dist)
+    pos = push_out(
+        pos, (side >= 0) & (team != side), field.free_kick_distance, field.free_kick_move_dist
+    )
     # nobody, of either team, may stand on the ball's spot (it would be pressed into the ground)
     spot = body_radius + field.ball_radius + 0.05
     pos = push_out(pos, jnp.broadcast_to(side >= 0, team.shape), spot, spot)
     kickoff = pm.mode_in(mode, (pm.KICK_OFF_LEFT, pm.KICK_OFF_RIGHT))
-    own_half_x = jnp.where(team == 0, jnp.minimum(pos[:, 0], -body_radius * (team != side)), jnp.maximum(pos[:, 0], body_radius * (team != side)))
+    own_half_x = jnp.where(
+        team == 0,
+        jnp.minimum(pos[:, 0], -body_radius * (team != side)),
+        jnp.maximum(pos[:, 0], body_radius * (team != side)),
+    )
     return jnp.stack([jnp.where(kickoff, own_half_x, pos[:, 0]), pos[:, 1]], -1)

@@ -7,9 +7,9 @@ phases, each a pure function of the ``MatchState``:
 2. ``_kick``: kicks start and wind up; of the kicks released this step, the kicker nearest the
    ball sets the ball's velocity;
 3. ``_move``: players walk (speed, turn, acceleration limits), and the physics backend
-   (``engine.physics``: MuJoCo's contact model for the ball, or MJX's full pipeline) steps the
-   ball against the goals, nets and players' bodies, with the referee's event check after every physics step;
-   overlaps are pushed apart;
+   (``engine.physics``: MuJoCo's contact model for the ball, or MJX's full pipeline) steps the ball
+   against the goals, nets and players' bodies, with the referee's event check after every physics
+   step; overlaps are pushed apart;
 4. ``_fall_and_touch``: falls are drawn, the nearest player touches a live ball;
 5. ``_judge``: the referee decides restarts, goals and kick-offs (``_count_events``);
 
@@ -33,7 +33,15 @@ from feaso_jax.engine import kicks, players, referee
 from feaso_jax.engine import playmodes as pm
 from feaso_jax.engine.field import clip_to_field
 from feaso_jax.engine.model import N_PER_TEAM, N_PLAYERS, Engine
-from feaso_jax.engine.policy import KICKOFF_FORMATION, LIVE_BALL, OUR_RESTART, Team, TeamObservation, situation_for, with_player
+from feaso_jax.engine.policy import (
+    KICKOFF_FORMATION,
+    LIVE_BALL,
+    OUR_RESTART,
+    Team,
+    TeamObservation,
+    situation_for,
+    with_player,
+)
 from feaso_jax.engine.stats import MatchStats, count_cycle, count_events, count_pass, count_team
 from feaso_jax.engine.vectors import norm
 
@@ -43,7 +51,8 @@ TEAM_OF = jnp.arange(N_PLAYERS) >= N_PER_TEAM  # False: left (home), True: right
 @jax.tree_util.register_dataclass
 @dataclasses.dataclass
 class MatchState:
-    ball: Any  # the physics backend's ball state (engine.physics): .pos (3,) m, .vel (3,) m/s, world frame
+    # the physics backend's ball state (engine.physics): .pos (3,) m, .vel (3,) m/s, world frame
+    ball: Any
     pos: jax.Array  # (22, 2) player positions, world frame, m
     heading: jax.Array  # (22,) rad
     vel: jax.Array  # (22, 2) m/s, held over a decision step
@@ -115,7 +124,11 @@ def init(engine: Engine, key, ball_xy=None, ball_vel=None, mode=None, last_touch
 
 def _observe(s: MatchState, left: bool) -> TeamObservation:
     sign = 1.0 if left else -1.0
-    own, opp = (slice(0, N_PER_TEAM), slice(N_PER_TEAM, None)) if left else (slice(N_PER_TEAM, None), slice(0, N_PER_TEAM))
+    own, opp = (
+        (slice(0, N_PER_TEAM), slice(N_PER_TEAM, None))
+        if left
+        else (slice(N_PER_TEAM, None), slice(0, N_PER_TEAM))
+    )
     fallen = s.fallen_timer > 0
     return TeamObservation(
         own_pos=sign * s.pos[own],
@@ -141,13 +154,18 @@ class Intent:
     invalid: jax.Array  # (2,) int: 1 where a team gave a non-finite target or aim for any player
 
 
-def _decide(home: Team, away: Team, home_params, away_params, s: MatchState, k_home, k_away) -> Intent:
+def _decide(
+    home: Team, away: Team, home_params, away_params, s: MatchState, k_home, k_away
+) -> Intent:
     """Phase 1: both policies act on their own view (the right team's rotated by 180 deg). A
     player whose target or aim is not a number (a team file's NaN) stands where it is and does
     not kick, and the step is counted against its team (``MatchStats.invalid_decisions``)."""
     a_home = home.decide(home_params, _observe(s, True), k_home)
     a_away = away.decide(away_params, _observe(s, False), k_away)
-    target, aim = jnp.concatenate([a_home.target, -a_away.target]), jnp.concatenate([a_home.aim, -a_away.aim])
+    target, aim = (
+        jnp.concatenate([a_home.target, -a_away.target]),
+        jnp.concatenate([a_home.aim, -a_away.aim]),
+    )
     ok = jnp.isfinite(target).all(-1) & jnp.isfinite(aim).all(-1)
     return Intent(
         target=clip_to_field(jnp.where(ok[:, None], target, s.pos), margin=0.5),
@@ -167,21 +185,41 @@ def _kick(engine: Engine, s: MatchState, intent: Intent, kick_noise, key):
     situation = jnp.where(TEAM_OF, situation_for(s.mode, False), situation_for(s.mode, True))
     may_touch = (situation == LIVE_BALL) | (situation == OUR_RESTART)
     standing = s.fallen_timer <= 0
-    start = intent.kick & standing & may_touch & (s.kick_timer <= 0) & kicks.kickable(s.pos, s.heading, ball, p, field.ball_radius)
+    start = (
+        intent.kick
+        & standing
+        & may_touch
+        & (s.kick_timer <= 0)
+        & kicks.kickable(s.pos, s.heading, ball, p, field.ball_radius)
+    )
     timer = jnp.where(start, p.kick_windup, s.kick_timer)
     kick_aim = jnp.where(start[:, None], intent.aim, s.kick_aim)
     timer_left = jnp.maximum(timer - dt, 0.0)
-    release = (timer > 0) & (timer_left <= 1e-6) & standing & may_touch & (kicks.reach(s.pos, ball, p, field.ball_radius) <= p.kick_margin)
+    release = (
+        (timer > 0)
+        & (timer_left <= 1e-6)
+        & standing
+        & may_touch
+        & (kicks.reach(s.pos, ball, p, field.ball_radius) <= p.kick_margin)
+    )
     kicker = jnp.argmin(jnp.where(release, norm(s.pos - ball), jnp.inf))
     kicked = jnp.any(release)
     kicker_right = TEAM_OF[kicker]
     noise = jnp.where(kicker_right, kick_noise[1], kick_noise[0])
-    kick_v = kicks.kick_velocity(key, s.pos[kicker], s.heading[kicker], ball, kick_aim[kicker], p, field.ball_radius, noise)
+    kick_v = kicks.kick_velocity(
+        key, s.pos[kicker], s.heading[kicker], ball, kick_aim[kicker], p, field.ball_radius, noise
+    )
     mode = jnp.where(kicked & pm.mode_in(s.mode, referee.RESTART_MODES), pm.PLAY_ON, s.mode)
-    last_player, last_player_pos, passes = count_pass(s.last_player, s.last_player_pos, s.stats.passes, kicked, kicker, ball, TEAM_OF)
+    last_player, last_player_pos, passes = count_pass(
+        s.last_player, s.last_player_pos, s.stats.passes, kicked, kicker, ball, TEAM_OF
+    )
 
-    b = jax.lax.cond(pm.mode_in(mode, referee.RESTART_MODES),
-                     lambda b: physics.place(b, s.restart_pos, field.ball_radius), lambda b: b, s.ball)
+    b = jax.lax.cond(
+        pm.mode_in(mode, referee.RESTART_MODES),
+        lambda b: physics.place(b, s.restart_pos, field.ball_radius),
+        lambda b: b,
+        s.ball,
+    )
     b = physics.set_velocity(b, jnp.where(kicked, jnp.append(kick_v, 0.0), b.vel))
     b = physics.halt(b, pm.mode_in(mode, pm.STOPPED))
     return dataclasses.replace(
@@ -194,8 +232,13 @@ def _kick(engine: Engine, s: MatchState, intent: Intent, kick_noise, key):
         last_touch=jnp.where(kicked, kicker_right.astype(jnp.int32), s.last_touch),
         last_player=last_player,
         last_player_pos=last_player_pos,
-        kick_pos=jnp.where(kicked, with_player(s.kick_pos, kicker_right.astype(jnp.int32), ball), s.kick_pos),  # the kicking team's row
-        stats=dataclasses.replace(s.stats, kicks=count_team(s.stats.kicks, kicker_right, kicked), passes=passes),
+        # the kicking team's row
+        kick_pos=jnp.where(
+            kicked, with_player(s.kick_pos, kicker_right.astype(jnp.int32), ball), s.kick_pos
+        ),
+        stats=dataclasses.replace(
+            s.stats, kicks=count_team(s.stats.kicks, kicker_right, kicked), passes=passes
+        ),
     ), release
 
 
@@ -209,8 +252,20 @@ def _move(engine: Engine, s: MatchState, intent: Intent, speed):
     ball = s.ball.pos[0:2]
     winding = s.kick_timer > 0
     frozen = (s.fallen_timer > 0) | winding
-    face = jnp.where((intent.kick | winding)[:, None], jnp.where(winding[:, None], s.kick_aim, intent.aim), ball)
-    heading, vel = players.move(s.pos, s.heading, s.vel, intent.target, face, frozen, dt, p, jnp.where(TEAM_OF, speed[1], speed[0]))
+    face = jnp.where(
+        (intent.kick | winding)[:, None], jnp.where(winding[:, None], s.kick_aim, intent.aim), ball
+    )
+    heading, vel = players.move(
+        s.pos,
+        s.heading,
+        s.vel,
+        intent.target,
+        face,
+        frozen,
+        dt,
+        p,
+        jnp.where(TEAM_OF, speed[1], speed[0]),
+    )
     play_on = s.mode == pm.PLAY_ON
 
     @jax.named_scope("physics")
@@ -222,7 +277,10 @@ def _move(engine: Engine, s: MatchState, intent: Intent, speed):
         return (b, jnp.where(first, e, event), jnp.where(first, b.pos[0:2], event_pos)), None
 
     (b, event, event_pos), _ = jax.lax.scan(
-        physics, (s.ball, jnp.int32(referee.NO_EVENT), jnp.zeros(2)), jnp.arange(p.decision_steps), unroll=p.physics_unroll
+        physics,
+        (s.ball, jnp.int32(referee.NO_EVENT), jnp.zeros(2)),
+        jnp.arange(p.decision_steps),
+        unroll=p.physics_unroll,
     )
     pos = clip_to_field(players.separate(s.pos + vel * dt, p.body_radius), margin=0.5)
     return dataclasses.replace(s, ball=b, pos=pos, heading=heading, vel=vel), (event, event_pos)
@@ -233,13 +291,19 @@ def _fall_and_touch(engine: Engine, s: MatchState, released, key) -> MatchState:
     nearest a live ball within touch distance touches it (the last touch decides restarts; a
     touch from a teammate far enough away is a pass)."""
     p = engine.params
-    fallen_timer, fell = players.update_falls(key, s.fallen_timer, s.pos, s.vel, engine.decision_dt, p)
-    falls = s.stats.falls + jnp.stack([jnp.sum(fell & ~TEAM_OF), jnp.sum(fell & TEAM_OF)]).astype(jnp.int32)
+    fallen_timer, fell = players.update_falls(
+        key, s.fallen_timer, s.pos, s.vel, engine.decision_dt, p
+    )
+    falls = s.stats.falls + jnp.stack([jnp.sum(fell & ~TEAM_OF), jnp.sum(fell & TEAM_OF)]).astype(
+        jnp.int32
+    )
     ball = s.ball.pos[0:2]
     touch_d = norm(s.pos - ball)
     toucher = jnp.argmin(touch_d)
     touched = (s.mode == pm.PLAY_ON) & (touch_d[toucher] < p.touch_distance)
-    last_player, last_player_pos, passes = count_pass(s.last_player, s.last_player_pos, s.stats.passes, touched, toucher, ball, TEAM_OF)
+    last_player, last_player_pos, passes = count_pass(
+        s.last_player, s.last_player_pos, s.stats.passes, touched, toucher, ball, TEAM_OF
+    )
     return dataclasses.replace(
         s,
         fallen_timer=fallen_timer,
@@ -263,16 +327,27 @@ def _judge(engine: Engine, s: MatchState, event, event_pos) -> MatchState:
     mode_time = s.mode_time + dt
     judged, spot = referee.judge(event, event_pos, s.last_touch, field)
     new_mode = jnp.where(mode == pm.PLAY_ON, judged, mode)
-    goal_over = pm.mode_in(mode, (pm.GOAL_LEFT, pm.GOAL_RIGHT)) & (mode_time >= p.goal_pause - 0.5 * dt)
-    new_mode = jnp.where(goal_over, jnp.where(mode == pm.GOAL_LEFT, pm.KICK_OFF_RIGHT, pm.KICK_OFF_LEFT), new_mode)
-    timeout = pm.mode_in(mode, referee.RESTART_MODES) & (mode_time >= p.set_piece_timeout - 0.5 * dt)
+    goal_over = pm.mode_in(mode, (pm.GOAL_LEFT, pm.GOAL_RIGHT)) & (
+        mode_time >= p.goal_pause - 0.5 * dt
+    )
+    new_mode = jnp.where(
+        goal_over, jnp.where(mode == pm.GOAL_LEFT, pm.KICK_OFF_RIGHT, pm.KICK_OFF_LEFT), new_mode
+    )
+    timeout = pm.mode_in(mode, referee.RESTART_MODES) & (
+        mode_time >= p.set_piece_timeout - 0.5 * dt
+    )
     new_mode = jnp.where(timeout, pm.PLAY_ON, new_mode)
     changed = new_mode != mode
     spot = jnp.where(goal_over, jnp.zeros(2), spot)
     new_restart = changed & pm.mode_in(new_mode, referee.RESTART_MODES)
     restart_pos = jnp.where(new_restart, spot, s.restart_pos)
     stats = count_events(s.stats, mode, new_mode, time, s.kick_pos, field)
-    b = jax.lax.cond(new_restart, lambda b: engine.physics.place(b, restart_pos, field.ball_radius), lambda b: b, s.ball)
+    b = jax.lax.cond(
+        new_restart,
+        lambda b: engine.physics.place(b, restart_pos, field.ball_radius),
+        lambda b: b,
+        s.ball,
+    )
     beam_pos, beam_heading = _kickoff_positions()
     pos = jnp.where(goal_over, beam_pos, s.pos)
     return dataclasses.replace(
@@ -291,14 +366,19 @@ def _judge(engine: Engine, s: MatchState, event, event_pos) -> MatchState:
     )
 
 
-def step(engine: Engine, home: Team, away: Team, home_params, away_params, s: MatchState) -> MatchState:
+def step(
+    engine: Engine, home: Team, away: Team, home_params, away_params, s: MatchState
+) -> MatchState:
     """Advance one match by one decision step: decide, kick, move (with the physics), fall and
     touch, judge, then count the cycle's statistics (possession, the ball's region). Each phase
     is a ``jax.named_scope`` of that name (``physics`` within ``move``), so that a profile can
     say which phase a device kernel belongs to (``perf/step_latency.py --profile``)."""
     with jax.named_scope("decide"):
         key, k_home, k_away, k_kick, k_fall = jax.random.split(s.key, 5)
-        (home_speed, home_noise), (away_speed, away_noise) = home.skill(home_params), away.skill(away_params)
+        (home_speed, home_noise), (away_speed, away_noise) = (
+            home.skill(home_params),
+            away.skill(away_params),
+        )
         intent = _decide(home, away, home_params, away_params, s, k_home, k_away)
     with jax.named_scope("kick"):
         s, released = _kick(engine, s, intent, (home_noise, away_noise), k_kick)
@@ -310,12 +390,30 @@ def step(engine: Engine, home: Team, away: Team, home_params, away_params, s: Ma
         s = _judge(engine, s, event, event_pos)
     with jax.named_scope("count"):
         counted = ~pm.mode_in(s.mode, pm.STOPPED)
-        stats = count_cycle(s.stats, s.ball.pos[0:2], s.pos[:N_PER_TEAM], s.pos[N_PER_TEAM:], counted, engine.field.region_edges)
-        stats = dataclasses.replace(stats, invalid_decisions=stats.invalid_decisions + intent.invalid)
+        stats = count_cycle(
+            s.stats,
+            s.ball.pos[0:2],
+            s.pos[:N_PER_TEAM],
+            s.pos[N_PER_TEAM:],
+            counted,
+            engine.field.region_edges,
+        )
+        stats = dataclasses.replace(
+            stats, invalid_decisions=stats.invalid_decisions + intent.invalid
+        )
     return dataclasses.replace(s, key=key, stats=stats)
 
 
-def play(engine: Engine, home: Team, away: Team, home_params, away_params, state: MatchState, n_steps: int, record=False):
+def play(
+    engine: Engine,
+    home: Team,
+    away: Team,
+    home_params,
+    away_params,
+    state: MatchState,
+    n_steps: int,
+    record=False,
+):
     """Play ``n_steps`` decision steps of one match from ``state`` in one ``lax.scan``.
 
     Returns (state, frames) where frames is a ``Frame`` with a leading time axis when
@@ -327,10 +425,14 @@ def play(engine: Engine, home: Team, away: Team, home_params, away_params, state
         s = step(engine, home, away, home_params, away_params, s)
         frame = None
         if record:
-            frame = Frame(s.time, s.ball.pos, s.pos, s.heading, s.fallen_timer > 0, s.mode, s.stats.goals)
+            frame = Frame(
+                s.time, s.ball.pos, s.pos, s.heading, s.fallen_timer > 0, s.mode, s.stats.goals
+            )
         return s, frame
 
-    return jax.lax.scan(body, state, None, length=n_steps, unroll=min(engine.params.scan_unroll, max(n_steps, 1)))
+    return jax.lax.scan(
+        body, state, None, length=n_steps, unroll=min(engine.params.scan_unroll, max(n_steps, 1))
+    )
 
 
 def finish(state: MatchState) -> MatchState:
@@ -342,7 +444,11 @@ def match_keys(seed: int, *index_arrays) -> jax.Array:
     """One PRNG key per match from the run seed and integer indices (docs/design.md §3), e.g.
     ``match_keys(seed, generation, candidate, replica, opponent)`` with broadcastable arrays.
     The key depends only on these numbers, so any batch layout gives the same matches."""
-    arrays = jnp.broadcast_arrays(*[jnp.asarray(a, jnp.uint32) for a in index_arrays]) if index_arrays else []
+    arrays = (
+        jnp.broadcast_arrays(*[jnp.asarray(a, jnp.uint32) for a in index_arrays])
+        if index_arrays
+        else []
+    )
     shape = arrays[0].shape if arrays else ()
 
     def one(*idx):
@@ -369,10 +475,21 @@ def batched(engine: Engine, home: Team, away: Team, n_steps: int, record: bool):
     return jax.jit(jax.vmap(one))
 
 
-def play_matches(engine: Engine, home: Team, away: Team, home_params, away_params, keys, seconds: float, record=False):
+def play_matches(
+    engine: Engine,
+    home: Team,
+    away: Team,
+    home_params,
+    away_params,
+    keys,
+    seconds: float,
+    record=False,
+):
     """Play ``len(keys)`` matches of ``seconds`` game time in one jitted, vmapped call.
 
     ``home_params`` and ``away_params`` carry a leading batch axis (same length as ``keys``).
     Returns the batched ``MatchStats`` (and the ``Frame`` history when ``record``).
     """
-    return batched(engine, home, away, engine.steps_for(seconds), bool(record))(home_params, away_params, keys)
+    return batched(engine, home, away, engine.steps_for(seconds), bool(record))(
+        home_params, away_params, keys
+    )

@@ -19,15 +19,30 @@ from feaso_jax.engine.field import FIELD, REGION_NAMES, region_index
 from feaso_jax.engine.vectors import norm
 
 
-def statistic(doc: str, shape: tuple = (), dtype=jnp.int32, initial: float = 0, summary=None, in_logs: bool = False):
+def statistic(
+    doc: str,
+    shape: tuple = (),
+    dtype=jnp.int32,
+    initial: float = 0,
+    summary=None,
+    in_logs: bool = False,
+):
     """An entry of the table of match statistics (the fields of ``MatchStats``): what it counts
     and in which unit (``doc``), its per-match shape and dtype, its value before kick-off, how a
     match's record shows it (``summary(s, i, cycle_seconds) -> {key: value}`` over the batch's
     host values ``s``; by default, for a (2,) per-team count, ``{name: {"home", "opponent"}}``),
     and whether a real match log determines it (``in_logs``: the keys ``feaso score`` reports).
     A new statistic is one such field plus its counter in the rollout."""
-    return dataclasses.field(metadata={"doc": doc, "shape": shape, "dtype": dtype, "initial": initial,
-                                       "summary": summary, "in_logs": in_logs})
+    return dataclasses.field(
+        metadata={
+            "doc": doc,
+            "shape": shape,
+            "dtype": dtype,
+            "initial": initial,
+            "summary": summary,
+            "in_logs": in_logs,
+        }
+    )
 
 
 def _first_goal(s, i, dt):
@@ -37,8 +52,12 @@ def _first_goal(s, i, dt):
 
 def _scoring_distance(s, i, dt):
     goals, total = s["goals"][i], s["scoring_distance"][i]
-    return {"mean_scoring_distance_m": {side: (round(total[j] / goals[j], 3) if goals[j] else None)
-                                        for j, side in enumerate(("home", "opponent"))}}
+    return {
+        "mean_scoring_distance_m": {
+            side: (round(total[j] / goals[j], 3) if goals[j] else None)
+            for j, side in enumerate(("home", "opponent"))
+        }
+    }
 
 
 @jax.tree_util.register_dataclass
@@ -48,46 +67,88 @@ class MatchStats:
     device; each field is an entry of the statistics table (``statistic``)."""
 
     goals: jax.Array = statistic(
-        "goals per team, [home (left), opponent (right)]", (2,), in_logs=True,
-        summary=lambda s, i, dt: {"goals_for": s["goals"][i][0], "goals_against": s["goals"][i][1]})
+        "goals per team, [home (left), opponent (right)]",
+        (2,),
+        in_logs=True,
+        summary=lambda s, i, dt: {"goals_for": s["goals"][i][0], "goals_against": s["goals"][i][1]},
+    )
     first_goal_against_s: jax.Array = statistic(
-        "game time of the first goal against, s; -1 when the opponent never scored", dtype=jnp.float32, initial=-1.0,
-        summary=_first_goal, in_logs=True)
+        "game time of the first goal against, s; -1 when the opponent never scored",
+        dtype=jnp.float32,
+        initial=-1.0,
+        summary=_first_goal,
+        in_logs=True,
+    )
     possession_home: jax.Array = statistic(
-        "C_ph: counted cycles in which the nearest player is a home player (reported as a fraction of T_c)",
-        summary=lambda s, i, dt: {"possession_home": s["possession_home"][i] / max(s["cycles"][i], 1)}, in_logs=True)
+        "C_ph: counted cycles in which the nearest player is a home player (reported as a fraction "
+        "of T_c)",
+        summary=lambda s, i, dt: {
+            "possession_home": s["possession_home"][i] / max(s["cycles"][i], 1)
+        },
+        in_logs=True,
+    )
     region_cycles: jax.Array = statistic(
-        "counted cycles with the ball in each strip, in REGION_NAMES order (reported in seconds)", (4,), in_logs=True,
-        summary=lambda s, i, dt: {"ball_seconds_per_region": {n: round(c * dt, 3) for n, c in zip(REGION_NAMES, s["region_cycles"][i])}})
+        "counted cycles with the ball in each strip, in REGION_NAMES order (reported in seconds)",
+        (4,),
+        in_logs=True,
+        summary=lambda s, i, dt: {
+            "ball_seconds_per_region": {
+                n: round(c * dt, 3) for n, c in zip(REGION_NAMES, s["region_cycles"][i])
+            }
+        },
+    )
     cycles: jax.Array = statistic(
-        "T_c: counted cycles, the ball in play or at a restart (reported in seconds)", in_logs=True,
-        summary=lambda s, i, dt: {"counted_seconds": round(s["cycles"][i] * dt, 3)})
+        "T_c: counted cycles, the ball in play or at a restart (reported in seconds)",
+        in_logs=True,
+        summary=lambda s, i, dt: {"counted_seconds": round(s["cycles"][i] * dt, 3)},
+    )
     kicks: jax.Array = statistic("kicks per team", (2,))
     kick_ins: jax.Array = statistic("kick-ins awarded per team", (2,))
     corners: jax.Array = statistic("corner kicks awarded per team", (2,))
     goal_kicks: jax.Array = statistic("goal kicks awarded per team", (2,))
     falls: jax.Array = statistic("falls per team", (2,))
-    passes: jax.Array = statistic("passes per team: the ball went from one player to a teammate >= PASS_METRES away", (2,))
+    passes: jax.Array = statistic(
+        "passes per team: the ball went from one player to a teammate >= PASS_METRES away", (2,)
+    )
     scoring_distance: jax.Array = statistic(
-        "sum over goals of the scoring kick's distance to goal, m, per team (reported as a mean per goal)", (2,),
-        dtype=jnp.float32, summary=_scoring_distance)
+        "sum over goals of the scoring kick's distance to goal, m, per team (reported as a mean "
+        "per goal)",
+        (2,),
+        dtype=jnp.float32,
+        summary=_scoring_distance,
+    )
     invalid_decisions: jax.Array = statistic(
-        "decision steps in which a team's policy gave a non-finite target or aim, per team", (2,))
+        "decision steps in which a team's policy gave a non-finite target or aim, per team", (2,)
+    )
 
     @classmethod
     def zeros(cls):
         """One match's statistics before kick-off."""
-        return cls(**{f.name: jnp.full(f.metadata["shape"], f.metadata["initial"], f.metadata["dtype"])
-                      for f in dataclasses.fields(cls)})
+        return cls(
+            **{
+                f.name: jnp.full(f.metadata["shape"], f.metadata["initial"], f.metadata["dtype"])
+                for f in dataclasses.fields(cls)
+            }
+        )
 
 
 def log_fields(cls=MatchStats) -> tuple[str, ...]:
     """The keys of a match's record (``summaries``) that a real match log determines (the
     entries ``in_logs``), the fitness and its terms included."""
     fields = dataclasses.fields(cls)
-    before = {f.name: [np.full(f.metadata["shape"], f.metadata["initial"], np.dtype(f.metadata["dtype"])).tolist()]
-              for f in fields}  # one match before kick-off, on the host
-    return (*(k for f in fields if f.metadata["in_logs"] for k in _summary(f)(before, 0, 1.0)), "fitness", "fitness_terms")
+    before = {
+        f.name: [
+            np.full(
+                f.metadata["shape"], f.metadata["initial"], np.dtype(f.metadata["dtype"])
+            ).tolist()
+        ]
+        for f in fields
+    }  # one match before kick-off, on the host
+    return (
+        *(k for f in fields if f.metadata["in_logs"] for k in _summary(f)(before, 0, 1.0)),
+        "fitness",
+        "fitness_terms",
+    )
 
 
 def _summary(f):
@@ -127,8 +188,12 @@ def count_events(stats: MatchStats, mode, new_mode, time, kick_pos, field) -> Ma
     changed = new_mode != mode
     scored_right = changed & (new_mode == pm.GOAL_RIGHT)
     scored_left = changed & (new_mode == pm.GOAL_LEFT)
-    to_goal = jnp.stack([norm(kick_pos[0] - jnp.array([field.half_length, 0.0])),
-                         norm(kick_pos[1] + jnp.array([field.half_length, 0.0]))])
+    to_goal = jnp.stack(
+        [
+            norm(kick_pos[0] - jnp.array([field.half_length, 0.0])),
+            norm(kick_pos[1] + jnp.array([field.half_length, 0.0])),
+        ]
+    )
 
     def awarded(counts, left, right):
         return count_team(counts, new_mode == right, changed & pm.mode_in(new_mode, (left, right)))
@@ -136,15 +201,20 @@ def count_events(stats: MatchStats, mode, new_mode, time, kick_pos, field) -> Ma
     return dataclasses.replace(
         stats,
         goals=stats.goals + jnp.stack([scored_left, scored_right]).astype(jnp.int32),
-        first_goal_against_s=jnp.where(scored_right & (stats.goals[1] == 0), time, stats.first_goal_against_s),
-        scoring_distance=stats.scoring_distance + jnp.where(jnp.stack([scored_left, scored_right]), to_goal, 0.0),
+        first_goal_against_s=jnp.where(
+            scored_right & (stats.goals[1] == 0), time, stats.first_goal_against_s
+        ),
+        scoring_distance=stats.scoring_distance
+        + jnp.where(jnp.stack([scored_left, scored_right]), to_goal, 0.0),
         kick_ins=awarded(stats.kick_ins, pm.KICK_IN_LEFT, pm.KICK_IN_RIGHT),
         corners=awarded(stats.corners, pm.CORNER_KICK_LEFT, pm.CORNER_KICK_RIGHT),
         goal_kicks=awarded(stats.goal_kicks, pm.GOAL_KICK_LEFT, pm.GOAL_KICK_RIGHT),
     )
 
 
-def count_cycle(stats: MatchStats, ball_xy, home_xy, away_xy, counted, edges=FIELD.region_edges) -> MatchStats:
+def count_cycle(
+    stats: MatchStats, ball_xy, home_xy, away_xy, counted, edges=FIELD.region_edges
+) -> MatchStats:
     """Count one cycle (Table 6, lines 7-22): ball region and the nearest player's team.
 
     ``home_xy``/``away_xy``: (n, 2) player positions; ``counted``: False while the ball is dead
@@ -162,7 +232,9 @@ def count_cycle(stats: MatchStats, ball_xy, home_xy, away_xy, counted, edges=FIE
     )
 
 
-def summaries(stats: MatchStats, cycle_seconds: float, params: "FitnessParams | None" = None) -> list[dict]:
+def summaries(
+    stats: MatchStats, cycle_seconds: float, params: "FitnessParams | None" = None
+) -> list[dict]:
     """A batch of matches' statistics as plain Python records (the `feaso match --json` rows):
     each statistic as its table entry shows it, then the fitness and its terms."""
     terms = fitness_terms(stats, params or FitnessParams())
@@ -171,9 +243,14 @@ def summaries(stats: MatchStats, cycle_seconds: float, params: "FitnessParams | 
     host = jax.device_get(stats)
     s = {f.name: np.asarray(getattr(host, f.name)).tolist() for f in dataclasses.fields(host)}
     shown = [_summary(f) for f in dataclasses.fields(host)]
-    return [{**{k: v for summary in shown for k, v in summary(s, i, cycle_seconds).items()},
-             "fitness": total[i], "fitness_terms": {k: v[i] for k, v in terms.items()}}
-            for i in range(len(s["cycles"]))]
+    return [
+        {
+            **{k: v for summary in shown for k, v in summary(s, i, cycle_seconds).items()},
+            "fitness": total[i],
+            "fitness_terms": {k: v[i] for k, v in terms.items()},
+        }
+        for i in range(len(s["cycles"]))
+    ]
 
 
 def invalid_warning(stats: MatchStats, home: str, away: str) -> str | None:
@@ -182,9 +259,13 @@ def invalid_warning(stats: MatchStats, home: str, away: str) -> str | None:
     ``rollout._decide``), or None when every decision was a number: such matches are not the
     team's football, and their statistics say nothing of it."""
     steps = np.asarray(stats.invalid_decisions).reshape(-1, 2)
-    lines = [f"{side} {name}: its policy gave non-finite targets or aims in {int(steps[:, j].sum())} decision steps of "
-             f"{int((steps[:, j] > 0).sum())} of {len(steps)} matches, where its players stood still"
-             for j, (side, name) in enumerate((("the home team", home), ("the opponent", away))) if steps[:, j].any()]
+    lines = [
+        f"{side} {name}: its policy gave non-finite targets or aims in {int(steps[:, j].sum())} "
+        f"decision steps of {int((steps[:, j] > 0).sum())} of {len(steps)} matches, where its "
+        "players stood still"
+        for j, (side, name) in enumerate((("the home team", home), ("the opponent", away)))
+        if steps[:, j].any()
+    ]
     return "; ".join(lines) or None
 
 
@@ -218,7 +299,12 @@ def fitness_terms(stats: MatchStats, params: FitnessParams = FitnessParams()) ->
     home_half = lr1 + lr2
     out_of_danger = jnp.where(home_half > 0, lr2 / jnp.maximum(home_half, 1.0), 1.0)
     penalty = ((rr1 + rr2) > params.penalty_fraction * cycles).astype(jnp.float32)
-    return {"goal_scored": goal_scored, "possession": possession, "out_of_danger": out_of_danger, "penalty": penalty}
+    return {
+        "goal_scored": goal_scored,
+        "possession": possession,
+        "out_of_danger": out_of_danger,
+        "penalty": penalty,
+    }
 
 
 def fitness_total(t: dict):
@@ -261,17 +347,28 @@ def _points(stats, terms, xp):
 
 
 MEASURES = {
-    "goals_against": Measure("goals against per match", lambda s, t, xp: s.goals[..., 1], minimised=True),
+    "goals_against": Measure(
+        "goals against per match", lambda s, t, xp: s.goals[..., 1], minimised=True
+    ),
     "first_goal_against_s": Measure(
         "time of the first goal against, s (matches with one)",
-        lambda s, t, xp: xp.where(s.first_goal_against_s >= 0, s.first_goal_against_s, xp.nan), objective=False),
-    "possession_against": Measure("possession against (nearest player is an opponent), fraction",
-                                  lambda s, t, xp: 1.0 - t["possession"], minimised=True),
-    "out_of_danger": Measure("out-of-danger ratio C_LR2 / (C_LR1 + C_LR2)", lambda s, t, xp: t["out_of_danger"]),
+        lambda s, t, xp: xp.where(s.first_goal_against_s >= 0, s.first_goal_against_s, xp.nan),
+        objective=False,
+    ),
+    "possession_against": Measure(
+        "possession against (nearest player is an opponent), fraction",
+        lambda s, t, xp: 1.0 - t["possession"],
+        minimised=True,
+    ),
+    "out_of_danger": Measure(
+        "out-of-danger ratio C_LR2 / (C_LR1 + C_LR2)", lambda s, t, xp: t["out_of_danger"]
+    ),
     "fitness": Measure("fitness f(x) per match (Eq. 4)", lambda s, t, xp: fitness_total(t)),
     "goals_for": Measure("goals for per match", lambda s, t, xp: s.goals[..., 0]),
-    "goal_difference": Measure("goal difference per match (goals for - goals against)",
-                               lambda s, t, xp: s.goals[..., 0] - s.goals[..., 1]),
+    "goal_difference": Measure(
+        "goal difference per match (goals for - goals against)",
+        lambda s, t, xp: s.goals[..., 0] - s.goals[..., 1],
+    ),
     "points": Measure("points per match: 3 a win, 1 a draw, 0 a loss", _points),
 }
 """The per-match measures (docs/design.md §6): a benchmark, a race and the generalisation
@@ -283,13 +380,16 @@ OBJECTIVES = {name: m.description for name, m in MEASURES.items() if m.objective
 
 
 def per_match(stats, params: FitnessParams) -> dict[str, np.ndarray]:
-    """Each of ``MEASURES`` per match, float64 NumPy (``nan`` first-goal time where none was scored)."""
+    """Each of ``MEASURES`` per match, float64 NumPy (``nan`` first-goal time where none was
+    scored)."""
     stats = jax.device_get(stats)
     terms = {k: np.asarray(v, np.float64) for k, v in fitness_terms(stats, params).items()}
     return {name: np.asarray(m.value(stats, terms, np), np.float64) for name, m in MEASURES.items()}
 
 
-def objective_values(stats: MatchStats, names: tuple[str, ...], params: FitnessParams = FitnessParams()):
+def objective_values(
+    stats: MatchStats, names: tuple[str, ...], params: FitnessParams = FitnessParams()
+):
     """(..., len(names)) float32: each of ``OBJECTIVES`` ``names`` per match, in the sense an
     optimizer maximises (a minimised measure negated): ``per_match``'s values, jittable."""
     terms = fitness_terms(stats, params)

@@ -21,7 +21,9 @@ from feaso_jax.engine.policy import Team
 from feaso_jax.engine.stats import invalid_warning
 
 
-def compile_matches(engine: Engine, home: Team, away: Team, home_params, away_params, keys, seconds: float):
+def compile_matches(
+    engine: Engine, home: Team, away: Team, home_params, away_params, keys, seconds: float
+):
     """Compile the batched match ahead of time for these shapes (and shardings), once per process.
 
     Returns (compiled function of (home_params, away_params, keys), seconds spent compiling now:
@@ -31,7 +33,11 @@ def compile_matches(engine: Engine, home: Team, away: Team, home_params, away_pa
     t0 = time.perf_counter()
     fn = rollout.batched(engine, home, away, engine.steps_for(seconds), False)
     leaves, tree = jax.tree.flatten((home_params, away_params, keys))
-    signature = (fn, tree, tuple((a.shape, str(a.dtype), getattr(a, "sharding", None)) for a in leaves))
+    signature = (
+        fn,
+        tree,
+        tuple((a.shape, str(a.dtype), getattr(a, "sharding", None)) for a in leaves),
+    )
     if signature not in _COMPILED:
         if len(_COMPILED) >= 64:
             _COMPILED.pop(next(iter(_COMPILED)))
@@ -40,7 +46,8 @@ def compile_matches(engine: Engine, home: Team, away: Team, home_params, away_pa
 
 
 _COMPILED: dict = {}
-"""Compiled batched matches by (jitted match, argument shapes, dtypes and shardings), oldest first."""
+"""Compiled batched matches by (jitted match, argument shapes, dtypes and shardings), oldest
+first."""
 
 
 LANES = 16
@@ -69,13 +76,24 @@ def call_size(batch_size: int, total: int, devices=None) -> int:
     devices = jax.devices() if devices is None else devices
     limit = CPU_CALL_LIMIT * len(devices)
     if devices[0].platform == "cpu" and size > limit:
-        calls = -(-total // limit)  # as few calls as the limit allows, of equal size (little padding)
+        # as few calls as the limit allows, of equal size (little padding)
+        calls = -(-total // limit)
         size = -(-total // calls)
     return max(size, 1)
 
 
-def play_batches(engine: Engine, home: Team, away: Team, home_params, away_params, keys, seconds: float,
-                 batch_size: int = 0, mesh: Mesh | None = None, on_batch=None):
+def play_batches(
+    engine: Engine,
+    home: Team,
+    away: Team,
+    home_params,
+    away_params,
+    keys,
+    seconds: float,
+    batch_size: int = 0,
+    mesh: Mesh | None = None,
+    on_batch=None,
+):
     """The one batching routine: ``len(keys)`` matches (per-match parameters of each side with a
     leading batch axis, or ``()``) in device calls of at most ``batch_size`` (0: all at once; on a
     CPU at most ``CPU_CALL_LIMIT`` per device), compiled once. Every call is padded to
@@ -118,7 +136,9 @@ def _on_devices(mesh: Mesh | None, tree):
     if mesh is None:
         return jax.device_put(tree)
     sharding = NamedSharding(mesh, PartitionSpec("matches"))
-    return jax.tree.map(lambda a: jax.make_array_from_callback(a.shape, sharding, lambda i, a=a: a[i]), tree)
+    return jax.tree.map(
+        lambda a: jax.make_array_from_callback(a.shape, sharding, lambda i, a=a: a[i]), tree
+    )
 
 
 def _on_host(tree):

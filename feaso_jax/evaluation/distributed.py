@@ -30,20 +30,28 @@ class DistributedError(UserError):
     """Flags or environment that do not describe a valid set of processes."""
 
 
-def initialize(coordinator: str | None = None, num_processes: int | None = None, process_id: int | None = None,
-               say=None) -> bool:
+def initialize(
+    coordinator: str | None = None,
+    num_processes: int | None = None,
+    process_id: int | None = None,
+    say=None,
+) -> bool:
     """Join the processes named by the arguments or ``FEASO_*`` variables; False when neither
     names a coordinator (a single process). Call before anything touches a device. ``say``
     (a status line) is told when the flags are good and the wait for the others begins."""
     coordinator = coordinator or os.environ.get("FEASO_COORDINATOR")
     if not coordinator:
         return False
-    jax.config.update("jax_cpu_collectives_implementation", "gloo")  # CPU devices of several processes
+    # CPU devices of several processes
+    jax.config.update("jax_cpu_collectives_implementation", "gloo")
     timeout = _connect_timeout()
     say = say or (lambda message: None)
     if coordinator == "slurm":
         if "SLURM_JOB_ID" not in os.environ:
-            raise DistributedError("--coordinator slurm: not inside a SLURM job (no SLURM_JOB_ID); give HOST:PORT instead")
+            raise DistributedError(
+                "--coordinator slurm: not inside a SLURM job (no SLURM_JOB_ID); give HOST:PORT "
+                "instead"
+            )
         say(f"joining the job's other processes (waiting up to {timeout} s) ...")
         _join("--coordinator slurm", timeout, cluster_detection_method="slurm")
         return True
@@ -51,7 +59,9 @@ def initialize(coordinator: str | None = None, num_processes: int | None = None,
         n = int(num_processes if num_processes is not None else os.environ["FEASO_NUM_PROCESSES"])
         i = int(process_id if process_id is not None else os.environ["FEASO_PROCESS_ID"])
     except KeyError as e:
-        raise DistributedError(f"--coordinator {coordinator} needs --num-processes and --process-id (or ${e.args[0]})") from None
+        raise DistributedError(
+            f"--coordinator {coordinator} needs --num-processes and --process-id (or ${e.args[0]})"
+        ) from None
     except ValueError as e:
         raise DistributedError(f"--num-processes and --process-id must be integers ({e})") from None
     if not (n >= 1 and 0 <= i < n):
@@ -61,7 +71,13 @@ def initialize(coordinator: str | None = None, num_processes: int | None = None,
     say(f"joining {n} processes at {coordinator} as process {i} (waiting up to {timeout} s) ...")
     if i != 0:  # JAX aborts the whole process when the coordinator does not answer: ask first
         _wait_for(coordinator, timeout)
-    _join(f"--coordinator {coordinator}", timeout, coordinator_address=coordinator, num_processes=n, process_id=i)
+    _join(
+        f"--coordinator {coordinator}",
+        timeout,
+        coordinator_address=coordinator,
+        num_processes=n,
+        process_id=i,
+    )
     return True
 
 
@@ -72,7 +88,9 @@ def _connect_timeout() -> int:
     except ValueError:
         seconds = 0
     if not 1 <= seconds <= 86_400:
-        raise DistributedError(f"FEASO_CONNECT_TIMEOUT must be whole seconds in [1, 86400], got {text!r}")
+        raise DistributedError(
+            f"FEASO_CONNECT_TIMEOUT must be whole seconds in [1, 86400], got {text!r}"
+        )
     return seconds
 
 
@@ -91,8 +109,10 @@ def _wait_for(coordinator: str, timeout: int) -> None:
             return
         except OSError:
             if time.monotonic() > deadline:
-                raise DistributedError(f"--coordinator {coordinator}: no process 0 listening there within {timeout} s "
-                                       "(is it started, with the same address, and is the port open?)") from None
+                raise DistributedError(
+                    f"--coordinator {coordinator}: no process 0 listening there within {timeout} s "
+                    "(is it started, with the same address, and is the port open?)"
+                ) from None
             time.sleep(0.5)
 
 
@@ -103,8 +123,10 @@ def _join(what: str, timeout: int, **how) -> None:
         jax.distributed.initialize(initialization_timeout=timeout, **how)
     except Exception as e:  # JAX raises RuntimeError, ValueError or its runtime's own errors
         text = str(e).strip().splitlines()
-        raise DistributedError(f"{what}: could not join the other processes within {timeout} s "
-                               f"({type(e).__name__}: {text[0][:160] if text else ''})") from None
+        raise DistributedError(
+            f"{what}: could not join the other processes within {timeout} s "
+            f"({type(e).__name__}: {text[0][:160] if text else ''})"
+        ) from None
 
 
 def is_primary() -> bool:
@@ -131,7 +153,9 @@ def agree(ok: bool) -> bool:
 
 def host_local(tree):
     """A replicated state as NumPy arrays of this process (a device's full copy of each leaf)."""
-    return jax.tree.map(lambda a: np.asarray(a.addressable_data(0)) if isinstance(a, jax.Array) else a, tree)
+    return jax.tree.map(
+        lambda a: np.asarray(a.addressable_data(0)) if isinstance(a, jax.Array) else a, tree
+    )
 
 
 def replicate(tree, mesh):
@@ -143,4 +167,6 @@ def replicate(tree, mesh):
     # each process holds the whole (replicated) value; device_put would compare the processes'
     # copies, and a state's nan placeholders (unplayed generations) never compare equal
     sharding = NamedSharding(mesh, PartitionSpec())
-    return jax.tree.map(lambda a: jax.make_array_from_process_local_data(sharding, np.asarray(a)), tree)
+    return jax.tree.map(
+        lambda a: jax.make_array_from_process_local_data(sharding, np.asarray(a)), tree
+    )

@@ -1,13 +1,12 @@
 """PFEM, the parallel fitness evaluation (paper section 4.2, Table 4) on the batched engine.
 
-A generation's candidates are laid out as one batch of candidates x opponents x replicas
-matches (``match_inputs``) and played by one jitted, vmapped rollout (``play``): the home team
-is the configured home team (``evaluation.home``, the FEASO defence by default) with each
-candidate's strategy, the opponent is a ``Mixture`` of the
-configured teams (each match plays its own). Match keys are ``match_keys(seed, generation,
-slot, replica, opponent)`` (docs/design.md §3), so a candidate's matches do not depend on the batch:
-not on its size, not on the other candidates, not on other runs packed into it (``feaso
-sweep`` plays many EA runs' generations as one batch).
+A generation's candidates are laid out as one batch of candidates x opponents x replicas matches
+(``match_inputs``) and played by one jitted, vmapped rollout (``play``): the home team is the
+configured home team (``evaluation.home``, the FEASO defence by default) with each candidate's
+strategy, the opponent is a ``Mixture`` of the configured teams (each match plays its own). Match
+keys are ``match_keys(seed, generation, slot, replica, opponent)`` (docs/design.md §3), so a
+candidate's matches do not depend on the batch: not on its size, not on the other candidates, not on
+other runs packed into it (``feaso sweep`` plays many EA runs' generations as one batch).
 
 The optimizers receive each match's fitness (``match_fitness``, candidates x opponents x
 replicas), never the match statistics; ``feaso_jax.ea.estimates`` turns them into the PFEM
@@ -15,10 +14,10 @@ aggregate (mean - variance of the p replicas against each opponent, averaged ove
 opponents) or the plain mean.
 
 Over several devices (all of this process's, or all of several processes' after
-``jax.distributed.initialize``) the match axis is sharded on a 1-D mesh ``"matches"``: the batch
-is padded with copies of its last match to a multiple of ``batching.LANES`` per device, each device plays
-its slice, and every process gets every result (``batching.play_batches``, the one batching routine,
-also used by the benchmark, the landscape and ``feaso match``). A match's result does not
+``jax.distributed.initialize``) the match axis is sharded on a 1-D mesh ``"matches"``: the batch is
+padded with copies of its last match to a multiple of ``batching.LANES`` per device, each device
+plays its slice, and every process gets every result (``batching.play_batches``, the one batching
+routine, also used by the benchmark, the landscape and ``feaso match``). A match's result does not
 depend on the device that plays it, on the other matches of its call or on the call's size
 (``batching.LANES``, ``feaso_jax.xla_cpu``), so the EA's history is the same on one device or many.
 """
@@ -61,9 +60,12 @@ class Arena:
     batch_size: int = 0  # matches per device call, 0 for all at once
     mesh: Mesh | None = None  # the devices the matches are sharded over (None: one device)
     styles: int = 0  # columns of attack styles after the named opponents (evaluation.styles)
-    archive_slots: int = 0  # columns of the adversary's hall of fame after the styles (adversary.archive)
-    archive: Any = None  # (archive_slots, style dim) its attacks, where a race plays them; else each generation's
-    reference: Any = None  # (named,) X_seed's fitness per match against each named opponent (tail_reference = "seed")
+    # columns of the adversary's hall of fame after the styles (adversary.archive)
+    archive_slots: int = 0
+    # (archive_slots, style dim) its attacks, where a race plays them; else each generation's
+    archive: Any = None
+    # (named,) X_seed's fitness per match against each named opponent (tail_reference = "seed")
+    reference: Any = None
 
     @property
     def columns(self) -> int:
@@ -74,8 +76,14 @@ class Arena:
         """``away_params`` of matches against ``column`` (M,) of this arena (``archive``: the hall
         of fame they play, by default the arena's, none for matches against the named opponents
         and the styles only)."""
-        return away_params(len(self.opponent_names), self.styles, column, style_keys,
-                           self.archive if archive is None else archive, vector=self.styles > 0 or self.archive_slots > 0)
+        return away_params(
+            len(self.opponent_names),
+            self.styles,
+            column,
+            style_keys,
+            self.archive if archive is None else archive,
+            vector=self.styles > 0 or self.archive_slots > 0,
+        )
 
     @property
     def devices(self) -> int:
@@ -99,8 +107,13 @@ def engine_for(cfg: EvaluationConfig) -> Engine:
     return load_engine(EngineParams(physics=cfg.physics))
 
 
-def make_arena(engine: Engine, cfg: EvaluationConfig, mesh: Mesh | None = None, batch_size: int | None = None,
-               archive: int = 0) -> Arena:
+def make_arena(
+    engine: Engine,
+    cfg: EvaluationConfig,
+    mesh: Mesh | None = None,
+    batch_size: int | None = None,
+    archive: int = 0,
+) -> Arena:
     """The arena of ``cfg``'s opponents and match length (``batch_size`` defaults to the
     config's), with ``archive`` columns of an adversary's hall of fame and, under
     ``tail_reference = "seed"``, X_seed's fitness against each named opponent
@@ -117,7 +130,9 @@ def make_arena(engine: Engine, cfg: EvaluationConfig, mesh: Mesh | None = None, 
         archive_slots=archive,
     )
     if cfg.tail_reference == "seed":
-        arena = dataclasses.replace(arena, reference=seed_reference(arena, cfg.reference_matches, cfg.penalty_fraction))
+        arena = dataclasses.replace(
+            arena, reference=seed_reference(arena, cfg.reference_matches, cfg.penalty_fraction)
+        )
     return arena
 
 
@@ -136,7 +151,11 @@ def seed_reference(arena: Arena, matches: int, penalty_fraction: float) -> np.nd
     keys = rollout.match_keys(0, REFERENCE_STREAM, 0, opp.reshape(-1), i.reshape(-1))
     home = jnp.broadcast_to(arena.home.space.x_seed, (keys.shape[0], arena.home.space.dim))
     stats = play(arena, home, arena.away(opp.reshape(-1), keys), keys)
-    return np.asarray(fitness(stats, FitnessParams(penalty_fraction)), np.float64).reshape(named, matches).mean(-1)
+    return (
+        np.asarray(fitness(stats, FitnessParams(penalty_fraction)), np.float64)
+        .reshape(named, matches)
+        .mean(-1)
+    )
 
 
 @functools.lru_cache(maxsize=64)
@@ -166,10 +185,16 @@ def away_params(named: int, styles: int, column, style_keys, archive=None, vecto
     if not (styles or archive is not None or vector):
         return column
     is_style = column >= named
-    vector = style_of(style_keys) if styles else jnp.zeros((column.shape[0], STYLES.space.dim), jnp.float32)
+    vector = (
+        style_of(style_keys)
+        if styles
+        else jnp.zeros((column.shape[0], STYLES.space.dim), jnp.float32)
+    )
     if archive is not None:
         slot = column - named - styles
-        vector = jnp.where((slot >= 0)[:, None], jnp.asarray(archive, jnp.float32)[jnp.clip(slot, 0)], vector)
+        vector = jnp.where(
+            (slot >= 0)[:, None], jnp.asarray(archive, jnp.float32)[jnp.clip(slot, 0)], vector
+        )
     return jnp.where(is_style, named, column), jnp.where(is_style[:, None], vector, 0.0)
 
 
@@ -215,15 +240,28 @@ def match_inputs(cfg: EvaluationConfig, seed, generation, candidates, archive=No
     keys = rollout.match_keys(seed, generation, slot, rep, opp).reshape(-1, 2)
     opp = opp.reshape(-1)
     style_keys = rollout.match_keys(seed, generation, STYLE_SLOT, 0, opp) if cfg.styles else None
-    return candidates[cand.reshape(-1)], away_params(len(cfg.opponents), cfg.styles, opp, style_keys, archive), keys
+    return (
+        candidates[cand.reshape(-1)],
+        away_params(len(cfg.opponents), cfg.styles, opp, style_keys, archive),
+        keys,
+    )
 
 
 def play(arena: Arena, home_params, away_params, keys, batch_size: int | None = None):
     """Play the matches (home strategies, opponent indices into ``arena.opponent_names``,
     keys) in ``arena``: ``batching.play_batches`` with its home team, opponents, match length, call
     size (``batch_size``, else the arena's) and mesh. Returns their ``MatchStats`` on the host."""
-    return batching.play_batches(arena.engine, arena.home, arena.opponents_team, home_params, away_params, keys, arena.seconds,
-                        arena.batch_size if batch_size is None else batch_size, arena.mesh)[0]
+    return batching.play_batches(
+        arena.engine,
+        arena.home,
+        arena.opponents_team,
+        home_params,
+        away_params,
+        keys,
+        arena.seconds,
+        arena.batch_size if batch_size is None else batch_size,
+        arena.mesh,
+    )[0]
 
 
 def match_fitness(cfg: EvaluationConfig, stats, n: int, reference=None):

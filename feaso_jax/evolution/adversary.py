@@ -6,10 +6,10 @@ Each generation, in one batch of matches:
 
 1. the defence's optimizer asks its candidates, which play the named opponents, the fresh
    styles and the K attacks of the archive (``evaluation.pfem.match_inputs``);
-2. the adversary, CMA-ES (``ea.cmaes``, the same ask/tell as the defence's optimizer) on the style box scaled to [0, 1],
-   asks its attacks, each of which plays the ``defences`` best defences of the population (at
-   generation 0 KKBase and the first initial candidates) ``replicas`` times; an attack's
-   fitness is the goals it scores per match;
+2. the adversary, CMA-ES (``ea.cmaes``, the same ask/tell as the defence's optimizer) on the style
+   box scaled to [0, 1], asks its attacks, each of which plays the ``defences`` best defences of the
+   population (at generation 0 KKBase and the first initial candidates) ``replicas`` times; an
+   attack's fitness is the goals it scores per match;
 3. both are told their matches, and the generation's best attack replaces the oldest entry of
    the archive (a first-in first-out hall of fame of the last K generations' champions, so an
    old threat stays in play for K generations after a newer one is found, and a defence that
@@ -58,8 +58,10 @@ class Coevolution:
     defence: Any
     attack: Any  # cmaes.CMAState over the style space
     archive: jax.Array  # (K, style dim) the hall of fame
-    archive_generation: jax.Array  # (K,) int: the generation each attack entered (-1: a fresh style of the start)
-    attack_goals: jax.Array  # (G + 1,) goals per match of each generation's best attack against the defences it played
+    # (K,) int: the generation each attack entered (-1: a fresh style of the start)
+    archive_generation: jax.Array
+    # (G + 1,) goals per match of each generation's best attack against the defences it played
+    attack_goals: jax.Array
 
     def __getattr__(self, name):
         defence = self.__dict__.get("defence")
@@ -73,8 +75,12 @@ def adversary_settings(cfg: Config, generations: int | None = None) -> Settings:
     style space, ranking attacks by their mean over the one column of their matches (the
     defences, defences x replicas matches each)."""
     ad = cfg.adversary
-    return Settings(STYLES.space, cfg.ea.generations if generations is None else generations,
-                    CMAESConfig(population=ad.population, sigma=ad.sigma), aggregate=("mean",))
+    return Settings(
+        STYLES.space,
+        cfg.ea.generations if generations is None else generations,
+        CMAESConfig(population=ad.population, sigma=ad.sigma),
+        aggregate=("mean",),
+    )
 
 
 def first_archive(seed, k: int):
@@ -96,7 +102,8 @@ def attack_inputs(cfg: Config, seed, generation, attacks, defences):
     m, e, q = attacks.shape[0], defences.shape[0], cfg.adversary.replicas
     a, d, r = jnp.meshgrid(jnp.arange(m), jnp.arange(e), jnp.arange(q), indexing="ij")
     keys = rollout.match_keys(seed, generation, ATTACK_SLOT + a, r, d).reshape(-1, 2)
-    index = jnp.full(m * e * q, len(cfg.evaluation.opponents), jnp.int32)  # the styles member of the mixture
+    # the styles member of the mixture
+    index = jnp.full(m * e * q, len(cfg.evaluation.opponents), jnp.int32)
     return defences[d.reshape(-1)], (index, attacks[a.reshape(-1)]), keys
 
 
@@ -119,7 +126,11 @@ def _ask(adv: Settings, key, state):
 
 
 def _tell(adv: Settings, key, state, attacks, goals):
-    return cmaes.tell_initial(adv, key, attacks, goals) if state is None else cmaes.tell(adv, state, attacks, goals)
+    return (
+        cmaes.tell_initial(adv, key, attacks, goals)
+        if state is None
+        else cmaes.tell(adv, state, attacks, goals)
+    )
 
 
 def plan(run, arena):
@@ -131,17 +142,26 @@ def plan(run, arena):
     key = jax.random.fold_in(run.key, ATTACK_KEY)
     s = run.state
     if s is None:
-        g, archive, entered = 0, first_archive(seed, ad.archive), jnp.full(ad.archive, -1, jnp.int32)
+        g, archive, entered = (
+            0,
+            first_archive(seed, ad.archive),
+            jnp.full(ad.archive, -1, jnp.int32),
+        )
         history, defence_state, attack_state = jnp.full(cfg.ea.generations + 1, jnp.nan), None, None
     else:
         g, archive, entered = int(s.generation) + 1, s.archive, s.archive_generation
         history, defence_state, attack_state = s.attack_goals, s.defence, s.attack
-    cands, (home, away, keys), defence_finish = defence_plan(cfg, run.seed, run.key, defence_state, arena, archive)
-    defences = cands[:ad.defences] if s is None else best_defences(s.defence, ad.defences)
+    cands, (home, away, keys), defence_finish = defence_plan(
+        cfg, run.seed, run.key, defence_state, arena, archive
+    )
+    defences = cands[: ad.defences] if s is None else best_defences(s.defence, ad.defences)
     attacks = _ask(adv, key, attack_state)
     a_home, a_away, a_keys = attack_inputs(cfg, seed, g, attacks, defences)
-    inputs = (jnp.concatenate([home, a_home]), jax.tree.map(lambda x, y: jnp.concatenate([x, y]), away, a_away),
-              jnp.concatenate([keys, a_keys]))
+    inputs = (
+        jnp.concatenate([home, a_home]),
+        jax.tree.map(lambda x, y: jnp.concatenate([x, y]), away, a_away),
+        jnp.concatenate([keys, a_keys]),
+    )
     n = int(keys.shape[0])
 
     def finish(stats):
@@ -164,7 +184,10 @@ def evolve_attacks(arena, cfg: Config, seed: int, defences, generations: int):
     defences = jnp.asarray(defences, jnp.float32)
     for g in range(generations + 1):
         attacks = _ask(adv, key, state)
-        goals = attack_goals(pfem.play(arena, *attack_inputs(cfg, np.int32(seed), g, attacks, defences)), attacks.shape[0])
+        goals = attack_goals(
+            pfem.play(arena, *attack_inputs(cfg, np.int32(seed), g, attacks, defences)),
+            attacks.shape[0],
+        )
         state = _tell(adv, key, state, attacks, goals)
         attack, strength = best_attack(attacks, goals)
         best.append(np.asarray(attack))
@@ -177,6 +200,11 @@ def _archived(defence, attack, archive, entered, history, attacks, goals, genera
     """The new state: the generation's best attack in the archive's oldest entry."""
     attack_found, strength = best_attack(attacks, goals)
     slot = generation % archive.shape[0]
-    state = Coevolution(defence, attack, archive.at[slot].set(attack_found), entered.at[slot].set(generation),
-                        history.at[generation].set(strength))
+    state = Coevolution(
+        defence,
+        attack,
+        archive.at[slot].set(attack_found),
+        entered.at[slot].set(generation),
+        history.at[generation].set(strength),
+    )
     return pfem.replicated(mesh, state)

@@ -1,10 +1,10 @@
 """One generation of one or many EA runs: ask each run's optimizer for its candidates, play all
 their matches as one batched rollout, tell each run its results.
 
-``feaso evolve`` advances one run at a time; ``feaso sweep`` advances the runs of a sweep that
-share an arena (opponents and match length) together, so fifty small runs fill a device as one
-large one does. A run's matches depend only on its seed, the generation and the candidate's
-slot (``evaluation.pfem.match_inputs``), never on where in the batch they are, so a run advanced in a
+``feaso evolve`` advances one run at a time; ``feaso sweep`` advances the runs of a sweep that share
+an arena (opponents and match length) together, so fifty small runs fill a device as one large one
+does. A run's matches depend only on its seed, the generation and the candidate's slot
+(``evaluation.pfem.match_inputs``), never on where in the batch they are, so a run advanced in a
 pack has the history it has alone (``tests/test_sweep.py`` checks it against ``feaso evolve``).
 """
 
@@ -58,16 +58,20 @@ class Run:
     def matches_per_generation(self) -> int:
         """Matches of each generation after the initial population (the adversary's too)."""
         ad, (alg, settings) = self.cfg.adversary, optimizer_of(self.cfg)
-        return (alg.candidates_per_generation(settings) * self._per_candidate
-                + ad.population * ad.defences * ad.replicas)
+        return (
+            alg.candidates_per_generation(settings) * self._per_candidate
+            + ad.population * ad.defences * ad.replicas
+        )
 
     @property
     def matches_initial(self) -> int:
         """Matches of generation 0: the initial population and X_seed (and the adversary's first
         attacks, with its seed style)."""
         ad, (alg, settings) = self.cfg.adversary, optimizer_of(self.cfg)
-        return (alg.candidates_initial(settings) * self._per_candidate
-                + (ad.population + 1 if ad.population else 0) * ad.defences * ad.replicas)
+        return (
+            alg.candidates_initial(settings) * self._per_candidate
+            + (ad.population + 1 if ad.population else 0) * ad.defences * ad.replicas
+        )
 
     @property
     def _per_candidate(self) -> int:
@@ -94,7 +98,11 @@ def advance(runs: list[Run], arena: Arena) -> None:
     opponents and match length) in one batch (``call_size``), and store each run's new state:
     each run's ``plan`` gives its matches and what to do with their statistics."""
     plans = [plan(r, arena) for r in runs]
-    batch = plans[0][0] if len(runs) == 1 else jax.tree.map(lambda *a: jnp.concatenate(a), *[p[0] for p in plans])
+    batch = (
+        plans[0][0]
+        if len(runs) == 1
+        else jax.tree.map(lambda *a: jnp.concatenate(a), *[p[0] for p in plans])
+    )
     stats = play(arena, *batch, batch_size=call_size(runs, arena))
     ends = np.cumsum([int(p[0][2].shape[0]) for p in plans])
     for r, (_, finish), a, b in zip(runs, plans, [0, *ends[:-1]], ends):
@@ -118,6 +126,10 @@ def state_shape(run: Run, arena: Arena):
 
     def first(key):
         inputs, finish = plan(dataclasses.replace(run, key=key, state=None), arena)
-        return finish(rollout.play_matches(arena.engine, arena.home, arena.opponents_team, *inputs, arena.seconds))
+        return finish(
+            rollout.play_matches(
+                arena.engine, arena.home, arena.opponents_team, *inputs, arena.seconds
+            )
+        )
 
     return jax.eval_shape(first, run.key)

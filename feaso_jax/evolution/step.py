@@ -28,16 +28,24 @@ def aggregate_of(ev) -> tuple:
 
 @functools.lru_cache(maxsize=64)
 def optimizer_of(cfg: Config):
-    """(the module of ``cfg``'s optimizer, its ``ea.settings.Settings``): the home team's strategy space,
-    ``ea.generations``, the aggregate selection ranks and a warm start's vector (``start`` in
+    """(the module of ``cfg``'s optimizer, its ``ea.settings.Settings``): the home team's strategy
+    space, ``ea.generations``, the aggregate selection ranks and a warm start's vector (``start`` in
     its table) from the problem; its hyperparameters, the config table it is registered with
     (``ea.ALGORITHMS``)."""
     entry, module = ALGORITHMS[cfg.ea.algorithm], get(cfg.ea.algorithm)
     params, home = getattr(cfg, entry.table), home_team(cfg.evaluation.home)
     start = ()
     if getattr(params, "start", ""):
-        start = tuple(float(v) for v in np.asarray(vector_for(named_strategy(params.start)[1], home, f"{entry.table}.start"), np.float32))
-    return module, Settings(home.space, cfg.ea.generations, params, aggregate_of(cfg.evaluation), start)
+        start = tuple(
+            float(v)
+            for v in np.asarray(
+                vector_for(named_strategy(params.start)[1], home, f"{entry.table}.start"),
+                np.float32,
+            )
+        )
+    return module, Settings(
+        home.space, cfg.ea.generations, params, aggregate_of(cfg.evaluation), start
+    )
 
 
 def objectives_of(cfg: Config) -> tuple[str, ...]:
@@ -57,7 +65,11 @@ def defence_plan(cfg: Config, seed: int, key, state, arena: Arena, archive=None)
     else:
         cands, g, tell, first = alg.ask(settings, state), state.generation + 1, alg.tell, state
     inputs = match_inputs(cfg.evaluation, np.int32(seed), g, cands, archive)
-    return cands, inputs, lambda stats: tell_state(cfg, arena.mesh, tell, first, cands, stats, arena.reference)
+    return (
+        cands,
+        inputs,
+        lambda stats: tell_state(cfg, arena.mesh, tell, first, cands, stats, arena.reference),
+    )
 
 
 @functools.partial(jax.jit, static_argnums=(0, 1, 2))
@@ -68,6 +80,9 @@ def tell_state(cfg: Config, mesh, tell, first, candidates, stats, reference=None
     replicated on every device of ``mesh`` (every process then holds all of it): the optimizer
     sees neither statistics nor devices."""
     n, settings, objectives = candidates.shape[0], optimizer_of(cfg)[1], objectives_of(cfg)
-    scores = (pfem.match_objectives(cfg.evaluation, objectives, stats, n) if objectives
-              else pfem.match_fitness(cfg.evaluation, stats, n, reference))
+    scores = (
+        pfem.match_objectives(cfg.evaluation, objectives, stats, n)
+        if objectives
+        else pfem.match_fitness(cfg.evaluation, stats, n, reference)
+    )
     return pfem.replicated(mesh, tell(settings, first, candidates, scores))

@@ -15,11 +15,13 @@ def _format(first: str, path) -> str:
         return "rcg"
     if first.startswith("((") or first.startswith("["):
         return "simspark"
-    raise LogFormatError(path, 1, "neither a SimSpark monitor log ('((...') nor an rcssserver game log ('ULG...')")
+    raise LogFormatError(
+        path, 1, "neither a SimSpark monitor log ('((...') nor an rcssserver game log ('ULG...')"
+    )
 
 
 def detect(path) -> str:
-    """"rcg" or "simspark" from the first line of the (plain, gzip or bzip2) file."""
+    """ "rcg" or "simspark" from the first line of the (plain, gzip or bzip2) file."""
     with open_text(path) as f:
         try:
             first = f.readline(64)

@@ -37,8 +37,10 @@ class LogInfo:
     field_length: float = 30.0
     field_width: float = 20.0
     teams: list = dataclasses.field(default_factory=lambda: [None, None])  # left, right names
-    players: list = dataclasses.field(default_factory=lambda: [set(), set()])  # uniform numbers seen
-    play_modes: list = dataclasses.field(default_factory=list)  # the sequence of modes, repeats merged
+    # uniform numbers seen
+    players: list = dataclasses.field(default_factory=lambda: [set(), set()])
+    # the sequence of modes, repeats merged
+    play_modes: list = dataclasses.field(default_factory=list)
     score: tuple = (0, 0)
     frames: int = 0
 
@@ -63,7 +65,13 @@ def open_binary(path, stream=None):
     ``path`` only names."""
     if stream is None:
         path = Path(path)
-        head = userfiles.read_regular(path, 3, "log", lambda message: LogFormatError(path, None, message), missing="no such file")
+        head = userfiles.read_regular(
+            path,
+            3,
+            "log",
+            lambda message: LogFormatError(path, None, message),
+            missing="no such file",
+        )
     else:
         head = stream.peek(3)[:3]
     source = path if stream is None else stream
@@ -75,7 +83,9 @@ def open_binary(path, stream=None):
 
 def open_text(path, stream=None):
     """A log as a text stream of lines (``open_binary`` decoded as UTF-8)."""
-    return io.TextIOWrapper(open_binary(path, stream), encoding="utf-8", errors="replace", newline=None)
+    return io.TextIOWrapper(
+        open_binary(path, stream), encoding="utf-8", errors="replace", newline=None
+    )
 
 
 def positions(players: dict[int, tuple[float, float]]) -> np.ndarray:
@@ -95,7 +105,9 @@ def lines(path, stream=None):
                     return
                 n += 1
                 if len(text) > MAX_LINE:
-                    raise LogFormatError(path, n, f"a line longer than {MAX_LINE >> 20} MiB: not a match log")
+                    raise LogFormatError(
+                        path, n, f"a line longer than {MAX_LINE >> 20} MiB: not a match log"
+                    )
                 yield n, text
         except (EOFError, OSError, zlib.error) as e:
             raise LogFormatError(path, n + 1, f"cannot read: {e}") from None

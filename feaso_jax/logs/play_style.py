@@ -1,4 +1,5 @@
-"""How a team plays, measured from positions alone: what scouting fits a style to (docs/scouting.md).
+"""How a team plays, measured from positions alone: what scouting fits a style to
+(docs/scouting.md).
 
 A match log has the ball and every player's position each cycle, and so has an engine match
 played with ``record=True``; the measures below are computed the same way from both
@@ -38,8 +39,19 @@ import jax.numpy as jnp
 from feaso_jax.engine import playmodes as pm
 from feaso_jax.engine.field import FIELD
 
-MEASURES = ("depth", "length", "width", "possession", "pressers", "press_height", "advance", "flank", "speed",
-            "ball_speed", "goals")
+MEASURES = (
+    "depth",
+    "length",
+    "width",
+    "possession",
+    "pressers",
+    "press_height",
+    "advance",
+    "flank",
+    "speed",
+    "ball_speed",
+    "goals",
+)
 UNITS = ("m", "m", "m", "share", "players", "m", "m", "share", "m/s", "m/s", "per 300 s")
 PRESS_RADIUS, CLOSE_RADIUS = 3.0, 2.0  # m
 MAX_SPEED = 4.0
@@ -78,24 +90,28 @@ def measure(ball, team, other, counted, goals, dt: float):
     wide = jnp.abs(ball[:, 1]) > FIELD.half_width / 3.0
     # speeds between consecutive cycles, both in play, without the referee's moves
     step = jnp.linalg.norm(team[1:] - team[:-1], axis=-1) / dt
-    moving = outfield[1:] & outfield[:-1] & (counted[1:] & counted[:-1])[:, None] & (step < MAX_SPEED)
+    moving = (
+        outfield[1:] & outfield[:-1] & (counted[1:] & counted[:-1])[:, None] & (step < MAX_SPEED)
+    )
     ball_step = jnp.linalg.norm(ball[1:] - ball[:-1], axis=-1) / dt
     ball_moving = ours[1:] & ours[:-1] & (ball_step < 3 * MAX_SPEED)
     seconds = jnp.sum(counted) * dt
     spread = counted & (jnp.sum(outfield, 1) >= 2)  # a line needs two players
-    return jnp.stack([
-        _mean(mean_x, counted & jnp.any(outfield, 1)),
-        _mean(length, spread),
-        _mean(width, spread),
-        _mean(ours.astype(jnp.float32), counted),
-        _mean(pressers, theirs),
-        _mean(ball[:, 0], pressing),
-        _mean(ball[:, 0], ours),
-        _mean(wide.astype(jnp.float32), ours),
-        _mean(step, moving),
-        _mean(ball_step, ball_moving),
-        jnp.where(seconds > 0, goals * 300.0 / jnp.maximum(seconds, 1e-6), jnp.nan),
-    ])
+    return jnp.stack(
+        [
+            _mean(mean_x, counted & jnp.any(outfield, 1)),
+            _mean(length, spread),
+            _mean(width, spread),
+            _mean(ours.astype(jnp.float32), counted),
+            _mean(pressers, theirs),
+            _mean(ball[:, 0], pressing),
+            _mean(ball[:, 0], ours),
+            _mean(wide.astype(jnp.float32), ours),
+            _mean(step, moving),
+            _mean(ball_step, ball_moving),
+            jnp.where(seconds > 0, goals * 300.0 / jnp.maximum(seconds, 1e-6), jnp.nan),
+        ]
+    )
 
 
 def engine_frames(frames, side: int = 1):
@@ -103,9 +119,17 @@ def engine_frames(frames, side: int = 1):
     with leading (matches, T) axes) for the home (0) or away (1) side, in that side's frame."""
     sign = 1.0 if side == 0 else -1.0
     pos = sign * frames.pos
-    team, other = (pos[..., :11, :], pos[..., 11:, :]) if side == 0 else (pos[..., 11:, :], pos[..., :11, :])
+    team, other = (
+        (pos[..., :11, :], pos[..., 11:, :]) if side == 0 else (pos[..., 11:, :], pos[..., :11, :])
+    )
     counted = ~pm.mode_in(frames.mode, pm.STOPPED)
-    return sign * frames.ball[..., :2], team, other, counted, frames.goals[:, -1, side].astype(jnp.float32)
+    return (
+        sign * frames.ball[..., :2],
+        team,
+        other,
+        counted,
+        frames.goals[:, -1, side].astype(jnp.float32),
+    )
 
 
 def measure_matches(frames, dt: float, side: int = 1):
@@ -133,8 +157,12 @@ def log_arrays(frames, info, side: str):
         return sign * out * scale
 
     ball = np.array([sign * np.asarray(f.ball, np.float64) * scale for f in frames]).reshape(-1, 2)
-    ours = np.array([padded(f.left if side == "left" else f.right) for f in frames]).reshape(-1, 11, 2)
-    theirs = np.array([padded(f.right if side == "left" else f.left) for f in frames]).reshape(-1, 11, 2)
+    ours = np.array([padded(f.left if side == "left" else f.right) for f in frames]).reshape(
+        -1, 11, 2
+    )
+    theirs = np.array([padded(f.right if side == "left" else f.left) for f in frames]).reshape(
+        -1, 11, 2
+    )
     counted = np.array([not f.stopped for f in frames], bool)
     times = np.array([f.time for f in frames], np.float64)
     steps = np.diff(times)

@@ -12,7 +12,16 @@ from __future__ import annotations
 from feaso_jax.logs.frames import LogFrame, LogInfo, lines, positions
 from feaso_jax.logs.sexp import LogFormatError, integer, number, parse
 
-STOPPED = {"", "before_kick_off", "time_over", "goal_l", "goal_r", "first_half_over", "pause", "human_judge"}
+STOPPED = {
+    "",
+    "before_kick_off",
+    "time_over",
+    "goal_l",
+    "goal_r",
+    "first_half_over",
+    "pause",
+    "human_judge",
+}
 """2D play modes in which the ball is dead (statistics are not counted)."""
 
 FIELD_LENGTH, FIELD_WIDTH = 105.0, 68.0  # the 2D pitch (goal lines at x = +-52.5)
@@ -39,7 +48,12 @@ def read(path, info: LogInfo | None = None, rows=None):
         if not text:
             continue
         exprs = parse(text, path, n)
-        if len(exprs) != 1 or not isinstance(exprs[0], list) or not exprs[0] or not isinstance(exprs[0][0], str):
+        if (
+            len(exprs) != 1
+            or not isinstance(exprs[0], list)
+            or not exprs[0]
+            or not isinstance(exprs[0][0], str)
+        ):
             raise LogFormatError(path, n, "expected one (<keyword> ...) expression")
         head, *rest = exprs[0]
         if head == "server_param":
@@ -52,7 +66,9 @@ def read(path, info: LogInfo | None = None, rows=None):
             mode = rest[1]
         elif head == "team":
             if len(rest) < 5:
-                raise LogFormatError(path, n, "expected (team <cycle> <left> <right> <score> <score>)")
+                raise LogFormatError(
+                    path, n, "expected (team <cycle> <left> <right> <score> <score>)"
+                )
             info.teams = [None if t == "null" else t for t in rest[1:3]]
             score = (integer(rest[3], path, n, "a score"), integer(rest[4], path, n, "a score"))
         elif head == "show":
@@ -63,18 +79,41 @@ def _show(rest, path, n, step_s, mode, score, info) -> LogFrame:
     if len(rest) < 2 or not isinstance(rest[1], list) or rest[1][:1] != [["b"]] or len(rest[1]) < 3:
         raise LogFormatError(path, n, "expected (show <cycle> ((b) x y vx vy) ...)")
     cycle = number(rest[0], path, n, "a cycle")
-    ball = (number(rest[1][1], path, n, "the ball's x"), number(rest[1][2], path, n, "the ball's y"))
+    ball = (
+        number(rest[1][1], path, n, "the ball's x"),
+        number(rest[1][2], path, n, "the ball's y"),
+    )
     teams = {"l": {}, "r": {}}
     for p in rest[2:]:
-        if not (isinstance(p, list) and len(p) >= 5 and isinstance(p[0], list) and len(p[0]) == 2 and p[0][0] in teams):
-            raise LogFormatError(path, n, "expected ((<l|r> <unum>) <type> <state> <x> <y> ...) for a player")
+        if not (
+            isinstance(p, list)
+            and len(p) >= 5
+            and isinstance(p[0], list)
+            and len(p[0]) == 2
+            and p[0][0] in teams
+        ):
+            raise LogFormatError(
+                path, n, "expected ((<l|r> <unum>) <type> <state> <x> <y> ...) for a player"
+            )
         try:
             state = int(p[2], 16) if p[2].lower().startswith("0x") else int(p[2])
         except (ValueError, AttributeError):
             raise LogFormatError(path, n, f"bad player state {p[2]!r}") from None
         if state:
             unum = integer(p[0][1], path, n, "a uniform number")
-            teams[p[0][0]][unum] = (number(p[3], path, n, "a player's x"), number(p[4], path, n, "a player's y"))
-    frame = LogFrame(n, cycle * step_s, mode, mode in STOPPED, score, ball, positions(teams["l"]), positions(teams["r"]))
+            teams[p[0][0]][unum] = (
+                number(p[3], path, n, "a player's x"),
+                number(p[4], path, n, "a player's y"),
+            )
+    frame = LogFrame(
+        n,
+        cycle * step_s,
+        mode,
+        mode in STOPPED,
+        score,
+        ball,
+        positions(teams["l"]),
+        positions(teams["r"]),
+    )
     info.saw(frame, teams["l"], teams["r"])
     return frame

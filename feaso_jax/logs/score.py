@@ -61,14 +61,23 @@ def score_frames(frames, info, home: str = "left", path="<log>") -> tuple[MatchS
         pad = (np.zeros(2), np.full((MAX_PLAYERS, 2), FAR), np.full((MAX_PLAYERS, 2), FAR), False)
         block.extend([pad] * (BLOCK - len(block)))  # uncounted frames: one compiled block size
         cols = [np.array(c) for c in zip(*block)]
-        stats = _count_block(stats, *(jnp.asarray(c, jnp.float32) for c in cols[:3]), jnp.asarray(cols[3]), edges)
+        stats = _count_block(
+            stats, *(jnp.asarray(c, jnp.float32) for c in cols[:3]), jnp.asarray(cols[3]), edges
+        )
         block.clear()
 
     for fr in frames:
         us, them = (fr.left, fr.right) if h == 0 else (fr.right, fr.left)
         if first_against < 0 and fr.score[1 - h] > 0:
             first_against = fr.time
-        block.append((sign * np.asarray(fr.ball), sign * _padded(us, path, fr.line), sign * _padded(them, path, fr.line), not fr.stopped))
+        block.append(
+            (
+                sign * np.asarray(fr.ball),
+                sign * _padded(us, path, fr.line),
+                sign * _padded(them, path, fr.line),
+                not fr.stopped,
+            )
+        )
         times.append(fr.time)
         if len(block) == BLOCK:
             flush()
@@ -76,7 +85,9 @@ def score_frames(frames, info, home: str = "left", path="<log>") -> tuple[MatchS
     if not times:
         raise LogFormatError(path, None, "no game frames (a header alone?): nothing to score")
     goals = (info.score[h], info.score[1 - h])
-    stats = dataclasses.replace(stats, goals=jnp.array(goals, jnp.int32), first_goal_against_s=jnp.float32(first_against))
+    stats = dataclasses.replace(
+        stats, goals=jnp.array(goals, jnp.int32), first_goal_against_s=jnp.float32(first_against)
+    )
     steps = np.diff(np.array(times)) if len(times) > 1 else np.array([])
     dt = float(np.median(steps[steps > 0])) if np.any(steps > 0) else 0.0
     return stats, dt

@@ -1,5 +1,5 @@
-"""rcssserver3d (SimSpark) monitor logs: one message per line, ``(<game state>)(RSG|RDS 0 1)(<scene>)``
-(docs/formats.md §1).
+"""rcssserver3d (SimSpark) monitor logs: one message per line,
+``(<game state>)(RSG|RDS 0 1)(<scene>)`` (docs/formats.md §1).
 
 The reader keeps the game state (every predicate optional, the last value kept; the play mode
 is an index into the log's own ``play_modes`` list) and, of the scene graph, only what it needs:
@@ -35,14 +35,17 @@ def _slt(node):
 def _matrix(slt, path, line):
     if len(slt) != 17:
         raise LogFormatError(path, line, f"SLT needs 16 numbers, got {len(slt) - 1}")
-    return np.array([number(v, path, line, "a matrix element") for v in slt[1:]]).reshape(4, 4).T  # column-major
+    # column-major
+    return np.array([number(v, path, line, "a matrix element") for v in slt[1:]]).reshape(4, 4).T
 
 
 def _meshes(node):
     """Every StaticMesh in ``node``'s subtree as (mesh file, materials)."""
     if node and node[0] == "nd" and len(node) > 1 and node[1] == "StaticMesh":
         load = next((x for x in node[2:] if isinstance(x, list) and x and x[0] == "load"), None)
-        mats = next((x[1:] for x in node[2:] if isinstance(x, list) and x and x[0] == "resetMaterials"), [])
+        mats = next(
+            (x[1:] for x in node[2:] if isinstance(x, list) and x and x[0] == "resetMaterials"), []
+        )
         yield (load[1] if load and len(load) > 1 else "", mats)
     for child in _children(node):
         yield from _meshes(child)
@@ -54,7 +57,8 @@ class _Scene:
     def __init__(self, nodes, path, line):
         self.size = len(nodes)
         self.ball = None  # (top-level index, matrix)
-        self.agents = {}  # top-level index -> [side, unum, torso child index, root matrix, torso matrix]
+        # top-level index -> [side, unum, torso child index, root matrix, torso matrix]
+        self.agents = {}
         for i, node in enumerate(nodes):
             if not (isinstance(node, list) and node and node[0] == "nd"):
                 raise LogFormatError(path, line, "scene node is not an (nd ...) expression")
@@ -73,11 +77,19 @@ class _Scene:
             torso = next((k for k, c in enumerate(kids) if _slt(c) is not None), None)
             if side is None or unum is None or torso is None or _slt(node) is None:
                 continue  # an agent before its init (materials "matNum matTeam")
-            self.agents[i] = [side, unum, torso, _matrix(_slt(node), path, line), _matrix(_slt(kids[torso]), path, line)]
+            self.agents[i] = [
+                side,
+                unum,
+                torso,
+                _matrix(_slt(node), path, line),
+                _matrix(_slt(kids[torso]), path, line),
+            ]
 
     def update(self, nodes, path, line):
         if len(nodes) != self.size:
-            raise LogFormatError(path, line, f"delta has {len(nodes)} scene nodes, the scene {self.size}")
+            raise LogFormatError(
+                path, line, f"delta has {len(nodes)} scene nodes, the scene {self.size}"
+            )
         if self.ball is not None:
             slt = _slt(nodes[self.ball[0]])
             if slt is not None:
@@ -96,7 +108,11 @@ class _Scene:
         return (np.nan, np.nan) if self.ball is None else tuple(self.ball[1][:2, 3])
 
     def players(self, side):
-        return {unum: tuple((root @ torso)[:2, 3]) for s, unum, _, root, torso in self.agents.values() if s == side}
+        return {
+            unum: tuple((root @ torso)[:2, 3])
+            for s, unum, _, root, torso in self.agents.values()
+            if s == side
+        }
 
 
 def read(path, info: LogInfo | None = None, rows=None):
@@ -109,14 +125,24 @@ def read(path, info: LogInfo | None = None, rows=None):
         text = text.strip()
         if not text:
             continue
-        while text.startswith("["):  # RoboViz draw-command blocks (one per draw packet) before the message
+        # RoboViz draw-command blocks (one per draw packet) before the message
+        while text.startswith("["):
             end = text.find("]")
             if end < 0:
                 raise LogFormatError(path, n, "unterminated '[' draw-command block")
-            text = text[end + 1:].lstrip()
+            text = text[end + 1 :].lstrip()
         exprs = parse(text, path, n)
-        if len(exprs) != 3 or not isinstance(exprs[0], list) or not isinstance(exprs[1], list) or exprs[1][:1] not in (["RSG"], ["RDS"]):
-            raise LogFormatError(path, n, "expected (<game state>)(RSG|RDS 0 1)(<scene>): not a SimSpark monitor log line")
+        if (
+            len(exprs) != 3
+            or not isinstance(exprs[0], list)
+            or not isinstance(exprs[1], list)
+            or exprs[1][:1] not in (["RSG"], ["RDS"])
+        ):
+            raise LogFormatError(
+                path,
+                n,
+                "expected (<game state>)(RSG|RDS 0 1)(<scene>): not a SimSpark monitor log line",
+            )
         for pred in exprs[0]:
             if not isinstance(pred, list) or not pred:
                 continue
@@ -142,8 +168,19 @@ def read(path, info: LogInfo | None = None, rows=None):
         else:
             scene.update(exprs[2], path, n)
         if not 0 <= mode < len(modes):
-            raise LogFormatError(path, n, f"play mode {mode} is not in the log's {len(modes)} play modes")
+            raise LogFormatError(
+                path, n, f"play mode {mode} is not in the log's {len(modes)} play modes"
+            )
         left, right = scene.players("left"), scene.players("right")
-        frame = LogFrame(n, time, modes[mode], modes[mode] in STOPPED, tuple(score), scene.ball_xy(), positions(left), positions(right))
+        frame = LogFrame(
+            n,
+            time,
+            modes[mode],
+            modes[mode] in STOPPED,
+            tuple(score),
+            scene.ball_xy(),
+            positions(left),
+            positions(right),
+        )
         info.saw(frame, left, right)
         yield frame

@@ -53,7 +53,7 @@ def match_logs(paths, warn):
 
 
 def _kind(path: Path) -> str:
-    """"zip", "tar" or "log" (anything else: the log reader says what is wrong with it)."""
+    """ "zip", "tar" or "log" (anything else: the log reader says what is wrong with it)."""
     name = path.name.lower()
     if name.endswith(".zip"):
         return "zip"
@@ -159,14 +159,20 @@ def _archive(path: Path, kind: str, warn):
                         name = f"{path}:{info.filename}"
                         if info.is_dir():
                             continue
-                        kind_bits = stat.S_IFMT(info.external_attr >> 16)  # Unix file type, 0 when not recorded
-                        why = "not a regular file" if kind_bits not in (0, stat.S_IFREG) else _unusable(info.filename)
+                        # Unix file type, 0 when not recorded
+                        kind_bits = stat.S_IFMT(info.external_attr >> 16)
+                        why = (
+                            "not a regular file"
+                            if kind_bits not in (0, stat.S_IFREG)
+                            else _unusable(info.filename)
+                        )
                         if why:
                             warn(f"{name}: skipped, {why}")
                             continue
                         try:
                             member = zf.open(info)
-                        except (RuntimeError, NotImplementedError, zipfile.BadZipFile) as e:  # encrypted, unknown method
+                        # encrypted, unknown method
+                        except (RuntimeError, NotImplementedError, zipfile.BadZipFile) as e:
                             warn(f"{name}: skipped, {e}")
                             continue
                         yield from _member(name, member)

@@ -1,4 +1,5 @@
-"""The paper's benchmark protocol (section 5.3, Tables 10-14): does the evolved strategy defend better?
+"""The paper's benchmark protocol (section 5.3, Tables 10-14): does the evolved strategy defend
+better?
 
 Three variants of the home team, KKRandom (a new random strategy each match), KKBase (the seed
 X_seed) and KKEvolved (a strategy file), play the same matches against each opponent: match i
@@ -10,11 +11,11 @@ two-sample Welch test is reported beside it). The keys are a stream of their own
 benchmark match is one the EA saw: it is a re-evaluation on fresh matches, free of the winner's
 curse of the EA's best-so-far.
 
-The three teams' matches against one opponent are one batched rollout (``evaluation.batching.play_batches``).
-Given a ``progress_dir``, each opponent's per-match measures are kept there as soon as they are
-played, so a benchmark stopped by a crash or a kill and started again goes on from the
-opponents it finished (an opponent played for another strategy or other settings is played
-again).
+The three teams' matches against one opponent are one batched rollout
+(``evaluation.batching.play_batches``). Given a ``progress_dir``, each opponent's per-match measures
+are kept there as soon as they are played, so a benchmark stopped by a crash or a kill and started
+again goes on from the opponents it finished (an opponent played for another strategy or other
+settings is played again).
 """
 
 from __future__ import annotations
@@ -57,20 +58,39 @@ def match_keys(seed: int, opponent: str, matches: int):
     return rollout.match_keys(seed, BENCHMARK_STREAM, team_index(opponent), jnp.arange(matches))
 
 
-def play_opponent(engine, opponent: str, strategy, matches: int, seconds: float, seed: int,
-                  params: FitnessParams, batch_size: int = 0, on_batch=None):
+def play_opponent(
+    engine,
+    opponent: str,
+    strategy,
+    matches: int,
+    seconds: float,
+    seed: int,
+    params: FitnessParams,
+    batch_size: int = 0,
+    on_batch=None,
+):
     """KKRandom, KKBase and KKEvolved (``strategy``, a ``teams.strategy.Strategy``: its team's
     random draws, its seed and its vector) against ``opponent`` on the same
     ``matches`` keys, as one batched rollout. Returns ({team: {measure: (matches,)}}, play s)."""
     keys = match_keys(seed, opponent, matches)
-    params_per_team = [home_side(spec, keys, strategy.x, strategy.team)[1] for spec in HOME_TEAMS.values()]
+    params_per_team = [
+        home_side(spec, keys, strategy.x, strategy.team)[1] for spec in HOME_TEAMS.values()
+    ]
     stats, _, play_s = play_batches(
-        engine, strategy.team, get_team(opponent), jnp.concatenate(params_per_team), (),
-        jnp.concatenate([keys] * len(HOME_TEAMS)), seconds, batch_size, on_batch=on_batch,
+        engine,
+        strategy.team,
+        get_team(opponent),
+        jnp.concatenate(params_per_team),
+        (),
+        jnp.concatenate([keys] * len(HOME_TEAMS)),
+        seconds,
+        batch_size,
+        on_batch=on_batch,
     )
     values = per_match(stats, params)
     samples = {
-        team: {m: v[i * matches:(i + 1) * matches] for m, v in values.items()} for i, team in enumerate(HOME_TEAMS)
+        team: {m: v[i * matches : (i + 1) * matches] for m, v in values.items()}
+        for i, team in enumerate(HOME_TEAMS)
     }
     return samples, play_s
 
@@ -85,7 +105,11 @@ def summarise(samples: dict, confidence: float, alpha: float) -> dict:
         row["goals_against_total"] = int(s["goals_against"].sum())
         row["matches_with_goal_against"] = int(np.sum(~np.isnan(s["first_goal_against_s"])))
         teams[team] = row
-    comparisons = [comparison(a, b, m, samples[a][m], samples[b][m], confidence, alpha) for a, b in COMPARISONS for m in TESTED]
+    comparisons = [
+        comparison(a, b, m, samples[a][m], samples[b][m], confidence, alpha)
+        for a, b in COMPARISONS
+        for m in TESTED
+    ]
     return {"teams": teams, "comparisons": comparisons}
 
 
@@ -106,7 +130,9 @@ def holm_correct(tables: list[dict], alpha: float) -> list[dict]:
     ``significant``: p_holm < ``alpha``. The paired test decides, since the home teams play
     the same seeds; the correction keeps the chance of any false "significant" in the run at
     most alpha. Returns new dicts; the input is not changed."""
-    adjusted = iter(significance.holm([c["paired"]["p"] for t in tables for c in t["comparisons"]]).tolist())
+    adjusted = iter(
+        significance.holm([c["paired"]["p"] for t in tables for c in t["comparisons"]]).tolist()
+    )
     out = []
     for t in tables:
         comparisons = []
@@ -121,13 +147,29 @@ def opponent_plan(cfg: BenchmarkConfig) -> list[tuple[str, int]]:
     """(opponent, matches per home team), the training opponent first (Tables 10-11), the rest
     in the config's order (Tables 12-14)."""
     order = sorted(cfg.opponents, key=lambda o: o != cfg.training_opponent)
-    return [(o, (cfg.training_matches or cfg.matches) if o == cfg.training_opponent else cfg.matches) for o in order]
+    return [
+        (o, (cfg.training_matches or cfg.matches) if o == cfg.training_opponent else cfg.matches)
+        for o in order
+    ]
 
 
-def _identity(engine, strategy, opponent: str, matches: int, seconds: float, seed: int, params: FitnessParams) -> str:
+def _identity(
+    engine, strategy, opponent: str, matches: int, seconds: float, seed: int, params: FitnessParams
+) -> str:
     """A digest of everything that decides one opponent's benchmark matches."""
-    return files.identity(strategy.x, [strategy.team.name, opponent, matches, seconds, seed, repr(params), repr(engine.params),
-                                         list(MEASURES)])
+    return files.identity(
+        strategy.x,
+        [
+            strategy.team.name,
+            opponent,
+            matches,
+            seconds,
+            seed,
+            repr(params),
+            repr(engine.params),
+            list(MEASURES),
+        ],
+    )
 
 
 def _kept(path: Path, identity: str):
@@ -137,13 +179,23 @@ def _kept(path: Path, identity: str):
         saved = files.kept(path, identity)
         if saved is None:
             return None
-        return {t: {m: np.asarray(v, np.float64) for m, v in s.items()} for t, s in saved["samples"].items()}, saved["play_seconds"]
+        return {
+            t: {m: np.asarray(v, np.float64) for m, v in s.items()}
+            for t, s in saved["samples"].items()
+        }, saved["play_seconds"]
     except (ValueError, KeyError, TypeError, AttributeError):
         return None
 
 
-def run(engine, strategy, cfg: BenchmarkConfig, params: FitnessParams, progress=None, progress_dir: Path | None = None,
-        on_kept=None) -> dict:
+def run(
+    engine,
+    strategy,
+    cfg: BenchmarkConfig,
+    params: FitnessParams,
+    progress=None,
+    progress_dir: Path | None = None,
+    on_kept=None,
+) -> dict:
     """The whole protocol, then (``cfg.styles``) the generalisation benchmark
     (``studies.generalisation``). ``progress(label)`` gives an ``on_batch`` callback per
     opponent; ``progress_dir`` keeps each opponent's measures once played and takes back those
@@ -155,25 +207,64 @@ def run(engine, strategy, cfg: BenchmarkConfig, params: FitnessParams, progress=
     for i, (opponent, matches) in enumerate(opponent_plan(cfg)):
         path = None if progress_dir is None else Path(progress_dir) / f"opponent-{i}.json"
         identity = _identity(engine, strategy, opponent, matches, cfg.seconds, cfg.seed, params)
-        s, play_s, was_kept = _played(path, identity, lambda o=opponent, m=matches: play_opponent(
-            engine, o, strategy, m, cfg.seconds, cfg.seed, params, cfg.batch_size, progress(o) if progress else None))
+        s, play_s, was_kept = _played(
+            path,
+            identity,
+            lambda o=opponent, m=matches: play_opponent(
+                engine,
+                o,
+                strategy,
+                m,
+                cfg.seconds,
+                cfg.seed,
+                params,
+                cfg.batch_size,
+                progress(o) if progress else None,
+            ),
+        )
         if was_kept and on_kept is not None:
             on_kept(opponent)
         samples[opponent] = s
         play_total += play_s
-        tables.append({"opponent": opponent, "training": opponent == cfg.training_opponent, "matches": matches,
-                       **summarise(s, cfg.confidence, cfg.alpha)})
+        tables.append(
+            {
+                "opponent": opponent,
+                "training": opponent == cfg.training_opponent,
+                "matches": matches,
+                **summarise(s, cfg.confidence, cfg.alpha),
+            }
+        )
     result = {"tables": holm_correct(tables, cfg.alpha), "samples": samples}
     if cfg.styles:
         from feaso_jax.studies import generalisation
 
         styles = generalisation.draw_styles(cfg.seed, cfg.styles)
         path = None if progress_dir is None else Path(progress_dir) / "styles.json"
-        identity = _identity(engine, strategy, f"styles {cfg.styles}", cfg.style_matches, cfg.seconds, cfg.seed, params)
+        identity = _identity(
+            engine,
+            strategy,
+            f"styles {cfg.styles}",
+            cfg.style_matches,
+            cfg.seconds,
+            cfg.seed,
+            params,
+        )
         label = f"{cfg.styles} styles"
-        s, play_s, was_kept = _played(path, identity, lambda: generalisation.play(
-            engine, strategy, styles, cfg.style_matches, cfg.seconds, cfg.seed, params, cfg.batch_size,
-            progress(label) if progress else None))
+        s, play_s, was_kept = _played(
+            path,
+            identity,
+            lambda: generalisation.play(
+                engine,
+                strategy,
+                styles,
+                cfg.style_matches,
+                cfg.seconds,
+                cfg.seed,
+                params,
+                cfg.batch_size,
+                progress(label) if progress else None,
+            ),
+        )
         if was_kept and on_kept is not None:
             on_kept(label)
         play_total += play_s
@@ -190,6 +281,14 @@ def _played(path: Path | None, identity: str, play):
         return (*kept, True)
     s, play_s = play()
     if path is not None:  # NaN first-goal times (no goal) kept as such
-        files.keep(path, identity, {"play_seconds": play_s, "samples": {t: {m: np.asarray(v).tolist() for m, v in x.items()}
-                                                                             for t, x in s.items()}})
+        files.keep(
+            path,
+            identity,
+            {
+                "play_seconds": play_s,
+                "samples": {
+                    t: {m: np.asarray(v).tolist() for m, v in x.items()} for t, x in s.items()
+                },
+            },
+        )
     return s, play_s, False

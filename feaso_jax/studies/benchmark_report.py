@@ -38,13 +38,19 @@ PERCENT = {"possession_against"}
 
 
 def _num(x, digits=2):
-    return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.{digits}f}"
+    return (
+        "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.{digits}f}"
+    )
 
 
 def _cell(s: dict, scale=1.0, digits=2) -> str:
     if s["n"] == 0:
         return "–"
-    ci = "" if not math.isfinite(s["low"]) else f" [{_num(scale * s['low'], digits)}, {_num(scale * s['high'], digits)}]"
+    ci = (
+        ""
+        if not math.isfinite(s["low"])
+        else f" [{_num(scale * s['low'], digits)}, {_num(scale * s['high'], digits)}]"
+    )
     return f"{_num(scale * s['mean'], digits)}{ci}"
 
 
@@ -64,17 +70,31 @@ def markdown(result: dict) -> str:
     out = [
         f"# Benchmark of {result['strategy_path']}",
         "",
-        f"{cfg['seconds']:g} s matches on {result['device']}; means per match with {conf} % confidence intervals; "
-        f"the three home teams play the same match seeds (seed {cfg['seed']}). "
-        f"Tests are two-sided; 'significant' is the paired t-test's Holm-corrected p < {cfg['alpha']:g}.",
+        f"{cfg['seconds']:g} s matches on {result['device']}; means per match with {conf} % "
+        "confidence intervals; the three home teams play the same match seeds (seed "
+        f"{cfg['seed']}). Tests are two-sided; 'significant' is the paired t-test's Holm-corrected "
+        f"p < {cfg['alpha']:g}.",
     ]
     for t in result["tables"]:
-        role = "the training opponent (Tables 10-11)" if t["training"] else "another opponent (Tables 12-14)"
+        role = (
+            "the training opponent (Tables 10-11)"
+            if t["training"]
+            else "another opponent (Tables 12-14)"
+        )
         out += ["", f"## {t['opponent']}: {role}, {t['matches']} matches per team", ""]
-        out += ["| performance measure | " + " | ".join(HOME_TEAMS) + " |", "| --- |" + " --- |" * len(HOME_TEAMS)]
-        out.append("| goals against (total) | " + " | ".join(str(t["teams"][h]["goals_against_total"]) for h in HOME_TEAMS) + " |")
+        out += [
+            "| performance measure | " + " | ".join(HOME_TEAMS) + " |",
+            "| --- |" + " --- |" * len(HOME_TEAMS),
+        ]
+        out.append(
+            "| goals against (total) | "
+            + " | ".join(str(t["teams"][h]["goals_against_total"]) for h in HOME_TEAMS)
+            + " |"
+        )
         for m in MEASURES:
-            scale, digits = (100.0, 1) if m in PERCENT else (1.0, 1 if m == "first_goal_against_s" else 3)
+            scale, digits = (
+                (100.0, 1) if m in PERCENT else (1.0, 1 if m == "first_goal_against_s" else 3)
+            )
             cells = []
             for h in HOME_TEAMS:
                 c = _cell(t["teams"][h][m], scale, digits)
@@ -82,18 +102,30 @@ def markdown(result: dict) -> str:
                     c += f" (in {t['teams'][h]['matches_with_goal_against']})"
                 cells.append(c)
             out.append(f"| {ROW_LABELS[m]} | " + " | ".join(cells) + " |")
-        out += ["", "| comparison | measure | difference [CI] | Welch t-test | paired t-test | Holm p | Cohen's d | paired d_z "
-                "| matches needed | significant |", "|" + " --- |" * 10]
+        out += [
+            "",
+            "| comparison | measure | difference [CI] | Welch t-test | paired t-test | Holm p | "
+            "Cohen's d | paired d_z | matches needed | significant |",
+            "|" + " --- |" * 10,
+        ]
         for c in t["comparisons"]:
-            diff = f"{_num(c['mean_difference'], 3)} [{_num(c['difference_low'], 3)}, {_num(c['difference_high'], 3)}]"
-            out.append(
-                f"| {c['a']} vs {c['b']} | {c['measure'].replace('_', ' ')} | {diff} | p = {format_p(c['welch']['p'])} "
-                f"| p = {format_p(c['paired']['p'])} | p = {format_p(c['p_holm'])} | {_num(c['cohens_d'])} | {_num(c['paired_d'])} "
-                f"| {format_needed(c['matches_needed'])} | {'yes' if c['significant'] else 'no'} |"
+            diff = (
+                f"{_num(c['mean_difference'], 3)} [{_num(c['difference_low'], 3)}, "
+                f"{_num(c['difference_high'], 3)}]"
             )
-        out += ["", f"Holm p: the paired p after Holm-Bonferroni step-down correction over all {tests} paired tests of this "
-                f"benchmark (every opponent, comparison and measure). Matches needed: paired matches per team at which a paired t-test at "
-                f"{cfg['alpha']:g} sees the observed difference with power {POWER:g}."]
+            out.append(
+                f"| {c['a']} vs {c['b']} | {c['measure'].replace('_', ' ')} | {diff} | p = "
+                f"{format_p(c['welch']['p'])} | p = {format_p(c['paired']['p'])} | p = "
+                f"{format_p(c['p_holm'])} | {_num(c['cohens_d'])} | {_num(c['paired_d'])} | "
+                f"{format_needed(c['matches_needed'])} | {'yes' if c['significant'] else 'no'} |"
+            )
+        out += [
+            "",
+            f"Holm p: the paired p after Holm-Bonferroni step-down correction over all {tests} "
+            "paired tests of this benchmark (every opponent, comparison and measure). Matches "
+            f"needed: paired matches per team at which a paired t-test at {cfg['alpha']:g} sees "
+            f"the observed difference with power {POWER:g}.",
+        ]
         out += _trade_off(t)
     if "generalisation" in result:
         from feaso_jax.studies.generalisation import markdown as styles_markdown
@@ -106,12 +138,22 @@ def _trade_off(table: dict) -> list[str]:
     """A line where KKEvolved concedes significantly fewer goals than KKBase and also scores
     significantly fewer: the defence was bought with attack."""
     c = {(x["a"], x["b"], x["measure"]): x for x in table["comparisons"]}
-    against, scored = c.get(("KKEvolved", "KKBase", "goals_against")), c.get(("KKEvolved", "KKBase", "goals_for"))
+    against, scored = (
+        c.get(("KKEvolved", "KKBase", "goals_against")),
+        c.get(("KKEvolved", "KKBase", "goals_for")),
+    )
     if against and scored and scored["significant"] and scored["mean_difference"] < 0:
-        how = "concedes fewer goals but " if against["significant"] and against["mean_difference"] < 0 else ""
-        return ["", f"Against {table['opponent']} KKEvolved {how}scores fewer goals than KKBase "
-                f"({_num(scored['mean_difference'], 3)} per match, Holm p = {format_p(scored['p_holm'])}): its defence costs "
-                "it attack."]
+        how = (
+            "concedes fewer goals but "
+            if against["significant"] and against["mean_difference"] < 0
+            else ""
+        )
+        return [
+            "",
+            f"Against {table['opponent']} KKEvolved {how}scores fewer goals than KKBase "
+            f"({_num(scored['mean_difference'], 3)} per match, Holm p = "
+            f"{format_p(scored['p_holm'])}): its defence costs it attack.",
+        ]
     return []
 
 
@@ -122,26 +164,71 @@ def styles_csv(summary: dict) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     names = list(STYLES.space.names)
-    w.writerow(["style", *names, "kkbase_goals_against", "evolved_goals_against", "difference", "low", "high", "p", "p_holm",
-                "verdict", "kkbase_goals_for", "evolved_goals_for"])
+    w.writerow(
+        [
+            "style",
+            *names,
+            "kkbase_goals_against",
+            "evolved_goals_against",
+            "difference",
+            "low",
+            "high",
+            "p",
+            "p_holm",
+            "verdict",
+            "kkbase_goals_for",
+            "evolved_goals_for",
+        ]
+    )
     for j, r in enumerate(summary["per_style"]):
         ga, gf = r["goals_against"], r["goals_for"]
-        w.writerow([j, *(r["style"][n] for n in names), _csv(ga["kkbase"]), _csv(ga["evolved"]), _csv(ga["mean_difference"]),
-                    _csv(ga["difference_low"]), _csv(ga["difference_high"]), _csv(ga["paired"]["p"]), _csv(r["p_holm"]),
-                    r["verdict"], _csv(gf["kkbase"]), _csv(gf["evolved"])])
+        w.writerow(
+            [
+                j,
+                *(r["style"][n] for n in names),
+                _csv(ga["kkbase"]),
+                _csv(ga["evolved"]),
+                _csv(ga["mean_difference"]),
+                _csv(ga["difference_low"]),
+                _csv(ga["difference_high"]),
+                _csv(ga["paired"]["p"]),
+                _csv(r["p_holm"]),
+                r["verdict"],
+                _csv(gf["kkbase"]),
+                _csv(gf["evolved"]),
+            ]
+        )
     return buf.getvalue()
 
 
 def summary_csv(result: dict) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["opponent", "training", "team", "matches", "goals_against_total", "matches_with_goal_against"]
-               + [f"{m}_{k}" for m in MEASURES for k in ("mean", "low", "high")])
+    w.writerow(
+        [
+            "opponent",
+            "training",
+            "team",
+            "matches",
+            "goals_against_total",
+            "matches_with_goal_against",
+        ]
+        + [f"{m}_{k}" for m in MEASURES for k in ("mean", "low", "high")]
+    )
     for t in result["tables"]:
         for h in HOME_TEAMS:
             r = t["teams"][h]
-            w.writerow([t["opponent"], int(t["training"]), h, t["matches"], r["goals_against_total"], r["matches_with_goal_against"]]
-                       + [_csv(r[m][k]) for m in MEASURES for k in ("mean", "low", "high")])
+            w.writerow(
+                [
+                    t["opponent"],
+                    int(t["training"]),
+                    h,
+                    t["matches"],
+                    r["goals_against_total"],
+                    r["matches_with_goal_against"],
+                ]
+                + [_csv(r[m][k]) for m in MEASURES for k in ("mean", "low", "high")]
+            )
     return buf.getvalue()
 
 
@@ -180,4 +267,3 @@ def write(out: Path, result: dict) -> Path:
     if style_samples is not None:
         result["style_samples"] = style_samples
     return out
-

@@ -27,8 +27,10 @@ def per_match(stats, params: FitnessParams = FitnessParams()) -> dict[str, np.nd
     """The statistics compared, per match: both teams' goals, kicks, passes, falls and restarts
     awarded, the home possession fraction and the fitness."""
     terms = fitness_terms(stats, params)
-    out = {"fitness": np.asarray(fitness_total(terms), np.float64),
-           "possession_home": np.asarray(terms["possession"], np.float64)}
+    out = {
+        "fitness": np.asarray(fitness_total(terms), np.float64),
+        "possession_home": np.asarray(terms["possession"], np.float64),
+    }
     for name in ("goals", "kicks", "passes", "falls", "kick_ins", "corners", "goal_kicks"):
         v = np.asarray(getattr(stats, name), np.float64)
         out[f"{name}_home"], out[f"{name}_opponent"] = v[:, 0], v[:, 1]
@@ -40,7 +42,9 @@ def play(engine, opponent: str, matches: int, seconds: float, seed: int, batch_s
     (per-match statistics, seconds of play after the compile)."""
     keys = rollout.match_keys(seed, EQUIVALENCE_STREAM, np.arange(matches))
     home, hp = home_side("base", keys)
-    stats, _, play_s = play_batches(engine, home, get_team(opponent), hp, (), keys, seconds, batch_size)
+    stats, _, play_s = play_batches(
+        engine, home, get_team(opponent), hp, (), keys, seconds, batch_size
+    )
     return per_match(stats), play_s
 
 
@@ -51,8 +55,18 @@ def compare(a: dict, b: dict, alpha: float = 0.01) -> dict:
     rows = {}
     for name in a:
         c = significance.compare(b[name], a[name])
-        rows[name] = {"a": float(np.mean(a[name])), "b": float(np.mean(b[name])), "difference": c["mean_difference"],
-                      "low": c["difference_low"], "high": c["difference_high"], "p": c["paired"]["p"]}
+        rows[name] = {
+            "a": float(np.mean(a[name])),
+            "b": float(np.mean(b[name])),
+            "difference": c["mean_difference"],
+            "low": c["difference_low"],
+            "high": c["difference_high"],
+            "p": c["paired"]["p"],
+        }
     for row, p in zip(rows.values(), significance.holm([r["p"] for r in rows.values()])):
         row["p_holm"] = float(p)
-    return {"statistics": rows, "alpha": alpha, "same": all(not (r["p_holm"] < alpha) for r in rows.values())}
+    return {
+        "statistics": rows,
+        "alpha": alpha,
+        "same": all(not (r["p_holm"] < alpha) for r in rows.values()),
+    }

@@ -1,10 +1,10 @@
-"""One EA run played to its end in a run directory (``feaso evolve``): the initial population,
-or the restore of the newest good checkpoint; after every generation a checkpoint, history.csv,
-best.json and a line of metrics.jsonl; then, for a config with a ``[race]``, the final race of
-the run's best candidates and the seed on fresh matches (``studies.race``), whose winner is
-best.json, or for a multi-objective run its front re-measured on fresh matches and the pick
-(``studies.front``); and the run's figures. Under ``jax.distributed`` every process plays every match and
-the primary alone writes.
+"""One EA run played to its end in a run directory (``feaso evolve``): the initial population, or
+the restore of the newest good checkpoint; after every generation a checkpoint, history.csv,
+best.json and a line of metrics.jsonl; then, for a config with a ``[race]``, the final race of the
+run's best candidates and the seed on fresh matches (``studies.race``), whose winner is best.json,
+or for a multi-objective run its front re-measured on fresh matches and the pick
+(``studies.front``); and the run's figures. Under ``jax.distributed`` every process plays every
+match and the primary alone writes.
 
 The caller owns the presentation: ``Hooks`` receive the status lines, each generation's metrics
 row, the race's rounds, and are asked between generations whether to stop (by raising).
@@ -46,7 +46,8 @@ class Hooks:
     warn: Callable[[str], None] = _quiet  # a warning (a damaged checkpoint set aside)
     generation: Callable[[dict], None] = _quiet  # a generation's metrics row, after its checkpoint
     race_round: Callable[[int, int, int], None] = _quiet  # (round, contestants, matches each)
-    front: Callable[[int, int], None] = _quiet  # (contestant, contestants) of the front race, before it plays
+    # (contestant, contestants) of the front race, before it plays
+    front: Callable[[int, int], None] = _quiet
     between: Callable[[], None] = _quiet  # between generations and before the race: raise to stop
 
 
@@ -54,20 +55,36 @@ def front_line(front) -> dict:
     """The front's pick and hypervolume in one flat record (the last line of a multi-objective
     ``feaso evolve``)."""
     pick = front["contestants"][front["pick"]["index"]]
-    out = {"picked": front["pick"]["name"], "rule": front["pick"]["rule"], "front": len(front["hypervolume"]["front"]),
-           "hypervolume": front["hypervolume"]["value"], "matches": pick["measures"]["goals_against"]["n"]}
+    out = {
+        "picked": front["pick"]["name"],
+        "rule": front["pick"]["rule"],
+        "front": len(front["hypervolume"]["front"]),
+        "hypervolume": front["hypervolume"]["value"],
+        "matches": pick["measures"]["goals_against"]["n"],
+    }
     for m in ("goals_against", "goals_for", "goal_difference"):
-        out[m], out[f"kkbase_{m}"] = pick["measures"][m]["mean"], front["contestants"][0]["measures"][m]["mean"]
+        out[m], out[f"kkbase_{m}"] = (
+            pick["measures"][m]["mean"],
+            front["contestants"][0]["measures"][m]["mean"],
+        )
     return out
 
 
 def race_line(race) -> dict:
     """The race's result in one flat record (the last line of ``feaso evolve``)."""
     f, g = race["confirmation"]["fitness"], race["confirmation"]["goals_against"]
-    return {"winner": race["winner"]["name"], "matches": f["winner"]["n"], "fitness": f["winner"]["mean"],
-            "kkbase_fitness": f["kkbase"]["mean"], "difference": f["mean_difference"], "low": f["difference_low"],
-            "high": f["difference_high"], "p": f["paired"]["p"], "goals_against": g["winner"]["mean"],
-            "kkbase_goals_against": g["kkbase"]["mean"]}
+    return {
+        "winner": race["winner"]["name"],
+        "matches": f["winner"]["n"],
+        "fitness": f["winner"]["mean"],
+        "kkbase_fitness": f["kkbase"]["mean"],
+        "difference": f["mean_difference"],
+        "low": f["difference_low"],
+        "high": f["difference_high"],
+        "p": f["paired"]["p"],
+        "goals_against": g["winner"]["mean"],
+        "kkbase_goals_against": g["kkbase"]["mean"],
+    }
 
 
 def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> dict:
@@ -76,17 +93,25 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
     copy), "race": the race record or None, "plots": the figures written (primary only)}."""
     primary = distributed.is_primary()
     mesh = match_mesh()
-    arena = make_arena(engine_for(cfg.evaluation), cfg.evaluation, mesh, archive=cfg.adversary.columns)
+    arena = make_arena(
+        engine_for(cfg.evaluation), cfg.evaluation, mesh, archive=cfg.adversary.columns
+    )
     run = Run(cfg, seed, distributed.replicate(jax.random.PRNGKey(seed), mesh))
     per_gen = run.matches_per_generation
-    where = f"{jax.devices()[0].device_kind} x {arena.devices}" + (f" over {jax.process_count()} processes" if jax.process_count() > 1 else "")
+    where = f"{jax.devices()[0].device_kind} x {arena.devices}" + (
+        f" over {jax.process_count()} processes" if jax.process_count() > 1 else ""
+    )
 
     def header():  # said once the run is known to go on: a refused resume is one error line
-        hooks.say(f"{cfg.ea.algorithm} on {where}: {cfg.ea.generations} generations of {per_gen} matches of "
-                  f"{cfg.evaluation.match_seconds:g} s, run dir {out}")
+        hooks.say(
+            f"{cfg.ea.algorithm} on {where}: {cfg.ea.generations} generations of {per_gen} matches "
+            f"of {cfg.evaluation.match_seconds:g} s, run dir {out}"
+        )
         if arena.reference is not None:
-            hooks.say("KKBase's reference fitness per match (the tail counts from it): "
-                      + ", ".join(f"{n} {x:.3f}" for n, x in zip(arena.opponent_names, arena.reference)))
+            hooks.say(
+                "KKBase's reference fitness per match (the tail counts from it): "
+                + ", ".join(f"{n} {x:.3f}" for n, x in zip(arena.opponent_names, arena.reference))
+            )
 
     rate = Rate()
 
@@ -113,18 +138,21 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
         header()
         run.state = distributed.replicate(local, mesh)
         if primary:
-            run_mod.write_progress(out, local, arena.home)  # the outputs of the state resumed from, whatever a crash left
+            # the outputs of the state resumed from, whatever a crash left
+            run_mod.write_progress(out, local, arena.home)
             run_mod.resume_metrics(out, local)
         hooks.say(f"resumed at generation {int(local.generation)}")
     else:
         if resume and primary:
-            run_mod.resume_metrics(out)  # no checkpoint survived: the lines of the attempt before go
+            # no checkpoint survived: the lines of the attempt before go
+            run_mod.resume_metrics(out)
         header()
         hooks.say("compiling and playing the initial population ...")
         advance([run], arena)
         local = checkpoint(run.state)
         report(local)
-    rate.update(int(local.generation) * per_gen, 0)  # rates from the end of the initial population (or the restore)
+    # rates from the end of the initial population (or the restore)
+    rate.update(int(local.generation) * per_gen, 0)
     while int(local.generation) < cfg.ea.generations:
         hooks.between()
         advance([run], arena)
@@ -137,15 +165,36 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
     objectives = objectives_of(cfg)
     if objectives:  # a front: every member of it re-measured
         strategies, names = front_mod.contestants(local, arena.home.space, objectives)
-        hooks.say(f"front of {len(names) - 1} strategies and KKBase on {cfg.race.confirm_matches} fresh matches each per opponent ...")
-        front = front_mod.race_front(arena, strategies, names, objectives, cfg.race.confirm_matches, seed, params,
-                                     progress=Path(out) / run_mod.FRONT_PROGRESS, writes=primary,
-                                     on_contestant=hooks.front)
+        hooks.say(
+            f"front of {len(names) - 1} strategies and KKBase on {cfg.race.confirm_matches} fresh "
+            "matches each per opponent ..."
+        )
+        front = front_mod.race_front(
+            arena,
+            strategies,
+            names,
+            objectives,
+            cfg.race.confirm_matches,
+            seed,
+            params,
+            progress=Path(out) / run_mod.FRONT_PROGRESS,
+            writes=primary,
+            on_contestant=hooks.front,
+        )
     elif cfg.race.candidates:
         strategies, names = race_mod.run_contestants(*optimizer_of(cfg), local, cfg.race.candidates)
         hooks.say(f"race of {len(names)} candidates (KKBase among them) on fresh matches ...")
-        race = race_mod.race(arena, strategies, names, cfg.race, seed, params,
-                             on_round=hooks.race_round, progress=Path(out) / run_mod.RACE_PROGRESS, writes=primary)
+        race = race_mod.race(
+            arena,
+            strategies,
+            names,
+            cfg.race,
+            seed,
+            params,
+            on_round=hooks.race_round,
+            progress=Path(out) / run_mod.RACE_PROGRESS,
+            writes=primary,
+        )
     check = None
     if cfg.adversary.population:
         hooks.say("KKBase against the adversary's archive and fresh styles ...")
@@ -158,9 +207,23 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
             run_mod.write_front(out, front, arena.home)
         if check is not None:
             run_mod.write_adversary(out, check)
-        plots = optional(run_figures, local, Path(out) / "plots", race, arena.home, check,
-                         None if front is None else front["pick"]["strategy"]) or []
-        drawn = optional(front_mod.figure, front, Path(out) / "plots" / "front.png") if front is not None else None
+        plots = (
+            optional(
+                run_figures,
+                local,
+                Path(out) / "plots",
+                race,
+                arena.home,
+                check,
+                None if front is None else front["pick"]["strategy"],
+            )
+            or []
+        )
+        drawn = (
+            optional(front_mod.figure, front, Path(out) / "plots" / "front.png")
+            if front is not None
+            else None
+        )
         plots += [drawn] if drawn is not None else []
     return {"state": local, "race": race, "adversary": check, "front": front, "plots": plots}
 

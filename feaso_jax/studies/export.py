@@ -38,10 +38,12 @@ FORMATS = ("paramfile", "formation", "librcsc", "python", "c")
 MIN_STEP, MAX_STEP = 0.05, 2 * FIELD.half_length
 """The finest and the coarsest grid of ``formation_csv``, m (0.05 m: 601 x 401 rows)."""
 
-FRAME = (f"metres in the team's own frame: own goal at x = -{FIELD.half_length:g} (its centre (-{FIELD.half_length:g}, 0)), "
-         "attacking toward +x, "
-         f"+y to the team's left; field x in [-{FIELD.half_length:g}, {FIELD.half_length:g}], "
-         f"y in [-{FIELD.half_width:g}, {FIELD.half_width:g}]")
+FRAME = (
+    f"metres in the team's own frame: own goal at x = -{FIELD.half_length:g} (its centre "
+    f"(-{FIELD.half_length:g}, 0)), attacking toward +x, +y to the team's left; field x in "
+    f"[-{FIELD.half_length:g}, {FIELD.half_length:g}], y in [-{FIELD.half_width:g}, "
+    f"{FIELD.half_width:g}]"
+)
 """The coordinate convention every export states (docs/teams.md, its own frame)."""
 TARGET_MARGIN = 0.5
 """The engine clips every target to the field grown by this much, m (``engine.rollout``'s
@@ -79,7 +81,10 @@ def paramfile(strategy: Strategy, source: str | None = None) -> str:
         f"# {FRAME}",
         "# parameter: unit, bounds [lower, upper]",
     ]
-    lines += [f"#   {n}: {u}, [{lo:g}, {hi:g}]" for n, u, lo, hi in zip(space.names, space.units, space.lower, space.upper)]
+    lines += [
+        f"#   {n}: {u}, [{lo:g}, {hi:g}]"
+        for n, u, lo, hi in zip(space.names, space.units, space.lower, space.upper)
+    ]
     lines += [f"{n}\t{_number(v)}" for n, v in zip(space.names, np.asarray(strategy.x).tolist())]
     return "\n".join(lines) + "\n"
 
@@ -97,7 +102,9 @@ def ball_grid(step: float = 1.0) -> np.ndarray:
     """The ball positions of ``formation_csv`` (rows, 2): x slowest, from (-15, -10) to (15, 10)
     in steps of ``step`` m, the field's edges and corners included."""
     if not (math.isfinite(step) and MIN_STEP <= step <= MAX_STEP):
-        raise UserError(f"the grid step must be a number of metres in [{MIN_STEP:g}, {MAX_STEP:g}], got {step}")
+        raise UserError(
+            f"the grid step must be a number of metres in [{MIN_STEP:g}, {MAX_STEP:g}], got {step}"
+        )
     xs, ys = _grid(FIELD.half_length, step), _grid(FIELD.half_width, step)
     return np.array([(x, y) for x in xs for y in ys], np.float64)
 
@@ -112,7 +119,9 @@ def formation_targets_on(strategy: Strategy, balls) -> np.ndarray:
     from feaso_jax.engine.policy import formation_targets
 
     team, x = strategy.team, jnp.asarray(strategy.x, jnp.float32)
-    play = jax.jit(jax.vmap(lambda b: clip_to_field(formation_targets(team, x, b), margin=TARGET_MARGIN)))
+    play = jax.jit(
+        jax.vmap(lambda b: clip_to_field(formation_targets(team, x, b), margin=TARGET_MARGIN))
+    )
     return np.asarray(play(jnp.asarray(balls, jnp.float32)))
 
 
@@ -132,8 +141,9 @@ def formation_csv(strategy: Strategy, step: float = 1.0, source: str | None = No
     balls = ball_grid(step)
     team, targets = strategy.team, formation_targets_on(strategy, balls)
     lines = [
-        f"# feaso_jax {_version()}: formation of team {team.name} (strategy: {_source(strategy, source)}), "
-        f"one row per ball position on a grid of step {step:g} m and the field's edges; {FRAME}",
+        f"# feaso_jax {_version()}: formation of team {team.name} (strategy: "
+        f"{_source(strategy, source)}), one row per ball position on a grid of step {step:g} m and "
+        f"the field's edges; {FRAME}",
         ",".join(["ball_x", "ball_y"] + [f"{r}_{c}" for r in ROLE_NAMES for c in "xy"]),
     ]
     for ball, t in zip(balls.tolist(), targets):
@@ -220,8 +230,11 @@ def _koalas_values(strategy: Strategy, fmt: str) -> dict[str, str]:
     """The nine distances as written, for the formats that copy the FEASO team's geometry (a
     ``UserError`` for another team)."""
     if strategy.team is not HOME or tuple(strategy.team.space.names) != STRATEGY_NAMES:
-        raise UserError(f"the {fmt} format needs the built-in home team (koalas), whose role_targets it copies; "
-                        f"this strategy is of team {strategy.team.name} (use --format paramfile, formation or librcsc)")
+        raise UserError(
+            f"the {fmt} format needs the built-in home team (koalas), whose role_targets it "
+            f"copies; this strategy is of team {strategy.team.name} (use --format paramfile, "
+            "formation or librcsc)"
+        )
     return dict(zip(STRATEGY_NAMES, (_number(v) for v in np.asarray(strategy.x).tolist())))
 
 
@@ -245,7 +258,9 @@ def python_module(strategy: Strategy, source: str | None = None) -> str:
     )
 
 
-def export(strategy: Strategy, fmt: str, step: float = 1.0, source: str | None = None, field: str = "3d") -> str:
+def export(
+    strategy: Strategy, fmt: str, step: float = 1.0, source: str | None = None, field: str = "3d"
+) -> str:
     """The text of ``strategy`` in format ``fmt`` (one of ``FORMATS``); ``field`` ("3d" or "2d")
     for librcsc."""
     if fmt == "paramfile":
@@ -253,10 +268,16 @@ def export(strategy: Strategy, fmt: str, step: float = 1.0, source: str | None =
     if fmt == "formation":
         return formation_csv(strategy, step, source)
     if fmt == "librcsc":
-        return export_librcsc.formation(strategy, lambda balls: formation_targets_on(strategy, balls), field,
-                                        _source(strategy, source))
+        return export_librcsc.formation(
+            strategy,
+            lambda balls: formation_targets_on(strategy, balls),
+            field,
+            _source(strategy, source),
+        )
     if fmt == "python":
         return python_module(strategy, source)
     if fmt == "c":
-        return export_c.header(_koalas_values(strategy, "c"), _version(), _source(strategy, source), FRAME)
+        return export_c.header(
+            _koalas_values(strategy, "c"), _version(), _source(strategy, source), FRAME
+        )
     raise UserError(f"unknown export format {fmt!r} (choose from {', '.join(FORMATS)})")

@@ -14,7 +14,7 @@ from feaso_jax.engine.field import FIELD
 from feaso_jax.engine.policy import ROLE_NAMES
 from feaso_jax.teams.home import SUPPORT
 
-_HEADER = string.Template('''\
+_HEADER = string.Template("""\
 /* FEASO defensive positioning of the Karachi Koalas team (koalas), exported by feaso_jax $version.
  * Strategy: $source.
  *
@@ -37,20 +37,25 @@ static const char *const FEASO_ROLE_NAMES[FEASO_ROLES] = {$role_names};
 /* the strategy: Table 1's nine distances, m */
 $constants
 
-static inline double feaso_clip(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
+static inline double feaso_clip(double v, double lo, double hi) { \
+return v < lo ? lo : (v > hi ? hi : v); }
 
 static inline void feaso_role_targets(double ball_x, double ball_y, double targets[FEASO_ROLES][2])
 {
     const double hl = FEASO_HALF_LENGTH, hw = FEASO_HALF_WIDTH;
     const double gx = -hl - ball_x, gy = -ball_y;               /* from the ball to the own goal */
     const double dist_goal = sqrt(gx * gx + gy * gy);
-    const double ux = gx / (dist_goal > 1e-6 ? dist_goal : 1e-6), uy = gy / (dist_goal > 1e-6 ? dist_goal : 1e-6);
+    const double ux = gx / (dist_goal > 1e-6 ? dist_goal : 1e-6), \
+uy = gy / (dist_goal > 1e-6 ? dist_goal : 1e-6);
     const double cd_dist = FEASO_CD_BALL < dist_goal ? FEASO_CD_BALL : dist_goal;
     const double cdx = ball_x + cd_dist * ux, cdy = ball_y + cd_dist * uy;
-    const double c = 0.70710678118654752440, s = 0.70710678118654752440; /* cos, sin of 45 degrees */
+    const double c = 0.70710678118654752440, s = 0.70710678118654752440; \
+/* cos, sin of 45 degrees */
     /* facing from the ball toward the own goal, the team's left is a clockwise turn of u */
-    const double lsx = ball_x + FEASO_LS_BALL * (c * ux + s * uy), lsy = ball_y + FEASO_LS_BALL * (-s * ux + c * uy);
-    const double rsx = ball_x + FEASO_RS_BALL * (c * ux - s * uy), rsy = ball_y + FEASO_RS_BALL * (s * ux + c * uy);
+    const double lsx = ball_x + FEASO_LS_BALL * (c * ux + s * uy), \
+lsy = ball_y + FEASO_LS_BALL * (-s * ux + c * uy);
+    const double rsx = ball_x + FEASO_RS_BALL * (c * ux - s * uy), \
+rsy = ball_y + FEASO_RS_BALL * (s * ux + c * uy);
     const double forward_x = feaso_clip(ball_x + $forward_ahead, -2.0, hl - 3.0);
     const double raw[FEASO_ROLES][2] = {
         {-hl + 0.5, feaso_clip(0.3 * ball_y, -0.9, 0.9)},                            /* G */
@@ -72,17 +77,23 @@ static inline void feaso_role_targets(double ball_x, double ball_y, double targe
 }
 
 #endif /* FEASO_KOALAS_H */
-''')
+""")
 
 
 def header(values: dict[str, str], version: str, source: str, frame: str) -> str:
     """The header text for the nine distances ``values`` (name -> the number as written)."""
     ma_ahead, forward_ahead, forward_wide = (repr(float(v)) for v in SUPPORT)
     return _HEADER.substitute(
-        version=version, source=source.replace("*/", "* /"), frame=frame,
-        half_length=repr(float(FIELD.half_length)), half_width=repr(float(FIELD.half_width)),
+        version=version,
+        source=source.replace("*/", "* /"),
+        frame=frame,
+        half_length=repr(float(FIELD.half_length)),
+        half_width=repr(float(FIELD.half_width)),
         role_names=", ".join(f'"{r}"' for r in ROLE_NAMES),
-        constants="\n".join(f"static const double FEASO_{n.upper()} = {v};" for n, v in values.items()),
-        ma_ahead=ma_ahead, forward_ahead=forward_ahead, forward_wide=forward_wide,
+        constants="\n".join(
+            f"static const double FEASO_{n.upper()} = {v};" for n, v in values.items()
+        ),
+        ma_ahead=ma_ahead,
+        forward_ahead=forward_ahead,
+        forward_wide=forward_wide,
     )
-

@@ -22,9 +22,19 @@ from feaso_jax.engine.field import FIELD
 from feaso_jax.engine.policy import ROLE_NAMES
 from feaso_jax.teams.strategy import Strategy
 
-ROLES = {"G": ("Goalie", "G"), "MA": ("CenterForward", "FW"), "LF": ("SideForward", "FW"), "RF": ("SideForward", "FW"),
-         "LS": ("OffensiveHalf", "MF"), "RS": ("OffensiveHalf", "MF"), "LM": ("DefensiveHalf", "MF"),
-         "RM": ("DefensiveHalf", "MF"), "LD": ("SideBack", "DF"), "RD": ("SideBack", "DF"), "CD": ("CenterBack", "DF")}
+ROLES = {
+    "G": ("Goalie", "G"),
+    "MA": ("CenterForward", "FW"),
+    "LF": ("SideForward", "FW"),
+    "RF": ("SideForward", "FW"),
+    "LS": ("OffensiveHalf", "MF"),
+    "RS": ("OffensiveHalf", "MF"),
+    "LM": ("DefensiveHalf", "MF"),
+    "RM": ("DefensiveHalf", "MF"),
+    "LD": ("SideBack", "DF"),
+    "RD": ("SideBack", "DF"),
+    "CD": ("CenterBack", "DF"),
+}
 """Each engine role (``ROLE_NAMES``, uniform numbers 1-11 in that order) as a HELIOS role name
 (helios-base's role factory knows these) and a librcsc role type."""
 GRID = (11, 9)
@@ -67,18 +77,21 @@ def formation(strategy: Strategy, targets_of, field: str = "3d", source: str = "
     balls = ball_samples()
     targets = np.asarray(targets_of(balls), np.float64)
     scale = np.array([sx, sy])
-    lines = [f"# feaso_jax formation of team {strategy.team.name} (strategy: {source or 'unnamed'}), "
-             f"{len(balls)} samples, {field.upper()} field, {'rcssserver' if field == '2d' else 'the team'}'s frame",
-             "Method,DelaunayTriangulation",
-             "RoleNumber," + ",".join(str(i) for i in range(1, 12)),
-             "RoleName," + ",".join(ROLES[r][0] for r in ROLE_NAMES),
-             "RoleType," + ",".join(ROLES[r][1] for r in ROLE_NAMES),
-             "SymmetryNumber," + ",".join(map(str, symmetry_numbers())),
-             "Marker," + ",".join("0" * 11),
-             "SetplayMarker," + ",".join("0" * 11),
-             "SampleData",
-             f"Size,{len(balls)}",
-             "idx,ballX,ballY," + ",".join(f"{i}X,{i}Y" for i in range(1, 12))]
+    lines = [
+        f"# feaso_jax formation of team {strategy.team.name} (strategy: {source or 'unnamed'}), "
+        f"{len(balls)} samples, {field.upper()} field, "
+        f"{'rcssserver' if field == '2d' else 'the team'}'s frame",
+        "Method,DelaunayTriangulation",
+        "RoleNumber," + ",".join(str(i) for i in range(1, 12)),
+        "RoleName," + ",".join(ROLES[r][0] for r in ROLE_NAMES),
+        "RoleType," + ",".join(ROLES[r][1] for r in ROLE_NAMES),
+        "SymmetryNumber," + ",".join(map(str, symmetry_numbers())),
+        "Marker," + ",".join("0" * 11),
+        "SetplayMarker," + ",".join("0" * 11),
+        "SampleData",
+        f"Size,{len(balls)}",
+        "idx,ballX,ballY," + ",".join(f"{i}X,{i}Y" for i in range(1, 12)),
+    ]
     for i, (ball, players) in enumerate(zip(balls * scale, targets * scale)):
         lines.append(",".join([str(i), *map(_value, ball), *map(_value, players.reshape(-1))]))
     return "\n".join(lines) + "\n"

@@ -25,7 +25,9 @@ def pyplot():
     try:
         import matplotlib
     except ImportError:
-        raise PlotsMissing("figures need matplotlib, which is not installed: pip install 'feaso_jax[plots]'") from None
+        raise PlotsMissing(
+            "figures need matplotlib, which is not installed: pip install 'feaso_jax[plots]'"
+        ) from None
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

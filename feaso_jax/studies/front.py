@@ -54,8 +54,14 @@ def contestants(state, space, objectives: tuple[str, ...]) -> tuple[np.ndarray, 
         if pop[i].tobytes() not in seen:
             seen.add(pop[i].tobytes())
             strategies.append(pop[i])
-            names.append(f"front #{len(names)} (" + ", ".join(f"{o.replace('_', ' ')} {_signed(o, v) + 0.0:.3f}"
-                                                              for o, v in zip(objectives, obj[i])) + " in the run)")
+            names.append(
+                f"front #{len(names)} ("
+                + ", ".join(
+                    f"{o.replace('_', ' ')} {_signed(o, v) + 0.0:.3f}"
+                    for o, v in zip(objectives, obj[i])
+                )
+                + " in the run)"
+            )
     return np.stack(strategies), names
 
 
@@ -66,20 +72,46 @@ def measured(objectives) -> tuple[str, ...]:
 
 
 def _identity(arena: Arena, strategies, names, objectives, matches, seed, params) -> str:
-    return files.identity(strategies, [arena.home.name, list(arena.opponent_names), arena.styles, arena.seconds,
-                                       repr(arena.engine.params), names, list(objectives), list(measured(objectives)), matches,
-                                       seed, repr(params), "front"])
+    return files.identity(
+        strategies,
+        [
+            arena.home.name,
+            list(arena.opponent_names),
+            arena.styles,
+            arena.seconds,
+            repr(arena.engine.params),
+            names,
+            list(objectives),
+            list(measured(objectives)),
+            matches,
+            seed,
+            repr(params),
+            "front",
+        ],
+    )
 
 
-def race_front(arena: Arena, strategies, names: list[str], objectives: tuple[str, ...], matches: int, seed: int,
-               params: FitnessParams, progress: Path | None = None, writes: bool = True, on_contestant=None) -> dict:
+def race_front(
+    arena: Arena,
+    strategies,
+    names: list[str],
+    objectives: tuple[str, ...],
+    matches: int,
+    seed: int,
+    params: FitnessParams,
+    progress: Path | None = None,
+    writes: bool = True,
+    on_contestant=None,
+) -> dict:
     """Play ``strategies`` (k, d; row 0 KKBase) on ``matches`` common fresh matches per opponent
     column of ``arena`` and return the JSON-able record (module doc). ``on_contestant(i, k)`` is
     called before each contestant plays; ``progress``: a file to go on from and (``writes``) to
     keep each finished contestant's matches in."""
     strategies = np.asarray(strategies, np.float32)
     if not np.array_equal(strategies[0], np.asarray(arena.home.space.x_seed, np.float32)):
-        raise ValueError("row 0 of a front race must be the home team's seed (KKBase), the reference")
+        raise ValueError(
+            "row 0 of a front race must be the home team's seed (KKBase), the reference"
+        )
     identity = _identity(arena, strategies, names, objectives, matches, seed, params)
     reported = measured(objectives)
     played = _load(progress, identity, reported)
@@ -88,7 +120,9 @@ def race_front(arena: Arena, strategies, names: list[str], objectives: tuple[str
             continue
         if on_contestant is not None:
             on_contestant(i, len(strategies))
-        got = play_common(arena, strategies[i:i + 1], matches, FRONT_STREAM, 0, seed, params, reported)
+        got = play_common(
+            arena, strategies[i : i + 1], matches, FRONT_STREAM, 0, seed, params, reported
+        )
         played.append({m: got[m][0].reshape(-1).tolist() for m in reported})
         if progress is not None and writes:
             files.keep(progress, identity, {"played": played})
@@ -102,7 +136,10 @@ def _load(progress: Path | None, identity: str, reported) -> list:
         saved = files.kept(Path(progress), identity)
         return [] if saved is None else [{m: list(p[m]) for m in reported} for p in saved["played"]]
     except (ValueError, KeyError, TypeError) as e:
-        warnings.warn(f"{progress} is unreadable ({type(e).__name__}); the front race starts again", stacklevel=2)
+        warnings.warn(
+            f"{progress} is unreadable ({type(e).__name__}); the front race starts again",
+            stacklevel=2,
+        )
         return []
 
 
@@ -117,24 +154,41 @@ def _record(arena, strategies, names, objectives, matches, seed, played) -> dict
     on_front = pareto.front_mask(means)
     rows = []
     for i, name in enumerate(names):
-        rows.append({
-            "name": name, "strategy": strategies[i].tolist(), "on_front": bool(on_front[i]),
-            "measures": {m: significance.mean_ci(per[i][m]) for m in reported},
-            "versus_kkbase": {m: significance.compare(per[i][m], per[0][m]) for m in reported} if i else None,
-        })
+        rows.append(
+            {
+                "name": name,
+                "strategy": strategies[i].tolist(),
+                "on_front": bool(on_front[i]),
+                "measures": {m: significance.mean_ci(per[i][m]) for m in reported},
+                "versus_kkbase": {m: significance.compare(per[i][m], per[0][m]) for m in reported}
+                if i
+                else None,
+            }
+        )
     front = [i for i in range(len(names)) if on_front[i] and i]
     record = {
-        "home": arena.home.name, "objectives": list(objectives), "opponents": list(arena.opponent_names), "styles": arena.styles,
-        "seconds": arena.seconds, "seed": seed, "matches_per_opponent": matches,
-        "matches_played": int(len(names) * arena.columns * matches), "contestants": rows,
-        "hypervolume": {"reference": "KKBase", "value": pareto.hypervolume(means[front], means[0]) if front else 0.0,
-                        "front": [names[i] for i in front]},
+        "home": arena.home.name,
+        "objectives": list(objectives),
+        "opponents": list(arena.opponent_names),
+        "styles": arena.styles,
+        "seconds": arena.seconds,
+        "seed": seed,
+        "matches_per_opponent": matches,
+        "matches_played": int(len(names) * arena.columns * matches),
+        "contestants": rows,
+        "hypervolume": {
+            "reference": "KKBase",
+            "value": pareto.hypervolume(means[front], means[0]) if front else 0.0,
+            "front": [names[i] for i in front],
+        },
     }
     record["pick"] = pick(record)
     return record
 
 
-def pick(record: dict, aim: str = DEFAULT_AIM, no_worse=DEFAULT_NO_WORSE, weights: dict | None = None) -> dict:
+def pick(
+    record: dict, aim: str = DEFAULT_AIM, no_worse=DEFAULT_NO_WORSE, weights: dict | None = None
+) -> dict:
     """The contestant of a front race ``record`` that the rule chooses: among those whose mean of
     every ``no_worse`` measure is no worse than KKBase's (at most for goals against, at least
     for the others), the best mean of ``aim`` (or, given ``weights`` {measure: weight}, the best
@@ -146,11 +200,24 @@ def pick(record: dict, aim: str = DEFAULT_AIM, no_worse=DEFAULT_NO_WORSE, weight
     rows = record["contestants"]
     mean = lambda i, m: float(_signed(m, rows[i]["measures"][m]["mean"]))
     ok = [i for i in range(len(rows)) if all(mean(i, m) >= mean(0, m) for m in no_worse)]
-    score = (lambda i: sum(w * mean(i, m) for m, w in weights.items())) if weights else (lambda i: mean(i, aim))
+    score = (
+        (lambda i: sum(w * mean(i, m) for m, w in weights.items()))
+        if weights
+        else (lambda i: mean(i, aim))
+    )
     best = max(ok, key=lambda i: (score(i), -i))
-    aim_text = ("the largest " + " + ".join(f"{w:g} x {m}" for m, w in weights.items())) if weights else f"the best {aim}"
+    aim_text = (
+        ("the largest " + " + ".join(f"{w:g} x {m}" for m, w in weights.items()))
+        if weights
+        else f"the best {aim}"
+    )
     rule = aim_text + (f" with {', '.join(no_worse)} no worse than KKBase's" if no_worse else "")
-    return {"index": best, "name": rows[best]["name"], "rule": rule, "strategy": rows[best]["strategy"]}
+    return {
+        "index": best,
+        "name": rows[best]["name"],
+        "rule": rule,
+        "strategy": rows[best]["strategy"],
+    }
 
 
 def load(path) -> dict:
@@ -164,14 +231,22 @@ def load(path) -> dict:
     path = Path(path)
     file = path / "front.json" if path.is_dir() else path
     if path.is_dir() and not file.exists():
-        raise UserError(f"{path} has no front.json: it is not a finished multi-objective run (ea.algorithm = \"nsga2\")")
+        raise UserError(
+            f"{path} has no front.json: it is not a finished multi-objective run (ea.algorithm = "
+            '"nsga2")'
+        )
     try:
         record = json.loads(userfiles.read_text(file, "front file", UserError))
-        if not isinstance(record, dict) or not isinstance(record["contestants"], list) or not record["contestants"]:
+        if (
+            not isinstance(record, dict)
+            or not isinstance(record["contestants"], list)
+            or not record["contestants"]
+        ):
             raise ValueError
         for row in record["contestants"]:
-            if not isinstance(row["strategy"], list) or not all(isinstance(row["measures"][m]["mean"], (int, float))
-                                                                for m in MEASURED):
+            if not isinstance(row["strategy"], list) or not all(
+                isinstance(row["measures"][m]["mean"], (int, float)) for m in MEASURED
+            ):
                 raise ValueError
         if not isinstance(record["home"], str):
             raise ValueError
@@ -184,23 +259,47 @@ def markdown(record: dict) -> str:
     """The front race as Markdown: every contestant's measures and difference to KKBase."""
     n = record["contestants"][0]["measures"]["goals_against"]["n"]
     reported = measured(record["objectives"])
-    lines = [f"# Front of {len(record['contestants']) - 1} strategies against {', '.join(record['opponents'])}", "",
-             f"Objectives: {', '.join(record['objectives'])}. Re-measured on {n} fresh matches of {record['seconds']:g} s "
-             f"per contestant (the run did not select on them); KKBase plays the same matches.", "",
-             "| contestant | on the front | " + " | ".join(MEASURES[m].description for m in reported) + " |",
-             "| --- | --- |" + " --- |" * len(reported)]
+    lines = [
+        f"# Front of {len(record['contestants']) - 1} strategies against "
+        f"{', '.join(record['opponents'])}",
+        "",
+        f"Objectives: {', '.join(record['objectives'])}. Re-measured on {n} fresh matches of "
+        f"{record['seconds']:g} s per contestant (the run did not select on them); KKBase plays "
+        "the same matches.",
+        "",
+        "| contestant | on the front | "
+        + " | ".join(MEASURES[m].description for m in reported)
+        + " |",
+        "| --- | --- |" + " --- |" * len(reported),
+    ]
     for row in record["contestants"]:
         cells = []
         for m in reported:
             x, v = row["measures"][m], row["versus_kkbase"]
-            cells.append(f"{x['mean']:.3f}" + ("" if v is None else f" ({v[m]['mean_difference']:+.3f}, "
-                                                                   f"p {significance.format_p(v[m]['paired']['p'], 'nan')})"))
-        lines.append(f"| {row['name']} | {'yes' if row['on_front'] else ''} | " + " | ".join(cells) + " |")
+            cells.append(
+                f"{x['mean']:.3f}"
+                + (
+                    ""
+                    if v is None
+                    else f" ({v[m]['mean_difference']:+.3f}, "
+                    f"p {significance.format_p(v[m]['paired']['p'], 'nan')})"
+                )
+            )
+        lines.append(
+            f"| {row['name']} | {'yes' if row['on_front'] else ''} | " + " | ".join(cells) + " |"
+        )
     hv, p = record["hypervolume"], record["pick"]
-    lines += ["", "Differences to KKBase in brackets, with the paired t-test's p.", "",
-              f"Hypervolume of the raced front over KKBase's point: **{hv['value']:.4f}** ({len(hv['front'])} strategies; "
-              "0 when no strategy dominates KKBase).", "",
-              f"Picked: **{p['name']}**, {p['rule']} (chosen on these matches: `feaso benchmark` measures it afresh).", ""]
+    lines += [
+        "",
+        "Differences to KKBase in brackets, with the paired t-test's p.",
+        "",
+        f"Hypervolume of the raced front over KKBase's point: **{hv['value']:.4f}** "
+        f"({len(hv['front'])} strategies; 0 when no strategy dominates KKBase).",
+        "",
+        f"Picked: **{p['name']}**, {p['rule']} (chosen on these matches: `feaso benchmark` "
+        "measures it afresh).",
+        "",
+    ]
     return "\n".join(lines)
 
 
@@ -217,8 +316,13 @@ def csv_text(record: dict, space) -> str:
         cells = [row["name"], int(row["on_front"]), int(i == record["pick"]["index"])]
         for m in reported:
             x, v = row["measures"][m], (row["versus_kkbase"] or {}).get(m)
-            cells += [f"{x['mean']:.6g}", f"{x['low']:.6g}", f"{x['high']:.6g}",
-                      "" if v is None else f"{v['mean_difference']:.6g}", "" if v is None else f"{v['paired']['p']:.3g}"]
+            cells += [
+                f"{x['mean']:.6g}",
+                f"{x['low']:.6g}",
+                f"{x['high']:.6g}",
+                "" if v is None else f"{v['mean_difference']:.6g}",
+                "" if v is None else f"{v['paired']['p']:.3g}",
+            ]
         w.writerow(cells + [f"{v:.6g}" for v in row["strategy"]])
     return buf.getvalue()
 
@@ -231,22 +335,54 @@ def figure(record: dict, path: Path) -> Path:
     plt = pyplot()
     mx, my = record["objectives"][:2]
     rows = record["contestants"]
-    get = lambda m: np.array([[r["measures"][m]["mean"], r["measures"][m]["low"], r["measures"][m]["high"]] for r in rows])
+    get = lambda m: np.array(
+        [
+            [r["measures"][m]["mean"], r["measures"][m]["low"], r["measures"][m]["high"]]
+            for r in rows
+        ]
+    )
     x, y = get(mx), get(my)
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
     on = np.array([r["on_front"] for r in rows])
-    ax.errorbar(x[1:, 0], y[1:, 0], xerr=np.abs(x[1:, 1:].T - x[1:, 0]), yerr=np.abs(y[1:, 1:].T - y[1:, 0]), fmt="o",
-                color="tab:blue", alpha=0.7, label="front members of the run, raced")
+    ax.errorbar(
+        x[1:, 0],
+        y[1:, 0],
+        xerr=np.abs(x[1:, 1:].T - x[1:, 0]),
+        yerr=np.abs(y[1:, 1:].T - y[1:, 0]),
+        fmt="o",
+        color="tab:blue",
+        alpha=0.7,
+        label="front members of the run, raced",
+    )
     order = np.argsort(x[on, 0])
     ax.plot(x[on, 0][order], y[on, 0][order], "-", color="tab:blue", alpha=0.5, label="raced front")
-    ax.errorbar(x[:1, 0], y[:1, 0], xerr=np.abs(x[:1, 1:].T - x[:1, 0]), yerr=np.abs(y[:1, 1:].T - y[:1, 0]), fmt="*",
-                markersize=14, color="tab:red", label="KKBase")
+    ax.errorbar(
+        x[:1, 0],
+        y[:1, 0],
+        xerr=np.abs(x[:1, 1:].T - x[:1, 0]),
+        yerr=np.abs(y[:1, 1:].T - y[:1, 0]),
+        fmt="*",
+        markersize=14,
+        color="tab:red",
+        label="KKBase",
+    )
     p = record["pick"]["index"]
-    ax.plot(x[p, 0], y[p, 0], "o", markersize=16, markerfacecolor="none", markeredgecolor="black", label="picked")
+    ax.plot(
+        x[p, 0],
+        y[p, 0],
+        "o",
+        markersize=16,
+        markerfacecolor="none",
+        markeredgecolor="black",
+        label="picked",
+    )
     ax.set_xlabel(MEASURES[mx].description)
     ax.set_ylabel(MEASURES[my].description)
-    ax.set_title(f"The raced front: {rows[0]['measures'][mx]['n']} fresh matches each\nagainst {', '.join(record['opponents'])}",
-                 fontsize=10)
+    ax.set_title(
+        f"The raced front: {rows[0]['measures'][mx]['n']} fresh matches each\nagainst "
+        f"{', '.join(record['opponents'])}",
+        fontsize=10,
+    )
     ax.legend(fontsize=8)
     fig.tight_layout()
     save(fig, path)

@@ -43,8 +43,17 @@ def draw_styles(seed: int, n: int) -> np.ndarray:
     return np.asarray(jax.vmap(lambda k: STYLES.space.random(k, 1)[0])(keys))
 
 
-def play(engine, strategy, styles: np.ndarray, matches: int, seconds: float, seed: int, params: FitnessParams,
-         batch_size: int = 0, on_batch=None) -> tuple[dict, float]:
+def play(
+    engine,
+    strategy,
+    styles: np.ndarray,
+    matches: int,
+    seconds: float,
+    seed: int,
+    params: FitnessParams,
+    batch_size: int = 0,
+    on_batch=None,
+) -> tuple[dict, float]:
     """KKBase and ``strategy`` (a ``teams.strategy.Strategy``) against every style, ``matches``
     common keys per style, as one batched rollout. Returns ({"KKBase" | "KKEvolved": {measure:
     (styles, matches)}}, play seconds)."""
@@ -52,12 +61,28 @@ def play(engine, strategy, styles: np.ndarray, matches: int, seconds: float, see
     j, i = np.meshgrid(np.arange(n), np.arange(matches), indexing="ij")
     keys = rollout.match_keys(seed, STYLES_STREAM, j.reshape(-1), i.reshape(-1))
     away = jnp.asarray(styles, jnp.float32)[j.reshape(-1)]
-    home = jnp.concatenate([home_side(spec, keys, strategy.x, strategy.team)[1] for spec in ("base", "file")])
-    stats, _, play_s = play_batches(engine, strategy.team, STYLES, home, jnp.concatenate([away, away]),
-                                    jnp.concatenate([keys, keys]), seconds, batch_size, on_batch=on_batch)
+    home = jnp.concatenate(
+        [home_side(spec, keys, strategy.x, strategy.team)[1] for spec in ("base", "file")]
+    )
+    stats, _, play_s = play_batches(
+        engine,
+        strategy.team,
+        STYLES,
+        home,
+        jnp.concatenate([away, away]),
+        jnp.concatenate([keys, keys]),
+        seconds,
+        batch_size,
+        on_batch=on_batch,
+    )
     values = per_match(stats, params)
-    out = {team: {m: values[m][t * n * matches:(t + 1) * n * matches].reshape(n, matches) for m in MEASURED}
-           for t, team in enumerate(("KKBase", "KKEvolved"))}
+    out = {
+        team: {
+            m: values[m][t * n * matches : (t + 1) * n * matches].reshape(n, matches)
+            for m in MEASURED
+        }
+        for t, team in enumerate(("KKBase", "KKEvolved"))
+    }
     return out, play_s
 
 
@@ -71,16 +96,27 @@ def summarise(styles: np.ndarray, samples: dict, confidence: float, alpha: float
         row = {"style": {k: round(float(v), 4) for k, v in zip(STYLES.space.names, styles[j])}}
         for m in MEASURED:
             row[m] = significance.compare(evolved[m][j], base[m][j], confidence)
-            row[m]["kkbase"], row[m]["evolved"] = float(base[m][j].mean()), float(evolved[m][j].mean())
+            row[m]["kkbase"], row[m]["evolved"] = (
+                float(base[m][j].mean()),
+                float(evolved[m][j].mean()),
+            )
         per_style.append(row)
     p_holm = significance.holm([r["goals_against"]["paired"]["p"] for r in per_style])
     for r, p in zip(per_style, p_holm.tolist()):
         d = r["goals_against"]["mean_difference"]
         r["p_holm"] = p
-        r["verdict"] = "worse" if p < alpha and d > 0 else "better" if p < alpha and d < 0 else "no difference"
-    overall = {m: significance.compare(evolved[m].reshape(-1), base[m].reshape(-1), confidence) for m in MEASURED}
+        r["verdict"] = (
+            "worse" if p < alpha and d > 0 else "better" if p < alpha and d < 0 else "no difference"
+        )
+    overall = {
+        m: significance.compare(evolved[m].reshape(-1), base[m].reshape(-1), confidence)
+        for m in MEASURED
+    }
     for m in MEASURED:
-        overall[m]["kkbase"], overall[m]["evolved"] = float(base[m].mean()), float(evolved[m].mean())
+        overall[m]["kkbase"], overall[m]["evolved"] = (
+            float(base[m].mean()),
+            float(evolved[m].mean()),
+        )
     against_b, against_e = base["goals_against"].mean(-1), evolved["goals_against"].mean(-1)
     diff = against_e - against_b
     worst = {
@@ -90,7 +126,11 @@ def summarise(styles: np.ndarray, samples: dict, confidence: float, alpha: float
     }
     rho = {}
     for d, name in enumerate(STYLES.space.names):
-        r = sps.spearmanr(styles[:, d], diff).statistic if n > 2 and np.ptp(diff) > 0 else float("nan")
+        r = (
+            sps.spearmanr(styles[:, d], diff).statistic
+            if n > 2 and np.ptp(diff) > 0
+            else float("nan")
+        )
         rho[name] = float(r)
     verdicts = [r["verdict"] for r in per_style]
     return {
@@ -118,7 +158,9 @@ def markdown(summary: dict, alpha: float) -> str:
     ga, gf = o["goals_against"], o["goals_for"]
 
     def diff(c):
-        return f"{c['mean_difference']:+.3f} [{c['difference_low']:+.3f}, {c['difference_high']:+.3f}]"
+        return (
+            f"{c['mean_difference']:+.3f} [{c['difference_low']:+.3f}, {c['difference_high']:+.3f}]"
+        )
 
     n, m = summary["styles"], summary["matches_per_style"]
     lines = [
@@ -126,23 +168,42 @@ def markdown(summary: dict, alpha: float) -> str:
         "",
         "| over all styles | KKBase | KKEvolved | difference [CI] | paired p |",
         "| --- | --- | --- | --- | --- |",
-        f"| goals against per match | {ga['kkbase']:.3f} | {ga['evolved']:.3f} | {diff(ga)} | {significance.format_p(ga['paired']['p'])} |",
-        f"| goals for per match | {gf['kkbase']:.3f} | {gf['evolved']:.3f} | {diff(gf)} | {significance.format_p(gf['paired']['p'])} |",
-        *(f"| {label} | {o[m]['kkbase']:.3f} | {o[m]['evolved']:.3f} | {diff(o[m])} | {significance.format_p(o[m]['paired']['p'])} |"
-          for m, label in (("goal_difference", "goal difference per match"), ("points", "points per match"),
-                           ("fitness", "fitness per match"))),
+        f"| goals against per match | {ga['kkbase']:.3f} | {ga['evolved']:.3f} | {diff(ga)} | "
+        f"{significance.format_p(ga['paired']['p'])} |",
+        f"| goals for per match | {gf['kkbase']:.3f} | {gf['evolved']:.3f} | {diff(gf)} | "
+        f"{significance.format_p(gf['paired']['p'])} |",
+        *(
+            f"| {label} | {o[m]['kkbase']:.3f} | {o[m]['evolved']:.3f} | {diff(o[m])} | "
+            f"{significance.format_p(o[m]['paired']['p'])} |"
+            for m, label in (
+                ("goal_difference", "goal difference per match"),
+                ("points", "points per match"),
+                ("fitness", "fitness per match"),
+            )
+        ),
         "",
-        f"Worst style: KKBase concedes {w['kkbase']['goals_against']:.2f} per match (style {w['kkbase']['style']}), "
-        f"KKEvolved {w['evolved']['goals_against']:.2f} (style {w['evolved']['style']}); its largest loss to KKBase is "
-        f"{w['largest_loss']['difference']:+.2f} goals against (style {w['largest_loss']['style']}).",
+        f"Worst style: KKBase concedes {w['kkbase']['goals_against']:.2f} per match (style "
+        f"{w['kkbase']['style']}), KKEvolved {w['evolved']['goals_against']:.2f} (style "
+        f"{w['evolved']['style']}); its largest loss to KKBase is "
+        f"{w['largest_loss']['difference']:+.2f} goals against (style "
+        f"{w['largest_loss']['style']}).",
         "",
-        f"Styles where KKEvolved concedes significantly more (paired t-test, Holm over the {n} styles, p < {alpha:g}): "
-        f"**{100 * summary['share_worse']:.0f} %**; significantly fewer: **{100 * summary['share_better']:.0f} %**.",
+        f"Styles where KKEvolved concedes significantly more (paired t-test, Holm over the {n} "
+        f"styles, p < {alpha:g}): **{100 * summary['share_worse']:.0f} %**; significantly fewer: "
+        f"**{100 * summary['share_better']:.0f} %**.",
     ]
     if gf["paired"]["p"] < alpha and gf["mean_difference"] < 0:
-        lines += ["", f"It scores fewer goals than KKBase ({diff(gf)} per match): part of what it saves in defence it gives "
-                  "up in attack."]
+        lines += [
+            "",
+            f"It scores fewer goals than KKBase ({diff(gf)} per match): part of what it saves in "
+            "defence it gives up in attack.",
+        ]
     rho = summary["dimension_correlation"]
     top = [k for k in sorted(rho, key=lambda k: -abs(rho[k]) if np.isfinite(rho[k]) else 0.0)][:4]
-    lines += ["", "The difference in goals against follows " + ", ".join(f"{k} (Spearman {rho[k]:+.2f})" for k in top) + "."]
+    lines += [
+        "",
+        "The difference in goals against follows "
+        + ", ".join(f"{k} (Spearman {rho[k]:+.2f})" for k in top)
+        + ".",
+    ]
     return "\n".join(lines) + "\n"

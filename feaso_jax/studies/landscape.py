@@ -52,18 +52,39 @@ def slice_grid(x_gene: str, y_gene: str, n: int, base=None, team: Team = HOME):
     return grid, xs, ys
 
 
-def score(engine, strategies, opponent: str, replicas: int, seconds: float, seed: int = 0,
-          batch_size: int = 0, penalty_fraction: float = 0.5, on_batch=None, team: Team = HOME) -> dict[str, np.ndarray]:
-    """Each strategy (n, d) of ``team`` on the same ``replicas`` matches against ``opponent``, all n x
-    replicas in one batched rollout (device calls of ``batch_size``). Returns per-match measures
-    (``engine.stats.per_match``) shaped (n, replicas), plus "pfem" (n,): PFEM's aggregate."""
+def score(
+    engine,
+    strategies,
+    opponent: str,
+    replicas: int,
+    seconds: float,
+    seed: int = 0,
+    batch_size: int = 0,
+    penalty_fraction: float = 0.5,
+    on_batch=None,
+    team: Team = HOME,
+) -> dict[str, np.ndarray]:
+    """Each strategy (n, d) of ``team`` on the same ``replicas`` matches against ``opponent``,
+    all n x replicas in one batched rollout (device calls of ``batch_size``). Returns per-match
+    measures (``engine.stats.per_match``) shaped (n, replicas), plus "pfem" (n,): PFEM's
+    aggregate."""
     strategies = jnp.asarray(strategies)
     n = strategies.shape[0]
     keys = rollout.match_keys(seed, LANDSCAPE_STREAM, jnp.arange(replicas))
     stats, _, _ = play_batches(
-        engine, team, get_team(opponent), jnp.repeat(strategies, replicas, axis=0), (),
-        jnp.tile(keys, (n, 1)), seconds, batch_size, on_batch=on_batch,
+        engine,
+        team,
+        get_team(opponent),
+        jnp.repeat(strategies, replicas, axis=0),
+        (),
+        jnp.tile(keys, (n, 1)),
+        seconds,
+        batch_size,
+        on_batch=on_batch,
     )
-    out = {k: v.reshape(n, replicas) for k, v in per_match(stats, FitnessParams(penalty_fraction)).items()}
+    out = {
+        k: v.reshape(n, replicas)
+        for k, v in per_match(stats, FitnessParams(penalty_fraction)).items()
+    }
     out["pfem"] = np.asarray(pfem_aggregate(out["fitness"], axis=-1))
     return out

@@ -27,7 +27,9 @@ def log_name(i: int, total: int) -> str:
     return f"match-{i:0{max(len(str(total - 1)), 3)}d}.log.gz"
 
 
-def record(engine, home, away, home_params, away_params, keys, seconds: float, out, names, on_batch=None):
+def record(
+    engine, home, away, home_params, away_params, keys, seconds: float, out, names, on_batch=None
+):
     """Play ``len(keys)`` matches (per-match parameters of each side, or ``()``) with their frames
     and write each as ``out/match-<i>.log.gz`` (``out``: a new or empty directory), the teams
     named ``names``. Returns their ``MatchStats`` on the host; ``on_batch(done, total)`` after
@@ -37,12 +39,17 @@ def record(engine, home, away, home_params, away_params, keys, seconds: float, o
     parts = []
     with files.atomic_directory(out) as tmp:
         for start in range(0, total, CHUNK):
-            idx = np.minimum(np.arange(start, start + CHUNK), total - 1)  # the last call padded with copies
+            # the last call padded with copies
+            idx = np.minimum(np.arange(start, start + CHUNK), total - 1)
             hp, ap, k = jax.tree.map(lambda a: a[idx], inputs)
-            stats, frames = jax.device_get(rollout.play_matches(engine, home, away, hp, ap, k, seconds, record=True))
+            stats, frames = jax.device_get(
+                rollout.play_matches(engine, home, away, hp, ap, k, seconds, record=True)
+            )
             n = min(CHUNK, total - start)
             for j in range(n):
-                simspark_writer.write(tmp / log_name(start + j, total), jax.tree.map(lambda a: a[j], frames), names)
+                simspark_writer.write(
+                    tmp / log_name(start + j, total), jax.tree.map(lambda a: a[j], frames), names
+                )
             parts.append(jax.tree.map(lambda a: a[:n], stats))
             if on_batch is not None:
                 on_batch(start + n, total)

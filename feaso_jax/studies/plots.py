@@ -50,21 +50,38 @@ def formation_figure(team, strategy, balls, path, title="KKBase"):
 
     from feaso_jax.engine.policy import ROLE_NAMES, formation_targets
 
-    vector = jnp.asarray(strategy, jnp.float32)  # one jitted call for every panel: op by op it took seconds
-    every = np.asarray(jax.jit(jax.vmap(lambda b: formation_targets(team, vector, b)))(jnp.asarray(balls, jnp.float32)))
+    # one jitted call for every panel: op by op it took seconds
+    vector = jnp.asarray(strategy, jnp.float32)
+    every = np.asarray(
+        jax.jit(jax.vmap(lambda b: formation_targets(team, vector, b)))(
+            jnp.asarray(balls, jnp.float32)
+        )
+    )
     plt = pyplot()
     fig, axes = plt.subplots(1, len(balls), figsize=(5.2 * len(balls), 3.9), squeeze=False)
     for ax, ball, targets in zip(axes[0], balls, every):
         _pitch(ax)
         ax.scatter(targets[:, 0], targets[:, 1], s=90, c="#1f4fd1", edgecolors="white", zorder=3)
         for name, (x, y) in zip(ROLE_NAMES, targets):
-            ax.annotate(name, (x, y), xytext=(4, 4), textcoords="offset points", color="white", fontsize=8, zorder=4)
+            ax.annotate(
+                name,
+                (x, y),
+                xytext=(4, 4),
+                textcoords="offset points",
+                color="white",
+                fontsize=8,
+                zorder=4,
+            )
         cd = targets[ROLE_NAMES.index("CD")]
-        ax.plot([ball[0], -FIELD.half_length], [ball[1], 0.0], color="yellow", lw=0.8, ls="--", zorder=2)
+        ax.plot(
+            [ball[0], -FIELD.half_length], [ball[1], 0.0], color="yellow", lw=0.8, ls="--", zorder=2
+        )
         ax.plot([ball[0], cd[0]], [ball[1], cd[1]], color="yellow", lw=1.5, zorder=2)
         ax.scatter([ball[0]], [ball[1]], s=60, c="white", edgecolors="black", zorder=5)
         ax.set_title(f"ball at ({ball[0]:g}, {ball[1]:g}) m", fontsize=10)
-    fig.suptitle(f"{title}: role targets (home attacks to the right; dashed: ball to own goal)", fontsize=11)
+    fig.suptitle(
+        f"{title}: role targets (home attacks to the right; dashed: ball to own goal)", fontsize=11
+    )
     fig.tight_layout()
     save(fig, path)
     return path
@@ -83,9 +100,18 @@ def bsf_asf_figure(rows, path, race=None):
     if race is not None:
         f = race["confirmation"]["fitness"]
         w, kk, x = f["winner"], f["kkbase"], g[-1] + 0.6
-        ax.errorbar([x], [w["mean"]], yerr=[[w["mean"] - w["low"]], [w["high"] - w["mean"]]], fmt="D", color="C3", capsize=4,
-                    label=f"race winner, {w['n']} fresh matches (mean, 95 % CI)")
-        ax.plot([x], [kk["mean"]], "x", color="black", ms=8, label="KKBase on the same fresh matches")
+        ax.errorbar(
+            [x],
+            [w["mean"]],
+            yerr=[[w["mean"] - w["low"]], [w["high"] - w["mean"]]],
+            fmt="D",
+            color="C3",
+            capsize=4,
+            label=f"race winner, {w['n']} fresh matches (mean, 95 % CI)",
+        )
+        ax.plot(
+            [x], [kk["mean"]], "x", color="black", ms=8, label="KKBase on the same fresh matches"
+        )
     ax.set_xlabel("generation")
     ax.set_ylabel("fitness f(x) (PFEM aggregate)")
     ax.legend()
@@ -115,14 +141,25 @@ def strategy_bars_figure(best, space, path):
 
 
 def _unit_label(space) -> str:
-    return "metres" if set(space.units) == {"m"} else ", ".join(f"{n} ({u})" for n, u in zip(space.names, space.units))
+    return (
+        "metres"
+        if set(space.units) == {"m"}
+        else ", ".join(f"{n} ({u})" for n, u in zip(space.names, space.units))
+    )
 
 
 def population_figure(population, fitness, generations, path, space):
     """Paper Fig. 10: the population of two generations, each individual a line across the
     genes of ``space``, coloured by its fitness."""
     plt = pyplot()
-    fig, axes = plt.subplots(1, len(generations), figsize=(5.5 * len(generations), 3.8), sharey=True, squeeze=False, layout="constrained")
+    fig, axes = plt.subplots(
+        1,
+        len(generations),
+        figsize=(5.5 * len(generations), 3.8),
+        sharey=True,
+        squeeze=False,
+        layout="constrained",
+    )
     f_all = np.concatenate([np.asarray(fitness[g]) for g in generations])
     norm = plt.Normalize(np.nanmin(f_all), np.nanmax(f_all))
     for ax, g in zip(axes[0], generations):
@@ -131,7 +168,9 @@ def population_figure(population, fitness, generations, path, space):
         ax.set_title(f"generation {g}")
         ax.tick_params(axis="x", rotation=30)
     axes[0][0].set_ylabel(_unit_label(space))
-    fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap="viridis"), ax=axes[0].tolist(), label="fitness")
+    fig.colorbar(
+        plt.cm.ScalarMappable(norm=norm, cmap="viridis"), ax=axes[0].tolist(), label="fitness"
+    )
     save(fig, path)
     return path
 
@@ -149,23 +188,47 @@ def benchmark_figure(tables, path):
     x = np.arange(len(opponents))
     width = 0.8 / len(HOME_TEAMS)
     colours = {"KKRandom": "#999999", "KKBase": "#d1701f", "KKEvolved": "#1f4fd1"}
-    panels = (("goals_against", "goals against per match", 1.0), ("goals_for", "goals for per match", 1.0),
-              ("possession_against", "% possession against", 100.0), ("fitness", "fitness f(x) per match", 1.0))
+    panels = (
+        ("goals_against", "goals against per match", 1.0),
+        ("goals_for", "goals for per match", 1.0),
+        ("possession_against", "% possession against", 100.0),
+        ("fitness", "fitness f(x) per match", 1.0),
+    )
     fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.8))
     for ax, (m, label, scale) in zip(axes, panels):
         for j, h in enumerate(HOME_TEAMS):
             s = [t["teams"][h][m] for t in tables]
             mean = np.array([scale * v["mean"] for v in s])
-            err = np.array([[scale * (v["mean"] - v["low"]), scale * (v["high"] - v["mean"])] for v in s]).T
-            ax.bar(x + (j - 1) * width, mean, width, yerr=np.nan_to_num(err), capsize=3, label=h, color=colours[h])
+            err = np.array(
+                [[scale * (v["mean"] - v["low"]), scale * (v["high"] - v["mean"])] for v in s]
+            ).T
+            ax.bar(
+                x + (j - 1) * width,
+                mean,
+                width,
+                yerr=np.nan_to_num(err),
+                capsize=3,
+                label=h,
+                color=colours[h],
+            )
         ax.set_xticks(x, opponents, rotation=20)
         ax.set_title(label, fontsize=10)
         ax.grid(axis="y", alpha=0.3)
         if m == "goals_against":
             for i, t in enumerate(tables):
-                c = next(c for c in t["comparisons"] if (c["a"], c["b"], c["measure"]) == ("KKEvolved", "KKBase", m))
-                top = max(scale * t["teams"][h][m]["high"] for h in HOME_TEAMS if math.isfinite(t["teams"][h][m]["high"]))
-                ax.annotate(f"p={c['welch']['p']:.2g}", (i, top), ha="center", va="bottom", fontsize=7)
+                c = next(
+                    c
+                    for c in t["comparisons"]
+                    if (c["a"], c["b"], c["measure"]) == ("KKEvolved", "KKBase", m)
+                )
+                top = max(
+                    scale * t["teams"][h][m]["high"]
+                    for h in HOME_TEAMS
+                    if math.isfinite(t["teams"][h][m]["high"])
+                )
+                ax.annotate(
+                    f"p={c['welch']['p']:.2g}", (i, top), ha="center", va="bottom", fontsize=7
+                )
     axes[0].legend(fontsize=8)
     fig.tight_layout()
     save(fig, path)
@@ -190,13 +253,24 @@ def generalisation_figure(summary: dict, path):
     lim = max(float(np.max(np.abs(d))), 1e-3)
     sc = ax.scatter(x, y, c=d, cmap="RdBu_r", vmin=-lim, vmax=lim, s=60, edgecolors="none")
     if sig.any():
-        ax.scatter(x[sig], y[sig], s=140, facecolors="none", edgecolors="black", linewidths=1.2, label="significant (Holm)")
+        ax.scatter(
+            x[sig],
+            y[sig],
+            s=140,
+            facecolors="none",
+            edgecolors="black",
+            linewidths=1.2,
+            label="significant (Holm)",
+        )
         ax.legend(loc="best", fontsize=8)
     fig.colorbar(sc, ax=ax, label="goals against per match, evolved - KKBase")
     units = dict(zip(STYLES.space.names, STYLES.space.units))
     ax.set_xlabel(f"{a} ({units[a]})")
     ax.set_ylabel(f"{b} ({units[b]})")
-    ax.set_title(f"{summary['styles']} fresh styles, {summary['matches_per_style']} matches each per team", fontsize=10)
+    ax.set_title(
+        f"{summary['styles']} fresh styles, {summary['matches_per_style']} matches each per team",
+        fontsize=10,
+    )
     fig.tight_layout()
     save(fig, path)
     return path
@@ -211,17 +285,30 @@ def search_figure(races: dict, space, path):
     plt = pyplot()
     opponents = list(races)
     y = np.arange(len(opponents))[::-1]
-    fig, axes = plt.subplots(1, 3, figsize=(14.0, 0.6 * len(opponents) + 2.6), gridspec_kw={"width_ratios": (1, 1, 1.6)})
-    for ax, (m, label) in zip(axes, (("goals_against", "goals against per match, winner − KKBase"),
-                                      ("fitness", "fitness per match, winner − KKBase"))):
+    fig, axes = plt.subplots(
+        1, 3, figsize=(14.0, 0.6 * len(opponents) + 2.6), gridspec_kw={"width_ratios": (1, 1, 1.6)}
+    )
+    for ax, (m, label) in zip(
+        axes,
+        (
+            ("goals_against", "goals against per match, winner − KKBase"),
+            ("fitness", "fitness per match, winner − KKBase"),
+        ),
+    ):
         for yi, opp in zip(y, opponents):
             c = races[opp]["confirmation"][m]
             d, lo, hi = c["mean_difference"], c["difference_low"], c["difference_high"]
             better, worse = ((hi < 0), (lo > 0)) if m == "goals_against" else ((lo > 0), (hi < 0))
-            colour = "#1f4fd1" if better else "#c0392b" if worse else "#999999"  # CI clear of 0 either way, or not
+            # CI clear of 0 either way, or not
+            colour = "#1f4fd1" if better else "#c0392b" if worse else "#999999"
             ax.errorbar([d], [yi], xerr=[[d - lo], [hi - d]], fmt="o", capsize=4, color=colour)
-            ax.annotate(f"p={c['paired']['p']:.2g}, n={c['winner']['n']}", (hi, yi), xytext=(4, 4),
-                        textcoords="offset points", fontsize=7)
+            ax.annotate(
+                f"p={c['paired']['p']:.2g}, n={c['winner']['n']}",
+                (hi, yi),
+                xytext=(4, 4),
+                textcoords="offset points",
+                fontsize=7,
+            )
         ax.axvline(0, color="black", lw=0.8)
         ax.set_yticks(y, opponents)
         ax.set_title(label, fontsize=10)
@@ -252,7 +339,9 @@ def sweep_axis_figure(axis: str, lines: list[dict], path):
     ticks = list(dict.fromkeys(xs)) if not numeric else None
     pos = (lambda x: x) if numeric else (lambda x: ticks.index(x))
     fresh = all(p["gain"] is not None for line in lines for p in line["points"])
-    panels = [("bsf", "final BSF (the EA's own estimate)")] + ([("gain", "gain over KKBase on fresh matches")] if fresh else [])
+    panels = [("bsf", "final BSF (the EA's own estimate)")] + (
+        [("gain", "gain over KKBase on fresh matches")] if fresh else []
+    )
     fig, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 3.8), squeeze=False)
     for ax, (m, title) in zip(axes[0], panels):
         for line in lines:
@@ -265,7 +354,9 @@ def sweep_axis_figure(axis: str, lines: list[dict], path):
             for xi, a in zip(x, v):
                 ax.plot(np.full(a.size, xi), a, ".", color=drawn[0].get_color(), alpha=0.35)
         if m == "bsf":
-            kk = np.concatenate([np.asarray(p["kkbase"], float) for line in lines for p in line["points"]])
+            kk = np.concatenate(
+                [np.asarray(p["kkbase"], float) for line in lines for p in line["points"]]
+            )
             ax.axhline(kk.mean(), color="grey", ls="--", label="KKBase (EA's evaluation)")
         else:
             ax.axhline(0.0, color="grey", ls="--", label="no gain")
@@ -289,8 +380,13 @@ def landscape_figure(panels: dict, xs, ys, x_name: str, y_name: str, marks: dict
     plt = pyplot()
     cols = min(len(panels), 2)
     rows = -(-len(panels) // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(5.0 * cols, 4.0 * rows), squeeze=False, layout="constrained")
-    dx, dy = (xs[1] - xs[0]) / 2 if len(xs) > 1 else 0.5, (ys[1] - ys[0]) / 2 if len(ys) > 1 else 0.5
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(5.0 * cols, 4.0 * rows), squeeze=False, layout="constrained"
+    )
+    dx, dy = (
+        (xs[1] - xs[0]) / 2 if len(xs) > 1 else 0.5,
+        (ys[1] - ys[0]) / 2 if len(ys) > 1 else 0.5,
+    )
     extent = (xs[0] - dx, xs[-1] + dx, ys[0] - dy, ys[-1] + dy)
     for ax, (title, z) in zip(axes.flat, panels.items()):
         im = ax.imshow(np.asarray(z), origin="lower", extent=extent, aspect="auto", cmap="viridis")
@@ -300,7 +396,7 @@ def landscape_figure(panels: dict, xs, ys, x_name: str, y_name: str, marks: dict
         ax.set_title(title, fontsize=10)
         ax.set_xlabel(f"{x_name} (m)")
         ax.set_ylabel(f"{y_name} (m)")
-    for ax in list(axes.flat)[len(panels):]:
+    for ax in list(axes.flat)[len(panels) :]:
         ax.axis("off")
     axes[0][0].legend(fontsize=8, loc="upper right")
     save(fig, path)
@@ -334,12 +430,17 @@ def replay_gif(frames, path, title="", seconds_per_image=0.5, fps=10):
         players.set_offsets(pos[i])
         players.set_facecolors([("none" if f else c) for c, f in zip(colours, fallen[i])])
         ball_dot.set_offsets(ball[i, :2][None])
-        label.set_text(f"{title}  {t[i]:5.1f} s  {goals[i, 0]}:{goals[i, 1]}  {pm.PLAY_MODE_NAMES[int(mode[i])]}")
+        label.set_text(
+            f"{title}  {t[i]:5.1f} s  {goals[i, 0]}:{goals[i, 1]}  "
+            f"{pm.PLAY_MODE_NAMES[int(mode[i])]}"
+        )
         return players, ball_dot, label
 
     try:
         with atomic_output(path) as tmp:
-            FuncAnimation(fig, draw, frames=len(idx), blit=False).save(tmp, writer=PillowWriter(fps=fps), dpi=70)
+            FuncAnimation(fig, draw, frames=len(idx), blit=False).save(
+                tmp, writer=PillowWriter(fps=fps), dpi=70
+            )
     finally:
         plt.close(fig)
     return path
@@ -351,14 +452,20 @@ def adversary_figure(record: dict, path):
     goals per match against the defences it played."""
     plt = pyplot()
     fig, (left, right) = plt.subplots(1, 2, figsize=(9.6, 3.8))
-    rows = [("archive", record["kkbase_vs_archive"], "#c0392b"), ("fresh styles", record["kkbase_vs_fresh"], "#7f8c8d")]
+    rows = [
+        ("archive", record["kkbase_vs_archive"], "#c0392b"),
+        ("fresh styles", record["kkbase_vs_fresh"], "#7f8c8d"),
+    ]
     for i, (_, s, colour) in enumerate(rows):
         err = [[max(s["mean"] - s["low"], 0.0)], [max(s["high"] - s["mean"], 0.0)]]
         left.bar(i, s["mean"], 0.6, yerr=np.nan_to_num(err), capsize=4, color=colour)
     left.set_xticks(range(len(rows)), [r[0] for r in rows])
     left.set_ylabel("KKBase's goals against per match")
-    left.set_title(f"difference {record['difference']['mean']:+.2f} [{record['difference']['low']:+.2f}, "
-                   f"{record['difference']['high']:+.2f}]", fontsize=10)
+    left.set_title(
+        f"difference {record['difference']['mean']:+.2f} [{record['difference']['low']:+.2f}, "
+        f"{record['difference']['high']:+.2f}]",
+        fontsize=10,
+    )
     left.grid(axis="y", alpha=0.3)
     goals = np.asarray(record["best_attack_goals"], float)
     right.plot(np.arange(len(goals)), goals, "o-", color="#c0392b")
@@ -388,7 +495,19 @@ def run_figures(state, plot_dir, race, home, adversary=None, best=None):
     return [
         bsf_asf_figure(history_rows(state), plot_dir / "bsf_asf.png", race),
         strategy_bars_figure(best, home.space, plot_dir / "best_vs_seed.png"),
-        population_figure(h.population, h.fitness, sorted({0, g}), plot_dir / "population.png", home.space),
-        formation_figure(home, best, [(-10.0, 5.0), (-3.0, -4.0), (6.0, 0.0)], plot_dir / "formation.png", title="evolved"),
-        *([adversary_figure(adversary, plot_dir / "adversary.png")] if adversary is not None else []),
+        population_figure(
+            h.population, h.fitness, sorted({0, g}), plot_dir / "population.png", home.space
+        ),
+        formation_figure(
+            home,
+            best,
+            [(-10.0, 5.0), (-3.0, -4.0), (6.0, 0.0)],
+            plot_dir / "formation.png",
+            title="evolved",
+        ),
+        *(
+            [adversary_figure(adversary, plot_dir / "adversary.png")]
+            if adversary is not None
+            else []
+        ),
     ]

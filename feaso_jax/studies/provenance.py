@@ -13,7 +13,18 @@ import sys
 import time
 from pathlib import Path
 
-PACKAGES = ("feaso_jax", "jax", "jaxlib", "mujoco", "mujoco-mjx", "numpy", "optax", "orbax-checkpoint", "evosax", "scipy")
+PACKAGES = (
+    "feaso_jax",
+    "jax",
+    "jaxlib",
+    "mujoco",
+    "mujoco-mjx",
+    "numpy",
+    "optax",
+    "orbax-checkpoint",
+    "evosax",
+    "scipy",
+)
 
 SETUP_KEYS = ("versions", "backend", "device_kind", "device_count", "process_count", "xla_flags")
 """What must agree for a resumed run to replay the same matches."""
@@ -29,11 +40,17 @@ def version(package: str = "feaso_jax") -> str | None:
 def _git() -> dict:
     root = Path(__file__).resolve().parents[2]
     try:
-        commit = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5)
+        commit = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5
+        )
         if commit.returncode != 0:
             return {}
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, timeout=5)
+        dirty = subprocess.run(
+            ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True,
+            text=True,
+            timeout=5,
+        )
         return {"commit": commit.stdout.strip(), "dirty": bool(dirty.stdout.strip())}
     except (OSError, subprocess.SubprocessError):
         return {}
@@ -65,7 +82,11 @@ def differences(then: dict, now: dict) -> list[str]:
     for key in SETUP_KEYS:
         a, b = then.get(key), now.get(key)
         if key == "versions" and isinstance(a, dict) and isinstance(b, dict):
-            out += [f"{p} {a.get(p)} -> {b.get(p)}" for p in sorted(set(a) | set(b)) if a.get(p) != b.get(p)]
+            out += [
+                f"{p} {a.get(p)} -> {b.get(p)}"
+                for p in sorted(set(a) | set(b))
+                if a.get(p) != b.get(p)
+            ]
         elif a != b:
             out.append(f"{key} {a!r} -> {b!r}")
     return out

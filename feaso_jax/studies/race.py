@@ -45,8 +45,16 @@ CONFIRM_STREAM = 0xC0F1_0000
 """First index of the confirmation matches' keys."""
 
 
-def play_common(arena: Arena, strategies, matches: int, stream: int, index: int, seed: int,
-                params: FitnessParams, measures=None) -> dict[str, np.ndarray]:
+def play_common(
+    arena: Arena,
+    strategies,
+    matches: int,
+    stream: int,
+    index: int,
+    seed: int,
+    params: FitnessParams,
+    measures=None,
+) -> dict[str, np.ndarray]:
     """Every strategy (k, d) on the same ``matches`` keys per opponent column of ``arena``, as one
     batch (a style column's every match a fresh style, drawn from its key). Returns per-match
     ``measures`` (``engine.stats.MEASURES``, by default ``RACED``) shaped (k, columns, matches)."""
@@ -81,7 +89,9 @@ def run_contestants(alg, settings, state, k: int) -> tuple[np.ndarray, list[str]
         seen.add(x.tobytes())
     ranked = []  # (estimate, generation, slot, strategy), the latest estimate of each strategy
     for gen in range(g, -1, -1):
-        for slot, (x, f) in enumerate(zip(np.asarray(h.population[gen], np.float32), np.asarray(h.fitness[gen]))):
+        for slot, (x, f) in enumerate(
+            zip(np.asarray(h.population[gen], np.float32), np.asarray(h.fitness[gen]))
+        ):
             if x.tobytes() not in seen and np.isfinite(f):
                 seen.add(x.tobytes())
                 ranked.append((float(f), gen, slot, x))
@@ -102,14 +112,33 @@ def rounds_of(contestants: int, rc: RaceConfig) -> list[tuple[int, int]]:
         n, m = math.ceil(n / rc.eta), m * rc.eta
 
 
-def _identity(arena: Arena, strategies: np.ndarray, names: list[str], rc: RaceConfig, seed: int,
-              params: FitnessParams) -> str:
+def _identity(
+    arena: Arena,
+    strategies: np.ndarray,
+    names: list[str],
+    rc: RaceConfig,
+    seed: int,
+    params: FitnessParams,
+) -> str:
     """A digest of everything that decides a race's matches and answer: a progress file written
     for another race is not this one's."""
     archive = [] if arena.archive is None else np.asarray(arena.archive, np.float32).tolist()
-    return files.identity(strategies, [arena.home.name, list(arena.opponent_names), arena.styles, archive, list(RACED), arena.seconds,
-                                       repr(arena.engine.params), names, [rc.matches, rc.eta, rc.confirm_matches], seed,
-                                       repr(params)])
+    return files.identity(
+        strategies,
+        [
+            arena.home.name,
+            list(arena.opponent_names),
+            arena.styles,
+            archive,
+            list(RACED),
+            arena.seconds,
+            repr(arena.engine.params),
+            names,
+            [rc.matches, rc.eta, rc.confirm_matches],
+            seed,
+            repr(params),
+        ],
+    )
 
 
 def _load_progress(path: Path | None, identity: str) -> dict | None:
@@ -123,15 +152,29 @@ def _load_progress(path: Path | None, identity: str) -> dict | None:
         if saved is None:
             return None
         saved["total"] = {m: np.asarray(saved["total"][m], np.float64) for m in RACED}
-        saved["played"], saved["alive"] = np.asarray(saved["played"], np.int64), np.asarray(saved["alive"], np.int64)
+        saved["played"], saved["alive"] = (
+            np.asarray(saved["played"], np.int64),
+            np.asarray(saved["alive"], np.int64),
+        )
         return saved
     except (ValueError, KeyError, TypeError) as e:
-        warnings.warn(f"{path} is unreadable ({type(e).__name__}); the race starts again", stacklevel=2)
+        warnings.warn(
+            f"{path} is unreadable ({type(e).__name__}); the race starts again", stacklevel=2
+        )
         return None
 
 
-def race(arena: Arena, strategies, names: list[str], rc: RaceConfig, seed: int, params: FitnessParams,
-         on_round=None, progress: Path | None = None, writes: bool = True) -> dict:
+def race(
+    arena: Arena,
+    strategies,
+    names: list[str],
+    rc: RaceConfig,
+    seed: int,
+    params: FitnessParams,
+    on_round=None,
+    progress: Path | None = None,
+    writes: bool = True,
+) -> dict:
     """Race ``strategies`` (k, d; row 0 must be KKBase) named ``names``. Returns a JSON-able record:
     every round's contestants with their race means so far, the winner, and the confirmation of
     winner against KKBase. ``on_round(round, contestants, matches)`` is called before each round
@@ -146,7 +189,12 @@ def race(arena: Arena, strategies, names: list[str], rc: RaceConfig, seed: int, 
     if saved is not None and "result" in saved:
         return saved["result"]
     if saved is not None:
-        total, played, alive, rounds = saved["total"], saved["played"], saved["alive"], saved["rounds"]
+        total, played, alive, rounds = (
+            saved["total"],
+            saved["played"],
+            saved["alive"],
+            saved["rounds"],
+        )
     else:
         total = {m: np.zeros((k, arena.columns)) for m in RACED}
         played = np.zeros(k, np.int64)  # matches per opponent
@@ -155,8 +203,17 @@ def race(arena: Arena, strategies, names: list[str], rc: RaceConfig, seed: int, 
 
     def keep(**result):
         if progress is not None and writes:
-            files.keep(progress, identity, {"rounds": rounds, "total": {m: v.tolist() for m, v in total.items()},
-                                              "played": played.tolist(), "alive": alive.tolist(), **result})
+            files.keep(
+                progress,
+                identity,
+                {
+                    "rounds": rounds,
+                    "total": {m: v.tolist() for m, v in total.items()},
+                    "played": played.tolist(),
+                    "alive": alive.tolist(),
+                    **result,
+                },
+            )
 
     for r, (n, m) in enumerate(rounds_of(k, rc)):
         if r < len(rounds):
@@ -171,11 +228,21 @@ def race(arena: Arena, strategies, names: list[str], rc: RaceConfig, seed: int, 
         mean = total["fitness"][alive].mean(-1) / played[alive]
         against = total["goals_against"][alive].mean(-1) / played[alive]
         order = np.argsort(-mean, kind="stable")
-        rounds.append({
-            "round": r, "matches_per_opponent": int(m) if n > 1 else 0,
-            "contestants": [{"name": names[alive[j]], "fitness": float(mean[j]), "goals_against": float(against[j]),
-                             "matches_per_opponent": int(played[alive[j]])} for j in order],
-        })
+        rounds.append(
+            {
+                "round": r,
+                "matches_per_opponent": int(m) if n > 1 else 0,
+                "contestants": [
+                    {
+                        "name": names[alive[j]],
+                        "fitness": float(mean[j]),
+                        "goals_against": float(against[j]),
+                        "matches_per_opponent": int(played[alive[j]]),
+                    }
+                    for j in order
+                ],
+            }
+        )
         alive = alive[order[: math.ceil(n / rc.eta)]] if n > 1 else alive
         keep()
     winner = int(alive[0])
@@ -185,8 +252,10 @@ def race(arena: Arena, strategies, names: list[str], rc: RaceConfig, seed: int, 
     for key in RACED:
         a, b = conf[key][0].reshape(-1), conf[key][1].reshape(-1)
         confirmation[key] = {
-            "winner": significance.mean_ci(a), "kkbase": significance.mean_ci(b),
-            **significance.compare(a, b), "difference_sd": float(np.std(a - b, ddof=1)),
+            "winner": significance.mean_ci(a),
+            "kkbase": significance.mean_ci(b),
+            **significance.compare(a, b),
+            "difference_sd": float(np.std(a - b, ddof=1)),
         }
     result = {
         "opponents": list(arena.opponent_names),
@@ -194,11 +263,22 @@ def race(arena: Arena, strategies, names: list[str], rc: RaceConfig, seed: int, 
         "archive": arena.archive_slots,
         "seconds": arena.seconds,
         "seed": seed,
-        "config": {"candidates": k, "matches": rc.matches, "eta": rc.eta, "confirm_matches": rc.confirm_matches},
-        "matches_played": int(played.sum() * arena.columns + 2 * rc.confirm_matches * arena.columns),
+        "config": {
+            "candidates": k,
+            "matches": rc.matches,
+            "eta": rc.eta,
+            "confirm_matches": rc.confirm_matches,
+        },
+        "matches_played": int(
+            played.sum() * arena.columns + 2 * rc.confirm_matches * arena.columns
+        ),
         "rounds": rounds,
-        "winner": {"name": names[winner], "index": winner, "strategy": strategies[winner].tolist(),
-                   "is_kkbase": winner == 0},
+        "winner": {
+            "name": names[winner],
+            "index": winner,
+            "strategy": strategies[winner].tolist(),
+            "is_kkbase": winner == 0,
+        },
         "confirmation": confirmation,
     }
     keep(result=result)
@@ -211,29 +291,53 @@ def markdown(result: dict) -> str:
     f, g = c["fitness"], c["goals_against"]
     n = f["winner"]["n"]
     lines = [
-        f"# Race of {result['config']['candidates']} candidates against {', '.join(result['opponents'])}"
+        f"# Race of {result['config']['candidates']} candidates against "
+        f"{', '.join(result['opponents'])}"
         + (f", {result['styles']} columns of fresh styles" if result["styles"] else "")
         + (f", the adversary's {result['archive']} archived attacks" if result["archive"] else ""),
         "",
-        f"Winner: **{w['name']}**" + (" (KKBase itself: no candidate beat the seed)" if w["is_kkbase"] else ""),
+        f"Winner: **{w['name']}**"
+        + (" (KKBase itself: no candidate beat the seed)" if w["is_kkbase"] else ""),
         "",
-        f"Confirmation on {n} fresh matches of {result['seconds']:g} s (the race did not select on them):",
+        f"Confirmation on {n} fresh matches of {result['seconds']:g} s (the race did not select on "
+        "them):",
         "",
         "| | winner | KKBase | difference [95 % CI] | paired p |",
         "| --- | --- | --- | --- | --- |",
     ]
-    for label, x in (("fitness per match", f), ("goals against per match", g), ("goals for per match", c["goals_for"])):
-        lines.append(f"| {label} | {x['winner']['mean']:.3f} | {x['kkbase']['mean']:.3f} | "
-                     f"{x['mean_difference']:+.3f} [{x['difference_low']:+.3f}, {x['difference_high']:+.3f}] | "
-                     f"{significance.format_p(x['paired']['p'], 'nan')} |")
+    for label, x in (
+        ("fitness per match", f),
+        ("goals against per match", g),
+        ("goals for per match", c["goals_for"]),
+    ):
+        lines.append(
+            f"| {label} | {x['winner']['mean']:.3f} | {x['kkbase']['mean']:.3f} | "
+            f"{x['mean_difference']:+.3f} [{x['difference_low']:+.3f}, "
+            f"{x['difference_high']:+.3f}] | {significance.format_p(x['paired']['p'], 'nan')} |"
+        )
     lines += ["", f"{result['matches_played']} matches in all.", ""]
     for rd in result["rounds"]:
-        head = rd["contestants"][: 8]
+        head = rd["contestants"][:8]
         n = len(rd["contestants"])
-        lines.append(f"Round {rd['round']}: " + (f"{n} contestants" if n > 1 else "the one left")
-                     + (f", {rd['matches_per_opponent']} new matches each per opponent" if rd["matches_per_opponent"] else ""))
-        lines += ["", "| contestant | fitness | goals against | matches |", "| --- | --- | --- | --- |"]
-        lines += [f"| {x['name']} | {x['fitness']:.3f} | {x['goals_against']:.3f} | {x['matches_per_opponent']} |" for x in head]
+        lines.append(
+            f"Round {rd['round']}: "
+            + (f"{n} contestants" if n > 1 else "the one left")
+            + (
+                f", {rd['matches_per_opponent']} new matches each per opponent"
+                if rd["matches_per_opponent"]
+                else ""
+            )
+        )
+        lines += [
+            "",
+            "| contestant | fitness | goals against | matches |",
+            "| --- | --- | --- | --- |",
+        ]
+        lines += [
+            f"| {x['name']} | {x['fitness']:.3f} | {x['goals_against']:.3f} | "
+            f"{x['matches_per_opponent']} |"
+            for x in head
+        ]
         if len(rd["contestants"]) > len(head):
             lines.append(f"| ... {len(rd['contestants']) - len(head)} more | | | |")
         lines.append("")

@@ -67,7 +67,9 @@ def _holds(path: Path, cfg: config_mod.Config, seed: int) -> bool:
     if info.get("seed") != seed or info.get("algorithm") != cfg.ea.algorithm:
         return False
     try:
-        return same_config(config_mod.from_dict(tomllib.loads(info["config"]), str(path / "run.json")), cfg)
+        return same_config(
+            config_mod.from_dict(tomllib.loads(info["config"]), str(path / "run.json")), cfg
+        )
     except (config_mod.ConfigError, tomllib.TOMLDecodeError, KeyError, TypeError, RecursionError):
         return False
 
@@ -86,7 +88,12 @@ def create(path: Path, cfg: config_mod.Config, seed: int):
     held = claim_locked(path, "run.json", lambda: _holds(path, cfg, seed), "run", RunError)
     (path / "checkpoints").mkdir(parents=True, exist_ok=True)
     atomic_write(path / "config.toml", cfg.to_toml())
-    info = {**_identity(cfg, seed), "feaso_jax": VERSION, "source": cfg.source, "provenance": provenance.record()}
+    info = {
+        **_identity(cfg, seed),
+        "feaso_jax": VERSION,
+        "source": cfg.source,
+        "provenance": provenance.record(),
+    }
     atomic_write(meta, json.dumps(info, indent=1) + "\n")
     return held
 
@@ -114,12 +121,27 @@ def open_or_create(path: Path, cfg: config_mod.Config, seed: int) -> bool:
         this = False
     if this:
         return bool(checkpoint_steps(path))
-    create(path, cfg, seed).close()  # refuses a different run or other contents; the sweep's own lock covers its cells
+    # refuses a different run or other contents; the sweep's own lock covers its cells
+    create(path, cfg, seed).close()
     return False
 
 
-RUN_FILES = ("run.json", "config.toml", "history.csv", "metrics.jsonl", "best.json", "race.json", "race.md", RACE_PROGRESS,
-             "adversary.json", "adversary.md", "front.json", "front.csv", "front.md", FRONT_PROGRESS)
+RUN_FILES = (
+    "run.json",
+    "config.toml",
+    "history.csv",
+    "metrics.jsonl",
+    "best.json",
+    "race.json",
+    "race.md",
+    RACE_PROGRESS,
+    "adversary.json",
+    "adversary.md",
+    "front.json",
+    "front.csv",
+    "front.md",
+    FRONT_PROGRESS,
+)
 """The files of a run directory (each written whole: ``files.atomic_write``)."""
 RUN_FOLDERS = ("checkpoints", "plots")
 """Its folders."""
@@ -130,10 +152,16 @@ def check_layout(path: Path) -> None:
     resume would fail half-way, naming a temporary file): one line naming it."""
     for name in RUN_FILES:
         if (Path(path) / name).is_dir():
-            raise RunError(f"{path}/{name} is a directory where the run keeps a file; move it away and resume again")
+            raise RunError(
+                f"{path}/{name} is a directory where the run keeps a file; move it away and resume "
+                "again"
+            )
     for name in RUN_FOLDERS:
         if (Path(path) / name).exists() and not (Path(path) / name).is_dir():
-            raise RunError(f"{path}/{name} is a file where the run keeps a folder; move it away and resume again")
+            raise RunError(
+                f"{path}/{name} is a file where the run keeps a folder; move it away and resume "
+                "again"
+            )
 
 
 def open_existing(path: Path) -> tuple[config_mod.Config, int]:
@@ -150,17 +178,39 @@ def open_existing(path: Path) -> tuple[config_mod.Config, int]:
         info = json.loads(meta.read_text(encoding="utf-8"))
         cfg = config_mod.from_dict(tomllib.loads(info["config"]), str(path / "config.toml"))
         seed = int(info["seed"])
-    except (ValueError, KeyError, TypeError, tomllib.TOMLDecodeError, UnicodeDecodeError, OSError, RecursionError) as e:
-        raise RunError(f"{path}/run.json is unreadable: {str(e).splitlines()[0][:200] if str(e) else type(e).__name__}") from None
-    if not isinstance(info, dict) or not -2**31 <= seed < 2**31:
+    except (
+        ValueError,
+        KeyError,
+        TypeError,
+        tomllib.TOMLDecodeError,
+        UnicodeDecodeError,
+        OSError,
+        RecursionError,
+    ) as e:
+        raise RunError(
+            f"{path}/run.json is unreadable: "
+            f"{str(e).splitlines()[0][:200] if str(e) else type(e).__name__}"
+        ) from None
+    if not isinstance(info, dict) or not -(2**31) <= seed < 2**31:
         raise RunError(f"{path}/run.json is unreadable: bad seed")
     try:
-        written = config_mod.from_dict(tomllib.loads((path / "config.toml").read_text(encoding="utf-8")), str(path / "config.toml"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, config_mod.ConfigError, RecursionError):
+        written = config_mod.from_dict(
+            tomllib.loads((path / "config.toml").read_text(encoding="utf-8")),
+            str(path / "config.toml"),
+        )
+    except (
+        OSError,
+        UnicodeDecodeError,
+        tomllib.TOMLDecodeError,
+        config_mod.ConfigError,
+        RecursionError,
+    ):
         written = None
     if written is None or not same_config(written, cfg):
-        raise RunError(f"{path}/config.toml differs from the config the run began with (run.json); "
-                       "a run cannot change its config: start a new run with --config")
+        raise RunError(
+            f"{path}/config.toml differs from the config the run began with (run.json); "
+            "a run cannot change its config: start a new run with --config"
+        )
     return cfg, seed
 
 
@@ -170,8 +220,10 @@ def check_restored(path: Path, state, template) -> None:
     got = jax.tree.map(lambda a: tuple(a.shape), state)
     want = jax.tree.map(lambda a: tuple(a.shape), template)
     if got != want:
-        raise RunError(f"{path}: the checkpoints do not fit the run's config in run.json (was it edited?); "
-                       "nothing was changed")
+        raise RunError(
+            f"{path}: the checkpoints do not fit the run's config in run.json (was it edited?); "
+            "nothing was changed"
+        )
 
 
 # --- checkpoints -----------------------------------------------------------------------------
@@ -196,8 +248,12 @@ def _manager(path: Path):
     root = (Path(path) / "checkpoints").absolute()
     root.mkdir(exist_ok=True)
     options = ocp.CheckpointManagerOptions(
-        max_to_keep=3, create=False, enable_async_checkpointing=False,
-        multiprocessing_options=ocp.options.MultiprocessingOptions(primary_host=me, active_processes={me}),
+        max_to_keep=3,
+        create=False,
+        enable_async_checkpointing=False,
+        multiprocessing_options=ocp.options.MultiprocessingOptions(
+            primary_host=me, active_processes={me}
+        ),
     )
     return ocp.CheckpointManager(root, options=options)
 
@@ -208,7 +264,11 @@ def sweep_of(path: Path) -> Path | None:
     never runs while its sweep does."""
     path = Path(path).absolute()
     root = path.parent.parent.parent
-    if path.name.startswith("seed=") and path.parent.parent.name == "cells" and (root / "sweep.json").is_file():
+    if (
+        path.name.startswith("seed=")
+        and path.parent.parent.name == "cells"
+        and (root / "sweep.json").is_file()
+    ):
         return root
     return None
 
@@ -218,12 +278,18 @@ def run_key(path: Path) -> str:
     every checkpoint's digest, so that a checkpoint of another run (copied in, or left by a
     run.json edited since) is never restored into this one."""
     info = json.loads((Path(path) / "run.json").read_text(encoding="utf-8"))
-    return hashlib.sha256(json.dumps({k: info.get(k) for k in ("seed", "algorithm", "config")}).encode()).hexdigest()
+    return hashlib.sha256(
+        json.dumps({k: info.get(k) for k in ("seed", "algorithm", "config")}).encode()
+    ).hexdigest()
 
 
 def checkpoint_steps(path: Path) -> list[int]:
     d = Path(path) / "checkpoints"
-    return sorted(int(p.name) for p in d.iterdir() if p.is_dir() and p.name.isdigit()) if d.exists() else []
+    return (
+        sorted(int(p.name) for p in d.iterdir() if p.is_dir() and p.name.isdigit())
+        if d.exists()
+        else []
+    )
 
 
 def save(path: Path, state) -> None:
@@ -255,7 +321,11 @@ def _set_aside(path: Path, step: int, why: str) -> None:
         target, n = ckpt / f"damaged-{step}.{n}", n + 1
     os.replace(ckpt / str(step), target)
     (ckpt / f"{step}.sha256").unlink(missing_ok=True)
-    warnings.warn(f"checkpoint {step} in {path} is damaged ({why}); moved to {target.name}, using an older one", stacklevel=3)
+    warnings.warn(
+        f"checkpoint {step} in {path} is damaged ({why}); moved to {target.name}, using an older "
+        "one",
+        stacklevel=3,
+    )
 
 
 def restore(path: Path, abstract_state):
@@ -279,16 +349,22 @@ def restore(path: Path, abstract_state):
         if not recorded or recorded[0] != _digest(ckpt / str(step)):
             _set_aside(path, step, "its files do not match their digest")
             continue
-        if len(recorded) > 1 and recorded[1] != this_run:  # a checkpoint written before run keys has none
-            raise RunError(f"{path}: checkpoint {step} was written by another run (another seed or config than run.json's); "
-                           "resuming would mix two runs' histories, so nothing was changed")
+        # a checkpoint written before run keys has none
+        if len(recorded) > 1 and recorded[1] != this_run:
+            raise RunError(
+                f"{path}: checkpoint {step} was written by another run (another seed or config "
+                "than run.json's); resuming would mix two runs' histories, so nothing was changed"
+            )
         mngr = _manager(path)
         try:
             state = mngr.restore(step, args=ocp.args.StandardRestore(abstract_state))
-        except Exception as e:  # orbax raises many kinds; the files are intact (their digest matched)
+        # orbax raises many kinds; the files are intact (their digest matched)
+        except Exception as e:
             why = f"{type(e).__name__}: {str(e).splitlines()[0][:160] if str(e) else ''}"
-            raise RunError(f"{path}: checkpoint {step} does not fit the run's config in run.json (was it edited?); "
-                           f"nothing was changed ({why})") from None
+            raise RunError(
+                f"{path}: checkpoint {step} does not fit the run's config in run.json (was it "
+                f"edited?); nothing was changed ({why})"
+            ) from None
         finally:
             mngr.close()
         check_restored(path, state, abstract_state)
@@ -317,7 +393,8 @@ def history_rows(state) -> list[dict]:
 
 
 def write_progress(path: Path, state, team) -> None:
-    """history.csv and best.json (a strategy of the home ``team``) for the state just checkpointed."""
+    """history.csv and best.json (a strategy of the home ``team``) for the state just
+    checkpointed."""
     rows = history_rows(state)
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
@@ -350,7 +427,11 @@ def resume_metrics(path: Path, state=None) -> None:
                 rows.append(json.loads(line))
             except ValueError:
                 continue
-    rows = [r for r in rows if isinstance(r, dict) and isinstance(r.get("generation"), int) and r["generation"] <= g]
+    rows = [
+        r
+        for r in rows
+        if isinstance(r, dict) and isinstance(r.get("generation"), int) and r["generation"] <= g
+    ]
     if state is not None and not any(r.get("generation") == g for r in rows):
         rows.append(state_summary(state))
     atomic_write(f, "".join(json.dumps(r) + "\n" for r in rows))
@@ -363,17 +444,22 @@ def write_race(path: Path, result: dict, team) -> None:
 
     atomic_write(Path(path) / "race.json", json.dumps(finite(result), indent=1) + "\n")
     atomic_write(Path(path) / "race.md", race.markdown(result))
-    save_strategy(Path(path) / "best.json", np.asarray(result["winner"]["strategy"], np.float32), team)
+    save_strategy(
+        Path(path) / "best.json", np.asarray(result["winner"]["strategy"], np.float32), team
+    )
 
 
 def write_front(path: Path, record: dict, team) -> None:
-    """front.json, front.csv and front.md, then best.json as the front's pick (``studies.front``)."""
+    """front.json, front.csv and front.md, then best.json as the front's pick
+    (``studies.front``)."""
     from feaso_jax.studies import front
 
     atomic_write(Path(path) / "front.json", json.dumps(finite(record), indent=1) + "\n")
     atomic_write(Path(path) / "front.csv", front.csv_text(record, team.space))
     atomic_write(Path(path) / "front.md", front.markdown(record))
-    save_strategy(Path(path) / "best.json", np.asarray(record["pick"]["strategy"], np.float32), team)
+    save_strategy(
+        Path(path) / "best.json", np.asarray(record["pick"]["strategy"], np.float32), team
+    )
 
 
 def write_adversary(path: Path, record: dict) -> None:
@@ -395,6 +481,7 @@ def state_summary(state) -> dict:
         "asf": float(h.asf[g]),
         "kkbase": float(h.seed_fitness),
     }
-    if hasattr(state, "attack_goals"):  # a co-evolving run: its adversary's best attack this generation
+    # a co-evolving run: its adversary's best attack this generation
+    if hasattr(state, "attack_goals"):
         row["attack_goals"] = float(jax.device_get(state.attack_goals)[g])
     return row

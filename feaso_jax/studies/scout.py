@@ -44,8 +44,8 @@ def _pad(a, fill):
 
 def log_measures(logs, side: str, warn=lambda message: None):
     """(measures (n, K) of the usable logs, their names, [(name, reason)] of the skipped, (n,) each
-    usable log's game time, s) of the team on ``side`` ("left", "right" or a team name the logs give) in ``logs`` ((name, rows)
-    pairs, ``logs.sources.match_logs``)."""
+    usable log's game time, s) of the team on ``side`` ("left", "right" or a team name the logs
+    give) in ``logs`` ((name, rows) pairs, ``logs.sources.match_logs``)."""
     from feaso_jax.logs import read
     from feaso_jax.logs.sexp import LogFormatError
 
@@ -57,9 +57,19 @@ def log_measures(logs, side: str, warn=lambda message: None):
         except LogFormatError as e:
             skipped.append((name, str(e).split(": ", 1)[-1]))
             continue
-        which = side if side in ("left", "right") else ("left" if info.teams[0] == side else "right" if info.teams[1] == side else None)
+        which = (
+            side
+            if side in ("left", "right")
+            else ("left" if info.teams[0] == side else "right" if info.teams[1] == side else None)
+        )
         if which is None:
-            skipped.append((name, f"team {side!r} does not play in it (its teams: {info.teams[0]}, {info.teams[1]})"))
+            skipped.append(
+                (
+                    name,
+                    f"team {side!r} does not play in it (its teams: {info.teams[0]}, "
+                    f"{info.teams[1]})",
+                )
+            )
             continue
         if not frames:
             skipped.append((name, "no game frames"))
@@ -67,36 +77,73 @@ def log_measures(logs, side: str, warn=lambda message: None):
         ball, team, other, counted, goals, dt = play_style.log_arrays(frames, info, which)
         players = int(np.max(np.sum(~np.isnan(team[..., 0]), 1), initial=0))
         if players < MIN_PLAYERS:
-            skipped.append((name, f"the {which} side has {players} player{'s' * (players != 1)} in it (a team needs {MIN_PLAYERS})"))
+            skipped.append(
+                (
+                    name,
+                    f"the {which} side has {players} player{'s' * (players != 1)} in it (a team "
+                    f"needs {MIN_PLAYERS})",
+                )
+            )
             continue
         if dt <= 0 or counted.sum() * dt < MIN_SECONDS:
-            skipped.append((name, f"too short: {counted.sum() * max(dt, 0):.0f} s of play (at least {MIN_SECONDS:.0f})"))
+            skipped.append(
+                (
+                    name,
+                    f"too short: {counted.sum() * max(dt, 0):.0f} s of play (at least "
+                    f"{MIN_SECONDS:.0f})",
+                )
+            )
             continue
         arrays = (_pad(ball, 0.0), _pad(team, np.nan), _pad(other, np.nan), _pad(counted, False))
-        rows.append(np.asarray(play_style.measure(*(jnp.asarray(a) for a in arrays), goals, dt=round(dt, 6))))
+        rows.append(
+            np.asarray(
+                play_style.measure(*(jnp.asarray(a) for a in arrays), goals, dt=round(dt, 6))
+            )
+        )
         names.append(name)
         seconds.append(float(len(counted) * dt))
-    return np.array(rows, np.float64).reshape(-1, len(play_style.MEASURES)), names, skipped, np.array(seconds)
+    return (
+        np.array(rows, np.float64).reshape(-1, len(play_style.MEASURES)),
+        names,
+        skipped,
+        np.array(seconds),
+    )
 
 
 def match_seconds(seconds) -> float:
-    """The simulated matches' length for logs of these ``seconds`` of game time: their median, to 10 s,
-    in [60, 600]. A measure's spread per match shrinks with the match's length (and the share of
-    kick-offs in it changes its mean), so the model plays matches as long as the logs'."""
+    """The simulated matches' length for logs of these ``seconds`` of game time: their median,
+    to 10 s, in [60, 600]. A measure's spread per match shrinks with the match's length (and the
+    share of kick-offs in it changes its mean), so the model plays matches as long as the logs'."""
     return float(min(max(round(float(np.median(seconds)) / 10) * 10, MIN_SECONDS), 600.0))
 
 
-def agreement(engine, measures: np.ndarray, style, fs: FitSettings = FitSettings(), seed: int = 0,
-              confidence: float = 0.95) -> list[dict]:
+def agreement(
+    engine,
+    measures: np.ndarray,
+    style,
+    fs: FitSettings = FitSettings(),
+    seed: int = 0,
+    confidence: float = 0.95,
+) -> list[dict]:
     """Per measure the logs' and ``style``'s mean and CI on ``fs.check_matches`` fresh matches,
     Welch's p, Holm's over the measures, and whether they agree (module doc, step 3)."""
-    model = simulate(engine, np.asarray(style)[None], fs.check_matches, fs.seconds, seed, 2, 0, fs.home)[0]
+    model = simulate(
+        engine, np.asarray(style)[None], fs.check_matches, fs.seconds, seed, 2, 0, fs.home
+    )[0]
     rows = []
     for k, name in enumerate(play_style.MEASURES):
         a, b = measures[:, k][np.isfinite(measures[:, k])], model[:, k][np.isfinite(model[:, k])]
         logs_ci, model_ci = significance.mean_ci(a, confidence), significance.mean_ci(b, confidence)
-        rows.append({"measure": name, "unit": play_style.UNITS[k], "logs": logs_ci, "model": model_ci, "p": _welch_p(a, b),
-                     "given": bool(len(a))})
+        rows.append(
+            {
+                "measure": name,
+                "unit": play_style.UNITS[k],
+                "logs": logs_ci,
+                "model": model_ci,
+                "p": _welch_p(a, b),
+                "given": bool(len(a)),
+            }
+        )
     given = [r for r in rows if r["given"] and math.isfinite(r["p"])]
     for r, adjusted in zip(given, significance.holm([r["p"] for r in given])):
         r["holm_p"] = float(adjusted)
@@ -106,7 +153,14 @@ def agreement(engine, measures: np.ndarray, style, fs: FitSettings = FitSettings
     return rows
 
 
-def check(engine, measures: np.ndarray, style, fs: FitSettings = FitSettings(), seed: int = 0, confidence: float = 0.95) -> dict:
+def check(
+    engine,
+    measures: np.ndarray,
+    style,
+    fs: FitSettings = FitSettings(),
+    seed: int = 0,
+    confidence: float = 0.95,
+) -> dict:
     """The fitted ``style`` against the logs (module doc, step 3): per measure the logs' and the
     model's mean and CI on ``check_matches`` fresh matches and whether they agree (``agreement``);
     per style dimension the measures that moving it across its range changes by more than the
@@ -121,7 +175,9 @@ def check(engine, measures: np.ndarray, style, fs: FitSettings = FitSettings(), 
             x[j] = v
             ends.append(x)
     moved = simulate(engine, np.stack(ends), fs.probe_matches, fs.seconds, seed, 3, 0, fs.home)
-    half = np.array([(r["logs"]["high"] - r["logs"]["low"]) / 2 if r["given"] else np.nan for r in rows])
+    half = np.array(
+        [(r["logs"]["high"] - r["logs"]["low"]) / 2 if r["given"] else np.nan for r in rows]
+    )
     for j, name in enumerate(SPACE.names):
         by = []
         for k in range(len(rows)):
@@ -132,7 +188,12 @@ def check(engine, measures: np.ndarray, style, fs: FitSettings = FitSettings(), 
             if abs(b.mean() - a.mean()) > half[k] and _welch_p(a, b) < 0.01:
                 by.append(play_style.MEASURES[k])
         probes.append({"dimension": name, "identified": bool(by), "moves": by})
-    return {"measures": rows, "dimensions": probes, "matches": fs.check_matches, "logs": int(len(measures))}
+    return {
+        "measures": rows,
+        "dimensions": probes,
+        "matches": fs.check_matches,
+        "logs": int(len(measures)),
+    }
 
 
 def _welch_p(a, b) -> float:
@@ -154,24 +215,48 @@ def style_dict(style) -> dict:
 def markdown(result: dict, names: list[str], skipped: list) -> str:
     """scout.md: the fit, each measure beside the logs', the dimensions the logs identify."""
     c = result["check"]
-    lines = [f"# Scouting report: {c['logs']} logs", "",
-             f"Fitted style: distance {result['fit']['distance']:.3f} (mean squared gap in the logs' spreads) on fresh matches; "
-             f"checked on {c['matches']} more.", "",
-             "| measure | unit | logs [95 % CI] | model [95 % CI] | Welch p | Holm p | agree |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    lines = [
+        f"# Scouting report: {c['logs']} logs",
+        "",
+        f"Fitted style: distance {result['fit']['distance']:.3f} (mean squared gap in the logs' "
+        f"spreads) on fresh matches; checked on {c['matches']} more.",
+        "",
+        "| measure | unit | logs [95 % CI] | model [95 % CI] | Welch p | Holm p | agree |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
     for r in c["measures"]:
         if not r["given"]:
-            lines.append(f"| {r['measure']} | {r['unit']} | not in the logs | {r['model']['mean']:.3f} | | | |")
+            lines.append(
+                f"| {r['measure']} | {r['unit']} | not in the logs | "
+                f"{r['model']['mean']:.3f} | | | |"
+            )
             continue
-        lines.append(f"| {r['measure']} | {r['unit']} | {r['logs']['mean']:.3f} [{r['logs']['low']:.3f}, {r['logs']['high']:.3f}] | "
-                     f"{r['model']['mean']:.3f} [{r['model']['low']:.3f}, {r['model']['high']:.3f}] | "
-                     f"{significance.format_p(r['p'], 'nan')} | {significance.format_p(r['holm_p'], 'nan')} | "
-                     f"{'yes' if r['agree'] else '**no**'} |")
+        lines.append(
+            f"| {r['measure']} | {r['unit']} | {r['logs']['mean']:.3f} [{r['logs']['low']:.3f}, "
+            f"{r['logs']['high']:.3f}] | {r['model']['mean']:.3f} [{r['model']['low']:.3f}, "
+            f"{r['model']['high']:.3f}] | {significance.format_p(r['p'], 'nan')} | "
+            f"{significance.format_p(r['holm_p'], 'nan')} | {'yes' if r['agree'] else '**no**'} |"
+        )
     blind = [d["dimension"] for d in c["dimensions"] if not d["identified"]]
-    lines += ["", "Style dimensions the logs identify (moving one across its range changes a measure by more than the "
-              "logs' CI): " + ", ".join(f"`{d['dimension']}` ({', '.join(d['moves'])})" for d in c["dimensions"] if d["identified"]),
-              "", "Not identified by these logs: " + (", ".join(f"`{b}`" for b in blind) if blind else "none"), "",
-              "| style dimension | fitted |", "| --- | --- |"]
-    lines += [f"| `{k}` | {v} |" for k, v in style_dict(result["fit"]["style"]).items() if k != "team"]
+    lines += [
+        "",
+        "Style dimensions the logs identify (moving one across its range changes a measure by more "
+        "than the logs' CI): "
+        + ", ".join(
+            f"`{d['dimension']}` ({', '.join(d['moves'])})"
+            for d in c["dimensions"]
+            if d["identified"]
+        ),
+        "",
+        "Not identified by these logs: "
+        + (", ".join(f"`{b}`" for b in blind) if blind else "none"),
+        "",
+        "| style dimension | fitted |",
+        "| --- | --- |",
+    ]
+    lines += [
+        f"| `{k}` | {v} |" for k, v in style_dict(result["fit"]["style"]).items() if k != "team"
+    ]
     if skipped:
         lines += ["", "Logs skipped:", ""] + [f"- {n}: {why}" for n, why in skipped]
     return "\n".join(lines) + "\n"
@@ -189,19 +274,39 @@ def figure(checked: dict, path) -> None:
         base = abs(r["logs"]["mean"]) or 1.0
         for dx, key, colour in ((-0.15, "logs", "tab:blue"), (0.15, "model", "tab:orange")):
             m = r[key]
-            low, high = (m["low"] / base, m["high"] / base) if math.isfinite(m["low"]) else (m["mean"] / base,) * 2
-            ax.errorbar(i + dx, m["mean"] / base, yerr=[[m["mean"] / base - low], [high - m["mean"] / base]], fmt="o",
-                        color=colour, label=key if i == 0 else None)
-    ax.set_xticks(range(len(rows)), [r["measure"] + ("" if r["agree"] else " *") for r in rows], rotation=30, ha="right")
+            low, high = (
+                (m["low"] / base, m["high"] / base)
+                if math.isfinite(m["low"])
+                else (m["mean"] / base,) * 2
+            )
+            ax.errorbar(
+                i + dx,
+                m["mean"] / base,
+                yerr=[[m["mean"] / base - low], [high - m["mean"] / base]],
+                fmt="o",
+                color=colour,
+                label=key if i == 0 else None,
+            )
+    ax.set_xticks(
+        range(len(rows)),
+        [r["measure"] + ("" if r["agree"] else " *") for r in rows],
+        rotation=30,
+        ha="right",
+    )
     ax.axhline(np.sign(rows[0]["logs"]["mean"]) if rows else 1.0, color="grey", lw=0.5)
     ax.set_ylabel("mean / the logs' mean")
-    ax.set_title(f"{checked['logs']} logs against the fitted style ({checked['matches']} matches); * disagree")
+    ax.set_title(
+        f"{checked['logs']} logs against the fitted style ({checked['matches']} matches); "
+        "* disagree"
+    )
     ax.legend(fontsize=8)
     fig.tight_layout()
     save(fig, path)
 
 
-def recovery(engine, points: int, logs: int, fs: FitSettings = FitSettings(), seed: int = 0, on_point=None) -> dict:
+def recovery(
+    engine, points: int, logs: int, fs: FitSettings = FitSettings(), seed: int = 0, on_point=None
+) -> dict:
     """Parameter recovery: ``points`` styles drawn uniformly from the box, each measured on ``logs``
     simulated matches of ``fs.seconds`` against ``fs.home`` (the logs: an engine match and its
     SimSpark log give the same measures), fitted back (``fit``, one reference table for all) and
@@ -210,7 +315,9 @@ def recovery(engine, points: int, logs: int, fs: FitSettings = FitSettings(), se
     true and the fitted style, the distance, the measures that agree (fitted and true) and the
     dimensions the logs cannot identify, and over the points how often each measure agrees and
     each dimension is identified."""
-    truth = np.asarray(SPACE.random(jax.random.fold_in(jax.random.PRNGKey(seed), SCOUT_STREAM), points))
+    truth = np.asarray(
+        SPACE.random(jax.random.fold_in(jax.random.PRNGKey(seed), SCOUT_STREAM), points)
+    )
     table = reference_table(engine, fs, seed + 10_000)
     rows = []
     for p in range(points):
@@ -219,17 +326,31 @@ def recovery(engine, points: int, logs: int, fs: FitSettings = FitSettings(), se
         c = check(engine, measured, fitted["style"], fs, seed + 1 + p)
         own = agreement(engine, measured, truth[p], fs, seed + 1 + p)
         given = [r for r in c["measures"] if r["given"]]
-        rows.append({"true": dict(zip(SPACE.names, truth[p].tolist())), "fitted": dict(zip(SPACE.names, fitted["style"].tolist())),
-                     "distance": fitted["distance"], "agree": [r["measure"] for r in given if r["agree"]],
-                     "disagree": [r["measure"] for r in given if not r["agree"]],
-                     "true_disagree": [r["measure"] for r in own if r["given"] and not r["agree"]],
-                     "not_identified": [d["dimension"] for d in c["dimensions"] if not d["identified"]]})
+        rows.append(
+            {
+                "true": dict(zip(SPACE.names, truth[p].tolist())),
+                "fitted": dict(zip(SPACE.names, fitted["style"].tolist())),
+                "distance": fitted["distance"],
+                "agree": [r["measure"] for r in given if r["agree"]],
+                "disagree": [r["measure"] for r in given if not r["agree"]],
+                "true_disagree": [r["measure"] for r in own if r["given"] and not r["agree"]],
+                "not_identified": [d["dimension"] for d in c["dimensions"] if not d["identified"]],
+            }
+        )
         if on_point is not None:
             on_point(p, rows[-1])
     return {
-        "points": points, "logs": logs, "settings": dataclasses.asdict(fs), "seed": seed, "rows": rows,
-        "agree_share": {m: float(np.mean([m in r["agree"] for r in rows])) for m in play_style.MEASURES},
+        "points": points,
+        "logs": logs,
+        "settings": dataclasses.asdict(fs),
+        "seed": seed,
+        "rows": rows,
+        "agree_share": {
+            m: float(np.mean([m in r["agree"] for r in rows])) for m in play_style.MEASURES
+        },
         "all_agree": int(sum(not r["disagree"] for r in rows)),
         "true_all_agree": int(sum(not r["true_disagree"] for r in rows)),
-        "identified_share": {d: float(np.mean([d not in r["not_identified"] for r in rows])) for d in SPACE.names},
+        "identified_share": {
+            d: float(np.mean([d not in r["not_identified"] for r in rows])) for d in SPACE.names
+        },
     }

@@ -36,6 +36,8 @@ from feaso_jax.teams.styles import SPACE, STYLES
 
 SCOUT_STREAM = 0x5C07_0000
 """First index of the scouting matches' keys (seed, SCOUT_STREAM + stage, generation, i)."""
+
+
 @dataclasses.dataclass(frozen=True)
 class FitSettings:
     """The fit's budget: the reference table's styles and matches per style; the local search's
@@ -55,22 +57,33 @@ class FitSettings:
     home: str = "base"
 
 
-def simulate(engine, styles, matches: int, seconds: float, seed: int, stage: int, generation: int, home: str = "base"):
+def simulate(
+    engine,
+    styles,
+    matches: int,
+    seconds: float,
+    seed: int,
+    stage: int,
+    generation: int,
+    home: str = "base",
+):
     """(styles, matches, K) the measures of every style (S, 13) in ``matches`` matches of
     ``seconds`` against ``home``; every style plays the same keys."""
     styles = jnp.asarray(styles, jnp.float32)
     s, i = np.meshgrid(np.arange(styles.shape[0]), np.arange(matches), indexing="ij")
     keys = rollout.match_keys(seed, SCOUT_STREAM + stage, generation, i.reshape(-1))
     h, hp = home_side(home, keys)
-    _, frames = rollout.play_matches(engine, h, STYLES, hp, styles[s.reshape(-1)], keys, seconds, record=True)
+    _, frames = rollout.play_matches(
+        engine, h, STYLES, hp, styles[s.reshape(-1)], keys, seconds, record=True
+    )
     m = play_style.measure_matches(frames, engine.decision_dt, side=1)
     return np.asarray(m, np.float64).reshape(styles.shape[0], matches, -1)
 
 
 def distance(sim, target, scale):
-    """(S,) each style's mean over the measures of ((its mean - the logs' mean) / the logs' spread)^2
-    (``sim`` (S, matches, K)); measures the logs do not give are left out, and one the style's
-    matches never give counts as 4 (two spreads away)."""
+    """(S,) each style's mean over the measures of ((its mean - the logs' mean) / the logs'
+    spread)^2 (``sim`` (S, matches, K)); measures the logs do not give are left out, and one the
+    style's matches never give counts as 4 (two spreads away)."""
     return _distance(np.nanmean(sim, axis=1), target, scale)
 
 
@@ -102,7 +115,11 @@ def reference_table(engine, fs: FitSettings = FitSettings(), seed: int = 0, on_c
     z = qmc.Sobol(SPACE.dim, scramble=True, seed=seed).random(fs.table)
     chunks, chunk = [], max(1, TABLE_CALL.get(jax.default_backend(), 8192) // fs.table_matches)
     for i in range(0, fs.table, chunk):
-        chunks.append(simulate(engine, _unit(z[i:i + chunk]), fs.table_matches, fs.seconds, seed, 4, i, fs.home))
+        chunks.append(
+            simulate(
+                engine, _unit(z[i : i + chunk]), fs.table_matches, fs.seconds, seed, 4, i, fs.home
+            )
+        )
         if on_chunk is not None:
             on_chunk(min(i + chunk, fs.table))
     return {"z": z, "measures": np.concatenate(chunks)}
@@ -119,8 +136,8 @@ RIDGE = 1e-2
 
 
 def surrogate(table: dict) -> np.ndarray:
-    """(F, K) a quadratic response surface of every measure's mean over the table's styles, fitted by
-    ridge least squares, per measure on the styles whose matches give it."""
+    """(F, K) a quadratic response surface of every measure's mean over the table's styles, fitted
+    by ridge least squares, per measure on the styles whose matches give it."""
     mean = _nanmean(table["measures"], 1)
     f = _quadratic(table["z"])
     coef = np.zeros((f.shape[1], mean.shape[1]))
@@ -143,7 +160,11 @@ def scales(measures: np.ndarray, table: dict) -> np.ndarray:
     constant, a team that never scores, would otherwise weigh without bound)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        logs = np.nanstd(measures, 0, ddof=1) if len(measures) > 1 else np.full(measures.shape[1], np.nan)
+        logs = (
+            np.nanstd(measures, 0, ddof=1)
+            if len(measures) > 1
+            else np.full(measures.shape[1], np.nan)
+        )
         pooled = np.sqrt(np.nanmean(np.nanvar(table["measures"], 1, ddof=1), 0))
     floor = np.where(np.isfinite(pooled) & (pooled > 0), 0.25 * pooled, 1e-3)
     return np.where(np.isfinite(logs), np.maximum(logs, floor), floor)
@@ -159,13 +180,18 @@ def _surrogate_start(coef, target, scale, seed: int):
 
     z = np.random.default_rng(seed).random((20_000, SPACE.dim))
     starts = z[np.argsort(d(z))[:8]]
-    polished = [minimize(lambda v: float(d(v[None])[0]), s, bounds=[(0.0, 1.0)] * SPACE.dim, method="L-BFGS-B") for s in starts]
+    polished = [
+        minimize(
+            lambda v: float(d(v[None])[0]), s, bounds=[(0.0, 1.0)] * SPACE.dim, method="L-BFGS-B"
+        )
+        for s in starts
+    ]
     return min(polished, key=lambda r: r.fun).x
 
 
 def _local_model(design, mean, centre):
-    """(a (K,), J (K, 13)): each measure's mean at ``centre`` and its gradient, by least squares over
-    the design's points on the measures they give."""
+    """(a (K,), J (K, 13)): each measure's mean at ``centre`` and its gradient, by least squares
+    over the design's points on the measures they give."""
     a, jac = np.zeros(mean.shape[1]), np.zeros((mean.shape[1], design.shape[1]))
     x = np.concatenate([np.ones((len(design), 1)), design - centre], axis=1)
     for k in range(mean.shape[1]):
@@ -184,8 +210,14 @@ FINALISTS = 4
 """Centres re-measured on fresh matches at the end of the fit."""
 
 
-def fit(engine, measures: np.ndarray, fs: FitSettings = FitSettings(), seed: int = 0, table: dict | None = None,
-        on_iteration=None) -> dict:
+def fit(
+    engine,
+    measures: np.ndarray,
+    fs: FitSettings = FitSettings(),
+    seed: int = 0,
+    table: dict | None = None,
+    on_iteration=None,
+) -> dict:
     """The style that plays like the logs' ``measures`` (n, K) (module doc). ``table``: a
     ``reference_table`` of the same settings, else one is simulated. Returns {"style" (13,),
     "distance" (its distance on fresh matches), "start" (the response surface's style),
@@ -199,10 +231,13 @@ def fit(engine, measures: np.ndarray, fs: FitSettings = FitSettings(), seed: int
     centre, radius, best, back, history, centres = start, fs.radius, None, False, [], []
     for it in range(fs.iterations):
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)  # Sobol's balance wants 2^k points; the centre is one more
+            # Sobol's balance wants 2^k points; the centre is one more
+            warnings.simplefilter("ignore", UserWarning)
             u = qmc.Sobol(SPACE.dim, scramble=True, seed=seed * 1000 + it).random(fs.design - 1)
         design = np.clip(np.concatenate([centre[None], centre + radius * (2 * u - 1)]), 0.0, 1.0)
-        mean = _nanmean(simulate(engine, _unit(design), fs.matches, fs.seconds, seed, 0, it, fs.home), 1)
+        mean = _nanmean(
+            simulate(engine, _unit(design), fs.matches, fs.seconds, seed, 0, it, fs.home), 1
+        )
         a, jac = _local_model(design, mean, centre)
         d = float(_distance(a, target, scale))
         history.append((it, d, radius))
@@ -218,12 +253,27 @@ def fit(engine, measures: np.ndarray, fs: FitSettings = FitSettings(), seed: int
             best = (d, centre.copy(), 1)
         ok = np.isfinite(target) & np.isfinite(a) & (scale > 0)
         w = 1.0 / scale[ok]
-        step = lsq_linear(jac[ok] * w[:, None], (target[ok] - a[ok]) * w,
-                          bounds=(np.maximum(-radius, -centre), np.minimum(radius, 1.0 - centre)))
+        step = lsq_linear(
+            jac[ok] * w[:, None],
+            (target[ok] - a[ok]) * w,
+            bounds=(np.maximum(-radius, -centre), np.minimum(radius, 1.0 - centre)),
+        )
         centre = centre + step.x
-    # the winner's curse: the best few centres by their noisy estimates, re-measured on fresh matches
+    # the winner's curse: the best few centres by their noisy estimates, re-measured on fresh
+    # matches
     centres.sort(key=lambda t: t[0])
     finalists = _unit(np.stack([c for _, c in centres[:FINALISTS]]))
-    fresh = distance(simulate(engine, finalists, fs.check_matches, fs.seconds, seed, 1, 0, fs.home), target, scale)
+    fresh = distance(
+        simulate(engine, finalists, fs.check_matches, fs.seconds, seed, 1, 0, fs.home),
+        target,
+        scale,
+    )
     style, fresh = finalists[int(np.argmin(fresh))], float(np.min(fresh))
-    return {"style": style, "distance": fresh, "start": _unit(start), "history": history, "target": target, "scale": scale}
+    return {
+        "style": style,
+        "distance": fresh,
+        "start": _unit(start),
+        "history": history,
+        "target": target,
+        "scale": scale,
+    }

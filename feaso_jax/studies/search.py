@@ -66,20 +66,40 @@ def checked(setup: dict, source: str) -> dict:
 
     def count(key: str, lo: int, hi: int):
         v = setup[key]
-        need(isinstance(v, int) and not isinstance(v, bool) and lo <= v <= hi, key, f"expected an integer in [{lo}, {hi}]")
+        need(
+            isinstance(v, int) and not isinstance(v, bool) and lo <= v <= hi,
+            key,
+            f"expected an integer in [{lo}, {hi}]",
+        )
 
-    for key, lo, hi in (("points", 1, 10_000_000), ("matches", 2, 1_000_000), ("eta", 2, 100), ("confirm", 2, 1_000_000),
-                        ("seed", -2**31, 2**31 - 1), ("batch_size", 0, 10_000_000)):
+    for key, lo, hi in (
+        ("points", 1, 10_000_000),
+        ("matches", 2, 1_000_000),
+        ("eta", 2, 100),
+        ("confirm", 2, 1_000_000),
+        ("seed", -(2**31), 2**31 - 1),
+        ("batch_size", 0, 10_000_000),
+    ):
         count(key, lo, hi)
     s = setup["seconds"]
-    need(isinstance(s, (int, float)) and not isinstance(s, bool) and 0 < s <= 3600, "seconds", "expected seconds in (0, 3600]")
+    need(
+        isinstance(s, (int, float)) and not isinstance(s, bool) and 0 < s <= 3600,
+        "seconds",
+        "expected seconds in (0, 3600]",
+    )
     need(setup["physics"] in PHYSICS, "physics", f"expected one of {', '.join(PHYSICS)}")
     try:
         home_team(setup["home"]) if isinstance(setup["home"], str) else None
         need(isinstance(setup["home"], str), "home", "expected a team name")
         opponents = setup["opponents"]
-        need(isinstance(opponents, (list, tuple)) and opponents and all(isinstance(o, str) for o in opponents)
-             and len(set(opponents)) == len(opponents), "opponents", "expected a list of distinct team names")
+        need(
+            isinstance(opponents, (list, tuple))
+            and opponents
+            and all(isinstance(o, str) for o in opponents)
+            and len(set(opponents)) == len(opponents),
+            "opponents",
+            "expected a list of distinct team names",
+        )
         for o in opponents:
             get_team(o)
     except UserError as e:
@@ -109,31 +129,74 @@ def open_existing(out: Path) -> dict:
     return checked(setup, str(f))
 
 
-def search(engine, opponents, points: int, rc: RaceConfig, seconds: float, seed: int, penalty_fraction: float = 0.5,
-           batch_size: int = 0, mesh=None, on_round=None, home: str = HOME.name, progress_dir: Path | None = None) -> dict:
+def search(
+    engine,
+    opponents,
+    points: int,
+    rc: RaceConfig,
+    seconds: float,
+    seed: int,
+    penalty_fraction: float = 0.5,
+    batch_size: int = 0,
+    mesh=None,
+    on_round=None,
+    home: str = HOME.name,
+    progress_dir: Path | None = None,
+) -> dict:
     """Sobol ``points`` of the ``home`` team's strategy space and its seed (KKBase) raced against
     each opponent alone. Returns a JSON-able record with every opponent's race and its headline
     (difference, CI, p, matches needed). ``progress_dir``: where each race keeps its finished
     rounds and goes on from (``race-progress-<i>.json`` for the i-th opponent)."""
     space = home_team(home).space
-    strategies = np.concatenate([np.asarray(space.x_seed, np.float32)[None], sobol_points(space, points, seed).astype(np.float32)])
+    strategies = np.concatenate(
+        [
+            np.asarray(space.x_seed, np.float32)[None],
+            sobol_points(space, points, seed).astype(np.float32),
+        ]
+    )
     names = ["KKBase"] + [f"sobol {i}" for i in range(points)]
     params = FitnessParams(penalty_fraction)
-    out = {"home": home, "physics": engine.params.physics, "points": points, "seconds": seconds, "seed": seed, "races": {}}
+    out = {
+        "home": home,
+        "physics": engine.params.physics,
+        "points": points,
+        "seconds": seconds,
+        "seed": seed,
+        "races": {},
+    }
     for i, opp in enumerate(opponents):
-        cfg = EvaluationConfig(home=home, opponents=(opp,), match_seconds=seconds, penalty_fraction=penalty_fraction, batch_size=batch_size)
+        cfg = EvaluationConfig(
+            home=home,
+            opponents=(opp,),
+            match_seconds=seconds,
+            penalty_fraction=penalty_fraction,
+            batch_size=batch_size,
+        )
         arena = make_arena(engine, cfg, mesh)
-        result = race.race(arena, strategies, names, rc, seed, params,
-                           on_round=None if on_round is None else (lambda r, n, m, o=opp: on_round(o, r, n, m)),
-                           progress=None if progress_dir is None else Path(progress_dir) / f"race-progress-{i}.json")
+        result = race.race(
+            arena,
+            strategies,
+            names,
+            rc,
+            seed,
+            params,
+            on_round=None if on_round is None else (lambda r, n, m, o=opp: on_round(o, r, n, m)),
+            progress=None
+            if progress_dir is None
+            else Path(progress_dir) / f"race-progress-{i}.json",
+        )
         f = result["confirmation"]["fitness"]
         g = result["confirmation"]["goals_against"]
         result["headline"] = {
             "winner": result["winner"]["name"],
-            "fitness_difference": f["mean_difference"], "fitness_low": f["difference_low"], "fitness_high": f["difference_high"],
+            "fitness_difference": f["mean_difference"],
+            "fitness_low": f["difference_low"],
+            "fitness_high": f["difference_high"],
             "fitness_p": f["paired"]["p"],
-            "goals_against_difference": g["mean_difference"], "goals_against_low": g["difference_low"],
-            "goals_against_high": g["difference_high"], "goals_against_p": g["paired"]["p"],
+            "goals_against_difference": g["mean_difference"],
+            "goals_against_low": g["difference_low"],
+            "goals_against_high": g["difference_high"],
+            "goals_against_p": g["paired"]["p"],
             "matches": f["winner"]["n"],
             "matches_needed": significance.matches_needed(f["difference_sd"], f["mean_difference"]),
         }
@@ -142,16 +205,28 @@ def search(engine, opponents, points: int, rc: RaceConfig, seconds: float, seed:
 
 
 def markdown(result: dict) -> str:
-    lines = [f"# Search of {result['points']} Sobol points and KKBase ({result['seconds']:g} s matches, seed {result['seed']})", "",
-             "Winner of each opponent's race against KKBase on fresh confirmation matches (paired, 95 % CI):", "",
-             "| opponent | winner | matches | fitness difference | p | goals against difference | p | matches needed |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    lines = [
+        f"# Search of {result['points']} Sobol points and KKBase ({result['seconds']:g} s matches, "
+        f"seed {result['seed']})",
+        "",
+        "Winner of each opponent's race against KKBase on fresh confirmation matches (paired, 95 % "
+        "CI):",
+        "",
+        "| opponent | winner | matches | fitness difference | p | goals against difference | p | "
+        "matches needed |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
     for opp, r in result["races"].items():
         h = r["headline"]
-        lines.append(f"| {opp} | {h['winner']} | {h['matches']} | {h['fitness_difference']:+.3f} [{h['fitness_low']:+.3f}, "
-                     f"{h['fitness_high']:+.3f}] | {significance.format_p(h['fitness_p'], 'nan')} | {h['goals_against_difference']:+.3f} "
-                     f"[{h['goals_against_low']:+.3f}, {h['goals_against_high']:+.3f}] | {significance.format_p(h['goals_against_p'], 'nan')} | "
-                     f"{format_needed(h['matches_needed'])} |")
+        lines.append(
+            f"| {opp} | {h['winner']} | {h['matches']} | {h['fitness_difference']:+.3f} "
+            f"[{h['fitness_low']:+.3f}, {h['fitness_high']:+.3f}] | "
+            f"{significance.format_p(h['fitness_p'], 'nan')} | "
+            f"{h['goals_against_difference']:+.3f} [{h['goals_against_low']:+.3f}, "
+            f"{h['goals_against_high']:+.3f}] | "
+            f"{significance.format_p(h['goals_against_p'], 'nan')} | "
+            f"{format_needed(h['matches_needed'])} |"
+        )
     lines += ["", "![each winner against KKBase, and the winners' strategies](search.png)", ""]
     for opp, r in result["races"].items():
         lines += [f"## {opp}", "", race.markdown(r)]

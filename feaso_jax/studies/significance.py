@@ -28,7 +28,14 @@ def mean_ci(x, confidence: float = 0.95) -> dict:
     n = x.size
     mean = float(x.mean()) if n else math.nan
     if n < 2:
-        return {"n": n, "mean": mean, "sd": math.nan, "se": math.nan, "low": math.nan, "high": math.nan}
+        return {
+            "n": n,
+            "mean": mean,
+            "sd": math.nan,
+            "se": math.nan,
+            "low": math.nan,
+            "high": math.nan,
+        }
     sd = float(x.std(ddof=1))
     se = sd / math.sqrt(n)
     half = float(stats.t.ppf(0.5 + confidence / 2.0, n - 1)) * se
@@ -81,9 +88,12 @@ def paired_t_test(a, b) -> dict:
 
 
 def cohens_d(a, b) -> float:
-    """Cohen's d: (mean(a) - mean(b)) / pooled sample sd (``nan`` when both are constant and equal)."""
+    """Cohen's d: (mean(a) - mean(b)) / pooled sample sd (``nan`` when both are constant and
+    equal)."""
     a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
-    pooled = math.sqrt(((a.size - 1) * a.var(ddof=1) + (b.size - 1) * b.var(ddof=1)) / (a.size + b.size - 2))
+    pooled = math.sqrt(
+        ((a.size - 1) * a.var(ddof=1) + (b.size - 1) * b.var(ddof=1)) / (a.size + b.size - 2)
+    )
     return _ratio(float(a.mean() - b.mean()), pooled)
 
 
@@ -127,16 +137,19 @@ def paired_power(n: int, effect: float, alpha: float = 0.05, two_sided: bool = T
     return float(stats.nct.sf(crit, df, nc) + stats.nct.cdf(-crit, df, nc))
 
 
-def matches_needed(sd_diff: float, diff: float, alpha: float = 0.05, power: float = 0.8, two_sided: bool = True) -> float:
+def matches_needed(
+    sd_diff: float, diff: float, alpha: float = 0.05, power: float = 0.8, two_sided: bool = True
+) -> float:
     """How many paired matches (the same seeds for both home teams) a paired t-test at ``alpha``
     needs to detect a true mean per-match difference ``diff`` with probability ``power``, when
     the per-match differences have standard deviation ``sd_diff``.
 
-    Start from the normal approximation n = ((z_{1-alpha/2} + z_power) sd_diff / diff)^2 (z_{1-alpha}
-    one-sided), rounded up, and step up to the smallest n whose ``paired_power`` (noncentral t)
-    reaches ``power``: the t-test's unknown variance costs a match or two more. Returns an int,
-    ``inf`` for diff == 0 (no number of matches shows a difference that is not there), 2 (the
-    fewest a t-test takes) when the differences have no spread, ``nan`` for a ``nan`` input."""
+    Start from the normal approximation n = ((z_{1-alpha/2} + z_power) sd_diff / diff)^2
+    (z_{1-alpha} one-sided), rounded up, and step up to the smallest n whose ``paired_power``
+    (noncentral t) reaches ``power``: the t-test's unknown variance costs a match or two more.
+    Returns an int, ``inf`` for diff == 0 (no number of matches shows a difference that is not
+    there), 2 (the fewest a t-test takes) when the differences have no spread, ``nan`` for a ``nan``
+    input."""
     if math.isnan(sd_diff) or math.isnan(diff):
         return math.nan
     if diff == 0:

@@ -1,7 +1,7 @@
 """Sweeps over EA settings and seeds (the paper's section 5.1 study), played as one batch.
 
-A sweep file is an experiment config (its ``[ea]``, ``[evaluation]``, ``[es]`` and ``[cmaes]`` tables are the
-base setting every cell starts from) with a ``[sweep]`` table::
+A sweep file is an experiment config (its ``[ea]``, ``[evaluation]``, ``[es]`` and ``[cmaes]``
+tables are the base setting every cell starts from) with a ``[sweep]`` table::
 
     [sweep]
     seeds = [0, 1, 2]                  # every setting runs once per seed
@@ -21,13 +21,13 @@ the base is the base. ``grid`` plays every combination.
 
 Each (setting, seed) is a cell, and each cell is a ``feaso evolve`` run directory
 (``cells/<setting>/seed=<s>/``: resumable with ``feaso evolve --resume``, benchmarkable with
-``feaso benchmark --strategy``). All unfinished cells at the same generation that share
-opponents and match length play that generation as one batched rollout
-(``evolution.generation.advance``); a cell's matches do not depend on the pack, so each cell's history
-equals ``feaso evolve --seed s`` of its setting. After the last generation every cell's best
-strategy and KKBase replay ``reevaluate_matches`` fresh matches per opponent on the benchmark's
-key stream (the same matches for all): the EA's own BSF is the maximum of noisy estimates and
-overstates the best (the winner's curse), the re-evaluation does not.
+``feaso benchmark --strategy``). All unfinished cells at the same generation that share opponents
+and match length play that generation as one batched rollout (``evolution.generation.advance``); a
+cell's matches do not depend on the pack, so each cell's history equals ``feaso evolve --seed s`` of
+its setting. After the last generation every cell's best strategy and KKBase replay
+``reevaluate_matches`` fresh matches per opponent on the benchmark's key stream (the same matches
+for all): the EA's own BSF is the maximum of noisy estimates and overstates the best (the winner's
+curse), the re-evaluation does not.
 """
 
 from __future__ import annotations
@@ -53,14 +53,24 @@ def create(root: Path, sw: Sweep):
     """A fresh sweep directory (refusing one that already holds a sweep or anything else); returns
     its lock (``files.lock``), to be held while the sweep writes it and its cells."""
     root = Path(root)
+
     def same():
-        return (root / "sweep.toml").read_text() == sw.text and json.loads((root / "sweep.json").read_text()).get("overrides", []) == list(sw.overrides)
+        return (root / "sweep.toml").read_text() == sw.text and json.loads(
+            (root / "sweep.json").read_text()
+        ).get("overrides", []) == list(sw.overrides)
 
     held = files.claim_locked(root, "sweep.json", same, "sweep", SweepError)
     files.atomic_write(root / "sweep.toml", sw.text)
-    info = {"source": sw.source, "design": sw.design, "seeds": list(sw.seeds), "axes": [a.name for a in sw.axes],
-            "settings": [s.name for s in sw.settings], "overrides": list(sw.overrides), "feaso_jax": run_mod.VERSION,
-            "provenance": run_mod.provenance.record()}
+    info = {
+        "source": sw.source,
+        "design": sw.design,
+        "seeds": list(sw.seeds),
+        "axes": [a.name for a in sw.axes],
+        "settings": [s.name for s in sw.settings],
+        "overrides": list(sw.overrides),
+        "feaso_jax": run_mod.VERSION,
+        "provenance": run_mod.provenance.record(),
+    }
     files.atomic_write(root / "sweep.json", json.dumps(info, indent=1) + "\n")
     return held
 
@@ -76,7 +86,10 @@ def open_existing(root: Path) -> Sweep:
         raise SweepError(f"{root}/sweep.json: unreadable ({type(e).__name__})") from None
     overrides = info.get("overrides", []) if isinstance(info, dict) else None
     if not isinstance(overrides, list) or not all(isinstance(o, str) for o in overrides):
-        raise SweepError(f"{root}/sweep.json: damaged (expected an object whose overrides are a list of TABLE.KEY=VALUE strings)")
+        raise SweepError(
+            f"{root}/sweep.json: damaged (expected an object whose overrides are a list of "
+            "TABLE.KEY=VALUE strings)"
+        )
     return load(root / "sweep.toml", overrides)
 
 
@@ -92,7 +105,15 @@ class Cell:
 def _arena_key(cfg: config_mod.Config):
     ev = cfg.evaluation
     reference = (ev.reference_matches, ev.penalty_fraction) if ev.tail_reference == "seed" else None
-    return (ev.home, tuple(ev.opponents), ev.styles, cfg.adversary.columns, ev.match_seconds, ev.physics, reference)
+    return (
+        ev.home,
+        tuple(ev.opponents),
+        ev.styles,
+        cfg.adversary.columns,
+        ev.match_seconds,
+        ev.physics,
+        reference,
+    )
 
 
 def open_cells(root: Path, sw: Sweep, mesh=None) -> tuple[list[Cell], dict]:
@@ -104,8 +125,13 @@ def open_cells(root: Path, sw: Sweep, mesh=None) -> tuple[list[Cell], dict]:
     for setting in sw.settings:
         k = _arena_key(setting.cfg)
         if k not in arenas:
-            arenas[k] = make_arena(engine_for(setting.cfg.evaluation), setting.cfg.evaluation, mesh, sw.batch_size,
-                                   archive=setting.cfg.adversary.columns)
+            arenas[k] = make_arena(
+                engine_for(setting.cfg.evaluation),
+                setting.cfg.evaluation,
+                mesh,
+                sw.batch_size,
+                archive=setting.cfg.adversary.columns,
+            )
         for seed in sw.seeds:
             path = sw.cell_dir(root, setting, seed)
             run = Run(setting.cfg, seed)
@@ -115,13 +141,18 @@ def open_cells(root: Path, sw: Sweep, mesh=None) -> tuple[list[Cell], dict]:
                 raise SweepError(str(e)) from None
             if resumable:
                 if setting.cfg not in templates:
-                    templates[setting.cfg] = jax.tree.map(lambda a: np.zeros(a.shape, a.dtype), state_shape(run, arenas[k]))
+                    templates[setting.cfg] = jax.tree.map(
+                        lambda a: np.zeros(a.shape, a.dtype), state_shape(run, arenas[k])
+                    )
                 try:
                     run.state = run_mod.restore(path, templates[setting.cfg])
-                    run_mod.write_progress(path, run.state, arenas[k].home)  # in case the crash came between the two
+                    # in case the crash came between the two
+                    run_mod.write_progress(path, run.state, arenas[k].home)
                 except run_mod.RunError:  # every checkpoint damaged: the cell starts again
                     run.state = None
-            cells.append(Cell(setting, seed, path, run, timing.get(str(path.relative_to(root)), 0.0)))
+            cells.append(
+                Cell(setting, seed, path, run, timing.get(str(path.relative_to(root)), 0.0))
+            )
     return cells, arenas
 
 
@@ -146,7 +177,9 @@ def matches_done(cell: Cell) -> int:
     return 0 if cell.run.state is None else int(cell.run.state.history.matches[cell.run.generation])
 
 
-def play_generation(root: Path, sw: Sweep, cells: list[Cell], arenas: dict) -> tuple[int, list[Cell]]:
+def play_generation(
+    root: Path, sw: Sweep, cells: list[Cell], arenas: dict
+) -> tuple[int, list[Cell]]:
     """The next generation of the unfinished cells furthest behind (all of them, after a clean
     start), one batched rollout per arena; each cell's history and best strategy are written,
     and its state checkpointed every ``checkpoint_every`` generations and at the last. Returns
@@ -169,7 +202,10 @@ def play_generation(root: Path, sw: Sweep, cells: list[Cell], arenas: dict) -> t
         if c.run.done or (g + 1) % sw.checkpoint_every == 0:
             run_mod.save(c.path, local)
         run_mod.write_progress(c.path, local, c.run.home)
-    files.atomic_write(Path(root) / "timing.json", json.dumps({str(c.path.relative_to(root)): c.seconds for c in cells}, indent=1) + "\n")
+    files.atomic_write(
+        Path(root) / "timing.json",
+        json.dumps({str(c.path.relative_to(root)): c.seconds for c in cells}, indent=1) + "\n",
+    )
     return g + 1, now
 
 
@@ -192,12 +228,18 @@ def reevaluate(sw: Sweep, cells: list[Cell], arenas: dict) -> dict:
         keys = jnp.concatenate([match_keys(sw.reevaluate_seed, o, n) for o in arena.opponent_names])
         column = jnp.repeat(jnp.arange(len(arena.opponent_names), dtype=jnp.int32), n)
         away = arena.away(column, keys)  # the named opponents only
-        strategies = jnp.stack([arena.home.space.x_seed] + [jnp.asarray(c.run.state.history.best) for c in group])
+        strategies = jnp.stack(
+            [arena.home.space.x_seed] + [jnp.asarray(c.run.state.history.best) for c in group]
+        )
         m, tiles = keys.shape[0], len(strategies)
         away = jax.tree.map(lambda a: jnp.tile(a, (tiles,) + (1,) * (a.ndim - 1)), away)
-        stats = jax.device_get(play(arena, jnp.repeat(strategies, m, axis=0), away, jnp.tile(keys, (tiles, 1))))
+        stats = jax.device_get(
+            play(arena, jnp.repeat(strategies, m, axis=0), away, jnp.tile(keys, (tiles, 1)))
+        )
         for i, c in enumerate(group):
             values = per_match(stats, FitnessParams(c.setting.cfg.evaluation.penalty_fraction))
-            out[str(c.path)] = {"kkbase": {q: v[:m] for q, v in values.items()},
-                                "best": {q: v[(i + 1) * m:(i + 2) * m] for q, v in values.items()}}
+            out[str(c.path)] = {
+                "kkbase": {q: v[:m] for q, v in values.items()},
+                "best": {q: v[(i + 1) * m : (i + 2) * m] for q, v in values.items()},
+            }
     return out

@@ -1,5 +1,6 @@
-"""A sweep file (docs/guide.md): an experiment config whose ``[sweep]`` table (``config.SweepTable``)
-names the seeds, the design and the axes, read into the cells' settings (``parse``, ``load``).
+"""A sweep file (docs/guide.md): an experiment config whose ``[sweep]`` table
+(``config.SweepTable``) names the seeds, the design and the axes, read into the cells' settings
+(``parse``, ``load``).
 
 ``one_at_a_time`` varies each axis alone with the others at the base setting, as the paper's
 section 5.1 did; a setting equal to the base is the base. ``grid`` plays every combination.
@@ -60,7 +61,8 @@ class Sweep:
     batch_size: int
     checkpoint_every: int
     settings: tuple[Setting, ...]
-    overrides: tuple[str, ...] = ()  # --set TABLE.KEY=VALUE applied to the file (kept in sweep.json)
+    # --set TABLE.KEY=VALUE applied to the file (kept in sweep.json)
+    overrides: tuple[str, ...] = ()
 
     def cell_dir(self, root: Path, setting: Setting, seed: int) -> Path:
         return Path(root) / "cells" / setting.name / f"seed={seed}"
@@ -76,15 +78,26 @@ def _fail(source: str, what: str):
 
 def _axes(source: str, table) -> tuple[Axis, ...]:
     if not isinstance(table, dict) or not table:
-        _fail(source, "empty grid: [sweep.axes] names no axis (add e.g. [sweep.axes.mutation_rate] with \"ea.mutation_rate\" = [0.1, 0.3, 0.5])")
+        _fail(
+            source,
+            "empty grid: [sweep.axes] names no axis (add e.g. [sweep.axes.mutation_rate] with "
+            '"ea.mutation_rate" = [0.1, 0.3, 0.5])',
+        )
     known = {t: [f.name for f in dataclasses.fields(config_mod.TABLES[t])] for t in SWEPT_TABLES}
     axes, seen = [], {}
     for name, keys in table.items():
         if not AXIS_NAME.fullmatch(name):
-            _fail(source, f"axis {name!r}: an axis name is a file name of the sweep's plots and cells: letters, digits, "
-                          "'_' and '-', starting with a letter, at most 64 characters")
+            _fail(
+                source,
+                f"axis {name!r}: an axis name is a file name of the sweep's plots and cells: "
+                "letters, digits, '_' and '-', starting with a letter, at most 64 characters",
+            )
         if not isinstance(keys, dict) or not keys:
-            _fail(source, f"empty grid: axis {name!r} moves no key (expected [sweep.axes.{name}] with \"table.key\" = [values])")
+            _fail(
+                source,
+                f"empty grid: axis {name!r} moves no key (expected [sweep.axes.{name}] with "
+                '"table.key" = [values])',
+            )
         lists = []
         for dotted, vals in keys.items():
             table_name, _, key = dotted.partition(".")
@@ -100,7 +113,11 @@ def _axes(source: str, table) -> tuple[Axis, ...]:
                 _fail(source, f"empty grid: axis {name!r} has no values for {dotted}")
             lists.append(vals)
         if len({len(v) for v in lists}) != 1:
-            _fail(source, f"axis {name!r}: its keys' lists differ in length ({', '.join(f'{k}: {len(v)}' for k, v in zip(keys, lists))})")
+            _fail(
+                source,
+                f"axis {name!r}: its keys' lists differ in length "
+                f"({', '.join(f'{k}: {len(v)}' for k, v in zip(keys, lists))})",
+            )
         values = tuple(zip(*lists))
         if len(set(map(repr, values))) != len(values):
             _fail(source, f"axis {name!r}: a value is listed twice")
@@ -140,7 +157,9 @@ def _cell_name(text: str) -> str:
     return "_" + text if text.strip(".") == "" else text
 
 
-def _settings(source: str, data: dict, axes: tuple[Axis, ...], design: str) -> tuple[config_mod.Config, tuple[Setting, ...]]:
+def _settings(
+    source: str, data: dict, axes: tuple[Axis, ...], design: str
+) -> tuple[config_mod.Config, tuple[Setting, ...]]:
     """The base config and every distinct setting (validated like an experiment file)."""
 
     def build(assignments: list[tuple[Axis, int]], name: str) -> config_mod.Config:
@@ -157,10 +176,16 @@ def _settings(source: str, data: dict, axes: tuple[Axis, ...], design: str) -> t
     base = build([], "base")
 
     def name_of(assignments):
-        return _cell_name(",".join(f"{a.name}={_format(a.values[i][0])}" for a, i in assignments)) if assignments else "base"
+        return (
+            _cell_name(",".join(f"{a.name}={_format(a.values[i][0])}" for a, i in assignments))
+            if assignments
+            else "base"
+        )
 
     if design == "grid":
-        combos = [list(zip(axes, idx)) for idx in itertools.product(*(range(len(a.values)) for a in axes))]
+        combos = [
+            list(zip(axes, idx)) for idx in itertools.product(*(range(len(a.values)) for a in axes))
+        ]
     else:
         combos = [[]] + [[(a, i)] for a in axes for i in range(len(a.values))]
     settings, by_cfg = [], {}
@@ -171,8 +196,12 @@ def _settings(source: str, data: dict, axes: tuple[Axis, ...], design: str) -> t
         if key in by_cfg:  # one_at_a_time: an axis value equal to the base is the base
             continue
         if name in by_cfg.values():
-            _fail(source, f"two settings would share the cell {name!r} (values that differ only in characters a "
-                          "directory name cannot hold); give the axis values that differ in letters or digits")
+            _fail(
+                source,
+                f"two settings would share the cell {name!r} (values that differ only in "
+                "characters a directory name cannot hold); give the axis values that differ in "
+                "letters or digits",
+            )
         by_cfg[key] = name
         settings.append(Setting(name, dataclasses.replace(cfg, source=source)))
     return base, tuple(settings)
@@ -191,9 +220,15 @@ def parse(text: str, source: str, overrides=()) -> Sweep:
         source = f"{source} with --set {' '.join(overrides)}"
     sweep = data.pop("sweep", None)
     if not isinstance(sweep, dict):
-        _fail(source, "no [sweep] table (a sweep file is an experiment config plus [sweep]; see experiments/sweep_quick.toml)")
+        _fail(
+            source,
+            "no [sweep] table (a sweep file is an experiment config plus [sweep]; see "
+            "experiments/sweep_quick.toml)",
+        )
     try:
-        table = config_mod.read_table(config_mod.SweepTable, "sweep", sweep, source, nested=("axes",))
+        table = config_mod.read_table(
+            config_mod.SweepTable, "sweep", sweep, source, nested=("axes",)
+        )
     except config_mod.ConfigError as e:
         raise SweepError(str(e)) from None
     axes_table = sweep.get("axes")
@@ -202,23 +237,46 @@ def parse(text: str, source: str, overrides=()) -> Sweep:
     seeds = table.seeds
     if len(set(seeds)) != len(seeds):
         _fail(source, f"sweep.seeds: lists a seed twice: {list(seeds)}")
-    if not all(-2**31 <= s < 2**31 for s in seeds):
+    if not all(-(2**31) <= s < 2**31 for s in seeds):
         _fail(source, "sweep.seeds: every seed must be in [-2^31, 2^31)")
-    if not -2**31 <= table.reevaluate_seed < 2**31:  # a key's seed is 32 bits: 2^32 would alias seed 0
-        _fail(source, f"sweep.reevaluate_seed: must be in [-2^31, 2^31), got {table.reevaluate_seed}")
+    # a key's seed is 32 bits: 2^32 would alias seed 0
+    if not -(2**31) <= table.reevaluate_seed < 2**31:
+        _fail(
+            source, f"sweep.reevaluate_seed: must be in [-2^31, 2^31), got {table.reevaluate_seed}"
+        )
     if table.design not in DESIGNS:
         _fail(source, f'sweep.design: must be "grid" or "one_at_a_time", got {table.design!r}')
     for key, low in (("reevaluate_matches", 0), ("batch_size", 0), ("checkpoint_every", 1)):
         if getattr(table, key) < low:
             _fail(source, f"sweep.{key}: must be >= {low}, got {getattr(table, key)}")
     if table.reevaluate_matches == 1:
-        _fail(source, "sweep.reevaluate_matches: must be 0 (no re-evaluation) or >= 2 (a confidence interval needs two)")
+        _fail(
+            source,
+            "sweep.reevaluate_matches: must be 0 (no re-evaluation) or >= 2 (a confidence interval "
+            "needs two)",
+        )
     if "race" in data:
-        _fail(source, "a sweep re-evaluates each cell's best itself (sweep.reevaluate_matches); drop the [race] table")
+        _fail(
+            source,
+            "a sweep re-evaluates each cell's best itself (sweep.reevaluate_matches); drop the "
+            "[race] table",
+        )
     axes = _axes(source, axes_table)
     base, settings = _settings(source, data, axes, table.design)
-    return Sweep(source, text, base, axes, table.design, seeds, table.reevaluate_matches, table.reevaluate_seed,
-                 table.batch_size, table.checkpoint_every, settings=settings, overrides=overrides)
+    return Sweep(
+        source,
+        text,
+        base,
+        axes,
+        table.design,
+        seeds,
+        table.reevaluate_matches,
+        table.reevaluate_seed,
+        table.batch_size,
+        table.checkpoint_every,
+        settings=settings,
+        overrides=overrides,
+    )
 
 
 def load(path: str | Path, overrides=()) -> Sweep:

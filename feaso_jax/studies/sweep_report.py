@@ -23,26 +23,56 @@ from feaso_jax.studies import significance
 from feaso_jax.studies.run_dir import state_summary
 from feaso_jax.teams.strategy import strategy_dict
 
-CELL_FIELDS = ("setting", "seed", "generations", "matches", "bsf", "asf", "kkbase", "device_seconds",
-               "fresh_matches", "fresh_fitness", "fresh_kkbase_fitness", "gain", "gain_low", "gain_high",
-               "fresh_goals_against", "fresh_kkbase_goals_against")
+CELL_FIELDS = (
+    "setting",
+    "seed",
+    "generations",
+    "matches",
+    "bsf",
+    "asf",
+    "kkbase",
+    "device_seconds",
+    "fresh_matches",
+    "fresh_fitness",
+    "fresh_kkbase_fitness",
+    "gain",
+    "gain_low",
+    "gain_high",
+    "fresh_goals_against",
+    "fresh_kkbase_goals_against",
+)
 """summary.csv's columns after the setting's axis values (``fresh_*``: the re-evaluation)."""
 
 
 def cell_row(sw, cell, fresh: dict | None, confidence: float = 0.95) -> dict:
     s = state_summary(cell.run.state)
-    row = {"setting": cell.setting.name, **sw.values(cell.setting), "seed": cell.seed,
-           "generations": s["generation"], "matches": s["matches"], "bsf": s["bsf"], "asf": s["asf"],
-           "kkbase": s["kkbase"], "device_seconds": cell.seconds,
-           "best": strategy_dict(np.asarray(cell.run.state.history.best), cell.run.home)}
+    row = {
+        "setting": cell.setting.name,
+        **sw.values(cell.setting),
+        "seed": cell.seed,
+        "generations": s["generation"],
+        "matches": s["matches"],
+        "bsf": s["bsf"],
+        "asf": s["asf"],
+        "kkbase": s["kkbase"],
+        "device_seconds": cell.seconds,
+        "best": strategy_dict(np.asarray(cell.run.state.history.best), cell.run.home),
+    }
     if fresh is not None:
         best, base = fresh["best"], fresh["kkbase"]
         gain = significance.mean_ci(best["fitness"] - base["fitness"], confidence)
-        row.update({"fresh_matches": int(best["fitness"].size), "fresh_fitness": float(best["fitness"].mean()),
-                    "fresh_kkbase_fitness": float(base["fitness"].mean()), "gain": gain["mean"],
-                    "gain_low": gain["low"], "gain_high": gain["high"],
-                    "fresh_goals_against": float(best["goals_against"].mean()),
-                    "fresh_kkbase_goals_against": float(base["goals_against"].mean())})
+        row.update(
+            {
+                "fresh_matches": int(best["fitness"].size),
+                "fresh_fitness": float(best["fitness"].mean()),
+                "fresh_kkbase_fitness": float(base["fitness"].mean()),
+                "gain": gain["mean"],
+                "gain_low": gain["low"],
+                "gain_high": gain["high"],
+                "fresh_goals_against": float(best["goals_against"].mean()),
+                "fresh_kkbase_goals_against": float(base["goals_against"].mean()),
+            }
+        )
     return row
 
 
@@ -51,8 +81,22 @@ def setting_rows(sw, rows: list[dict], confidence: float = 0.95) -> list[dict]:
     out = []
     for setting in sw.settings:
         mine = [r for r in rows if r["setting"] == setting.name]
-        agg = {"setting": setting.name, **sw.values(setting), "runs": len(mine), "matches_per_run": mine[0]["matches"]}
-        for m in ("bsf", "asf", "kkbase", "device_seconds", "fresh_fitness", "gain", "fresh_goals_against", "fresh_kkbase_goals_against"):
+        agg = {
+            "setting": setting.name,
+            **sw.values(setting),
+            "runs": len(mine),
+            "matches_per_run": mine[0]["matches"],
+        }
+        for m in (
+            "bsf",
+            "asf",
+            "kkbase",
+            "device_seconds",
+            "fresh_fitness",
+            "gain",
+            "fresh_goals_against",
+            "fresh_kkbase_goals_against",
+        ):
             if m in mine[0]:
                 agg[m] = significance.mean_ci([r[m] for r in mine], confidence)
         out.append(agg)
@@ -64,7 +108,18 @@ def _csv(rows: list[dict], fields: list[str]) -> str:
     w = csv.DictWriter(buf, fieldnames=fields, extrasaction="ignore", lineterminator="\n")
     w.writeheader()
     for r in rows:
-        w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else _fmt_value(v) if isinstance(v, tuple) else v) for k, v in r.items()})
+        w.writerow(
+            {
+                k: (
+                    f"{v:.6g}"
+                    if isinstance(v, float)
+                    else _fmt_value(v)
+                    if isinstance(v, tuple)
+                    else v
+                )
+                for k, v in r.items()
+            }
+        )
     return buf.getvalue()
 
 
@@ -84,20 +139,35 @@ def markdown(sw, settings: list[dict], wall_seconds: float, device: str) -> str:
     lines = [
         f"# Sweep {sw.source}",
         "",
-        f"{len(sw.settings)} settings ({sw.design.replace('_', ' ')}) x {len(sw.seeds)} seeds, on {device}, "
-        f"{wall_seconds:.0f} s of wall time in the last `feaso sweep` call. Means ± sd over the seeds.",
+        f"{len(sw.settings)} settings ({sw.design.replace('_', ' ')}) x {len(sw.seeds)} seeds, on "
+        f"{device}, {wall_seconds:.0f} s of wall time in the last `feaso sweep` call. Means ± sd "
+        "over the seeds.",
     ]
     if fresh:
-        lines.append(f"Fresh: each run's best and KKBase on the same {sw.reevaluate_matches} new matches per "
-                     "opponent; the gain is their mean difference in fitness per match, with a t CI over the seeds.")
+        lines.append(
+            f"Fresh: each run's best and KKBase on the same {sw.reevaluate_matches} new matches "
+            "per opponent; the gain is their mean difference in fitness per match, with a t CI "
+            "over the seeds."
+        )
     lines += ["", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in settings:
-        cells = [r["setting"], *(_fmt_value(r[a]) for a in axes), str(r["runs"]), str(r["matches_per_run"]), _pm(r["bsf"]), _pm(r["kkbase"])]
+        cells = [
+            r["setting"],
+            *(_fmt_value(r[a]) for a in axes),
+            str(r["runs"]),
+            str(r["matches_per_run"]),
+            _pm(r["bsf"]),
+            _pm(r["kkbase"]),
+        ]
         if fresh:
             g = r["gain"]
             ci = f" [{g['low']:+.3f}, {g['high']:+.3f}]" if g["n"] >= 2 else ""
-            cells += [_pm(r["fresh_fitness"]), f"{g['mean']:+.3f}{ci}",
-                      f"{r['fresh_goals_against']['mean']:.2f} (KKBase {r['fresh_kkbase_goals_against']['mean']:.2f})"]
+            cells += [
+                _pm(r["fresh_fitness"]),
+                f"{g['mean']:+.3f}{ci}",
+                f"{r['fresh_goals_against']['mean']:.2f} (KKBase "
+                f"{r['fresh_kkbase_goals_against']['mean']:.2f})",
+            ]
         cells.append(f"{r['device_seconds']['mean']:.1f}")
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
@@ -119,10 +189,17 @@ def axis_lines(sw, axis, rows: list[dict]) -> list[dict]:
         if base_values is not None and any(values[a.name] != base_values[a.name] for a in others):
             continue
         mine = [r for r in rows if r["setting"] == setting.name]
-        point = {"x": values[axis.name], "bsf": [r["bsf"] for r in mine], "kkbase": [r["kkbase"] for r in mine],
-                 "gain": [r["gain"] for r in mine] if "gain" in mine[0] else None}
+        point = {
+            "x": values[axis.name],
+            "bsf": [r["bsf"] for r in mine],
+            "kkbase": [r["kkbase"] for r in mine],
+            "gain": [r["gain"] for r in mine] if "gain" in mine[0] else None,
+        }
         lines.setdefault(rest, []).append(point)
-    return [{"label": ", ".join(f"{k}={_fmt_value(v)}" for k, v in rest), "points": pts} for rest, pts in lines.items()]
+    return [
+        {"label": ", ".join(f"{k}={_fmt_value(v)}" for k, v in rest), "points": pts}
+        for rest, pts in lines.items()
+    ]
 
 
 def write(root: Path, sw, cells, fresh: dict, wall_seconds: float, device: str) -> list[Path]:
@@ -137,10 +214,24 @@ def write(root: Path, sw, cells, fresh: dict, wall_seconds: float, device: str) 
     fields = ["setting", *axes, *(f for f in CELL_FIELDS[1:] if f in rows[0])]
     atomic_write(root / "summary.csv", _csv(rows, fields))
     atomic_write(root / "summary.md", markdown(sw, settings, wall_seconds, device))
-    summary = {"source": sw.source, "design": sw.design, "seeds": list(sw.seeds), "axes": axes, "device": device,
-               "wall_seconds": wall_seconds, "reevaluate_matches": sw.reevaluate_matches, "settings": settings, "cells": rows}
+    summary = {
+        "source": sw.source,
+        "design": sw.design,
+        "seeds": list(sw.seeds),
+        "axes": axes,
+        "device": device,
+        "wall_seconds": wall_seconds,
+        "reevaluate_matches": sw.reevaluate_matches,
+        "settings": settings,
+        "cells": rows,
+    }
     atomic_write(root / "summary.json", json.dumps(finite(summary), indent=1) + "\n")
     (root / "plots").mkdir(exist_ok=True)
-    drawn = [optional(sweep_axis_figure, a.name, axis_lines(sw, a, rows), root / "plots" / f"{a.name}.png") for a in sw.axes]
+    drawn = [
+        optional(
+            sweep_axis_figure, a.name, axis_lines(sw, a, rows), root / "plots" / f"{a.name}.png"
+        )
+        for a in sw.axes
+    ]
     plots = [p for p in drawn if p is not None]
     return [root / "summary.csv", root / "summary.md", root / "summary.json", *plots]

@@ -8,7 +8,16 @@ from feaso_jax.teams.home import HOME
 from feaso_jax.teams.registry import TEAMS, UnknownTeamError, code_team, team_index
 from feaso_jax.teams.strategy import strategy_team
 
-__all__ = ["TEAMS", "UnknownTeamError", "get_team", "home_side", "home_team", "is_file_spec", "names_team", "team_index"]
+__all__ = [
+    "TEAMS",
+    "UnknownTeamError",
+    "get_team",
+    "home_side",
+    "home_team",
+    "is_file_spec",
+    "names_team",
+    "team_index",
+]
 
 
 def get_team(name: str) -> Team:
@@ -30,8 +39,10 @@ def home_team(name: str) -> Team:
     """The team ``evaluation.home`` names: one that declares a strategy space to evolve."""
     team = get_team(name)
     if team.space is None:
-        raise UnknownTeamError(f"team {name!r} declares no strategy space (Team(..., space=StrategySpace(...))), "
-                               "so it cannot be the evolved home team")
+        raise UnknownTeamError(
+            f"team {name!r} declares no strategy space (Team(..., space=StrategySpace(...))), "
+            "so it cannot be the evolved home team"
+        )
     return team
 
 

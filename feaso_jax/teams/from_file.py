@@ -56,8 +56,11 @@ def _first_line(e: BaseException) -> str:
 
 
 def _expected():
-    return TeamAction(target=jax.ShapeDtypeStruct((11, 2), jnp.float32), kick=jax.ShapeDtypeStruct((11,), jnp.bool_),
-                      aim=jax.ShapeDtypeStruct((11, 2), jnp.float32))
+    return TeamAction(
+        target=jax.ShapeDtypeStruct((11, 2), jnp.float32),
+        kick=jax.ShapeDtypeStruct((11,), jnp.bool_),
+        aim=jax.ShapeDtypeStruct((11, 2), jnp.float32),
+    )
 
 
 @functools.lru_cache(maxsize=None)
@@ -72,7 +75,10 @@ def load_team(spec: str) -> Team:
         raise TeamFileError(f"{path}: no such team file")
     module_name = f"feaso_user_team_{zlib.crc32(str(path.resolve()).encode()):08x}"
     try:
-        with _time_limit(IMPORT_SECONDS, f"{path}: does not import within {IMPORT_SECONDS:g} s (does it wait for something?)"):
+        with _time_limit(
+            IMPORT_SECONDS,
+            f"{path}: does not import within {IMPORT_SECONDS:g} s (does it wait for something?)",
+        ):
             loader = importlib.util.spec_from_file_location(module_name, path)
             module = importlib.util.module_from_spec(loader)
             sys.modules[module_name] = module
@@ -82,7 +88,9 @@ def load_team(spec: str) -> Team:
         raise
     except SystemExit as e:  # sys.exit() at import: the file is a script, not a team
         sys.modules.pop(module_name, None)
-        raise TeamFileError(f"{path}: does not import: it calls sys.exit({e.code!r}) while importing") from None
+        raise TeamFileError(
+            f"{path}: does not import: it calls sys.exit({e.code!r}) while importing"
+        ) from None
     except KeyboardInterrupt:
         sys.modules.pop(module_name, None)
         raise
@@ -91,27 +99,48 @@ def load_team(spec: str) -> Team:
         raise TeamFileError(f"{path}: does not import: {_first_line(e)}") from None
     if not hasattr(module, name):
         found = sorted(k for k, v in vars(module).items() if isinstance(v, Team))
-        raise TeamFileError(f"{path}: defines no {name!r}" + (f" (its teams: {', '.join(found)})" if found else " (and no Team at all)"))
+        raise TeamFileError(
+            f"{path}: defines no {name!r}"
+            + (f" (its teams: {', '.join(found)})" if found else " (and no Team at all)")
+        )
     team = getattr(module, name)
     if not isinstance(team, Team):
         raise TeamFileError(f"{path}:{name} is a {type(team).__name__}, not a feaso_jax Team")
     if team.space is not None and jnp.shape(team.default_params) != (team.space.dim,):
-        raise TeamFileError(f"{path}:{name}: its default_params must be a vector of its {team.space.dim} strategy "
-                            f"parameters, got shape {jnp.shape(team.default_params)}")
+        raise TeamFileError(
+            f"{path}:{name}: its default_params must be a vector of its {team.space.dim} strategy "
+            f"parameters, got shape {jnp.shape(team.default_params)}"
+        )
     try:
-        got = jax.eval_shape(team.act, team.default_params, TeamObservation.example(), jax.random.PRNGKey(0))
+        got = jax.eval_shape(
+            team.act, team.default_params, TeamObservation.example(), jax.random.PRNGKey(0)
+        )
     except Exception as e:
-        raise TeamFileError(f"{path}:{name}: its policy fails to trace with the engine's shapes: {_first_line(e)}") from None
+        raise TeamFileError(
+            f"{path}:{name}: its policy fails to trace with the engine's shapes: {_first_line(e)}"
+        ) from None
     want = _expected()
-    if not isinstance(got, TeamAction) or jax.tree.map(lambda a: (a.shape, a.dtype), got) != jax.tree.map(lambda a: (a.shape, a.dtype), want):
-        shapes = jax.tree.map(lambda a: f"{a.dtype}{list(a.shape)}", got) if isinstance(got, TeamAction) else type(got).__name__
-        raise TeamFileError(f"{path}:{name}: its policy must return TeamAction(target float32[11, 2], kick bool[11], "
-                            f"aim float32[11, 2]); it returned {shapes}")
-    kickoff = jax.jit(team.act)(team.default_params, TeamObservation.example(), jax.random.PRNGKey(0))
+    if not isinstance(got, TeamAction) or jax.tree.map(
+        lambda a: (a.shape, a.dtype), got
+    ) != jax.tree.map(lambda a: (a.shape, a.dtype), want):
+        shapes = (
+            jax.tree.map(lambda a: f"{a.dtype}{list(a.shape)}", got)
+            if isinstance(got, TeamAction)
+            else type(got).__name__
+        )
+        raise TeamFileError(
+            f"{path}:{name}: its policy must return TeamAction(target float32[11, 2], kick "
+            f"bool[11], aim float32[11, 2]); it returned {shapes}"
+        )
+    kickoff = jax.jit(team.act)(
+        team.default_params, TeamObservation.example(), jax.random.PRNGKey(0)
+    )
     for field in ("target", "aim"):
         if not bool(jnp.all(jnp.isfinite(getattr(kickoff, field)))):
-            raise TeamFileError(f"{path}:{name}: its policy returns a non-finite {field} (nan or inf) at the kick-off; "
-                                "every target and aim must be a point in metres")
+            raise TeamFileError(
+                f"{path}:{name}: its policy returns a non-finite {field} (nan or inf) at the "
+                "kick-off; every target and aim must be a point in metres"
+            )
     return dataclasses.replace(team, name=spec)
 
 

@@ -41,8 +41,19 @@ from feaso_jax.teams.scripted import SHOT_AIM
 from feaso_jax.teams.styles import PASS_SCALE
 
 ATTACK = StrategySpace(
-    names=("ma_ahead", "forward_ahead", "forward_wide", "shoot_range", "shot_lane", "shot_placement", "passing", "carry",
-           "clear_ahead", "clear_wide", "danger_x"),
+    names=(
+        "ma_ahead",
+        "forward_ahead",
+        "forward_wide",
+        "shoot_range",
+        "shot_lane",
+        "shot_placement",
+        "passing",
+        "carry",
+        "clear_ahead",
+        "clear_wide",
+        "danger_x",
+    ),
     lower=(-4.0, -2.0, 1.0, 4.0, 0.0, 0.0, 0.0, 2.0, 2.0, 0.0, -15.0),
     upper=(8.0, 12.0, 9.0, 34.0, 2.0, 1.0, 1.0, 12.0, 20.0, 10.0, 0.0),
     seed=(*home.SUPPORT, 34.0, 0.0, 0.0, 0.0, 6.0, *home.CLEARANCE),
@@ -71,9 +82,13 @@ def attack_aim(x, obs):
     shoots = (dist < x[A["shoot_range"]]) & ((clear >= x[A["shot_lane"]]) | (dist < 4.0))
     j, score = pass_target(obs, taker(obs))
     passes = score > PASS_SCALE * (1.0 - x[A["passing"]])
-    aim = jnp.where(passes, obs.own_pos[j] + jnp.array([0.7, 0.0]), best_dribble(ball, opp, x[A["carry"]]))
+    aim = jnp.where(
+        passes, obs.own_pos[j] + jnp.array([0.7, 0.0]), best_dribble(ball, opp, x[A["carry"]])
+    )
     aim = jnp.where(shoots, shot, aim)
-    return home.clearance_aim(ball, aim, (x[A["clear_ahead"]], x[A["clear_wide"]], x[A["danger_x"]]))
+    return home.clearance_aim(
+        ball, aim, (x[A["clear_ahead"]], x[A["clear_wide"]], x[A["danger_x"]])
+    )
 
 
 def full_act(x, obs, key):
@@ -97,7 +112,8 @@ def with_attack(x, attack=None):
 
 FULL = Team(
     "koalas-full",
-    "the FEASO team with its attack evolved too: Table 1's nine distances and eleven attacking numbers (KKBase by default)",
+    "the FEASO team with its attack evolved too: Table 1's nine distances and eleven attacking "
+    "numbers (KKBase by default)",
     full_act,
     space=SPACE,
 )

@@ -27,7 +27,15 @@ from __future__ import annotations
 import jax.numpy as jnp
 
 from feaso_jax.engine.field import FIELD, clip_to_field
-from feaso_jax.engine.policy import LIVE_BALL, OUR_RESTART, StrategySpace, Team, TeamAction, behind_ball, with_player
+from feaso_jax.engine.policy import (
+    LIVE_BALL,
+    OUR_RESTART,
+    StrategySpace,
+    Team,
+    TeamAction,
+    behind_ball,
+    with_player,
+)
 from feaso_jax.engine.vectors import norm
 from feaso_jax.teams.opponents import taker
 from feaso_jax.teams.scripted import SHOT_AIM
@@ -72,7 +80,8 @@ def role_targets(x, ball, support=SUPPORT):
     # facing from B toward G (toward -x), the home team's left (+y) is a clockwise turn
     ls = ball + d8 * _rotate(u, -jnp.pi / 4)
     rs = ball + d9 * _rotate(u, jnp.pi / 4)
-    keeper = jnp.stack([-hl + 0.5, jnp.clip(0.3 * by, -0.9, 0.9)])  # between the posts, toward the ball
+    # between the posts, toward the ball
+    keeper = jnp.stack([-hl + 0.5, jnp.clip(0.3 * by, -0.9, 0.9)])
     forward_x = jnp.clip(bx + forward_ahead, -2.0, hl - 3.0)
     targets = jnp.stack(
         [

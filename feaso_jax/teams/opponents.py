@@ -128,9 +128,16 @@ def _second(obs, first):
 DIRECT_BASE = jnp.array(
     [
         [-14.5, 0.0],  # keeper
-        [-10.0, 3.0], [-10.0, -3.0], [-8.0, 0.0],  # three defenders
-        [-3.0, 5.0], [-3.0, -5.0], [-2.0, 0.0],  # three midfielders
-        [2.0, 6.0], [2.0, -6.0], [4.0, 2.0], [4.0, -2.0],  # four attackers
+        [-10.0, 3.0],
+        [-10.0, -3.0],
+        [-8.0, 0.0],  # three defenders
+        [-3.0, 5.0],
+        [-3.0, -5.0],
+        [-2.0, 0.0],  # three midfielders
+        [2.0, 6.0],
+        [2.0, -6.0],
+        [4.0, 2.0],
+        [4.0, -2.0],  # four attackers
     ]
 )
 
@@ -158,7 +165,9 @@ DIRECT_COVER = 3  # the defender who stands between the ball and our goal
 def _direct_plan(obs, shoot_from, press):
     ball = obs.ball_pos
     target = formation(DIRECT_BASE, ball, jnp.array([0.8, 0.4]))
-    target = target.at[DIRECT_COVER].set(jnp.where(ball[0] < 0, cover_point(ball, 3.0), target[DIRECT_COVER]))
+    target = target.at[DIRECT_COVER].set(
+        jnp.where(ball[0] < 0, cover_point(ball, 3.0), target[DIRECT_COVER])
+    )
     aim = shoot_or_dribble(ball, obs.opp_pos, shoot_from)
     # the second player runs ahead of the ball to collect the dribble
     run = ball + jnp.array([3.5, -1.5 * jnp.sign(ball[1])])
@@ -201,12 +210,16 @@ def swarm_act(params, obs, key):
 WINGS_BASE = jnp.array(
     [
         [-14.5, 0.0],  # keeper
-        [-10.0, 2.5], [-10.0, -2.5],  # two centre backs
-        [-6.0, 6.0], [-6.0, -6.0],  # full backs
+        [-10.0, 2.5],
+        [-10.0, -2.5],  # two centre backs
+        [-6.0, 6.0],
+        [-6.0, -6.0],  # full backs
         [-2.0, 0.0],  # holding midfielder
-        [0.0, 7.5], [0.0, -7.5],  # wingers on the touchlines
+        [0.0, 7.5],
+        [0.0, -7.5],  # wingers on the touchlines
         [3.0, 0.0],  # playmaker
-        [6.0, 1.5], [6.0, -1.5],  # strikers
+        [6.0, 1.5],
+        [6.0, -1.5],  # strikers
     ]
 )
 STRIKERS = (9, 10)
@@ -234,8 +247,11 @@ def wings_act(params, obs, key):
     # the cross goes to the far-post runner, or the edge of the area when its lane is blocked
     runners = obs.own_pos[jnp.array(STRIKERS)]
     open_lane = lane_clearance(ball, runners, obs.opp_pos)
-    cross = runners[jnp.argmax(open_lane + jnp.array([1.0, 0.0]))]  # the far post unless 1 m less open
-    aim = jnp.where(close, best_shot(ball, obs.opp_pos)[0], jnp.where(wide & final_third, cross, to_wing))
+    # the far post unless 1 m less open
+    cross = runners[jnp.argmax(open_lane + jnp.array([1.0, 0.0]))]
+    aim = jnp.where(
+        close, best_shot(ball, obs.opp_pos)[0], jnp.where(wide & final_third, cross, to_wing)
+    )
     return take_ball(obs, target, aim)
 
 
@@ -245,10 +261,16 @@ def wings_act(params, obs, key):
 PASSING_BASE = jnp.array(
     [
         [-14.5, 0.0],  # keeper
-        [-10.0, 4.0], [-10.0, -4.0], [-11.0, 0.0],  # back three
-        [-5.0, 6.5], [-5.0, -6.5], [-4.0, 0.0],  # midfield triangle
-        [1.0, 4.0], [1.0, -4.0],  # inside forwards
-        [5.0, 7.0], [5.0, -7.0],  # wide forwards
+        [-10.0, 4.0],
+        [-10.0, -4.0],
+        [-11.0, 0.0],  # back three
+        [-5.0, 6.5],
+        [-5.0, -6.5],
+        [-4.0, 0.0],  # midfield triangle
+        [1.0, 4.0],
+        [1.0, -4.0],  # inside forwards
+        [5.0, 7.0],
+        [5.0, -7.0],  # wide forwards
     ]
 )
 
@@ -267,7 +289,13 @@ def pass_target(obs, passer):
     blocked = lane_clearance(ball, mates, obs.opp_pos) < 1.0
     progress = mates[:, 0] - ball[0]
     score = progress + 1.5 * jnp.minimum(free, 4.0) - 6.0 * blocked
-    ok = (d > 3.0) & (d < 12.0) & ~obs.own_fallen & (jnp.arange(N) != passer) & (jnp.arange(N) != KEEPER)
+    ok = (
+        (d > 3.0)
+        & (d < 12.0)
+        & ~obs.own_fallen
+        & (jnp.arange(N) != passer)
+        & (jnp.arange(N) != KEEPER)
+    )
     score = jnp.where(ok, score, -jnp.inf)
     j = jnp.argmax(score)
     return j, score[j]
@@ -284,7 +312,9 @@ def passing_act(params, obs, key):
     lead = obs.own_pos[j] + jnp.array([0.7, 0.0])
     aim = jnp.where(score > 0, lead, best_dribble(ball, obs.opp_pos, 3.0))
     shot, clear = best_shot(ball, obs.opp_pos)
-    shoot = (distance_to_goal(ball) < PASSING_SHOOT_FROM) & ((clear > 0.3) | (distance_to_goal(ball) < 4.0))
+    shoot = (distance_to_goal(ball) < PASSING_SHOOT_FROM) & (
+        (clear > 0.3) | (distance_to_goal(ball) < 4.0)
+    )
     aim = jnp.where(shoot, shot, aim)
     return take_ball(obs, target, aim)
 
@@ -296,12 +326,27 @@ DIRECT = Team(
     speed=1.2,
     kick_noise=0.5,
 )
-SWARM = Team("swarm", "every outfield player chases the ball; shoots through the widest lane from anywhere", swarm_act,
-             speed=1.4, kick_noise=0.4)
-WINGS = Team("wings", "carries the ball up the touchlines and crosses to a far-post runner; shoots from 14 m", wings_act,
-             speed=1.5, kick_noise=0.3)
-PASSING = Team("passing", "passes to the most open teammate ahead of the ball; shoots through an open lane from 14 m", passing_act,
-               speed=1.4, kick_noise=0.3)
+SWARM = Team(
+    "swarm",
+    "every outfield player chases the ball; shoots through the widest lane from anywhere",
+    swarm_act,
+    speed=1.4,
+    kick_noise=0.4,
+)
+WINGS = Team(
+    "wings",
+    "carries the ball up the touchlines and crosses to a far-post runner; shoots from 14 m",
+    wings_act,
+    speed=1.5,
+    kick_noise=0.3,
+)
+PASSING = Team(
+    "passing",
+    "passes to the most open teammate ahead of the ball; shoots through an open lane from 14 m",
+    passing_act,
+    speed=1.4,
+    kick_noise=0.3,
+)
 CHAMPION = Team(
     "champion",
     "direct attack, shoots from 13 m, a second player covers the way to goal when defending",

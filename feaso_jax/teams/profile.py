@@ -23,7 +23,9 @@ HOME_SIDES = {"statue": "statue", "KKBase": "base", "KKRandom": "random"}
 """The home sides of a profile: display name -> ``teams.home_side`` spec."""
 
 
-def profile(engine, opponents: list[Team], sides=HOME_SIDES, matches=256, seconds=120.0, seed=0) -> list[dict]:
+def profile(
+    engine, opponents: list[Team], sides=HOME_SIDES, matches=256, seconds=120.0, seed=0
+) -> list[dict]:
     """One row per (opponent, home side): means per match of ``seconds`` game time, with the
     standard error of the goals against."""
     keys = rollout.match_keys(seed, jnp.arange(matches))
@@ -43,13 +45,21 @@ def profile(engine, opponents: list[Team], sides=HOME_SIDES, matches=256, second
                     "matches": matches,
                     "seconds": seconds,
                     "goals_against": float(goals.mean()),
-                    "goals_against_se": float(goals.std(ddof=1) / np.sqrt(matches)) if matches > 1 else None,
+                    "goals_against_se": float(goals.std(ddof=1) / np.sqrt(matches))
+                    if matches > 1
+                    else None,
                     "goals_for": float(st.goals[:, 0].mean()),
-                    "opponent_possession": float(1.0 - np.mean(st.possession_home / np.maximum(st.cycles, 1))),
+                    "opponent_possession": float(
+                        1.0 - np.mean(st.possession_home / np.maximum(st.cycles, 1))
+                    ),
                     "opponent_kicks": float(st.kicks[:, 1].mean()),
                     "opponent_passes": float(st.passes[:, 1].mean()),
-                    "scoring_distance_m": float(st.scoring_distance[:, 1].sum() / scored) if scored else None,
-                    "p_more_than_kkbase": _more(goals, against.get("KKBase")) if side == "KKRandom" else None,
+                    "scoring_distance_m": float(st.scoring_distance[:, 1].sum() / scored)
+                    if scored
+                    else None,
+                    "p_more_than_kkbase": _more(goals, against.get("KKBase"))
+                    if side == "KKRandom"
+                    else None,
                 }
             )
     return rows
@@ -67,14 +77,18 @@ def _more(goals, base) -> float | None:
 
 def markdown(rows: list[dict]) -> str:
     """The rows as the README's table."""
-    head = "| opponent | home | goals against | possession | kicks | passes | scoring distance (m) | p (more than KKBase) |"
+    head = (
+        "| opponent | home | goals against | possession | kicks | passes | scoring distance (m) "
+        "| p (more than KKBase) |"
+    )
     lines = [head, "|" + " --- |" * 8]
     for r in rows:
         dist = "–" if r["scoring_distance_m"] is None else f"{r['scoring_distance_m']:.1f}"
         se = "" if r["goals_against_se"] is None else f" ± {r['goals_against_se']:.2f}"
         lines.append(
-            f"| {r['opponent']} | {r['home']} | {r['goals_against']:.2f}{se} | {100 * r['opponent_possession']:.0f} % "
-            f"| {r['opponent_kicks']:.1f} | {r['opponent_passes']:.1f} | {dist} | {_p(r['p_more_than_kkbase'])} |"
+            f"| {r['opponent']} | {r['home']} | {r['goals_against']:.2f}{se} | "
+            f"{100 * r['opponent_possession']:.0f} % | {r['opponent_kicks']:.1f} | "
+            f"{r['opponent_passes']:.1f} | {dist} | {_p(r['p_more_than_kkbase'])} |"
         )
     return "\n".join(lines)
 

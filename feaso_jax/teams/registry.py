@@ -14,8 +14,18 @@ from feaso_jax.teams.styles import STYLES
 TEAMS: dict[str, Team] = {t.name: t for t in (*OPPONENTS, CHASER, STATUE, HOME, STYLES, FULL)}
 """Every built-in team by name (opponents first, in docs/design.md §5 order)."""
 
-KEY_INDEX = {"direct": 0, "swarm": 1, "wings": 2, "passing": 3, "champion": 4, "chaser": 5, "statue": 6, "koalas": 7,
-             "styles": 8, "koalas-full": 9}
+KEY_INDEX = {
+    "direct": 0,
+    "swarm": 1,
+    "wings": 2,
+    "passing": 3,
+    "champion": 4,
+    "chaser": 5,
+    "statue": 6,
+    "koalas": 7,
+    "styles": 8,
+    "koalas-full": 9,
+}
 """Each built-in team's number in match keys (a benchmark's matches against it), by name: a
 new team takes the next free number, and no team's matches change when another is added or
 the list above is reordered."""
@@ -33,7 +43,10 @@ def code_team(name: str, also: str = "") -> Team:
         return TEAMS[name]
     if is_file_spec(name):
         return load_team(name)
-    raise UnknownTeamError(f"unknown team {name!r} (choose from {', '.join(TEAMS)}, PATH.py:NAME for a team file{also})")
+    raise UnknownTeamError(
+        f"unknown team {name!r} (choose from {', '.join(TEAMS)}, PATH.py:NAME for a team "
+        f"file{also})"
+    )
 
 
 def team_index(name: str) -> int:

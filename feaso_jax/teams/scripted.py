@@ -30,7 +30,9 @@ def chaser_act(params, obs, key):
     target = clip_to_field(KICKOFF_FORMATION + shift, margin=-0.3)
     i = nearest_player(obs.own_pos, obs.ball_pos, ~obs.own_fallen)
     chase = obs.situation != THEIR_RESTART
-    target = jnp.where(chase, with_player(target, i, behind_ball(obs.ball_pos, SHOT_AIM, 0.3)), target)
+    target = jnp.where(
+        chase, with_player(target, i, behind_ball(obs.ball_pos, SHOT_AIM, 0.3)), target
+    )
     kick = (jnp.arange(11) == i) & chase
     return TeamAction(target=target, kick=kick, aim=jnp.broadcast_to(SHOT_AIM, (11, 2)))
 
@@ -40,5 +42,9 @@ def statue_act(params, obs, key):
     return TeamAction(target=obs.own_pos, kick=jnp.zeros(11, bool), aim=jnp.zeros((11, 2)))
 
 
-CHASER = Team("chaser", "nearest player chases the ball and shoots; the rest hold a shifted formation", chaser_act)
+CHASER = Team(
+    "chaser",
+    "nearest player chases the ball and shoots; the rest hold a shifted formation",
+    chaser_act,
+)
 STATUE = Team("statue", "nobody moves or kicks (a standing-still team)", statue_act)

@@ -59,10 +59,14 @@ def load_strategy(path: str | os.PathLike) -> Strategy:
     except ValueError:  # a number of more than 4 300 digits
         raise StrategyFileError(f"{path}: holds a number too long to read") from None
     if not isinstance(data, dict):
-        raise StrategyFileError(f"{path}: expected a JSON object with a team and its strategy parameters")
+        raise StrategyFileError(
+            f"{path}: expected a JSON object with a team and its strategy parameters"
+        )
     name = data.pop(TEAM_FIELD, HOME.name)
     if not isinstance(name, str):
-        raise StrategyFileError(f"{path}: field {TEAM_FIELD!r}: expected a team name, got {json.dumps(name)}")
+        raise StrategyFileError(
+            f"{path}: field {TEAM_FIELD!r}: expected a team name, got {json.dumps(name)}"
+        )
     try:
         owner = code_team(name)
     except UserError as e:
@@ -90,22 +94,31 @@ def vector_for(strategy: Strategy, team: Team, what: str) -> np.ndarray:
         return strategy.x
     if team is FULL and strategy.team is HOME:
         return np.asarray(with_attack(strategy.x), np.float32)
-    raise StrategyFileError(f"{what}: a strategy of team {strategy.team.name!r}, not of {team.name!r}")
+    raise StrategyFileError(
+        f"{what}: a strategy of team {strategy.team.name!r}, not of {team.name!r}"
+    )
 
 
 def _vector(path: Path, data: dict, space: StrategySpace) -> np.ndarray:
     unknown = sorted(set(data) - set(space.names))
     if unknown:
-        raise StrategyFileError(f"{path}: field {unknown[0]!r}: unknown (expected {', '.join(space.names)})")
+        raise StrategyFileError(
+            f"{path}: field {unknown[0]!r}: unknown (expected {', '.join(space.names)})"
+        )
     x = []
     for name, lo, hi, unit in zip(space.names, space.lower, space.upper, space.units):
         if name not in data:
             raise StrategyFileError(f"{path}: field {name!r}: missing")
         v = data[name]
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise StrategyFileError(f"{path}: field {name!r}: expected a number ({unit}), got {json.dumps(v)}")
-        if not lo <= (float(np.float32(v)) if abs(v) <= FLOAT32_MAX else v) <= hi:  # the bounds are float32 (0.3 is a little above 0.3)
-            raise StrategyFileError(f"{path}: field {name!r}: {v} is outside the bounds [{lo:g}, {hi:g}] {unit}")
+            raise StrategyFileError(
+                f"{path}: field {name!r}: expected a number ({unit}), got {json.dumps(v)}"
+            )
+        # the bounds are float32 (0.3 is a little above 0.3)
+        if not lo <= (float(np.float32(v)) if abs(v) <= FLOAT32_MAX else v) <= hi:
+            raise StrategyFileError(
+                f"{path}: field {name!r}: {v} is outside the bounds [{lo:g}, {hi:g}] {unit}"
+            )
         x.append(float(v))
     return np.array(x, np.float32)
 
@@ -135,12 +148,21 @@ def strategy_team(path: str) -> Team:
 @functools.lru_cache(maxsize=256)
 def _fixed(path: str, team: Team, x: bytes) -> Team:
     vector = np.frombuffer(x, np.float32).copy()
-    return dataclasses.replace(team, name=path, description=f"{team.name} playing {path}", default_params=vector, space=None)
+    return dataclasses.replace(
+        team,
+        name=path,
+        description=f"{team.name} playing {path}",
+        default_params=vector,
+        space=None,
+    )
 
 
 def strategy_dict(x, team: Team = HOME) -> dict:
     """The strategy-file object of ``x``: the team's name, then each parameter by name."""
-    return {TEAM_FIELD: team.name, **{n: round(float(v), 6) for n, v in zip(team.space.names, np.asarray(x).tolist())}}
+    return {
+        TEAM_FIELD: team.name,
+        **{n: round(float(v), 6) for n, v in zip(team.space.names, np.asarray(x).tolist())},
+    }
 
 
 def save_strategy(path: str | os.PathLike, x, team: Team = HOME) -> None:

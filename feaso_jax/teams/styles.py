@@ -64,12 +64,39 @@ from feaso_jax.teams.opponents import (
 HL, HW = FIELD.half_length, FIELD.half_width
 
 SPACE = StrategySpace(
-    names=("depth", "compactness", "width", "pressers", "press_height", "passing", "carry", "flank", "shoot_range",
-           "lane", "runners", "speed", "kick_noise"),
+    names=(
+        "depth",
+        "compactness",
+        "width",
+        "pressers",
+        "press_height",
+        "passing",
+        "carry",
+        "flank",
+        "shoot_range",
+        "lane",
+        "runners",
+        "speed",
+        "kick_noise",
+    ),
     lower=(-5.0, 0.5, 0.5, 0.0, -15.0, 0.0, 3.0, 0.0, 6.0, 0.0, 0.0, 1.0, 0.3),
     upper=(4.0, 1.3, 1.4, 10.0, 15.0, 1.0, 12.0, 1.0, 34.0, 1.5, 5.0, 1.5, 1.0),
     seed=(0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 6.0, 0.0, 12.0, 0.3, 1.0, 1.2, 0.5),
-    units=("m", "factor", "factor", "players", "m", "0-1", "m", "0-1", "m", "m", "players", "factor", "factor"),
+    units=(
+        "m",
+        "factor",
+        "factor",
+        "players",
+        "m",
+        "0-1",
+        "m",
+        "0-1",
+        "m",
+        "m",
+        "players",
+        "factor",
+        "factor",
+    ),
 )
 """The style box. The seed is ``direct``'s imitation; bounds span the built-ins and beyond
 (skills within the built-ins' range: speed 1.2-1.5, kick noise 0.3-0.5, widened a little)."""
@@ -78,9 +105,16 @@ DIM = dict(zip(SPACE.names, range(SPACE.dim)))
 BASE = jnp.array(
     [
         [-14.5, 0.0],  # keeper
-        [-10.0, 3.0], [-10.0, -3.0], [-8.0, 0.0],  # three defenders
-        [-3.0, 5.0], [-3.0, -5.0], [-2.0, 0.0],  # three midfielders
-        [2.0, 6.0], [2.0, -6.0], [4.0, 2.0], [4.0, -2.0],  # four attackers
+        [-10.0, 3.0],
+        [-10.0, -3.0],
+        [-8.0, 0.0],  # three defenders
+        [-3.0, 5.0],
+        [-3.0, -5.0],
+        [-2.0, 0.0],  # three midfielders
+        [2.0, 6.0],
+        [2.0, -6.0],
+        [4.0, 2.0],
+        [4.0, -2.0],  # four attackers
     ]
 )
 """The neutral formation (``direct``'s 3-3-4) that depth, compactness and width reshape; the
@@ -90,7 +124,9 @@ FOLLOW = jnp.array([0.8, 0.4])
 RUNS = jnp.array([[3.5, -1.5], [5.5, 2.5], [7.5, -4.5], [5.0, 5.5], [9.0, 0.0]])
 """Where runner r goes, relative to the ball (y mirrored to the ball's side: the first runs
 ahead and across, as ``direct``'s second player)."""
-BOX_RUNS = jnp.array([[HL - 3.0, -2.0], [HL - 6.5, 1.0], [HL - 5.0, -4.0], [HL - 8.0, 3.0], [HL - 4.0, 0.0]])
+BOX_RUNS = jnp.array(
+    [[HL - 3.0, -2.0], [HL - 6.5, 1.0], [HL - 5.0, -4.0], [HL - 8.0, 3.0], [HL - 4.0, 0.0]]
+)
 """Runner r's spot for a cross from the +y wing (mirrored for -y): the far post first, then the
 edge of the area (``wings``' strikers)."""
 PASS_SCALE = 24.0
@@ -108,7 +144,9 @@ def _rank(d, eligible):
 
 def _row(table, r):
     """``table``'s row ``r`` (clipped) for every player: a select per row, no gather."""
-    onehot = (jnp.clip(r, 0, table.shape[0] - 1)[:, None] == jnp.arange(table.shape[0])[None, :]).astype(table.dtype)
+    onehot = (
+        jnp.clip(r, 0, table.shape[0] - 1)[:, None] == jnp.arange(table.shape[0])[None, :]
+    ).astype(table.dtype)
     return onehot @ table
 
 
@@ -130,10 +168,17 @@ def taker_aim(s, obs, i):
     dist = distance_to_goal(ball)
     shoot = (dist < s[DIM["shoot_range"]]) & ((clear >= s[DIM["lane"]]) | (dist < 4.0))
     # a cross from the wide final third to the most open teammate in front of goal
-    in_box = (obs.own_pos[:, 0] > HL - 9.0) & (jnp.abs(obs.own_pos[:, 1]) < 4.5) & ~obs.own_fallen & (jnp.arange(N) != i)
+    in_box = (
+        (obs.own_pos[:, 0] > HL - 9.0)
+        & (jnp.abs(obs.own_pos[:, 1]) < 4.5)
+        & ~obs.own_fallen
+        & (jnp.arange(N) != i)
+    )
     open_lane = jnp.where(in_box, lane_clearance(ball, obs.own_pos, opp), -jnp.inf)
     receiver = jnp.argmax(open_lane)
-    crosses = (s[DIM["flank"]] >= 0.5) & (jnp.abs(ball[1]) > 4.0) & (ball[0] > HL / 3) & jnp.any(in_box)
+    crosses = (
+        (s[DIM["flank"]] >= 0.5) & (jnp.abs(ball[1]) > 4.0) & (ball[0] > HL / 3) & jnp.any(in_box)
+    )
     j, score = pass_target(obs, i)
     passes = score > PASS_SCALE * (1.0 - s[DIM["passing"]])
     pressed = jnp.min(norm(opp - ball)) < 2.0
@@ -148,8 +193,8 @@ def taker_aim(s, obs, i):
 
 
 def styles_act(s, obs, key):
-    """The style ``s`` (13,) playing: the block, then the pressers or the runners by their rank
-    in distance to the ball, then the taker behind the ball and kicking (``opponents.take_ball``)."""
+    """The style ``s`` (13,) playing: the block, then the pressers or the runners by their rank in
+    distance to the ball, then the taker behind the ball and kicking (``opponents.take_ball``)."""
     del key
     ball = obs.ball_pos
     target = block(s, ball)
@@ -167,7 +212,9 @@ def styles_act(s, obs, key):
     # runners go ahead of the ball (pressers press instead while defending), or into the box
     # for a cross once the ball is in the opponent half
     box = s[DIM["flank"]] >= 0.5
-    run = jnp.where(box & (ball[0] > 0), _row(BOX_RUNS, rank) * mirror, ball + _row(RUNS, rank) * mirror)
+    run = jnp.where(
+        box & (ball[0] > 0), _row(BOX_RUNS, rank) * mirror, ball + _row(RUNS, rank) * mirror
+    )
     run = jnp.minimum(run, jnp.array([HL - 1.0, jnp.inf]))
     runs = rank < s[DIM["runners"]]
     target = jnp.where(presses[:, None], press, jnp.where(runs[:, None], run, target))
@@ -180,27 +227,95 @@ class StyleTeam(Team):
 
     def skill(self, params):
         x = self.default_params if isinstance(params, tuple) and not params else params
-        return jnp.asarray(x[DIM["speed"]], jnp.float32), jnp.asarray(x[DIM["kick_noise"]], jnp.float32)
+        return jnp.asarray(x[DIM["speed"]], jnp.float32), jnp.asarray(
+            x[DIM["kick_noise"]], jnp.float32
+        )
 
 
 STYLES = StyleTeam(
     "styles",
-    "the attack-style space: 13 dimensions of how a team attacks and defends (a style file plays one point)",
+    "the attack-style space: 13 dimensions of how a team attacks and defends (a style file plays "
+    "one point)",
     styles_act,
     space=SPACE,
 )
 
 IMITATIONS = {
-    "direct": dict(depth=0.0, compactness=1.0, width=1.0, pressers=0.0, press_height=0.0, passing=0.0, carry=6.0, flank=0.0,
-                   shoot_range=12.0, lane=0.3, runners=1.0, speed=1.2, kick_noise=0.5),
-    "swarm": dict(depth=1.0, compactness=0.5, width=0.5, pressers=10.0, press_height=-15.0, passing=0.0, carry=3.0, flank=0.0,
-                  shoot_range=34.0, lane=0.0, runners=0.0, speed=1.4, kick_noise=0.4),
-    "wings": dict(depth=0.0, compactness=1.0, width=1.3, pressers=0.0, press_height=0.0, passing=0.0, carry=10.0, flank=1.0,
-                  shoot_range=14.0, lane=0.0, runners=2.0, speed=1.5, kick_noise=0.3),
-    "passing": dict(depth=-1.0, compactness=1.0, width=1.2, pressers=0.0, press_height=0.0, passing=1.0, carry=3.0, flank=0.0,
-                    shoot_range=14.0, lane=0.3, runners=0.0, speed=1.4, kick_noise=0.3),
-    "champion": dict(depth=0.0, compactness=1.0, width=1.0, pressers=1.0, press_height=-15.0, passing=0.0, carry=6.0, flank=0.0,
-                     shoot_range=13.0, lane=0.3, runners=1.0, speed=1.5, kick_noise=0.3),
+    "direct": dict(
+        depth=0.0,
+        compactness=1.0,
+        width=1.0,
+        pressers=0.0,
+        press_height=0.0,
+        passing=0.0,
+        carry=6.0,
+        flank=0.0,
+        shoot_range=12.0,
+        lane=0.3,
+        runners=1.0,
+        speed=1.2,
+        kick_noise=0.5,
+    ),
+    "swarm": dict(
+        depth=1.0,
+        compactness=0.5,
+        width=0.5,
+        pressers=10.0,
+        press_height=-15.0,
+        passing=0.0,
+        carry=3.0,
+        flank=0.0,
+        shoot_range=34.0,
+        lane=0.0,
+        runners=0.0,
+        speed=1.4,
+        kick_noise=0.4,
+    ),
+    "wings": dict(
+        depth=0.0,
+        compactness=1.0,
+        width=1.3,
+        pressers=0.0,
+        press_height=0.0,
+        passing=0.0,
+        carry=10.0,
+        flank=1.0,
+        shoot_range=14.0,
+        lane=0.0,
+        runners=2.0,
+        speed=1.5,
+        kick_noise=0.3,
+    ),
+    "passing": dict(
+        depth=-1.0,
+        compactness=1.0,
+        width=1.2,
+        pressers=0.0,
+        press_height=0.0,
+        passing=1.0,
+        carry=3.0,
+        flank=0.0,
+        shoot_range=14.0,
+        lane=0.3,
+        runners=0.0,
+        speed=1.4,
+        kick_noise=0.3,
+    ),
+    "champion": dict(
+        depth=0.0,
+        compactness=1.0,
+        width=1.0,
+        pressers=1.0,
+        press_height=-15.0,
+        passing=0.0,
+        carry=6.0,
+        flank=0.0,
+        shoot_range=13.0,
+        lane=0.3,
+        runners=1.0,
+        speed=1.5,
+        kick_noise=0.3,
+    ),
 }
 """The style point that imitates each built-in opponent (docs/teams.md compares their profiles):
 its skills, shooting and passing, with the block moved until the goals against KKBase agree
