@@ -16,7 +16,7 @@ from feaso_jax.engine import rollout
 from feaso_jax.evaluation import batching, pfem
 from feaso_jax.evolution import adversary
 from feaso_jax.evolution.generation import Run, advance, state_shape
-from feaso_jax.studies import run_dir, significance
+from feaso_jax.studies import checkpoints, run_dir, significance
 from feaso_jax.teams.home import UPPER
 from feaso_jax.teams.styles import SPACE, STYLES
 
@@ -78,9 +78,9 @@ def test_a_coevolving_run_resumes_bit_for_bit(tmp_path):
     first = Run(cfg, 5)
     advance([first], arena)
     run_dir.create(tmp_path / "run", cfg, 5).close()
-    run_dir.save(tmp_path / "run", jax.device_get(first.state))
+    checkpoints.save(tmp_path / "run", jax.device_get(first.state))
     template = jax.tree.map(lambda x: np.zeros(x.shape, x.dtype), state_shape(Run(cfg, 5), arena))
-    resumed = Run(cfg, 5, state=run_dir.restore(tmp_path / "run", template))
+    resumed = Run(cfg, 5, state=checkpoints.restore(tmp_path / "run", template))
     advance([resumed], arena)
     jax.tree.map(np.testing.assert_array_equal, jax.device_get(resumed.state), a)
 

@@ -15,7 +15,7 @@ import pytest
 
 from feaso_jax import config, files
 from feaso_jax.evaluation import batching
-from feaso_jax.studies import run_dir
+from feaso_jax.studies import checkpoints, run_dir
 
 ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
 
@@ -66,7 +66,7 @@ def test_one_writer_per_run_directory_and_ctrl_c_is_resumable(tiny, tmp_path):
     assert a.poll() is None
     live = feaso("evolve", "--resume", str(out))
     assert live.returncode == 2 and "is in use by another feaso process" in one_line(live.stderr)
-    while not run_dir.checkpoint_steps(out) and time.time() < deadline:
+    while not checkpoints.checkpoint_steps(out) and time.time() < deadline:
         time.sleep(0.2)
     a.send_signal(signal.SIGINT)
     _, a_err = a.communicate(timeout=300)

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from feaso_jax import config
-from feaso_jax.engine import rollout
+from feaso_jax.engine import phases, rollout
 from feaso_jax.engine.policy import TeamObservation
 from feaso_jax.evaluation.pfem import make_arena
 from feaso_jax.evolution.generation import Run, advance
@@ -34,7 +34,7 @@ def wall(tmp_path_factory):
 
 
 def test_the_example_observation_has_the_engines_shapes(engine):
-    real = rollout._observe(rollout.init(engine, jax.random.PRNGKey(0)), True)
+    real = phases.observe(rollout.init(engine, jax.random.PRNGKey(0)), True)
     shape = lambda o: jax.tree.map(lambda a: (a.shape, a.dtype), o)
     assert shape(TeamObservation.example()) == shape(real)
 

@@ -148,7 +148,7 @@ def run(args) -> int:
     from feaso_jax.files import finite
     from feaso_jax.studies import provenance
     from feaso_jax.studies.figures import optional
-    from feaso_jax.studies.plots import search_figure
+    from feaso_jax.studies.report_plots import search_figure
     from feaso_jax.teams import home_team
 
     device = jax.devices()[0].device_kind

@@ -256,7 +256,7 @@ def summaries(
 def invalid_warning(stats: MatchStats, home: str, away: str) -> str | None:
     """A line for each side whose policy gave a non-finite target or aim (NaN, inf) in some
     decision steps of a batch of matches (those players stood where they were and did not kick,
-    ``rollout._decide``), or None when every decision was a number: such matches are not the
+    ``phases.decide``), or None when every decision was a number: such matches are not the
     team's football, and their statistics say nothing of it."""
     steps = np.asarray(stats.invalid_decisions).reshape(-1, 2)
     lines = [

@@ -21,7 +21,7 @@ from feaso_jax.engine.stats import MEASURES
 from feaso_jax.files import finite
 from feaso_jax.studies.benchmark import HOME_TEAMS, POWER
 from feaso_jax.studies.figures import optional
-from feaso_jax.studies.plots import benchmark_figure, generalisation_figure
+from feaso_jax.studies.report_plots import benchmark_figure, generalisation_figure
 from feaso_jax.studies.significance import format_p
 
 ROW_LABELS = {

@@ -27,7 +27,7 @@ from feaso_jax.evaluation import distributed
 from feaso_jax.evaluation.pfem import engine_for, make_arena, match_mesh
 from feaso_jax.evolution.generation import Run, advance, state_shape
 from feaso_jax.evolution.step import objectives_of, optimizer_of
-from feaso_jax.studies import adversary_report
+from feaso_jax.studies import adversary_report, checkpoints
 from feaso_jax.studies import front as front_mod
 from feaso_jax.studies import race as race_mod
 from feaso_jax.studies import run_dir as run_mod
@@ -118,7 +118,7 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
     def checkpoint(state):
         local = distributed.host_local(state)
         if primary:
-            run_mod.save(out, local)
+            checkpoints.save(out, local)
             run_mod.write_progress(out, local, arena.home)
         return local
 
@@ -133,7 +133,7 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
         run_mod.append_metrics(out, row)
         hooks.generation(row)
 
-    if resume and run_mod.checkpoint_steps(out):
+    if resume and checkpoints.checkpoint_steps(out):
         local = _restore(run, arena, out, primary, hooks)
         header()
         run.state = distributed.replicate(local, mesh)
@@ -237,8 +237,8 @@ def _restore(run: Run, arena, out, primary: bool, hooks: Hooks):
         if (turn == "primary") == primary:
             with warnings_to(hooks.warn):
                 try:
-                    state = run_mod.restore(out, template)
-                except run_mod.RunError as e:
+                    state = checkpoints.restore(out, template)
+                except checkpoints.RunError as e:
                     error = e
         distributed.barrier(f"restore-{turn}")
     if not distributed.agree(error is None):

@@ -56,3 +56,13 @@ def optional(draw, *args, **kwargs):
             _warned.append(True)
             warnings.warn(f"no figures written: {e}", stacklevel=2)
         return None
+
+
+def unit_label(space) -> str:
+    """The axis label of a strategy space's values: "metres" when every value is a distance,
+    else each name with its unit."""
+    return (
+        "metres"
+        if set(space.units) == {"m"}
+        else ", ".join(f"{n} ({u})" for n, u in zip(space.names, space.units))
+    )

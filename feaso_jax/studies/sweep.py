@@ -45,6 +45,7 @@ from feaso_jax import config as config_mod
 from feaso_jax import files
 from feaso_jax.evaluation.pfem import engine_for, make_arena, play
 from feaso_jax.evolution.generation import Run, advance, state_shape
+from feaso_jax.studies import checkpoints
 from feaso_jax.studies import run_dir as run_mod
 from feaso_jax.studies.sweep_file import Setting, Sweep, SweepError, load
 
@@ -145,7 +146,7 @@ def open_cells(root: Path, sw: Sweep, mesh=None) -> tuple[list[Cell], dict]:
                         lambda a: np.zeros(a.shape, a.dtype), state_shape(run, arenas[k])
                     )
                 try:
-                    run.state = run_mod.restore(path, templates[setting.cfg])
+                    run.state = checkpoints.restore(path, templates[setting.cfg])
                     # in case the crash came between the two
                     run_mod.write_progress(path, run.state, arenas[k].home)
                 except run_mod.RunError:  # every checkpoint damaged: the cell starts again
@@ -200,7 +201,7 @@ def play_generation(
     for c in now:
         local = jax.device_get(c.run.state)
         if c.run.done or (g + 1) % sw.checkpoint_every == 0:
-            run_mod.save(c.path, local)
+            checkpoints.save(c.path, local)
         run_mod.write_progress(c.path, local, c.run.home)
     files.atomic_write(
         Path(root) / "timing.json",

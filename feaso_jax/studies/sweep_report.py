@@ -205,7 +205,7 @@ def axis_lines(sw, axis, rows: list[dict]) -> list[dict]:
 def write(root: Path, sw, cells, fresh: dict, wall_seconds: float, device: str) -> list[Path]:
     """summary.csv, summary.md, summary.json and plots/<axis>.png into the sweep directory."""
     from feaso_jax.studies.figures import optional
-    from feaso_jax.studies.plots import sweep_axis_figure
+    from feaso_jax.studies.report_plots import sweep_axis_figure
 
     root = Path(root)
     rows = [cell_row(sw, c, fresh.get(str(c.path))) for c in cells]
