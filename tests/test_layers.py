@@ -88,3 +88,9 @@ def test_no_module_imports_itself_through_others():
     for module in sorted(graph):
         visit(module, [])
     assert not loops, "import loops:\n" + "\n".join(loops)
+
+
+def test_modules_are_small():
+    """A module holds one concept: none runs past 400 lines (at ruff's 100 columns)."""
+    long = {str(p.relative_to(PACKAGE)): n for p in _package_files() if (n := len(p.read_text().splitlines())) > 400}
+    assert not long, long
