@@ -49,6 +49,7 @@ from feaso_jax.engine.field import FIELD, clip_to_field
 from feaso_jax.engine.policy import THEIR_RESTART, StrategySpace, Team
 from feaso_jax.engine.vectors import norm
 from feaso_jax.teams.opponents import (
+    DIRECT_BASE,
     KEEPER,
     N,
     best_dribble,
@@ -102,21 +103,7 @@ SPACE = StrategySpace(
 (skills within the built-ins' range: speed 1.2-1.5, kick noise 0.3-0.5, widened a little)."""
 DIM = dict(zip(SPACE.names, range(SPACE.dim)))
 
-BASE = jnp.array(
-    [
-        [-14.5, 0.0],  # keeper
-        [-10.0, 3.0],
-        [-10.0, -3.0],
-        [-8.0, 0.0],  # three defenders
-        [-3.0, 5.0],
-        [-3.0, -5.0],
-        [-2.0, 0.0],  # three midfielders
-        [2.0, 6.0],
-        [2.0, -6.0],
-        [4.0, 2.0],
-        [4.0, -2.0],  # four attackers
-    ]
-)
+BASE = DIRECT_BASE
 """The neutral formation (``direct``'s 3-3-4) that depth, compactness and width reshape; the
 block follows the ball by ``FOLLOW`` x its position."""
 BLOCK_CENTRE_X = -4.0  # m: the line that compactness scales distances from
