@@ -116,3 +116,11 @@ def test_a_new_statistic_is_one_table_entry_plus_its_counter():
     assert "headers" not in log_fields(WithHeaders)
     measures = per_match(jax.tree.map(lambda a: a[None], counted), FitnessParams())
     assert measures["goal_difference"].tolist() == [-1.0] and measures["points"].tolist() == [0.0]
+
+    @jax.tree_util.register_dataclass
+    @dataclasses.dataclass
+    class WithATotal(MatchStats):
+        headers: jax.Array = statistic("headers of both teams")  # one number: no default record
+
+    with pytest.raises(TypeError, match="'headers' of shape \\(\\) needs a summary"):
+        summaries(jax.tree.map(lambda a: a[None], WithATotal.zeros()), 0.1)

@@ -152,8 +152,12 @@ def log_fields(cls=MatchStats) -> tuple[str, ...]:
 
 
 def _summary(f):
+    """How a match's record shows the statistic ``f``: its entry's own ``summary``, or for a
+    (2,) per-team count ``{name: {"home": ..., "opponent": ...}}``."""
     if f.metadata["summary"] is not None:
         return f.metadata["summary"]
+    if tuple(f.metadata["shape"]) != (2,):
+        raise TypeError(f"statistic {f.name!r} of shape {f.metadata['shape']} needs a summary")
     return lambda s, i, dt: {f.name: {"home": s[f.name][i][0], "opponent": s[f.name][i][1]}}
 
 
