@@ -152,8 +152,7 @@ def log_fields(cls=MatchStats) -> tuple[str, ...]:
 
 
 def _summary(f):
-    """How a match's record shows the statistic ``f``: its entry's own ``summary``, or for a
-    (2,) per-team count ``{name: {"home": ..., "opponent": ...}}``."""
+    """How a match's record shows ``f``: its own ``summary``, or a (2,) count's home/opponent."""
     if f.metadata["summary"] is not None:
         return f.metadata["summary"]
     if tuple(f.metadata["shape"]) != (2,):
