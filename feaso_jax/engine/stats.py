@@ -124,26 +124,19 @@ class MatchStats:
     @classmethod
     def zeros(cls):
         """One match's statistics before kick-off."""
-        return cls(
-            **{
-                f.name: jnp.full(f.metadata["shape"], f.metadata["initial"], f.metadata["dtype"])
-                for f in dataclasses.fields(cls)
-            }
-        )
+        return cls(**{f.name: _before(f, jnp) for f in dataclasses.fields(cls)})
+
+
+def _before(f, xp):
+    """Statistic ``f``'s value before kick-off, an ``xp`` (jax.numpy or NumPy) array."""
+    return xp.full(f.metadata["shape"], f.metadata["initial"], f.metadata["dtype"])
 
 
 def log_fields(cls=MatchStats) -> tuple[str, ...]:
     """The keys of a match's record (``summaries``) that a real match log determines (the
     entries ``in_logs``), the fitness and its terms included."""
     fields = dataclasses.fields(cls)
-    before = {
-        f.name: [
-            np.full(
-                f.metadata["shape"], f.metadata["initial"], np.dtype(f.metadata["dtype"])
-            ).tolist()
-        ]
-        for f in fields
-    }  # one match before kick-off, on the host
+    before = {f.name: [_before(f, np).tolist()] for f in fields}  # one match, on the host
     return (
         *(k for f in fields if f.metadata["in_logs"] for k in _summary(f)(before, 0, 1.0)),
         "fitness",
@@ -343,6 +336,10 @@ class Measure:
     minimised: bool = False
     objective: bool = True
 
+    def maximised(self, value):
+        """``value`` in the sense an optimizer maximises: negated where smaller is better."""
+        return -value if self.minimised else value
+
 
 def _points(stats, terms, xp):
     home, away = stats.goals[..., 0], stats.goals[..., 1]
@@ -396,5 +393,7 @@ def objective_values(
     """(..., len(names)) float32: each of ``OBJECTIVES`` ``names`` per match, in the sense an
     optimizer maximises (a minimised measure negated): ``per_match``'s values, jittable."""
     terms = fitness_terms(stats, params)
-    values = [MEASURES[n].value(stats, terms, jnp).astype(jnp.float32) for n in names]
-    return jnp.stack([-v if MEASURES[n].minimised else v for n, v in zip(names, values)], axis=-1)
+    chosen = [MEASURES[n] for n in names]
+    return jnp.stack(
+        [m.maximised(m.value(stats, terms, jnp).astype(jnp.float32)) for m in chosen], axis=-1
+    )

@@ -144,7 +144,7 @@ def _load(progress: Path | None, identity: str, reported) -> list:
 
 
 def _signed(measure: str, value):
-    return -np.asarray(value) if MEASURES[measure].minimised else np.asarray(value)
+    return MEASURES[measure].maximised(np.asarray(value))
 
 
 def _record(arena, strategies, names, objectives, matches, seed, played) -> dict:
