@@ -22,9 +22,10 @@ __all__ = [
     "fitness_function",
     "home_space",
     "play",
+    "search",
 ]
 
-_API = {"EvolveResult", "benchmark", "evolve", "fitness_function", "home_space", "play"}
+_API = {"EvolveResult", "benchmark", "evolve", "fitness_function", "home_space", "play", "search"}
 
 
 def __getattr__(name: str):

@@ -1,10 +1,11 @@
 """The library's way in (``import feaso_jax``; docs/api.md): evolve a defence into a run
 directory, benchmark a strategy against KKBase on fresh matches, play matches and get their
-measures as arrays, and score a batch of strategy vectors for an optimizer of one's own.
+measures as arrays, and score a batch of strategy vectors for an optimizer of one's own; and
+``search``, the map of the strategy box (a module function, not exported by the package).
 
-``feaso evolve`` and ``feaso benchmark`` are these functions with a progress display; nothing
-here prints. Before the first match a caller who wants the command's matches bit for bit (and
-its speed on a CPU) calls ``feaso_jax.configure_cpu()``.
+``feaso evolve``, ``feaso benchmark`` and ``feaso search`` are these functions with a progress
+display; nothing here prints. Before the first match a caller who wants the command's matches
+bit for bit (and its speed on a CPU) calls ``feaso_jax.configure_cpu()``.
 """
 
 from __future__ import annotations
@@ -192,6 +193,41 @@ def benchmark(
         held.close()
     shutil.rmtree(partial, ignore_errors=True)
     return result
+
+
+def search(
+    out: str | Path = "runs/search",
+    resume: bool = False,
+    on_start: Callable | None = None,
+    on_round: Callable | None = None,
+    source: str = "search()",
+    **settings,
+) -> tuple[dict, list[Path]]:
+    """The map of the strategy box (``studies.search``): Sobol points of the home team's box and
+    its seed (KKBase) raced against each opponent on fresh common matches, written to the new
+    directory ``out`` (search.json, search.md, search.png) and returned as a record, with the
+    files written. ``settings``: ``points``, ``home``, ``opponents``, ``matches``, ``eta``,
+    ``confirm``, ``seconds``, ``seed``, ``batch_size``, ``physics`` (default
+    ``studies.search.DEFAULTS``; ``source`` names where they came from in an error). With
+    ``resume`` the search already in ``out`` goes on from its races' last finished rounds, with
+    its own settings. The directory is locked while the search plays: a second writer is
+    refused. ``on_start(setup, device)`` is told the settings and the device kind before the
+    first match, ``on_round(opponent, round, contestants, matches each)`` of every round."""
+    from feaso_jax.studies import search as search_mod
+
+    unknown = sorted(set(settings) - set(search_mod.DEFAULTS))
+    if unknown:
+        raise UserError(
+            f"search: unknown settings {', '.join(unknown)} (expected "
+            f"{', '.join(search_mod.DEFAULTS)})"
+        )
+    if resume and settings:
+        raise UserError(
+            f"search: a resumed search keeps its own settings; drop {', '.join(settings)}"
+        )
+    setup = {**search_mod.DEFAULTS, **settings}
+    setup["opponents"] = tuple(setup["opponents"])
+    return search_mod.run(Path(out), setup, resume, source, on_start, on_round)
 
 
 def _strategy(strategy):

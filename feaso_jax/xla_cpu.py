@@ -40,8 +40,10 @@ jaxlib 0.10.2's default is ``reduce``, which ``=reduce`` restores)."""
 NO_FMA = "--xla_cpu_max_isa=AVX"
 """Generate code for AVX at most: AVX2's fused multiply-add instructions never appear."""
 
-TESTED_JAXLIB = ("0.10.2",)
-"""jaxlib versions whose XLA knows these flags (an unknown flag in XLA_FLAGS aborts the process)."""
+TESTED_JAXLIB = ("0.10.2", "0.11.2")
+"""jaxlib versions whose XLA knows these flags (an unknown flag in XLA_FLAGS aborts the process)
+and under which they make a match the same at every call size (``tests/test_rollout.py``): the
+bottom and the top of the dependency range."""
 
 
 def flags_for(machine: str) -> tuple[str, ...]:

@@ -76,6 +76,19 @@ def test_evolve_and_benchmark_from_python(tmp_path):
     assert record["tables"][0]["opponent"] == "direct" and record["tables"][0]["matches"] == 4
 
 
+def test_search_from_python(tmp_path):
+    """The map of the box into a new directory: its record and files, its settings checked, and a
+    second search into the same directory refused."""
+    result, written = feaso_jax.search(tmp_path / "s", points=3, matches=2, eta=2, confirm=4, seconds=10.0, opponents=("direct",))
+    assert sorted(p.name for p in written if p.suffix != ".png") == ["search.json", "search.md"]
+    race = result["races"]["direct"]
+    assert race["config"]["candidates"] == 4 and race["confirmation"]["fitness"]["winner"]["n"] == 4
+    with pytest.raises(UserError, match="unknown settings"):
+        feaso_jax.search(tmp_path / "t", pointz=3)
+    with pytest.raises(UserError):
+        feaso_jax.search(tmp_path / "s", points=3, matches=2, eta=2, confirm=4, seconds=10.0)
+
+
 def test_the_pymoo_example_runs(tmp_path):
     r = subprocess.run([sys.executable, str(ROOT / "examples" / "pymoo_loop.py"), "2", "4", "1", "10"],
                        capture_output=True, text=True, cwd=tmp_path, timeout=600)

@@ -467,16 +467,19 @@ def test_numbers_are_bounded_where_they_are_read(tmp_path, case):
     (["formation"], "f.png"),
     (["replay", "--seconds", "20"], "m.log"),
 ])
-def test_a_write_the_system_refuses_leaves_the_old_file(tmp_path, cmd, name):
+def test_a_write_the_system_refuses_leaves_the_old_file(tmp_path, tmp_path_factory, cmd, name):
     """Under a file size limit a figure or a log cannot be written whole: the old one stays as it
-    was, no temporary file is left, and the error is one line with exit code 1."""
+    was, no temporary file is left, and the error is one line with exit code 1. Both runs share a
+    compile cache of their own, so the limited one compiles nothing (a cache entry it tried to
+    write would fail under the limit too, with a warning of JAX's)."""
     out = tmp_path / name
-    first = feaso(*cmd, "--out", str(out))
+    env = {**ENV, "FEASO_CACHE_DIR": str(tmp_path_factory.mktemp("cache"))}
+    first = subprocess.run([sys.executable, "-m", "feaso_jax", *cmd, "--out", str(out)], capture_output=True, text=True, env=env, timeout=300)
     assert first.returncode == 0, first.stderr
     before = out.read_bytes()
     assert len(before) > 12 * 1024
     r = subprocess.run(["bash", "-c", 'ulimit -f 10; exec "$@"', "limit", sys.executable, "-m", "feaso_jax", *cmd, "--ball=-3,2"
-                        if cmd[0] == "formation" else "--seed=1", "--out", str(out)], capture_output=True, text=True, env=ENV, timeout=300)
+                        if cmd[0] == "formation" else "--seed=1", "--out", str(out)], capture_output=True, text=True, env=env, timeout=300)
     assert r.returncode == 1 and one_line(r.stderr) == f"feaso {cmd[0]}: error: File too large", r.stderr
     assert out.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == [name]
 

@@ -268,3 +268,102 @@ def opponent_list(text):
     if len(set(names)) != len(names):
         raise argparse.ArgumentTypeError(f"lists a team twice: {text!r}")
     return names
+
+
+def option(p, flag: str, kind, help: str, default=None, **more):
+    """The option ``flag`` with one value, read by ``kind`` (an argparse type: a function of the
+    text), ``default`` where it is not given; ``more``: any other ``add_argument`` keyword
+    (``metavar``, ``required``, ``choices``, ``action``)."""
+    return p.add_argument(flag, type=kind, default=default, help=help, **more)
+
+
+def count(p, flag: str, help: str, default=None):
+    """The option ``flag`` with a number of things (matches, points, rounds): a positive integer
+    (``positive_int``), ``default`` where it is not given."""
+    return option(p, flag, positive_int, help, default)
+
+
+def switch(p, flag: str, help: str):
+    """The option ``flag`` without a value: true where it is given (``--json``, ``--log-json``)."""
+    return p.add_argument(flag, action="store_true", help=help)
+
+
+def add_config(p, help: str):
+    """``--config``: a TOML file or a shipped config's name (``config_path``); none unless
+    given."""
+    return option(p, "--config", config_path, help)
+
+
+def add_set(p, help: str):
+    """``--set TABLE.KEY=VALUE``, repeatable: one config value overridden each time, in the order
+    given (``[]`` unless given)."""
+    return p.add_argument(
+        "--set", action="append", default=[], metavar="TABLE.KEY=VALUE", help=help
+    )
+
+
+def add_out(p, help: str, **more):
+    """``--out``: where the results go (``path``); none unless given, or as ``more`` says
+    (``default``, ``required``, ``metavar``)."""
+    return option(p, "--out", path, help, **more)
+
+
+def add_resume(p, help: str):
+    """``--resume DIR``: the directory of a stopped run, sweep or search to go on with."""
+    return option(p, "--resume", path, help, metavar="DIR")
+
+
+def add_seed(p, help: str, default=None):
+    """``--seed``: an integer seed of the int32 the match keys take (``seed``)."""
+    return option(p, "--seed", seed, help, default)
+
+
+def add_seconds(p, help: str, default=None):
+    """``--seconds``: the game time of a match, s (``positive_float``)."""
+    return option(p, "--seconds", positive_float, help, default)
+
+
+def add_matches(p, help: str, default=None):
+    """``--matches``: a number of matches (``positive_int``)."""
+    return count(p, "--matches", help, default)
+
+
+def add_batch_size(p, help: str):
+    """``--batch-size``: matches per device call (``positive_int``); none unless given, each
+    command's own batch."""
+    return count(p, "--batch-size", help)
+
+
+def add_opponents(p, help: str):
+    """``--opponents``: several teams, comma-separated, or all (``opponent_list``); none unless
+    given."""
+    return option(p, "--opponents", opponent_list, help)
+
+
+def add_opponent(p, help: str):
+    """``--opponent``: one team (``team_name``), direct unless given."""
+    return option(p, "--opponent", team_name, help, "direct")
+
+
+def add_home(p, help: str, kind=home_spec, default="base"):
+    """``--home``: the home team, read by ``kind`` (``home_spec``: KKBase unless given; or
+    ``evolvable_team``, a team with a strategy space)."""
+    return option(p, "--home", kind, help, default)
+
+
+def add_processes(p) -> None:
+    """``--coordinator``, ``--num-processes`` and ``--process-id``: this process as one of several
+    that play one run together (``jax.distributed``; each also an environment variable)."""
+    p.add_argument(
+        "--coordinator",
+        default=None,
+        help="HOST:PORT of process 0 to run as one of several processes (jax.distributed), or "
+        "slurm; also $FEASO_COORDINATOR",
+    )
+    count(p, "--num-processes", "how many processes take part (also $FEASO_NUM_PROCESSES)")
+    option(
+        p,
+        "--process-id",
+        process_id,
+        "this process, 0 .. N-1 (also $FEASO_PROCESS_ID); 0 writes the run directory",
+    )

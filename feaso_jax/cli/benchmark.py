@@ -42,65 +42,39 @@ def add(sub) -> None:
         required=True,
         help="strategy .json file, or a run directory (its best.json)",
     )
-    b.add_argument(
-        "--config",
-        type=arg.config_path,
-        default=None,
-        help="TOML with a [benchmark] table, or a shipped one by name (paper_benchmark, "
+    arg.add_config(
+        b,
+        "TOML with a [benchmark] table, or a shipped one by name (paper_benchmark, "
         "robust_benchmark); default 500 matches vs each opponent",
     )
-    b.add_argument(
-        "--opponents",
-        type=arg.opponent_list,
-        default=None,
-        help="comma-separated teams, or all (the five opponents)",
-    )
-    b.add_argument(
-        "--matches",
-        type=arg.positive_int,
-        default=None,
-        help="matches per home team against every opponent",
-    )
-    b.add_argument(
-        "--seconds", type=arg.positive_float, default=None, help="game time per match, s"
-    )
-    b.add_argument("--seed", type=arg.seed, default=None, help="seed of the benchmark's match keys")
-    b.add_argument(
+    arg.add_opponents(b, "comma-separated teams, or all (the five opponents)")
+    arg.add_matches(b, "matches per home team against every opponent")
+    arg.add_seconds(b, "game time per match, s")
+    arg.add_seed(b, "seed of the benchmark's match keys")
+    arg.count(
+        b,
         "--styles",
-        type=arg.positive_int,
-        default=None,
-        help="also the generalisation benchmark: KKBase and the strategy against N fresh styles of "
+        "also the generalisation benchmark: KKBase and the strategy against N fresh styles of "
         "the attack-style space",
     )
-    b.add_argument(
+    arg.count(
+        b,
         "--style-matches",
-        type=arg.positive_int,
-        default=None,
-        help="matches per home team against each fresh style (default 32)",
+        "matches per home team against each fresh style (default 32)",
     )
-    b.add_argument(
-        "--batch-size",
-        type=arg.positive_int,
-        default=None,
-        help="matches per device call (default: an opponent's all)",
-    )
-    b.add_argument(
-        "--out",
-        type=arg.path,
-        default=None,
-        help="output directory (default RUN/benchmark for a run directory, else "
-        "runs/benchmark-<time>)",
+    arg.add_batch_size(b, "matches per device call (default: an opponent's all)")
+    arg.add_out(
+        b,
+        "output directory (default RUN/benchmark for a run directory, else runs/benchmark-<time>)",
     )
     arg.add_physics(b, with_default=False)
-    b.add_argument("--json", action="store_true", help="print benchmark.json instead of the tables")
-    b.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="TABLE.KEY=VALUE",
-        help="override one config value, e.g. --set benchmark.matches=1000 (repeatable)",
-    )
+    arg.switch(b, "--json", "print benchmark.json instead of the tables")
+    arg.add_set(b, "override one config value, e.g. --set benchmark.matches=1000 (repeatable)")
     b.set_defaults(func=run)
+
+
+FLAGS = ("opponents", "matches", "seconds", "seed", "batch_size", "styles", "style_matches")
+"""The flags that set a value of the config's ``[benchmark]`` table (of the same name)."""
 
 
 def run(args) -> int:
@@ -108,19 +82,7 @@ def run(args) -> int:
     from feaso_jax import config as config_mod
 
     strategy_path, strategy, run_dir = args.strategy
-    flags = {
-        k: v
-        for k, v in (
-            ("opponents", args.opponents),
-            ("matches", args.matches),
-            ("seconds", args.seconds),
-            ("seed", args.seed),
-            ("batch_size", args.batch_size),
-            ("styles", args.styles),
-            ("style_matches", args.style_matches),
-        )
-        if v is not None
-    }
+    flags = {k: getattr(args, k) for k in FLAGS if getattr(args, k) is not None}
     if args.matches is not None:
         flags["training_matches"] = 0  # --matches N: N against every opponent
     sets = arg.physics_override(args)
@@ -133,14 +95,8 @@ def run(args) -> int:
     )
     cfg = config_mod.replace(cfg, "benchmark", "command line", **flags)
     bm = cfg.benchmark
-    out = Path(
-        args.out
-        or (
-            run_dir / "benchmark"
-            if run_dir
-            else os.path.join("runs", "benchmark-" + time.strftime("%Y%m%d-%H%M%S"))
-        )
-    )
+    stamp = os.path.join("runs", "benchmark-" + time.strftime("%Y%m%d-%H%M%S"))
+    out = Path(args.out or (run_dir / "benchmark" if run_dir else stamp))
     args.interrupted_hint = (
         f"the same command with --out {out} goes on from the opponents it finished"
     )
@@ -182,18 +138,6 @@ def run(args) -> int:
         print((out / "benchmark.json").read_text(), end="")
     else:
         print(benchmark_report.markdown(result), end="")
-    written = [
-        n
-        for n in (
-            "benchmark.md",
-            "benchmark.json",
-            "benchmark.csv",
-            "matches.csv",
-            "benchmark.png",
-            "styles.csv",
-            "styles.png",
-        )
-        if (out / n).exists()
-    ]  # the figures only where matplotlib is installed
+    written = [n for n in benchmark_report.FILES if (out / n).exists()]
     print(f"wrote {out}: {', '.join(written)}", file=sys.stderr)
     return 0

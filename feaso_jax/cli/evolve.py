@@ -40,68 +40,30 @@ def add(sub) -> None:
         EXAMPLES,
         "evolve the defensive strategy (the paper's GA, ES or CMA-ES) into a run directory",
     )
-    e.add_argument(
-        "--config",
-        type=arg.config_path,
-        default=None,
-        help="experiment TOML, or a shipped config by name: quick (the default), paper, robust, "
+    arg.add_config(
+        e,
+        "experiment TOML, or a shipped config by name: quick (the default), paper, robust, "
         "robust_cpu, ...",
     )
-    e.add_argument(
-        "--out", type=arg.path, default=None, help="run directory (default runs/<timestamp>)"
-    )
-    e.add_argument(
-        "--seed",
-        type=arg.seed,
-        default=None,
-        help="run seed (population, operators and every match key; default 0)",
-    )
-    e.add_argument(
-        "--resume",
-        type=arg.path,
-        metavar="DIR",
-        default=None,
-        help="continue the run in DIR from its last good checkpoint",
-    )
-    e.add_argument(
-        "--log-json", action="store_true", help="print one JSON line per generation on stdout"
-    )
-    e.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="TABLE.KEY=VALUE",
-        help="override one config value, e.g. --set ea.population=50 (repeatable; recorded in "
+    arg.add_out(e, "run directory (default runs/<timestamp>)")
+    arg.add_seed(e, "run seed (population, operators and every match key; default 0)")
+    arg.add_resume(e, "continue the run in DIR from its last good checkpoint")
+    arg.switch(e, "--log-json", "print one JSON line per generation on stdout")
+    arg.add_set(
+        e,
+        "override one config value, e.g. --set ea.population=50 (repeatable; recorded in "
         "config.toml)",
     )
     arg.add_physics(e, with_default=False)
-    e.add_argument(
-        "--coordinator",
-        default=None,
-        help="HOST:PORT of process 0 to run as one of several processes (jax.distributed), or "
-        "slurm; also $FEASO_COORDINATOR",
-    )
-    e.add_argument(
-        "--num-processes",
-        type=arg.positive_int,
-        default=None,
-        help="how many processes take part (also $FEASO_NUM_PROCESSES)",
-    )
-    e.add_argument(
-        "--process-id",
-        type=arg.process_id,
-        default=None,
-        help="this process, 0 .. N-1 (also $FEASO_PROCESS_ID); 0 writes the run directory",
-    )
+    arg.add_processes(e)
     e.set_defaults(func=run)
 
 
 def run(args) -> int:
     from feaso_jax.evaluation import distributed
 
-    if args.resume and (
-        args.config or args.out or args.seed is not None or args.set or args.physics
-    ):
+    given = args.config or args.out or args.seed is not None or args.set or args.physics
+    if args.resume and given:
         raise UserError(
             "--resume DIR continues that run with its own config, seed and directory; "
             "drop --config/--out/--seed/--set/--physics"
@@ -142,11 +104,7 @@ def run(args) -> int:
     def on_generation(row):
         if args.log_json:
             print(json.dumps({k: v for k, v in row.items() if k != "time"}), flush=True)
-        speed = (
-            f"  {row['matches_per_s']:.1f} matches/s  ETA {output.fmt_seconds(row['eta_s'])}"
-            if "eta_s" in row
-            else ""
-        )
+        speed = output.speed((row["matches_per_s"], row["eta_s"]) if "eta_s" in row else None)
         attack = f"  attack {row['attack_goals']:.2f} goals" if "attack_goals" in row else ""
         output.progress(
             f"gen {row['generation']:>3}/{generations}  matches {row['matches']:>6}  BSF "
@@ -168,51 +126,20 @@ def run(args) -> int:
         result = api.evolve(cfg, out, seed, bool(args.resume), hooks)
     if not primary:
         return 0
-    race = result.race
     summary = run_mod.state_summary(result.state)
+    race = None if result.race is None else evolve.race_line(result.race)
+    front = None if result.front is None else evolve.front_line(result.front)
     if args.log_json:  # stdout holds JSON lines only; the sentences below go to stderr
-        if race is not None:
-            print(json.dumps({"race": evolve.race_line(race)}), flush=True)
-        if result.front is not None:
-            print(json.dumps({"front": evolve.front_line(result.front)}), flush=True)
-        print(
-            json.dumps(
-                {
-                    "done": {
-                        "run_dir": str(out),
-                        **summary,
-                        "best": str(Path(out) / "best.json"),
-                        "plots": [str(p) for p in result.plots],
-                    }
-                }
-            ),
-            flush=True,
-        )
+        for key, line in (("race", race), ("front", front)):
+            if line is not None:
+                print(json.dumps({key: line}), flush=True)
+        best, plots = str(Path(out) / "best.json"), [str(p) for p in result.plots]
+        done = {"run_dir": str(out), **summary, "best": best, "plots": plots}
+        print(json.dumps({"done": done}), flush=True)
     say = sys.stderr if args.log_json else sys.stdout
-    print(
-        f"done: {out}  BSF {summary['bsf']:.3f} (KKBase {summary['kkbase']:.3f}) after "
-        f"{summary['matches']} matches; best strategy {out}/best.json; plots in {out}/plots "
-        f"({len(result.plots)} files)",
-        file=say,
-    )
+    print(evolve.done_sentence(out, summary, result.plots), file=say)
     if race is not None:
-        line = evolve.race_line(race)
-        print(
-            f"race: winner {line['winner']}; on {line['matches']} fresh matches fitness "
-            f"{line['fitness']:.3f} vs KKBase {line['kkbase_fitness']:.3f}, difference "
-            f"{line['difference']:+.3f} [{line['low']:+.3f}, {line['high']:+.3f}], paired p = "
-            f"{line['p']:.3g}; goals against {line['goals_against']:.3f} vs "
-            f"{line['kkbase_goals_against']:.3f} (race.md)",
-            file=say,
-        )
-    if result.front is not None:
-        line = evolve.front_line(result.front)
-        print(
-            f"front: {line['front']} strategies, hypervolume {line['hypervolume']:.4f} over "
-            f"KKBase; picked {line['picked']}: on {line['matches']} fresh matches goals against "
-            f"{line['goals_against']:.3f} vs KKBase {line['kkbase_goals_against']:.3f}, goals for "
-            f"{line['goals_for']:.3f} vs {line['kkbase_goals_for']:.3f} (front.md; feaso pick "
-            "chooses another)",
-            file=say,
-        )
+        print(evolve.race_sentence(race), file=say)
+    if front is not None:
+        print(evolve.front_sentence(front), file=say)
     return 0

@@ -56,19 +56,8 @@ def add(sub) -> None:
         "strategy (robust-direct), or a team with a strategy space (its seed)",
     )
     x.add_argument("--format", required=True, choices=FORMATS, help=", ".join(FORMATS))
-    x.add_argument(
-        "--out",
-        type=arg.path,
-        default=None,
-        metavar="PATH",
-        help="file to write (atomically; default: stdout)",
-    )
-    x.add_argument(
-        "--step",
-        type=_export_step,
-        default=None,
-        help="grid step of --format formation, m (default 1)",
-    )
+    arg.add_out(x, "file to write (atomically; default: stdout)", metavar="PATH")
+    arg.option(x, "--step", _export_step, "grid step of --format formation, m (default 1)")
     x.add_argument(
         "--field",
         choices=("3d", "2d"),

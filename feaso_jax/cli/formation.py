@@ -34,19 +34,17 @@ def add(sub) -> None:
         EXAMPLES,
         "plot the home team's role targets for some ball positions (paper Fig. 3)",
     )
-    f.add_argument(
-        "--home",
-        type=arg.home_spec,
-        default="base",
-        help="base (KKBase), a strategy .json file, or a team with a strategy space (PATH.py:NAME)",
+    arg.add_home(
+        f, "base (KKBase), a strategy .json file, or a team with a strategy space (PATH.py:NAME)"
     )
-    f.add_argument(
+    arg.option(
+        f,
         "--ball",
-        type=_ball_point,
+        _ball_point,
+        "ball position X,Y in m (repeat; default 3 positions)",
         action="append",
-        help="ball position X,Y in m (repeat; default 3 positions)",
     )
-    f.add_argument("--out", type=arg.path, default="formation.png", help="PNG file to write")
+    arg.add_out(f, "PNG file to write", default="formation.png")
     f.set_defaults(func=run)
 
 

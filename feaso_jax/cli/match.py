@@ -33,42 +33,24 @@ def add(sub) -> None:
         EXAMPLES,
         "play N matches in one batch and report their statistics",
     )
-    m.add_argument(
-        "--home",
-        type=arg.home_spec,
-        default="base",
-        help="home (left) team: base (KKBase), random (KKRandom), a strategy .json, a shipped "
+    arg.add_home(
+        m,
+        "home (left) team: base (KKBase), random (KKRandom), a strategy .json, a shipped "
         "strategy (robust-direct), or any team",
     )
-    m.add_argument(
-        "--opponent",
-        type=arg.team_name,
-        default="direct",
-        help="opponent (right) team (see feaso opponents)",
-    )
-    m.add_argument("--matches", type=arg.positive_int, default=8, help="number of matches")
-    m.add_argument(
-        "--seconds", type=arg.positive_float, default=300.0, help="game time per match, s"
-    )
-    m.add_argument(
-        "--seed", type=arg.seed, default=0, help="run seed; match i uses key fold_in(seed, i)"
-    )
-    m.add_argument(
-        "--batch-size",
-        type=arg.positive_int,
-        default=None,
-        help="matches per device call (default: all)",
-    )
-    m.add_argument(
-        "--json", action="store_true", help="print the statistics as JSON (format in docs/cli.md)"
-    )
-    m.add_argument(
+    arg.add_opponent(m, "opponent (right) team (see feaso opponents)")
+    arg.add_matches(m, "number of matches", 8)
+    arg.add_seconds(m, "game time per match, s", 300.0)
+    arg.add_seed(m, "run seed; match i uses key fold_in(seed, i)", 0)
+    arg.add_batch_size(m, "matches per device call (default: all)")
+    arg.switch(m, "--json", "print the statistics as JSON (format in docs/cli.md)")
+    arg.option(
+        m,
         "--logs",
-        type=arg.path,
-        metavar="DIR",
-        default=None,
-        help="also write every match as a SimSpark monitor log DIR/match-<i>.log.gz (a new or "
+        arg.path,
+        "also write every match as a SimSpark monitor log DIR/match-<i>.log.gz (a new or "
         "empty directory)",
+        metavar="DIR",
     )
     arg.add_physics(m)
     m.set_defaults(func=run)
@@ -87,38 +69,20 @@ def run(args) -> int:
     engine = arg.engine(args.physics)
     keys = rollout.match_keys(args.seed, jnp.arange(args.matches))
     home, hp = args.home.home_side(keys)
+    played = (engine, home, get_team(args.opponent), hp, (), keys, args.seconds)
+    on_batch = output.MatchProgress(args.matches).batches()
     if args.logs:
         from feaso_jax.files import writable_output
         from feaso_jax.studies import match_logs
 
         writable_output(Path(args.logs), "--logs")
         t0 = time.perf_counter()
-        stats = match_logs.record(
-            engine,
-            home,
-            get_team(args.opponent),
-            hp,
-            (),
-            keys,
-            args.seconds,
-            args.logs,
-            (args.home.display_name, args.opponent),
-            on_batch=output.MatchProgress(args.matches).batches(),
-        )
+        names = (args.home.display_name, args.opponent)
+        stats = match_logs.record(*played, args.logs, names, on_batch=on_batch)
         compile_s, wall = 0.0, time.perf_counter() - t0
         print(f"wrote {args.matches} logs into {args.logs}", file=sys.stderr)
     else:
-        stats, compile_s, wall = play_batches(
-            engine,
-            home,
-            get_team(args.opponent),
-            hp,
-            (),
-            keys,
-            args.seconds,
-            args.batch_size or 0,
-            on_batch=output.MatchProgress(args.matches).batches(),
-        )
+        stats, compile_s, wall = play_batches(*played, args.batch_size or 0, on_batch=on_batch)
     rows = summaries(stats, engine.decision_dt)
     steps = engine.steps_for(args.seconds) * engine.params.decision_steps
     mean = {

@@ -25,25 +25,16 @@ def add(sub) -> None:
     o = arg.command(
         sub, "opponents", DESCRIPTION, EXAMPLES, "list the opponent teams, one line each"
     )
-    o.add_argument("--json", action="store_true", help="print the list (or the profile) as JSON")
-    o.add_argument(
+    arg.switch(o, "--json", "print the list (or the profile) as JSON")
+    arg.switch(
+        o,
         "--profile",
-        action="store_true",
-        help="play each opponent against statue, KKBase and KKRandom and tabulate how it attacks",
+        "play each opponent against statue, KKBase and KKRandom and tabulate how it attacks",
     )
-    o.add_argument(
-        "--matches", type=arg.positive_int, default=64, help="matches per row of the profile"
-    )
-    o.add_argument(
-        "--seconds", type=arg.positive_float, default=120.0, help="game time per profile match, s"
-    )
-    o.add_argument("--seed", type=arg.seed, default=0, help="seed of the profile's matches")
-    o.add_argument(
-        "--opponents",
-        type=arg.opponent_list,
-        default=None,
-        help="comma-separated teams to profile (default: the five opponents)",
-    )
+    arg.add_matches(o, "matches per row of the profile", 64)
+    arg.add_seconds(o, "game time per profile match, s", 120.0)
+    arg.add_seed(o, "seed of the profile's matches", 0)
+    arg.add_opponents(o, "comma-separated teams to profile (default: the five opponents)")
     arg.old_spelling(o, "--opponent", "one_by_one", type=arg.team_name, action="append")
     arg.add_physics(o)
     o.set_defaults(func=run)

@@ -117,6 +117,12 @@ def fmt_seconds(s: float) -> str:
     return f"{s // 3600}h{s % 3600 // 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
 
 
+def speed(rate_eta) -> str:
+    """``"  R matches/s  ETA T"`` of a (matches per second, seconds left) pair, or "" where there
+    is none yet (a progress line's tail)."""
+    return f"  {rate_eta[0]:.1f} matches/s  ETA {fmt_seconds(rate_eta[1])}" if rate_eta else ""
+
+
 class Interrupts:
     """Ctrl-C from the first moment: raised as KeyboardInterrupt where Python can (``main`` then
     prints the line that says how to go on and ends the process). Raised inside a callback

@@ -69,11 +69,12 @@ def add(sub) -> None:
         help="a finished multi-objective run directory, or its front.json",
     )
     measures = ", ".join(MEASURE_NAMES)
-    p.add_argument(
+    arg.option(
+        p,
         "--aim",
-        type=MEASURE,
-        default="goal_difference",
-        help=f"the measure to make best ({measures}; goals against is minimised)",
+        MEASURE,
+        f"the measure to make best ({measures}; goals against is minimised)",
+        "goal_difference",
     )
     p.add_argument(
         "--no-worse",
@@ -93,13 +94,8 @@ def add(sub) -> None:
         help="aim at the largest sum of W x each measure (each in its own sense) instead of --aim "
         "(repeatable)",
     )
-    p.add_argument(
-        "--out",
-        type=arg.path,
-        default=None,
-        help="write the strategy file here (else it is printed)",
-    )
-    p.add_argument("--json", action="store_true", help="print the pick as one JSON object")
+    arg.add_out(p, "write the strategy file here (else it is printed)")
+    arg.switch(p, "--json", "print the pick as one JSON object")
     p.set_defaults(func=run)
 
 

@@ -29,27 +29,12 @@ def add(sub) -> None:
         EXAMPLES,
         "play one match and write it as a SimSpark log (RoboViz) or a GIF",
     )
-    r.add_argument(
-        "--home",
-        type=arg.home_spec,
-        default="base",
-        help="base (KKBase), random (KKRandom), a strategy .json file or a scripted team",
-    )
-    r.add_argument("--opponent", type=arg.team_name, default="direct", help="opponent (right) team")
-    r.add_argument(
-        "--seed",
-        type=arg.seed,
-        default=0,
-        help="the match is match --match of `feaso match --seed K`",
-    )
-    r.add_argument("--match", type=arg.index, default=0, help="index of the match under that seed")
-    r.add_argument("--seconds", type=arg.positive_float, default=300.0, help="game time, s")
-    r.add_argument(
-        "--out",
-        type=arg.path,
-        required=True,
-        help="FILE.log or FILE.log.gz (SimSpark monitor log) or FILE.gif",
-    )
+    arg.add_home(r, "base (KKBase), random (KKRandom), a strategy .json file or a scripted team")
+    arg.add_opponent(r, "opponent (right) team")
+    arg.add_seed(r, "the match is match --match of `feaso match --seed K`", 0)
+    arg.option(r, "--match", arg.index, "index of the match under that seed", 0)
+    arg.add_seconds(r, "game time, s", 300.0)
+    arg.add_out(r, "FILE.log or FILE.log.gz (SimSpark monitor log) or FILE.gif", required=True)
     arg.add_physics(r)
     r.set_defaults(func=run)
 

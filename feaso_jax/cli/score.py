@@ -46,7 +46,7 @@ def add(sub) -> None:
         help="the side of the team the fitness is for",
     )
     arg.old_spelling(sc, "--home", "side", choices=("left", "right"))
-    sc.add_argument("--json", action="store_true", help="print the statistics as JSON")
+    arg.switch(sc, "--json", "print the statistics as JSON")
     sc.set_defaults(func=run)
 
 
@@ -72,19 +72,7 @@ def run(args) -> int:
                 raise
             warn(f"{e}; skipped")
             continue
-        h = 0 if args.side == "left" else 1
-        out = {
-            "file": name,
-            "format": info.format,
-            "home_side": args.side,
-            "teams": {"home": info.teams[h], "opponent": info.teams[1 - h]},
-            "players": {"home": len(info.players[h]), "opponent": len(info.players[1 - h])},
-            "score": {"home": info.score[h], "opponent": info.score[1 - h]},
-            "play_modes": info.play_modes,
-            "frames": info.frames,
-            "seconds_per_frame": round(dt, 6),
-            **score.summary(stats, dt),
-        }
+        out = score.report(name, info, args.side, stats, dt)
         if not out["counted_seconds"]:
             warn(
                 f"{name}: the ball is never in play (play modes "

@@ -30,6 +30,15 @@ EXAMPLES = [
 """Command lines for its --help."""
 
 
+DESIGN = arg.bounded(
+    int,
+    lambda v: 4 <= v <= 1024,
+    "expected an integer",
+    "expected a design of [4, 1024] styles, got {v}",
+)
+"""``--design``: the styles of one iteration's design, 4 .. 1024."""
+
+
 def add(sub) -> None:
     """The ``scout`` subcommand's arguments."""
     s = arg.command(
@@ -48,55 +57,18 @@ def add(sub) -> None:
     s.add_argument(
         "--side", required=True, help="the scouted team: left, right, or its name in the logs"
     )
-    s.add_argument(
-        "--out",
-        type=arg.path,
-        required=True,
-        help="a new (or empty) directory for the report and opponent.json",
+    arg.add_out(s, "a new (or empty) directory for the report and opponent.json", required=True)
+    arg.count(s, "--table", "styles of the reference table (a Sobol sample of the box)", 1024)
+    arg.count(s, "--table-matches", "matches of each reference-table style", 4)
+    arg.count(s, "--iterations", "iterations of the local search", 12)
+    arg.option(s, "--design", DESIGN, "styles played around the centre in each iteration", 32)
+    arg.add_matches(s, "simulated matches of each design style", 8)
+    arg.add_seconds(
+        s, "game time of each simulated match, s (default: the logs' median game time, to 10 s)"
     )
-    s.add_argument(
-        "--table",
-        type=arg.positive_int,
-        default=1024,
-        help="styles of the reference table (a Sobol sample of the box)",
-    )
-    s.add_argument(
-        "--table-matches",
-        type=arg.positive_int,
-        default=4,
-        help="matches of each reference-table style",
-    )
-    s.add_argument(
-        "--iterations", type=arg.positive_int, default=12, help="iterations of the local search"
-    )
-    s.add_argument(
-        "--design",
-        type=arg.bounded(
-            int,
-            lambda v: 4 <= v <= 1024,
-            "expected an integer",
-            "expected a design of [4, 1024] styles, got {v}",
-        ),
-        default=32,
-        help="styles played around the centre in each iteration",
-    )
-    s.add_argument(
-        "--matches", type=arg.positive_int, default=8, help="simulated matches of each design style"
-    )
-    s.add_argument(
-        "--seconds",
-        type=arg.positive_float,
-        default=None,
-        help="game time of each simulated match, s (default: the logs' median game time, to 10 s)",
-    )
-    s.add_argument(
-        "--check-matches",
-        type=arg.positive_int,
-        default=64,
-        help="fresh matches of the fitted style for the report",
-    )
-    s.add_argument("--seed", type=arg.seed, default=0, help="seed of the simulated matches")
-    s.add_argument("--json", action="store_true", help="print scout.json")
+    arg.count(s, "--check-matches", "fresh matches of the fitted style for the report", 64)
+    arg.add_seed(s, "seed of the simulated matches", 0)
+    arg.switch(s, "--json", "print scout.json")
     arg.add_physics(s)
     s.set_defaults(func=run)
 
@@ -124,15 +96,9 @@ def run(args) -> int:
             f"({'see the warnings' if skipped else 'no match logs found'})"
         )
     engine = arg.engine(args.physics)
-    fs = scout_fit.FitSettings(
-        table=args.table,
-        table_matches=args.table_matches,
-        iterations=args.iterations,
-        design=args.design,
-        matches=args.matches,
-        seconds=args.seconds or scout.match_seconds(played),
-        check_matches=args.check_matches,
-    )
+    flags = ("table", "table_matches", "iterations", "design", "matches", "check_matches")
+    seconds = args.seconds or scout.match_seconds(played)
+    fs = scout_fit.FitSettings(**{k: getattr(args, k) for k in flags}, seconds=seconds)
     print(
         f"{len(names)} logs of {args.side}; a reference table of {fs.table} styles x "
         f"{fs.table_matches} matches of {fs.seconds:g} s ...",
@@ -144,16 +110,11 @@ def run(args) -> int:
         args.seed,
         on_chunk=lambda done: print(f"reference table: {done}/{fs.table} styles", file=sys.stderr),
     )
-    fitted = scout_fit.fit(
-        engine,
-        measures,
-        fs,
-        args.seed,
-        table,
-        on_iteration=lambda i, d: print(
-            f"iteration {i + 1}/{fs.iterations}: distance {d:.3f}", file=sys.stderr
-        ),
-    )
+
+    def iteration(i, distance):
+        print(f"iteration {i + 1}/{fs.iterations}: distance {distance:.3f}", file=sys.stderr)
+
+    fitted = scout_fit.fit(engine, measures, fs, args.seed, table, on_iteration=iteration)
     checked = scout.check(engine, measures, fitted["style"], fs, args.seed)
     result = {
         "side": args.side,

@@ -38,35 +38,17 @@ def add(sub) -> None:
         EXAMPLES,
         "run a grid of EA settings x seeds as one batch (paper section 5.1) and summarise it",
     )
-    w.add_argument(
-        "--config",
-        type=arg.config_path,
-        default=None,
-        help="sweep file: an experiment config plus a [sweep] table, or a shipped one by name "
+    arg.add_config(
+        w,
+        "sweep file: an experiment config plus a [sweep] table, or a shipped one by name "
         "(sweep_quick, sweep_paper)",
     )
-    w.add_argument(
-        "--out",
-        type=arg.path,
-        default=None,
-        help="sweep directory (default runs/sweep-<timestamp>)",
-    )
-    w.add_argument(
-        "--resume",
-        type=arg.path,
-        metavar="DIR",
-        default=None,
-        help="continue the sweep in DIR from its cells' last good checkpoints",
-    )
-    w.add_argument(
-        "--log-json", action="store_true", help="print one JSON line per generation on stdout"
-    )
-    w.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="TABLE.KEY=VALUE",
-        help="override one value of the sweep file, e.g. --set sweep.seeds=[0,1] or --set "
+    arg.add_out(w, "sweep directory (default runs/sweep-<timestamp>)")
+    arg.add_resume(w, "continue the sweep in DIR from its cells' last good checkpoints")
+    arg.switch(w, "--log-json", "print one JSON line per generation on stdout")
+    arg.add_set(
+        w,
+        "override one value of the sweep file, e.g. --set sweep.seeds=[0,1] or --set "
         "ea.generations=5 (repeatable; kept in sweep.json, a resume applies it again)",
     )
     w.set_defaults(func=run)
@@ -129,11 +111,7 @@ def run(args) -> int:
                 row["matches_per_s"], row["eta_s"] = round(rate_eta[0], 3), round(rate_eta[1], 1)
             if args.log_json:
                 print(json.dumps(row), flush=True)
-            speed = (
-                f"  {rate_eta[0]:.1f} matches/s  ETA {output.fmt_seconds(rate_eta[1])}"
-                if rate_eta
-                else ""
-            )
+            speed = output.speed(rate_eta)
             output.progress(
                 f"gen {g:>3}/{generations}  runs played {len(played)}, finished "
                 f"{row['runs_done']}/{len(cells)}  matches {done}/{total}  best BSF "

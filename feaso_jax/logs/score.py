@@ -97,3 +97,22 @@ def summary(stats: MatchStats, dt: float, params=None) -> dict:
     """The log's statistics and fitness, as ``feaso match --json`` reports a match."""
     row = summaries(jax.tree.map(lambda a: jnp.asarray(a)[None], stats), dt, params)[0]
     return {k: row[k] for k in LOG_FIELDS}
+
+
+def report(name: str, info, side: str, stats: MatchStats, dt: float) -> dict:
+    """The record of the log ``name`` scored for the team on ``side`` (the home team; ``info``:
+    its ``logs.read`` header): its format, the teams, players and score seen from that side, its
+    play modes and frames, and its statistics and fitness (``summary``)."""
+    h = 0 if side == "left" else 1
+    return {
+        "file": name,
+        "format": info.format,
+        "home_side": side,
+        "teams": {"home": info.teams[h], "opponent": info.teams[1 - h]},
+        "players": {"home": len(info.players[h]), "opponent": len(info.players[1 - h])},
+        "score": {"home": info.score[h], "opponent": info.score[1 - h]},
+        "play_modes": info.play_modes,
+        "frames": info.frames,
+        "seconds_per_frame": round(dt, 6),
+        **summary(stats, dt),
+    }

@@ -250,6 +250,19 @@ def _csv(x) -> str:
     return "" if not math.isfinite(x) else f"{x:.9g}"
 
 
+FILES = (
+    "benchmark.md",
+    "benchmark.json",
+    "benchmark.csv",
+    "matches.csv",
+    "benchmark.png",
+    "styles.csv",
+    "styles.png",
+)
+"""What ``write`` may put in a benchmark's directory: the figures only where matplotlib is
+installed, the styles' files only for a generalisation benchmark."""
+
+
 def write(out: Path, result: dict) -> Path:
     """Write the benchmark's files into ``out`` (which must not hold a benchmark) atomically."""
     out = Path(out)

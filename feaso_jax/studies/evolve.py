@@ -87,6 +87,41 @@ def race_line(race) -> dict:
     }
 
 
+def done_sentence(out, summary: dict, plots: list) -> str:
+    """A finished run in one sentence: its directory, its BSF against KKBase's fitness after the
+    matches it played (``summary``: ``run_dir.state_summary``), where its best strategy and its
+    ``plots`` are."""
+    return (
+        f"done: {out}  BSF {summary['bsf']:.3f} (KKBase {summary['kkbase']:.3f}) after "
+        f"{summary['matches']} matches; best strategy {out}/best.json; plots in {out}/plots "
+        f"({len(plots)} files)"
+    )
+
+
+def race_sentence(line: dict) -> str:
+    """The race's result (``race_line``) in one sentence: the winner against KKBase on fresh
+    matches, the paired difference with its interval and p, and the goals against."""
+    return (
+        f"race: winner {line['winner']}; on {line['matches']} fresh matches fitness "
+        f"{line['fitness']:.3f} vs KKBase {line['kkbase_fitness']:.3f}, difference "
+        f"{line['difference']:+.3f} [{line['low']:+.3f}, {line['high']:+.3f}], paired p = "
+        f"{line['p']:.3g}; goals against {line['goals_against']:.3f} vs "
+        f"{line['kkbase_goals_against']:.3f} (race.md)"
+    )
+
+
+def front_sentence(line: dict) -> str:
+    """The raced front (``front_line``) in one sentence: its size and hypervolume over KKBase,
+    and the pick's goals against and for next to KKBase's on fresh matches."""
+    return (
+        f"front: {line['front']} strategies, hypervolume {line['hypervolume']:.4f} over "
+        f"KKBase; picked {line['picked']}: on {line['matches']} fresh matches goals against "
+        f"{line['goals_against']:.3f} vs KKBase {line['kkbase_goals_against']:.3f}, goals for "
+        f"{line['goals_for']:.3f} vs {line['kkbase_goals_for']:.3f} (front.md; feaso pick "
+        "chooses another)"
+    )
+
+
 def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> dict:
     """Play the run ``seed`` of ``cfg`` in ``out`` (created and locked by the caller) to its end,
     from its newest good checkpoint when ``resume``. Returns {"state": the final state (host

@@ -10,26 +10,35 @@ size needs to be seen (a two-sided paired test at 5 % with 80 % power).
 A search directory holds its settings (``search-setup.json``) and each opponent's race progress
 (``race-progress-<i>.json``, kept after every round), so ``feaso search --resume DIR`` goes on
 from the last finished round of a search that was stopped, and ends with the same answer.
+``run`` claims and locks the directory, plays the search and writes its record, report and
+figure there (search.json, search.md, search.png).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
+import time
 import warnings
 from pathlib import Path
+from typing import Callable
 
+import jax
 import numpy as np
 from scipy.stats import qmc
 
 from feaso_jax import files
-from feaso_jax.config import EvaluationConfig, RaceConfig, SearchTable
+from feaso_jax.config import Config, EvaluationConfig, RaceConfig, SearchTable, replace
+from feaso_jax.engine.model import load_engine
+from feaso_jax.engine.params import EngineParams
 from feaso_jax.engine.policy import StrategySpace
 from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.errors import UserError
-from feaso_jax.evaluation.pfem import make_arena
-from feaso_jax.studies import race, run_dir, significance
+from feaso_jax.evaluation.pfem import make_arena, match_mesh
+from feaso_jax.studies import provenance, race, run_dir, significance
 from feaso_jax.studies.benchmark_report import format_needed
+from feaso_jax.studies.figures import optional
+from feaso_jax.studies.report_plots import search_figure
 from feaso_jax.teams import home_team
 from feaso_jax.teams.home import HOME
 
@@ -44,6 +53,9 @@ def sobol_points(space: StrategySpace, n: int, seed: int) -> np.ndarray:
 
 SETUP = "search-setup.json"
 """The settings of the search in a directory, for ``--resume``."""
+
+FILES = ("search.md", "search.json", "search.png")
+"""What a finished search writes in its directory: the report, the record, the figure."""
 
 DEFAULTS = {f.name: f.default for f in dataclasses.fields(SearchTable)}
 """A search's settings (``feaso search``'s flags) and their defaults (``config.SearchTable``,
@@ -231,3 +243,60 @@ def markdown(result: dict) -> str:
     for opp, r in result["races"].items():
         lines += [f"## {opp}", "", race.markdown(r)]
     return "\n".join(lines)
+
+
+def run(
+    out: Path,
+    setup: dict | None,
+    resume: bool = False,
+    source: str = "search()",
+    on_start: Callable[[dict, str], None] | None = None,
+    on_round: Callable[[str, int, int, int], None] | None = None,
+) -> tuple[dict, list[Path]]:
+    """The search of ``setup`` (every one of ``DEFAULTS``' settings; ``source`` names where they
+    came from in an error) in the new directory ``out``, or with ``resume`` the search already in
+    ``out`` with its own settings (``setup`` is then not used), from its races' last finished
+    rounds. The directory is claimed (a fresh search) and locked while the search plays;
+    ``on_start(setup, device)`` is told the settings and the device kind once it is held,
+    ``on_round(opponent, round, contestants, matches each)`` of every round. Writes ``FILES``
+    (``write``) and returns the record (with its device, wall time and provenance) and the files
+    written."""
+    out = Path(out)
+    if resume:
+        setup = open_existing(out)
+    rc = RaceConfig(matches=setup["matches"], eta=setup["eta"], confirm_matches=setup["confirm"])
+    replace(Config(race=rc), "race", str(out / SETUP) if resume else source)
+    held = files.lock(out, "search") if resume else create(out, setup)
+    try:
+        device = jax.devices()[0].device_kind
+        if on_start is not None:
+            on_start(setup, device)
+        t0 = time.perf_counter()
+        result = search(
+            load_engine(EngineParams(physics=setup["physics"])),
+            setup["opponents"],
+            setup["points"],
+            rc,
+            setup["seconds"],
+            setup["seed"],
+            batch_size=setup["batch_size"],
+            mesh=match_mesh(),
+            home=setup["home"],
+            progress_dir=out,
+            on_round=on_round,
+        )
+        result["device"], result["wall_seconds"] = device, round(time.perf_counter() - t0, 1)
+        result["provenance"] = provenance.record()
+        write(out, result)
+    finally:
+        held.close()
+    return result, [out / name for name in FILES if (out / name).exists()]
+
+
+def write(out: Path, result: dict) -> None:
+    """``result``'s record (search.json), report (search.md) and, where matplotlib is installed,
+    figure (search.png) in ``out``, each file whole or not written."""
+    out = Path(out)
+    files.atomic_write(out / "search.json", json.dumps(files.finite(result), indent=1) + "\n")
+    files.atomic_write(out / "search.md", markdown(result))
+    optional(search_figure, result["races"], home_team(result["home"]).space, out / "search.png")
