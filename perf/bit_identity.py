@@ -38,7 +38,7 @@ CASES = {
                   "--set", "evaluation.replicas=1", "--set", "evaluation.match_seconds=30", "--set", "adversary.population=4",
                   "--set", "adversary.defences=2", "--set", "adversary.replicas=1", "--set", "adversary.report_matches=2",
                   "--set", "race.candidates=3", "--set", "race.matches=2", *SHORT],
-    "benchmark": ["benchmark", "--strategy", "robust-general", "--opponents", "direct,wings", "--matches", "12",
+    "benchmark": ["benchmark", "--strategy", "robust-general-fitness", "--opponents", "direct,wings", "--matches", "12",
                   "--seconds", "40"],
 }
 KEPT = ("history.csv", "best.json", "race.json", "matches.csv", "front.csv")
