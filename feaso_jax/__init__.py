@@ -4,6 +4,8 @@ The public API (docs/api.md), ``feaso_jax.api`` loaded on first use:
 
     evolve(config, out, seed)        an EA run into a run directory -> EvolveResult
     benchmark(strategy, config, out) the paper's protocol against KKBase on fresh matches
+    search(out, ...)                 the map of the strategy box: Sobol points raced against KKBase
+    sweep(config, out)               a grid of EA settings x seeds as one batch, summarised
     play(home, opponent, n, seconds) per-match measures as arrays
     fitness_function(opponents, ...) f(X (n, d), key) -> (n,) for an optimizer of one's own
     home_space(home)                 the box that optimizer searches
@@ -23,9 +25,11 @@ __all__ = [
     "home_space",
     "play",
     "search",
+    "sweep",
 ]
 
-_API = {"EvolveResult", "benchmark", "evolve", "fitness_function", "home_space", "play", "search"}
+_API = set(__all__) - {"configure_cpu"}
+"""What ``feaso_jax.api`` holds (the rest of ``__all__`` is defined here)."""
 
 
 def __getattr__(name: str):

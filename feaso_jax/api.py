@@ -1,16 +1,17 @@
 """The library's way in (``import feaso_jax``; docs/api.md): evolve a defence into a run
 directory, benchmark a strategy against KKBase on fresh matches, play matches and get their
-measures as arrays, and score a batch of strategy vectors for an optimizer of one's own; and
-``search``, the map of the strategy box (a module function, not exported by the package).
+measures as arrays, and score a batch of strategy vectors for an optimizer of one's own;
+``search``, the map of the strategy box; ``sweep``, a grid of EA settings x seeds as one batch.
 
-``feaso evolve``, ``feaso benchmark`` and ``feaso search`` are these functions with a progress
-display; nothing here prints. Before the first match a caller who wants the command's matches
-bit for bit (and its speed on a CPU) calls ``feaso_jax.configure_cpu()``.
+``feaso evolve``, ``feaso benchmark``, ``feaso search`` and ``feaso sweep`` are these functions
+with a progress display; nothing here prints. Before the first match a caller who wants the
+command's matches bit for bit (and its speed on a CPU) calls ``feaso_jax.configure_cpu()``.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import json
 import shutil
 import time
 from pathlib import Path
@@ -228,6 +229,40 @@ def search(
     setup = {**search_mod.DEFAULTS, **settings}
     setup["opponents"] = tuple(setup["opponents"])
     return search_mod.run(Path(out), setup, resume, source, on_start, on_round)
+
+
+def sweep(
+    config: str | Path | None = None,
+    out: str | Path = "runs/sweep",
+    resume: bool = False,
+    hooks=None,
+    overrides=(),
+) -> tuple[dict, list[Path]]:
+    """A grid (or one-at-a-time design) of EA settings x seeds played as one batch of matches
+    (``studies.sweep``): ``config`` a sweep file (an experiment config plus a ``[sweep]`` table)
+    or a shipped one's name (default ``sweep_quick``), ``overrides`` its ``TABLE.KEY=VALUE``
+    changes (``--set``; kept in sweep.json), played into the new directory ``out`` (each cell a
+    run directory under cells/), each cell's best re-evaluated against KKBase on fresh matches
+    and summarised (summary.md, .csv, .json, plots/). With ``resume`` the sweep already in
+    ``out`` goes on from its cells' last good checkpoints, with its own sweep file and
+    settings. The directory is locked while the sweep plays: a second writer is refused.
+    ``hooks``: a ``studies.sweep.Hooks`` (the plan, status lines, each generation's row, a
+    chance to stop between generations). Returns the record of summary.json and the files
+    written."""
+    from feaso_jax import shipped
+    from feaso_jax.studies import sweep as sweep_mod
+    from feaso_jax.studies import sweep_file
+
+    if resume and (config is not None or overrides):
+        raise UserError(
+            "sweep: a resumed sweep keeps its own sweep file and settings; drop config/overrides"
+        )
+    sw = None
+    if not resume:
+        path = shipped.resolve(str("sweep_quick" if config is None else config), "config")
+        sw = sweep_file.load(str(path), (overrides,) if isinstance(overrides, str) else overrides)
+    result = sweep_mod.run(Path(out), sw, resume, hooks or sweep_mod.Hooks())
+    return json.loads(result["summary"].read_text()), result["files"]
 
 
 def _strategy(strategy):

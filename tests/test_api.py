@@ -89,6 +89,33 @@ def test_search_from_python(tmp_path):
         feaso_jax.search(tmp_path / "s", points=3, matches=2, eta=2, confirm=4, seconds=10.0)
 
 
+def test_sweep_from_python(tmp_path):
+    """A 2-setting x 1-seed sweep of one generation into a new directory: its hooks, its summary
+    record and files, its cells, and a second sweep into the same directory refused."""
+    from feaso_jax.studies.sweep import Hooks
+
+    (tmp_path / "s.toml").write_text(
+        "[ea]\ngenerations = 1\npopulation = 4\nparents = 2\nrandom_injections = 1\n"
+        '[evaluation]\nopponents = ["direct"]\nreplicas = 1\nmatch_seconds = 10.0\n'
+        '[sweep]\nseeds = [0]\ndesign = "grid"\nreevaluate_matches = 2\n'
+        '[sweep.axes.mutation_rate]\n"ea.mutation_rate" = [0.2, 0.4]\n')
+    plans, said, rows = [], [], []
+    hooks = Hooks(start=plans.append, say=said.append, generation=rows.append)
+    summary, written = feaso_jax.sweep(tmp_path / "s.toml", tmp_path / "sw", hooks=hooks, overrides=["sweep.seeds=[1]"])
+    assert plans == [{"settings": 2, "seeds": 1, "runs": 2, "generations": 1, "matches": 16, "device": plans[0]["device"]}]
+    assert said[0].startswith("sweep of 2 settings x 1 seeds = 2 runs on ") and said[1].startswith("re-evaluating 2 best")
+    assert [(r["generation"], r["runs"], r["matches"]) for r in rows] == [(0, 2, 10), (1, 2, 16)] and rows[-1]["runs_done"] == 2
+    assert [p.name for p in written if p.suffix != ".png"] == ["summary.csv", "summary.md", "summary.json"]
+    assert summary["axes"] == ["mutation_rate"] and [c["seed"] for c in summary["cells"]] == [1, 1]
+    assert json.loads((tmp_path / "sw" / "summary.json").read_text()) == summary
+    for cell in ("mutation_rate=0.2", "mutation_rate=0.4"):
+        assert (tmp_path / "sw" / "cells" / cell / "seed=1" / "best.json").exists()
+    with pytest.raises(UserError, match="already holds this sweep"):
+        feaso_jax.sweep(tmp_path / "s.toml", tmp_path / "sw", overrides=["sweep.seeds=[1]"])
+    with pytest.raises(UserError, match="keeps its own sweep file"):
+        feaso_jax.sweep(tmp_path / "s.toml", tmp_path / "sw", resume=True)
+
+
 def test_the_pymoo_example_runs(tmp_path):
     r = subprocess.run([sys.executable, str(ROOT / "examples" / "pymoo_loop.py"), "2", "4", "1", "10"],
                        capture_output=True, text=True, cwd=tmp_path, timeout=600)

@@ -9,11 +9,9 @@ import sys
 import time
 from pathlib import Path
 
-from feaso_jax import files
 from feaso_jax.cli import arguments as arg
 from feaso_jax.cli import output
 from feaso_jax.errors import UserError
-from feaso_jax.studies.progress import Rate
 
 DESCRIPTION = (
     "Run a grid (or one-at-a-time design) of EA settings x seeds as one batch of matches (paper "
@@ -55,6 +53,7 @@ def add(sub) -> None:
 
 
 def run(args) -> int:
+    from feaso_jax import api
     from feaso_jax.studies import sweep as sweep_mod
 
     if args.resume and (args.config or args.out or args.set):
@@ -66,71 +65,38 @@ def run(args) -> int:
         raise UserError(
             "give --config FILE (a sweep file, e.g. experiments/sweep_quick.toml) or --resume DIR"
         )
-    if args.resume:
-        root = Path(args.resume)
-        sw = sweep_mod.open_existing(root)
-        args.lock = files.lock(root, "sweep", sweep_mod.SweepError)  # one process per sweep
-    else:
-        sw = sweep_mod.load(args.config, args.set)
-        root = Path(args.out or os.path.join("runs", "sweep-" + time.strftime("%Y%m%d-%H%M%S")))
-        args.lock = sweep_mod.create(root, sw)
-    args.run_dir = root
+    stamp = os.path.join("runs", "sweep-" + time.strftime("%Y%m%d-%H%M%S"))
+    root = Path(args.resume or args.out or stamp)
+    args.run_dir = root  # where a Ctrl-C says the sweep goes on from
+    plan = {}
 
-    import jax
-
-    from feaso_jax.evaluation.pfem import match_mesh
-    from feaso_jax.studies import sweep_report
-
-    mesh = match_mesh()
-    # a damaged cell's checkpoint: a warning line
-    cells, arenas = sweep_mod.open_cells(root, sw, mesh)
-    device = f"{jax.devices()[0].device_kind} x {len(jax.devices())}"
-    total = sum(sweep_mod.matches_total(c) for c in cells)
-    generations = max(c.run.cfg.ea.generations for c in cells)
-    output.status(
-        f"sweep of {len(sw.settings)} settings x {len(sw.seeds)} seeds = {len(cells)} runs on "
-        f"{device}: {total} matches, dir {root}"
-    )
-    rate, t0 = Rate(), time.perf_counter()  # timed from the end of the first batch (its compile)
-    with output.StopAtGeneration("feaso sweep") as stop:
-        while not all(c.run.done for c in cells):
-            stop.check()
-            g, played = sweep_mod.play_generation(root, sw, cells, arenas)
-            done = sum(sweep_mod.matches_done(c) for c in cells)
-            rate_eta = rate.update(done, total - done)
-            best = max(float(c.run.state.history.best_fitness) for c in played)
-            row = {
-                "generation": g,
-                "runs": len(played),
-                "runs_done": sum(c.run.done for c in cells),
-                "matches": done,
-                "total_matches": total,
-                "best_bsf": best,
-            }
-            if rate_eta:
-                row["matches_per_s"], row["eta_s"] = round(rate_eta[0], 3), round(rate_eta[1], 1)
-            if args.log_json:
-                print(json.dumps(row), flush=True)
-            speed = output.speed(rate_eta)
-            output.progress(
-                f"gen {g:>3}/{generations}  runs played {len(played)}, finished "
-                f"{row['runs_done']}/{len(cells)}  matches {done}/{total}  best BSF "
-                f"{best:.3f}{speed}"
-            )
-    if sw.reevaluate_matches:
-        output.status(
-            f"re-evaluating {len(cells)} best strategies and KKBase on {sw.reevaluate_matches} "
-            "fresh matches per opponent ..."
+    def on_generation(row):
+        if args.log_json:
+            print(json.dumps(row), flush=True)
+        speed = output.speed((row["matches_per_s"], row["eta_s"]) if "eta_s" in row else None)
+        output.progress(
+            f"gen {row['generation']:>3}/{plan['generations']}  runs played {row['runs']}, "
+            f"finished {row['runs_done']}/{plan['runs']}  matches {row['matches']}/"
+            f"{row['total_matches']}  best BSF {row['best_bsf']:.3f}{speed}"
         )
-    fresh = sweep_mod.reevaluate(sw, cells, arenas)
-    sweep_report.write(root, sw, cells, fresh, time.perf_counter() - t0, device)
+
+    with output.StopAtGeneration("feaso sweep") as stop:
+        hooks = sweep_mod.Hooks(
+            start=plan.update,
+            say=output.status,
+            generation=on_generation,
+            between=stop.check,
+        )
+        summary, _ = api.sweep(
+            None if args.resume else args.config, root, bool(args.resume), hooks, args.set
+        )
     if args.log_json:
         print(json.dumps({"done": True, "summary": str(root / "summary.json")}), flush=True)
     else:
         print((root / "summary.md").read_text(), end="")
     print(
-        f"wrote {root}: summary.md, summary.csv, summary.json, plots/ ({len(sw.axes)} files); each "
-        f"run in {root}/cells/",
+        f"wrote {root}: summary.md, summary.csv, summary.json, plots/ ({len(summary['axes'])} "
+        f"files); each run in {root}/cells/",
         file=sys.stderr,
     )
     return 0

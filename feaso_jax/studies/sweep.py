@@ -28,6 +28,11 @@ its setting. After the last generation every cell's best strategy and KKBase rep
 ``reevaluate_matches`` fresh matches per opponent on the benchmark's key stream (the same matches
 for all): the EA's own BSF is the maximum of noisy estimates and overstates the best (the winner's
 curse), the re-evaluation does not.
+
+``run`` is the whole sweep in its directory: claimed (or, resumed, locked), every generation
+played, the re-evaluation, the summary (``studies.sweep_report``). The caller owns the
+presentation: ``Hooks`` receive the plan, the status lines and each generation's row, and are
+asked before each generation whether to stop (by raising).
 """
 
 from __future__ import annotations
@@ -36,6 +41,7 @@ import dataclasses
 import json
 import time
 from pathlib import Path
+from typing import Callable
 
 import jax
 import jax.numpy as jnp
@@ -43,10 +49,11 @@ import numpy as np
 
 from feaso_jax import config as config_mod
 from feaso_jax import files
-from feaso_jax.evaluation.pfem import engine_for, make_arena, play
+from feaso_jax.evaluation.pfem import engine_for, make_arena, match_mesh, play
 from feaso_jax.evolution.generation import Run, advance, state_shape
-from feaso_jax.studies import checkpoints
+from feaso_jax.studies import checkpoints, sweep_report
 from feaso_jax.studies import run_dir as run_mod
+from feaso_jax.studies.progress import Rate
 from feaso_jax.studies.sweep_file import Setting, Sweep, SweepError, load
 
 
@@ -244,3 +251,91 @@ def reevaluate(sw: Sweep, cells: list[Cell], arenas: dict) -> dict:
                 "best": {q: v[(i + 1) * m : (i + 2) * m] for q, v in values.items()},
             }
     return out
+
+
+# --- the whole sweep -------------------------------------------------------------------------
+
+
+def _quiet(*_):
+    return None
+
+
+@dataclasses.dataclass
+class Hooks:
+    """What the caller of ``run`` is told while the sweep plays; each does nothing unless given."""
+
+    # the plan, once the cells are open: settings, seeds, runs, generations (the most any run
+    # plays), matches (of every run, in all) and device
+    start: Callable[[dict], None] = _quiet
+    say: Callable[[str], None] = _quiet  # a status line (the plan, the re-evaluation)
+    generation: Callable[[dict], None] = _quiet  # a generation's row, once its cells are written
+    # before each generation and before the re-evaluation: raise to stop
+    between: Callable[[], None] = _quiet
+
+
+def run(root: Path, sw: Sweep | None, resume: bool = False, hooks: Hooks = Hooks()) -> dict:
+    """The sweep ``sw`` in the new directory ``root``, or with ``resume`` the sweep already in
+    ``root`` with its own sweep file and settings (``sw`` is then not used), each cell from its
+    newest good checkpoint. The directory is claimed (``create``) or locked for the whole call: a
+    second writer is refused. Every generation is played (``play_generation``), each cell's best
+    re-evaluated (``reevaluate``) and the summary written (``sweep_report.write``). Returns
+    {"root", "sweep", "cells", "files": the summary's files, "summary": summary.json's path}."""
+    root = Path(root)
+    if resume:
+        sw = open_existing(root)
+        held = files.lock(root, "sweep", SweepError)  # one process per sweep
+    else:
+        held = create(root, sw)
+    try:
+        # a cell's damaged checkpoint is set aside with a warning (``warnings.warn``)
+        cells, arenas = open_cells(root, sw, match_mesh())
+        device = f"{jax.devices()[0].device_kind} x {len(jax.devices())}"
+        total = sum(matches_total(c) for c in cells)
+        plan = {
+            "settings": len(sw.settings),
+            "seeds": len(sw.seeds),
+            "runs": len(cells),
+            "generations": max(c.run.cfg.ea.generations for c in cells),
+            "matches": total,
+            "device": device,
+        }
+        hooks.start(plan)
+        hooks.say(
+            f"sweep of {plan['settings']} settings x {plan['seeds']} seeds = {plan['runs']} runs "
+            f"on {device}: {total} matches, dir {root}"
+        )
+        # the rate is timed from the end of the first batch (its compile), the wall time from here
+        rate, t0 = Rate(), time.perf_counter()
+        while not all(c.run.done for c in cells):
+            hooks.between()
+            g, played = play_generation(root, sw, cells, arenas)
+            done = sum(matches_done(c) for c in cells)
+            rate_eta = rate.update(done, total - done)
+            row = {
+                "generation": g,
+                "runs": len(played),
+                "runs_done": sum(c.run.done for c in cells),
+                "matches": done,
+                "total_matches": total,
+                "best_bsf": max(float(c.run.state.history.best_fitness) for c in played),
+            }
+            if rate_eta:
+                row["matches_per_s"], row["eta_s"] = round(rate_eta[0], 3), round(rate_eta[1], 1)
+            hooks.generation(row)
+        hooks.between()
+        if sw.reevaluate_matches:
+            hooks.say(
+                f"re-evaluating {len(cells)} best strategies and KKBase on "
+                f"{sw.reevaluate_matches} fresh matches per opponent ..."
+            )
+        fresh = reevaluate(sw, cells, arenas)
+        written = sweep_report.write(root, sw, cells, fresh, time.perf_counter() - t0, device)
+    finally:
+        held.close()
+    return {
+        "root": root,
+        "sweep": sw,
+        "cells": cells,
+        "files": written,
+        "summary": root / "summary.json",
+    }
