@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import os
 import textwrap
+import time
 
 from feaso_jax.errors import UserError
 
@@ -300,6 +302,12 @@ def add_set(p, help: str):
     return p.add_argument(
         "--set", action="append", default=[], metavar="TABLE.KEY=VALUE", help=help
     )
+
+
+def stamped_dir(kind: str = "") -> str:
+    """The default output directory of a command: ``runs/<kind>-<time>`` (``runs/<time>`` without
+    a kind), the local time to the second."""
+    return os.path.join("runs", (f"{kind}-" if kind else "") + time.strftime("%Y%m%d-%H%M%S"))
 
 
 def add_out(p, help: str, **more):

@@ -3,9 +3,7 @@ generalisation benchmark against fresh styles under ``--styles``."""
 
 from __future__ import annotations
 
-import os
 import sys
-import time
 from pathlib import Path
 
 from feaso_jax.cli import arguments as arg
@@ -95,8 +93,7 @@ def run(args) -> int:
     )
     cfg = config_mod.replace(cfg, "benchmark", "command line", **flags)
     bm = cfg.benchmark
-    stamp = os.path.join("runs", "benchmark-" + time.strftime("%Y%m%d-%H%M%S"))
-    out = Path(args.out or (run_dir / "benchmark" if run_dir else stamp))
+    out = Path(args.out or (run_dir / "benchmark" if run_dir else arg.stamped_dir("benchmark")))
     args.interrupted_hint = (
         f"the same command with --out {out} goes on from the opponents it finished"
     )

@@ -4,9 +4,7 @@ its generations and race shown as they go; Ctrl-C stops after the generation in 
 from __future__ import annotations
 
 import json
-import os
 import sys
-import time
 from pathlib import Path
 
 from feaso_jax.cli import arguments as arg
@@ -98,7 +96,7 @@ def run(args) -> int:
             args.config or arg.config_path("quick"), overrides=arg.physics_override(args)
         )
         seed, generations = (0 if args.seed is None else args.seed), cfg.ea.generations
-        out = args.out or os.path.join("runs", time.strftime("%Y%m%d-%H%M%S"))
+        out = args.out or arg.stamped_dir()
     args.run_dir = out
 
     def on_generation(row):

@@ -3,9 +3,7 @@
 
 from __future__ import annotations
 
-import os
 import sys
-import time
 from pathlib import Path
 
 from feaso_jax.cli import arguments as arg
@@ -81,8 +79,7 @@ def run(args) -> int:
             "--" + k.replace("_", "-") for k in [*given, *(["out"] if args.out else [])]
         )
         raise UserError(f"--resume DIR continues that search with its own settings; drop {flags}")
-    stamp = os.path.join("runs", "search-" + time.strftime("%Y%m%d-%H%M%S"))
-    out = Path(args.resume or args.out or stamp)
+    out = Path(args.resume or args.out or arg.stamped_dir("search"))
     args.run_dir = out  # where a Ctrl-C says the search goes on from
 
     def started(setup, device):

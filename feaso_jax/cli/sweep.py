@@ -4,9 +4,7 @@ best re-evaluated on fresh matches, and the summary (``studies.sweep``)."""
 from __future__ import annotations
 
 import json
-import os
 import sys
-import time
 from pathlib import Path
 
 from feaso_jax.cli import arguments as arg
@@ -65,8 +63,7 @@ def run(args) -> int:
         raise UserError(
             "give --config FILE (a sweep file, e.g. experiments/sweep_quick.toml) or --resume DIR"
         )
-    stamp = os.path.join("runs", "sweep-" + time.strftime("%Y%m%d-%H%M%S"))
-    root = Path(args.resume or args.out or stamp)
+    root = Path(args.resume or args.out or arg.stamped_dir("sweep"))
     args.run_dir = root  # where a Ctrl-C says the sweep goes on from
     plan = {}
 

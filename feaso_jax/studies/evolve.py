@@ -33,22 +33,18 @@ from feaso_jax.studies import race as race_mod
 from feaso_jax.studies import run_dir as run_mod
 from feaso_jax.studies.figures import optional
 from feaso_jax.studies.plots import run_figures
-from feaso_jax.studies.progress import Rate, warnings_to
-
-
-def _quiet(*_):
-    return None
+from feaso_jax.studies.progress import Rate, quiet, warnings_to
 
 
 @dataclasses.dataclass
 class Hooks:
-    say: Callable[[str], None] = _quiet  # a status line (the run's header, compiling, resumed)
-    warn: Callable[[str], None] = _quiet  # a warning (a damaged checkpoint set aside)
-    generation: Callable[[dict], None] = _quiet  # a generation's metrics row, after its checkpoint
-    race_round: Callable[[int, int, int], None] = _quiet  # (round, contestants, matches each)
+    say: Callable[[str], None] = quiet  # a status line (the run's header, compiling, resumed)
+    warn: Callable[[str], None] = quiet  # a warning (a damaged checkpoint set aside)
+    generation: Callable[[dict], None] = quiet  # a generation's metrics row, after its checkpoint
+    race_round: Callable[[int, int, int], None] = quiet  # (round, contestants, matches each)
     # (contestant, contestants) of the front race, before it plays
-    front: Callable[[int, int], None] = _quiet
-    between: Callable[[], None] = _quiet  # between generations and before the race: raise to stop
+    front: Callable[[int, int], None] = quiet
+    between: Callable[[], None] = quiet  # between generations and before the race: raise to stop
 
 
 def front_line(front) -> dict:

@@ -8,6 +8,11 @@ import time
 import warnings
 
 
+def quiet(*_) -> None:
+    """A hook that is told something and does nothing with it (the default of every hook)."""
+    return None
+
+
 @contextlib.contextmanager
 def warnings_to(emit):
     """Each warning raised inside (a damaged checkpoint set aside) handed to ``emit(message)``

@@ -29,12 +29,10 @@ from scipy.stats import qmc
 
 from feaso_jax import files
 from feaso_jax.config import Config, EvaluationConfig, RaceConfig, SearchTable, replace
-from feaso_jax.engine.model import load_engine
-from feaso_jax.engine.params import EngineParams
 from feaso_jax.engine.policy import StrategySpace
 from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.errors import UserError
-from feaso_jax.evaluation.pfem import make_arena, match_mesh
+from feaso_jax.evaluation.pfem import engine_for, make_arena, match_mesh
 from feaso_jax.studies import provenance, race, run_dir, significance
 from feaso_jax.studies.benchmark_report import format_needed
 from feaso_jax.studies.figures import optional
@@ -273,7 +271,7 @@ def run(
             on_start(setup, device)
         t0 = time.perf_counter()
         result = search(
-            load_engine(EngineParams(physics=setup["physics"])),
+            engine_for(EvaluationConfig(physics=setup["physics"])),
             setup["opponents"],
             setup["points"],
             rc,

@@ -53,7 +53,7 @@ from feaso_jax.evaluation.pfem import engine_for, make_arena, match_mesh, play
 from feaso_jax.evolution.generation import Run, advance, state_shape
 from feaso_jax.studies import checkpoints, sweep_report
 from feaso_jax.studies import run_dir as run_mod
-from feaso_jax.studies.progress import Rate
+from feaso_jax.studies.progress import Rate, quiet
 from feaso_jax.studies.sweep_file import Setting, Sweep, SweepError, load
 
 
@@ -256,21 +256,17 @@ def reevaluate(sw: Sweep, cells: list[Cell], arenas: dict) -> dict:
 # --- the whole sweep -------------------------------------------------------------------------
 
 
-def _quiet(*_):
-    return None
-
-
 @dataclasses.dataclass
 class Hooks:
     """What the caller of ``run`` is told while the sweep plays; each does nothing unless given."""
 
     # the plan, once the cells are open: settings, seeds, runs, generations (the most any run
     # plays), matches (of every run, in all) and device
-    start: Callable[[dict], None] = _quiet
-    say: Callable[[str], None] = _quiet  # a status line (the plan, the re-evaluation)
-    generation: Callable[[dict], None] = _quiet  # a generation's row, once its cells are written
+    start: Callable[[dict], None] = quiet
+    say: Callable[[str], None] = quiet  # a status line (the plan, the re-evaluation)
+    generation: Callable[[dict], None] = quiet  # a generation's row, once its cells are written
     # before each generation and before the re-evaluation: raise to stop
-    between: Callable[[], None] = _quiet
+    between: Callable[[], None] = quiet
 
 
 def run(root: Path, sw: Sweep | None, resume: bool = False, hooks: Hooks = Hooks()) -> dict:
