@@ -467,17 +467,17 @@ def test_numbers_are_bounded_where_they_are_read(tmp_path, case):
     (["formation"], "f.png"),
     (["replay", "--seconds", "20"], "m.log"),
 ])
-def test_a_write_the_system_refuses_leaves_the_old_file(tmp_path, tmp_path_factory, cmd, name):
+def test_a_write_the_system_refuses_leaves_the_old_file(tmp_path, cmd, name):
     """Under a file size limit a figure or a log cannot be written whole: the old one stays as it
-    was, no temporary file is left, and the error is one line with exit code 1. Both runs share a
-    compile cache of their own, so the limited one compiles nothing (a cache entry it tried to
-    write would fail under the limit too, with a warning of JAX's)."""
+    was, no temporary file is left, and the error is one line with exit code 1. The limited run
+    keeps JAX's persistent compile cache off: a compile slow enough to be cached (under load)
+    would try to write an entry, fail under the limit too, and add a warning of JAX's."""
     out = tmp_path / name
-    env = {**ENV, "FEASO_CACHE_DIR": str(tmp_path_factory.mktemp("cache"))}
-    first = subprocess.run([sys.executable, "-m", "feaso_jax", *cmd, "--out", str(out)], capture_output=True, text=True, env=env, timeout=300)
+    first = feaso(*cmd, "--out", str(out))
     assert first.returncode == 0, first.stderr
     before = out.read_bytes()
     assert len(before) > 12 * 1024
+    env = {**ENV, "JAX_ENABLE_COMPILATION_CACHE": "false"}
     r = subprocess.run(["bash", "-c", 'ulimit -f 10; exec "$@"', "limit", sys.executable, "-m", "feaso_jax", *cmd, "--ball=-3,2"
                         if cmd[0] == "formation" else "--seed=1", "--out", str(out)], capture_output=True, text=True, env=env, timeout=300)
     assert r.returncode == 1 and one_line(r.stderr) == f"feaso {cmd[0]}: error: File too large", r.stderr
