@@ -301,12 +301,13 @@ def play(
     """``n`` matches of ``home`` ("base", "random", a strategy file, a shipped strategy, a
     ``Strategy`` or any team name) against ``opponent``, match i with the key of ``feaso match
     --seed SEED``'s match i, in one batch. Returns each per-match measure
-    (``engine.stats.MEASURES``: goals against and for, goal difference, points, fitness, ...)
+    (``engine.measures.MEASURES``: goals against and for, goal difference, points, fitness, ...)
     as an array (n,)."""
     import jax.numpy as jnp
 
     from feaso_jax.engine import rollout
-    from feaso_jax.engine.stats import FitnessParams, per_match
+    from feaso_jax.engine.measures import per_match
+    from feaso_jax.engine.stats import FitnessParams
     from feaso_jax.evaluation.batching import play_batches
     from feaso_jax.evaluation.pfem import engine_for
     from feaso_jax.teams import get_team

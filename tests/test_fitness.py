@@ -7,6 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from feaso_jax.engine.measures import per_match
 from feaso_jax.engine.stats import (
     FitnessParams,
     MatchStats,
@@ -15,7 +16,6 @@ from feaso_jax.engine.stats import (
     fitness,
     fitness_terms,
     log_fields,
-    per_match,
     pfem_aggregate,
     statistic,
     summaries,

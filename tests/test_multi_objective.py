@@ -10,7 +10,8 @@ import sys
 import numpy as np
 import pytest
 
-from feaso_jax.engine.stats import FitnessParams, MatchStats, objective_values, per_match
+from feaso_jax.engine.measures import objective_values, per_match
+from feaso_jax.engine.stats import FitnessParams, MatchStats
 from feaso_jax.studies import front
 
 ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
@@ -29,6 +30,7 @@ common_keys = true
 
 [nsga2]
 population = 4
+objectives = ["goals_against", "goals_for", "goals_against@wings"]
 
 [race]
 confirm_matches = 4
@@ -65,14 +67,22 @@ def test_a_run_writes_its_raced_front_and_its_pick(run):
     assert "front" in lines[4] and "done" in lines[5]
     record = json.loads((out / "front.json").read_text())
     rows = record["contestants"]
-    assert record["home"] == "koalas-full" and record["objectives"] == ["goals_against", "goals_for"]
+    assert record["home"] == "koalas-full"
+    assert record["objectives"] == ["goals_against", "goals_for", "goals_against@wings"]
     assert rows[0]["name"] == "KKBase" and rows[0]["versus_kkbase"] is None and len(rows) >= 2
     assert all(r["measures"]["goals_against"]["n"] == 2 * 4 for r in rows)  # 4 fresh matches per opponent
+    assert all(r["measures"]["goals_against@wings"]["n"] == 4 for r in rows)  # those against wings
+    assert "goals against per match against wings" in (out / "front.md").read_text()
+    # the default pick concedes no more than KKBase overall and against the objective's opponent
+    assert record["pick"]["rule"].endswith("with goals_against, goals_against@wings no worse than KKBase's")
+    ga = lambda i, m: rows[i]["measures"][m]["mean"]
+    assert all(ga(record["pick"]["index"], m) <= ga(0, m) for m in ("goals_against", "goals_against@wings"))
     for row in rows:  # goal difference is goals for - goals against, match by match
         m = row["measures"]
         assert m["goal_difference"]["mean"] == pytest.approx(m["goals_for"]["mean"] - m["goals_against"]["mean"])
     # the raced front: no contestant dominates a member on the raced means
-    F = np.array([[-r["measures"]["goals_against"]["mean"], r["measures"]["goals_for"]["mean"]] for r in rows])
+    F = np.array([[-r["measures"][m]["mean"] if m.startswith("goals_against") else r["measures"][m]["mean"]
+                   for m in record["objectives"]] for r in rows])
     assert [r["on_front"] for r in rows] == front_mask(F)
     assert record["hypervolume"]["value"] >= 0.0
     best = json.loads((out / "best.json").read_text())
@@ -128,7 +138,13 @@ def test_pick_by_a_rule_writes_a_strategy_file(run, tmp_path):
     score = lambda i: rows[i]["measures"]["goals_for"]["mean"] - 3 * rows[i]["measures"]["goals_against"]["mean"]
     ok = [i for i in range(len(rows)) if rows[i]["measures"]["goals_against"]["mean"] <= rows[0]["measures"]["goals_against"]["mean"]]
     assert got["index"] == max(ok, key=lambda i: (score(i), -i))
+    r = pick(str(out), "--json", "--no-worse", "goals_against@wings")
+    got = json.loads(r.stdout)
+    assert got["rule"] == "the best goal_difference with goals_against@wings no worse than KKBase's"
+    ok = [i for i in range(len(rows)) if rows[i]["measures"]["goals_against@wings"]["mean"] <= rows[0]["measures"]["goals_against@wings"]["mean"]]
+    assert got["index"] == max(ok, key=lambda i: (rows[i]["measures"]["goal_difference"]["mean"], -i))
     for args, message in (((str(tmp_path),), "has no front.json"), ((str(out), "--aim", "possession"), "expected one of"),
+                          ((str(out), "--aim", "goals_for@direct"), "unknown measure 'goals_for@direct'"),
                           ((str(out), "--no-worse", "none", "--no-worse", "points"), "give it alone")):
         r = pick(*args)
         assert r.returncode == 2 and message in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
@@ -148,7 +164,7 @@ def test_objectives_are_the_measures_in_the_sense_an_optimizer_maximises():
 
 def test_picks_measures_are_the_front_races():
     from feaso_jax.cli.pick import MEASURE_NAMES
-    from feaso_jax.engine.stats import OBJECTIVES
+    from feaso_jax.engine.measures import OBJECTIVES
 
     assert MEASURE_NAMES == front.MEASURED and set(front.MEASURED) <= set(OBJECTIVES)
     assert front.measured(("goals_against", "possession_against")) == (*front.MEASURED, "possession_against")
@@ -159,11 +175,12 @@ def test_pick_keeps_to_its_constraint():
         return {"name": name, "strategy": [0.0], "measures": {m: {"mean": v} for m, v in
                 (("goals_against", ga), ("goals_for", gf), ("goal_difference", gf - ga), ("points", 1.0), ("fitness", 0.0))}}
 
-    record = {"contestants": [row("KKBase", 1.0, 1.0), row("a", 1.2, 2.5), row("b", 0.9, 1.4), row("c", 0.5, 0.6)]}
+    record = {"objectives": ["goals_against", "goals_for"],
+              "contestants": [row("KKBase", 1.0, 1.0), row("a", 1.2, 2.5), row("b", 0.9, 1.4), row("c", 0.5, 0.6)]}
     assert front.pick(record)["name"] == "b"  # a scores most but concedes more than KKBase
     assert front.pick(record, no_worse=())["name"] == "a"
     assert front.pick(record, "goals_against")["name"] == "c"
-    assert front.pick({"contestants": record["contestants"][:2]})["name"] == "KKBase"
+    assert front.pick({**record, "contestants": record["contestants"][:2]})["name"] == "KKBase"
     with pytest.raises(ValueError, match="unknown measure"):
         front.pick(record, "possession")
 
@@ -196,3 +213,33 @@ def test_a_warm_start_joins_the_first_population(tmp_path):
         with pytest.raises(config.ConfigError, match=f"nsga2.start: .*{message}"):
             config.from_dict(bad)
 
+
+
+def test_an_objective_restricted_to_one_opponent_is_the_mean_of_its_matches_alone():
+    """match_objectives' "goals_against@wings": the optimizer's mean over all of a candidate's
+    matches (columns x replicas) equals its mean over the wings column; the plain measure's is
+    the mean over every column."""
+    import jax
+
+    from feaso_jax import config
+    from feaso_jax.ea import nsga2
+    from feaso_jax.evaluation import pfem
+
+    cfg = config.from_dict({"evaluation": {"opponents": ["direct", "wings"], "replicas": 3, "styles": 2}})
+    n, columns = 2, 4  # two candidates; direct, wings and two styles
+    goals = np.random.default_rng(0).integers(0, 4, (n * columns * 3, 2)).astype(np.int32)
+    stats = jax.tree.map(lambda a: np.stack([a] * len(goals)), MatchStats.zeros())
+    stats.goals = goals
+    names = ("goals_against", "goals_against@wings", "goals_for@direct")
+    v = np.asarray(pfem.match_objectives(cfg.evaluation, names, stats, n))
+    against = goals[:, 1].reshape(n, columns, 3)
+    estimate = np.asarray(nsga2._samples(v)).mean(-1)  # what NSGA-II pools: the mean of every sample
+    np.testing.assert_allclose(estimate[:, 0], -against.mean((1, 2)), rtol=1e-6)
+    np.testing.assert_allclose(estimate[:, 1], -against[:, 1].mean(-1), rtol=1e-6)
+    np.testing.assert_allclose(estimate[:, 2], goals[:, 0].reshape(n, columns, 3)[:, 0].mean(-1), rtol=1e-6)
+    bad = {"evaluation": {"opponents": ["direct"]}, "ea": {"algorithm": "nsga2"}, "nsga2": {"objectives": ["goals_for", "goals_against@wings"]}}
+    with pytest.raises(config.ConfigError, match="nsga2.objectives: 'goals_against@wings' names 'wings', which is not one of"):
+        config.from_dict(bad)
+    bad["nsga2"]["objectives"] = ["goals_for", "possession@direct"]
+    with pytest.raises(config.ConfigError, match="unknown objective 'possession@direct'"):
+        config.from_dict(bad)

@@ -29,20 +29,23 @@ fast)."""
 
 
 def _measure(text):
-    if text not in MEASURE_NAMES:
+    """A measure, or a run's objective restricted to one opponent (MEASURE@OPPONENT)."""
+    if text.partition("@")[0] not in MEASURE_NAMES:
         raise ValueError
     return text
 
 
 def _weight(text):
     name, eq, value = text.partition("=")
-    if not eq or name not in MEASURE_NAMES:
+    if not eq:
         raise ValueError
-    return name, float(value)
+    return _measure(name), float(value)
 
 
 _ANY = lambda v: True
-MEASURE = arg.bounded(_measure, _ANY, f"expected one of {', '.join(MEASURE_NAMES)}", "")
+MEASURE = arg.bounded(
+    _measure, _ANY, f"expected one of {', '.join(MEASURE_NAMES)}, or MEASURE@OPPONENT", ""
+)
 CONSTRAINT = arg.bounded(
     lambda t: t if t == "none" else _measure(t),
     _ANY,
@@ -82,8 +85,8 @@ def add(sub) -> None:
         default=None,
         metavar="MEASURE",
         type=CONSTRAINT,
-        help="a measure that must be no worse than KKBase's (repeatable; default goals_against; "
-        "none for no constraint)",
+        help="a measure that must be no worse than KKBase's (repeatable; default goals_against, "
+        "and each goals_against@OPPONENT objective of the run; none for no constraint)",
     )
     p.add_argument(
         "--weight",
@@ -106,10 +109,13 @@ def run(args) -> int:
     from feaso_jax.teams.strategy import save_strategy, strategy_dict
 
     record = front.load(args.run)
-    no_worse = tuple(m for m in (args.no_worse or ["goals_against"]) if m != "none")
+    no_worse = args.no_worse and tuple(m for m in args.no_worse if m != "none")
     if args.no_worse and "none" in args.no_worse and len(set(args.no_worse)) > 1:
         raise UserError("--no-worse none drops every constraint; give it alone")
-    chosen = front.pick(record, args.aim, no_worse, dict(args.weight) or None)
+    try:
+        chosen = front.pick(record, args.aim, no_worse, dict(args.weight) or None)
+    except ValueError as e:
+        raise UserError(f"{args.run}: {e}") from None
     team = code_team(record["home"])
     if args.out:
         writable_output(args.out, empty_dir=False)

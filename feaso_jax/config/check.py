@@ -193,14 +193,22 @@ def check(cfg: Config, src: str) -> None:
         "adversary.report_matches",
         f"must be in [2, 1000000], got {ad.report_matches}",
     )
-    from feaso_jax.engine.stats import OBJECTIVES
+    from feaso_jax.engine.measures import OBJECTIVES, split_objective
 
     ns = cfg.nsga2
     for name in ns.objectives:
+        measure, opponent = split_objective(name)
         need(
-            name in OBJECTIVES,
+            measure in OBJECTIVES,
             "nsga2.objectives",
-            f"unknown objective {name!r} (known: {', '.join(OBJECTIVES)})",
+            f"unknown objective {name!r} (known: {', '.join(OBJECTIVES)}, each also as "
+            "MEASURE@OPPONENT for one of evaluation.opponents)",
+        )
+        need(
+            not opponent or opponent in cfg.evaluation.opponents,
+            "nsga2.objectives",
+            f"{name!r} names {opponent!r}, which is not one of evaluation.opponents "
+            f"({', '.join(cfg.evaluation.opponents)})",
         )
     need(
         len(ns.objectives) >= 2 and len(set(ns.objectives)) == len(ns.objectives),

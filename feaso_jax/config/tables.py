@@ -105,7 +105,10 @@ class NSGA2Config:
     objectives: tuple[str, ...] = ("goals_against", "goals_for")
     """The per-match measures the front is made of, each mean per match: two or more of
     goals_against and possession_against (minimised), goals_for, goal_difference, points, fitness
-    and out_of_danger (``engine.stats.OBJECTIVES``, the benchmark's measures)."""
+    and out_of_danger (``engine.measures.OBJECTIVES``, the benchmark's measures), each the mean over
+    every opponent and style, or as MEASURE@OPPONENT over the matches against one of
+    evaluation.opponents alone ("goals_against@wings": a front between the general and one
+    threat)."""
     population: int = 16
     """Individuals kept between generations; as many offspring are made each generation (even)."""
     crossover_eta: float = 15.0

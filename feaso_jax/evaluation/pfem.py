@@ -35,10 +35,11 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from feaso_jax.config import EvaluationConfig
 from feaso_jax.engine import rollout
+from feaso_jax.engine.measures import objective_values, split_objective
 from feaso_jax.engine.model import Engine, load_engine
 from feaso_jax.engine.params import EngineParams
 from feaso_jax.engine.policy import Team, mixture
-from feaso_jax.engine.stats import FitnessParams, fitness, objective_values
+from feaso_jax.engine.stats import FitnessParams, fitness
 from feaso_jax.evaluation import batching
 from feaso_jax.teams import get_team, home_team
 from feaso_jax.teams.styles import STYLES
@@ -277,8 +278,20 @@ def match_fitness(cfg: EvaluationConfig, stats, n: int, reference=None):
 
 
 def match_objectives(cfg: EvaluationConfig, names: tuple[str, ...], stats, n: int):
-    """Each match's ``names`` objectives (``engine.stats.objective_values``, every one maximised)
+    """Each match's ``names`` objectives (``engine.measures.objective_values``, every one maximised)
     of n candidates laid out by ``match_inputs``, shaped (n, opponent columns, replicas,
-    objectives): what a multi-objective optimizer receives."""
+    objectives): what a multi-objective optimizer receives.
+
+    An objective restricted to one named opponent ("goals_against@wings") is its measure times
+    the number of columns in that opponent's column and 0 in every other: the optimizer's
+    estimate of an objective, the mean over all of a candidate's matches, is then exactly the
+    mean over its matches against that opponent."""
     v = objective_values(stats, names, FitnessParams(cfg.penalty_fraction))
-    return v.reshape(n, -1, cfg.replicas, len(names))
+    v = v.reshape(n, -1, cfg.replicas, len(names))
+    columns = v.shape[1]
+    for j, name in enumerate(names):
+        opponent = split_objective(name)[1]
+        if opponent:
+            keep = (jnp.arange(columns) == cfg.opponents.index(opponent))[None, :, None]
+            v = v.at[..., j].set(jnp.where(keep, v[..., j] * columns, 0.0))
+    return v

@@ -16,7 +16,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from feaso_jax.engine import rollout
-from feaso_jax.engine.stats import FitnessParams, per_match
+from feaso_jax.engine.measures import per_match
+from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.evaluation.batching import play_batches
 from feaso_jax.evaluation.pfem import Arena, style_of
 from feaso_jax.studies import significance

@@ -28,7 +28,8 @@ import numpy as np
 from feaso_jax import files
 from feaso_jax.config import BenchmarkConfig
 from feaso_jax.engine import rollout
-from feaso_jax.engine.stats import MEASURES, FitnessParams, per_match
+from feaso_jax.engine.measures import MEASURES, per_match
+from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.evaluation.batching import play_batches
 from feaso_jax.studies import significance
 from feaso_jax.teams import get_team, home_side, team_index

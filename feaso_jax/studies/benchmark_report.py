@@ -17,7 +17,7 @@ import math
 from pathlib import Path
 
 from feaso_jax import files
-from feaso_jax.engine.stats import MEASURES
+from feaso_jax.engine.measures import MEASURES
 from feaso_jax.files import finite
 from feaso_jax.studies.benchmark import HOME_TEAMS, POWER
 from feaso_jax.studies.figures import optional

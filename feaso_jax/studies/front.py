@@ -12,8 +12,9 @@ raced point (``ea.pareto.hypervolume``) is the area of the objective space the r
 
 ``pick`` chooses one contestant by a constraint and an aim ("concede no more than KKBase,
 score the most"): the default is the best goal difference among those whose goals against are
-no worse than KKBase's. The pick is chosen on the same matches it reports, so its difference
-to KKBase has a winner's curse: ``feaso benchmark`` on fresh matches is the measurement.
+no worse than KKBase's, overall and against every opponent that a goals-against objective of
+the run names ("goals_against@wings"). The pick is chosen on the same matches it reports, so its
+difference to KKBase has a winner's curse: ``feaso benchmark`` on fresh matches measures it.
 """
 
 from __future__ import annotations
@@ -28,7 +29,8 @@ import numpy as np
 
 from feaso_jax import files
 from feaso_jax.ea import pareto
-from feaso_jax.engine.stats import MEASURES, FitnessParams
+from feaso_jax.engine.measures import describe, measure_of, split_objective
+from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.evaluation.pfem import Arena
 from feaso_jax.studies import significance
 from feaso_jax.studies.race import play_common
@@ -37,9 +39,9 @@ FRONT_STREAM = 0xF407_0000
 """First index of the front race's match keys (seed, FRONT_STREAM, 0, opponent, i): above any
 generation number, apart from the race's and the confirmation's streams."""
 MEASURED = ("goals_against", "goals_for", "goal_difference", "points", "fitness")
-"""What the front race reports per contestant (``engine.stats.MEASURES``), each a mean per match,
+"""What the front race reports per contestant (``engine.measures.MEASURES``), each a mean per match,
 and the run's objectives besides (``measured``)."""
-DEFAULT_AIM, DEFAULT_NO_WORSE = "goal_difference", ("goals_against",)
+DEFAULT_AIM = "goal_difference"
 
 
 def contestants(state, space, objectives: tuple[str, ...]) -> tuple[np.ndarray, list[str]]:
@@ -67,8 +69,25 @@ def contestants(state, space, objectives: tuple[str, ...]) -> tuple[np.ndarray, 
 
 def measured(objectives) -> tuple[str, ...]:
     """The measures a front race of a run with these ``objectives`` reports: ``MEASURED``, then any
-    objective not among them."""
+    objective not among them (one restricted to an opponent: over its matches against it)."""
     return MEASURED + tuple(o for o in objectives if o not in MEASURED)
+
+
+def default_no_worse(objectives) -> tuple[str, ...]:
+    """The default pick's constraints: goals against, and every goals-against objective of the
+    run restricted to one opponent."""
+    return ("goals_against",) + tuple(
+        o for o in objectives if split_objective(o)[0] == "goals_against" and "@" in o
+    )
+
+
+def _column_values(arena: Arena, got: dict, measure: str) -> list:
+    """One contestant's matches of ``measure`` from ``play_common``'s (1, columns, matches): all
+    of them, or those against the opponent it is restricted to."""
+    base, opponent = split_objective(measure)
+    if not opponent:
+        return got[base][0].reshape(-1).tolist()
+    return got[base][0, list(arena.opponent_names).index(opponent)].tolist()
 
 
 def _identity(arena: Arena, strategies, names, objectives, matches, seed, params) -> str:
@@ -120,10 +139,11 @@ def race_front(
             continue
         if on_contestant is not None:
             on_contestant(i, len(strategies))
+        base = tuple(dict.fromkeys(split_objective(m)[0] for m in reported))
         got = play_common(
-            arena, strategies[i : i + 1], matches, FRONT_STREAM, 0, seed, params, reported
+            arena, strategies[i : i + 1], matches, FRONT_STREAM, 0, seed, params, base
         )
-        played.append({m: got[m][0].reshape(-1).tolist() for m in reported})
+        played.append({m: _column_values(arena, got, m) for m in reported})
         if progress is not None and writes:
             files.keep(progress, identity, {"played": played})
     return _record(arena, strategies, names, objectives, matches, seed, played)
@@ -144,7 +164,7 @@ def _load(progress: Path | None, identity: str, reported) -> list:
 
 
 def _signed(measure: str, value):
-    return MEASURES[measure].maximised(np.asarray(value))
+    return measure_of(measure).maximised(np.asarray(value))
 
 
 def _record(arena, strategies, names, objectives, matches, seed, played) -> dict:
@@ -186,17 +206,18 @@ def _record(arena, strategies, names, objectives, matches, seed, played) -> dict
     return record
 
 
-def pick(
-    record: dict, aim: str = DEFAULT_AIM, no_worse=DEFAULT_NO_WORSE, weights: dict | None = None
-) -> dict:
+def pick(record: dict, aim: str = DEFAULT_AIM, no_worse=None, weights: dict | None = None) -> dict:
     """The contestant of a front race ``record`` that the rule chooses: among those whose mean of
-    every ``no_worse`` measure is no worse than KKBase's (at most for goals against, at least
-    for the others), the best mean of ``aim`` (or, given ``weights`` {measure: weight}, the best
-    weighted sum of means, each measure in its own sense). KKBase always qualifies, so there is
-    always an answer. Returns {"index", "name", "rule", "strategy"}."""
+    every ``no_worse`` measure (default ``default_no_worse``) is no worse than KKBase's (at most
+    for goals against, at least for the others), the best mean of ``aim`` (or, given ``weights``
+    {measure: weight}, the best weighted sum of means, each measure in its own sense). KKBase
+    always qualifies, so there is always an answer. Returns {"index", "name", "rule",
+    "strategy"}; a measure the race did not report is a ``ValueError``."""
+    no_worse = default_no_worse(record["objectives"]) if no_worse is None else no_worse
+    known = measured(record["objectives"])
     for m in [aim, *no_worse, *(weights or {})]:
-        if m not in MEASURED:
-            raise ValueError(f"unknown measure {m!r} (choose from {', '.join(MEASURED)})")
+        if m not in known:
+            raise ValueError(f"unknown measure {m!r} (choose from {', '.join(known)})")
     rows = record["contestants"]
     mean = lambda i, m: float(_signed(m, rows[i]["measures"][m]["mean"]))
     ok = [i for i in range(len(rows)) if all(mean(i, m) >= mean(0, m) for m in no_worse)]
@@ -267,9 +288,7 @@ def markdown(record: dict) -> str:
         f"{record['seconds']:g} s per contestant (the run did not select on them); KKBase plays "
         "the same matches.",
         "",
-        "| contestant | on the front | "
-        + " | ".join(MEASURES[m].description for m in reported)
-        + " |",
+        "| contestant | on the front | " + " | ".join(describe(m) for m in reported) + " |",
         "| --- | --- |" + " --- |" * len(reported),
     ]
     for row in record["contestants"]:
@@ -376,8 +395,8 @@ def figure(record: dict, path: Path) -> Path:
         markeredgecolor="black",
         label="picked",
     )
-    ax.set_xlabel(MEASURES[mx].description)
-    ax.set_ylabel(MEASURES[my].description)
+    ax.set_xlabel(describe(mx))
+    ax.set_ylabel(describe(my))
     ax.set_title(
         f"The raced front: {rows[0]['measures'][mx]['n']} fresh matches each\nagainst "
         f"{', '.join(record['opponents'])}",

@@ -22,7 +22,8 @@ import numpy as np
 from scipy import stats as sps
 
 from feaso_jax.engine import rollout
-from feaso_jax.engine.stats import FitnessParams, per_match
+from feaso_jax.engine.measures import per_match
+from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.evaluation.batching import play_batches
 from feaso_jax.studies import significance
 from feaso_jax.teams import home_side

@@ -17,8 +17,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from feaso_jax.engine import rollout
+from feaso_jax.engine.measures import per_match
 from feaso_jax.engine.policy import Team
-from feaso_jax.engine.stats import FitnessParams, per_match, pfem_aggregate
+from feaso_jax.engine.stats import FitnessParams, pfem_aggregate
 from feaso_jax.evaluation.batching import play_batches
 from feaso_jax.teams import get_team
 from feaso_jax.teams.home import HOME
@@ -66,7 +67,7 @@ def score(
 ) -> dict[str, np.ndarray]:
     """Each strategy (n, d) of ``team`` on the same ``replicas`` matches against ``opponent``,
     all n x replicas in one batched rollout (device calls of ``batch_size``). Returns per-match
-    measures (``engine.stats.per_match``) shaped (n, replicas), plus "pfem" (n,): PFEM's
+    measures (``engine.measures.per_match``) shaped (n, replicas), plus "pfem" (n,): PFEM's
     aggregate."""
     strategies = jnp.asarray(strategies)
     n = strategies.shape[0]

@@ -33,7 +33,8 @@ import numpy as np
 from feaso_jax import files
 from feaso_jax.config import RaceConfig
 from feaso_jax.engine import rollout
-from feaso_jax.engine.stats import FitnessParams, per_match
+from feaso_jax.engine.measures import per_match
+from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.evaluation.pfem import Arena, play
 from feaso_jax.studies import significance
 
@@ -57,7 +58,7 @@ def play_common(
 ) -> dict[str, np.ndarray]:
     """Every strategy (k, d) on the same ``matches`` keys per opponent column of ``arena``, as one
     batch (a style column's every match a fresh style, drawn from its key). Returns per-match
-    ``measures`` (``engine.stats.MEASURES``, by default ``RACED``) shaped (k, columns, matches)."""
+    ``measures`` (``engine.measures.MEASURES``; by default ``RACED``), (k, columns, matches)."""
     k, n_opp = strategies.shape[0], arena.columns
     cand, opp, i = np.meshgrid(np.arange(k), np.arange(n_opp), np.arange(matches), indexing="ij")
     keys = rollout.match_keys(seed, stream, index, opp.reshape(-1), i.reshape(-1))

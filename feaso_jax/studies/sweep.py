@@ -223,8 +223,9 @@ def play_generation(
 def reevaluate(sw: Sweep, cells: list[Cell], arenas: dict) -> dict:
     """KKBase and each cell's best strategy on ``reevaluate_matches`` fresh matches per opponent,
     the same keys for all (common random numbers). Returns {cell path: {"best": measures,
-    "kkbase": measures}} with each measure per match (``engine.stats.per_match``)."""
-    from feaso_jax.engine.stats import FitnessParams, per_match
+    "kkbase": measures}} with each measure per match (``engine.measures.per_match``)."""
+    from feaso_jax.engine.measures import per_match
+    from feaso_jax.engine.stats import FitnessParams
     from feaso_jax.studies.benchmark import match_keys
 
     out = {}
