@@ -17,6 +17,9 @@ from feaso_jax.teams.scripted import STATUE
 
 compile_cache.enable()
 
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
+"""The environment of a ``python -m feaso_jax`` child process: this checkout's package first."""
+
 
 @pytest.fixture(scope="session")
 def engine():
@@ -72,8 +75,7 @@ def reference(tiny, tmp_path_factory):
     """An uninterrupted `feaso evolve` of the tiny config, seed 3, on one CPU device (a real
     process): (run directory, CompletedProcess)."""
     out = tmp_path_factory.mktemp("runs") / "ref"
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
     r = subprocess.run([sys.executable, "-m", "feaso_jax", "evolve", "--config", str(tiny), "--out", str(out), "--seed", "3", "--log-json"],
-                       capture_output=True, text=True, env=env, timeout=900)
+                       capture_output=True, text=True, env=ENV, timeout=900)
     assert r.returncode == 0, r.stderr
     return out, r

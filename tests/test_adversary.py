@@ -3,13 +3,13 @@ run's state (defence, adversary, hall of fame) is checkpointed and resumed bit f
 `feaso evolve` writes the adversary's check. Real matches throughout."""
 
 import json
-import os
 import subprocess
 import sys
 
 import jax
 import jax.numpy as jnp
 import numpy as np
+from conftest import ENV
 
 from feaso_jax import config
 from feaso_jax.engine import rollout
@@ -19,8 +19,6 @@ from feaso_jax.evolution.generation import Run, advance, state_shape
 from feaso_jax.studies import checkpoints, run_dir, significance
 from feaso_jax.teams.home import UPPER
 from feaso_jax.teams.styles import SPACE, STYLES
-
-ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
 
 TINY = {
     "ea": {"generations": 2, "population": 4, "parents": 2, "random_injections": 1, "reevaluate": True},

@@ -2,7 +2,6 @@
 
 import csv
 import json
-import os
 import subprocess
 import sys
 import time
@@ -10,14 +9,13 @@ import time
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from conftest import ENV
 
 from feaso_jax import config
 from feaso_jax.engine import rollout
 from feaso_jax.studies import benchmark, significance
 from feaso_jax.teams.home import KKBASE
 from feaso_jax.teams.strategy import save_strategy
-
-ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
 
 
 def feaso_benchmark(*args):

@@ -1,13 +1,11 @@
 """`feaso match` as a user runs it: a real process, JSON on stdout, one-line errors."""
 
 import json
-import os
 import subprocess
 import sys
 
 import pytest
-
-ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
+from conftest import ENV
 
 
 def feaso(*args):

@@ -1,7 +1,6 @@
 """`feaso evolve` as a user runs it: real processes, real checkpoints, a SIGKILL, a damaged file."""
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -9,10 +8,11 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import ENV
 
 from feaso_jax import config
 
-ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
+
 def cmd(*args):
     return [sys.executable, "-m", "feaso_jax", "evolve", *args]
 

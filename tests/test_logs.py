@@ -4,7 +4,6 @@ log and scored back, and bad files refused with one line (and never a crash, und
 import gzip
 import hashlib
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -13,6 +12,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from conftest import ENV
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -24,7 +24,6 @@ from feaso_jax.teams import get_team, home_side
 
 DATA = Path(__file__).parent / "data"
 DEMO, SCORPIUS, RCG = DATA / "demo.log.gz", DATA / "sparkmonitor.log.gz", DATA / "20210401162330-teamA_4-vs-goalieTeam_0.rcg.gz"
-ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
 
 
 def feaso(*args):

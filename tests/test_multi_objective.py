@@ -2,19 +2,17 @@
 its raced front, a resume that gives the same front, `feaso pick`; real processes and matches."""
 
 import json
-import os
 import shutil
 import subprocess
 import sys
 
 import numpy as np
 import pytest
+from conftest import ENV
 
 from feaso_jax.engine.measures import objective_values, per_match
 from feaso_jax.engine.stats import FitnessParams, MatchStats
 from feaso_jax.studies import front
-
-ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
 
 TINY = """
 [ea]

@@ -2,7 +2,6 @@
 survivors, CMA-ES, and the final race on fresh matches, through real rollouts and processes."""
 
 import json
-import os
 import subprocess
 import sys
 
@@ -10,6 +9,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from conftest import ENV
 
 from feaso_jax import config
 from feaso_jax.ea import ga
@@ -21,8 +21,6 @@ from feaso_jax.evolution.step import optimizer_of
 from feaso_jax.studies import race
 from feaso_jax.teams.home import KKBASE, LOWER, UPPER
 from feaso_jax.teams.strategy import load_strategy
-
-ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
 
 
 def test_estimates_pool_matches_exactly():

@@ -8,10 +8,9 @@ import subprocess
 import sys
 
 import pytest
+from conftest import ENV
 
 from feaso_jax import config
-
-ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
 
 
 def feaso(*args, env=None):

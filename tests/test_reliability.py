@@ -12,12 +12,11 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import ENV
 
 from feaso_jax import config, files
 from feaso_jax.evaluation import batching
 from feaso_jax.studies import checkpoints, run_dir
-
-ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
 
 
 def feaso(*args, env=None, timeout=900):

@@ -3,7 +3,6 @@ same from an engine match and from its SimSpark log; a style is fitted back from
 known style; the real logs in tests/data are reported, not fitted. Real matches and logs."""
 
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -11,6 +10,7 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 import numpy as np
+from conftest import ENV
 
 from feaso_jax.engine import rollout
 from feaso_jax.logs import play_style, simspark_writer
@@ -18,7 +18,6 @@ from feaso_jax.studies import scout, scout_fit
 from feaso_jax.teams import get_team, home_side
 from feaso_jax.teams.styles import SPACE, imitation
 
-ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
 DATA = Path(__file__).parent / "data"
 
 

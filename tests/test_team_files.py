@@ -4,7 +4,6 @@ opponent, and one line for each kind of bad team file."""
 import contextlib
 import io
 import json
-import os
 import shutil
 import subprocess
 import sys
@@ -14,6 +13,7 @@ from pathlib import Path
 import jax
 import numpy as np
 import pytest
+from conftest import ENV
 
 from feaso_jax import config
 from feaso_jax.engine import phases, rollout
@@ -21,7 +21,6 @@ from feaso_jax.engine.policy import TeamObservation
 from feaso_jax.evaluation.pfem import make_arena
 from feaso_jax.evolution.generation import Run, advance
 
-ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
 EXAMPLE = Path(__file__).parents[1] / "examples" / "wall_team.py"
 
 
