@@ -8,7 +8,7 @@ middle). Every point plays the benchmark's own matches of seed SEED (benchmark.m
 generalisation benchmark's style keys), so KKBase's numbers equal `feaso benchmark --seed SEED`'s:
 MATCHES[opponent] per built-in and STYLE_MATCHES against each of STYLES fresh styles.
 
-    python docs/results/wings-bridge-h200/study.py SEED OUT.npz [--points N] [--against wings,...]
+    python docs/results/wings-bridge/study.py SEED OUT.npz [--points N] [--against wings,...]
 
 Writes every match's goals against and goals for per point and opponent (npz), and the points."""
 
