@@ -32,7 +32,7 @@ from feaso_jax.studies import front as front_mod
 from feaso_jax.studies import race as race_mod
 from feaso_jax.studies import run_dir as run_mod
 from feaso_jax.studies.figures import optional
-from feaso_jax.studies.plots import run_figures
+from feaso_jax.studies.plots import front_figure, run_figures
 from feaso_jax.studies.progress import Rate, quiet, warnings_to
 
 
@@ -251,7 +251,7 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
             or []
         )
         drawn = (
-            optional(front_mod.figure, front, Path(out) / "plots" / "front.png")
+            optional(front_figure, front, Path(out) / "plots" / "front.png")
             if front is not None
             else None
         )

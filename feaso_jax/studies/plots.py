@@ -1,5 +1,6 @@
 """A run's and a match's figures: the formation (paper Fig. 3), a run's curves (Figs. 9, 10,
-13), its adversary and a replay as a GIF (the studies' figures are ``studies.report_plots``).
+13), its adversary, its raced front and a replay as a GIF (the studies' figures are
+``studies.report_plots``).
 
 matplotlib is imported inside the functions with the non-interactive Agg backend, so the
 package imports without a display and a headless run can write PNG files.
@@ -10,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from feaso_jax.engine.field import FIELD
+from feaso_jax.engine.measures import describe
 from feaso_jax.files import atomic_output
 from feaso_jax.studies.figures import pyplot, save, unit_label
 
@@ -237,6 +239,66 @@ def adversary_figure(record: dict, path):
     right.set_ylabel("goals per match of the best attack")
     right.set_title("the adversary against the current defences", fontsize=10)
     right.grid(alpha=0.3)
+    fig.tight_layout()
+    save(fig, path)
+    return path
+
+
+def front_figure(record: dict, path):
+    """The raced contestants in the plane of the run's first two objectives' measures, with their
+    confidence intervals: the raced front joined, KKBase's point marked, the pick circled."""
+    plt = pyplot()
+    mx, my = record["objectives"][:2]
+    rows = record["contestants"]
+    get = lambda m: np.array(
+        [
+            [r["measures"][m]["mean"], r["measures"][m]["low"], r["measures"][m]["high"]]
+            for r in rows
+        ]
+    )
+    x, y = get(mx), get(my)
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    on = np.array([r["on_front"] for r in rows])
+    ax.errorbar(
+        x[1:, 0],
+        y[1:, 0],
+        xerr=np.abs(x[1:, 1:].T - x[1:, 0]),
+        yerr=np.abs(y[1:, 1:].T - y[1:, 0]),
+        fmt="o",
+        color="tab:blue",
+        alpha=0.7,
+        label="front members of the run, raced",
+    )
+    order = np.argsort(x[on, 0])
+    ax.plot(x[on, 0][order], y[on, 0][order], "-", color="tab:blue", alpha=0.5, label="raced front")
+    ax.errorbar(
+        x[:1, 0],
+        y[:1, 0],
+        xerr=np.abs(x[:1, 1:].T - x[:1, 0]),
+        yerr=np.abs(y[:1, 1:].T - y[:1, 0]),
+        fmt="*",
+        markersize=14,
+        color="tab:red",
+        label="KKBase",
+    )
+    p = record["pick"]["index"]
+    ax.plot(
+        x[p, 0],
+        y[p, 0],
+        "o",
+        markersize=16,
+        markerfacecolor="none",
+        markeredgecolor="black",
+        label="picked",
+    )
+    ax.set_xlabel(describe(mx))
+    ax.set_ylabel(describe(my))
+    ax.set_title(
+        f"The raced front: {rows[0]['measures'][mx]['n']} fresh matches each\nagainst "
+        f"{', '.join(record['opponents'])}",
+        fontsize=10,
+    )
+    ax.legend(fontsize=8)
     fig.tight_layout()
     save(fig, path)
     return path
