@@ -9,11 +9,13 @@ generalisation benchmark's style keys), so KKBase's numbers equal `feaso benchma
 MATCHES[opponent] per built-in and STYLE_MATCHES against each of STYLES fresh styles.
 
     python docs/results/wings-bridge/study.py SEED OUT.npz [--points N] [--against wings,...]
+        [--scale F] [--strategies FILE...]
 
 Writes every match's goals against and goals for per point and opponent (npz), and the points."""
 
 import argparse
 import json
+from pathlib import Path
 
 import feaso_jax
 
@@ -73,8 +75,12 @@ def main():
     ap.add_argument("--points", type=int, default=128, help="the first this many points")
     ap.add_argument("--against", default=",".join([*MATCHES, "styles"]), help="comma-separated")
     ap.add_argument("--scale", type=float, default=1.0, help="every match count times this")
+    ap.add_argument("--strategies", nargs="*", help="KKBase, F and these files instead")
     args = ap.parse_args()
     x, names = points()
+    if args.strategies:
+        x = np.stack([x[0], x[1], *(vector(f) for f in args.strategies)])
+        names = ["KKBase", "F", *(Path(f).stem for f in args.strategies)]
     x, names = x[: args.points], names[: args.points]
     p, against = len(x), args.against.split(",")
     engine = engine_for(EvaluationConfig())
