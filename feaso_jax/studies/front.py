@@ -77,7 +77,7 @@ def default_no_worse(objectives) -> tuple[str, ...]:
     """The default pick's constraints: goals against, and every goals-against objective of the
     run restricted to one opponent."""
     return ("goals_against",) + tuple(
-        o for o in objectives if split_objective(o)[0] == "goals_against" and "@" in o
+        o for o in objectives if split_objective(o)[0] == "goals_against" and split_objective(o)[1]
     )
 
 
@@ -133,13 +133,13 @@ def race_front(
         )
     identity = _identity(arena, strategies, names, objectives, matches, seed, params)
     reported = measured(objectives)
+    base = tuple(dict.fromkeys(split_objective(m)[0] for m in reported))  # the measures played
     played = _load(progress, identity, reported)
     for i in range(len(strategies)):
         if i < len(played):
             continue
         if on_contestant is not None:
             on_contestant(i, len(strategies))
-        base = tuple(dict.fromkeys(split_objective(m)[0] for m in reported))
         got = play_common(
             arena, strategies[i : i + 1], matches, FRONT_STREAM, 0, seed, params, base
         )

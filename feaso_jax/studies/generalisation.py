@@ -44,6 +44,16 @@ def draw_styles(seed: int, n: int) -> np.ndarray:
     return np.asarray(jax.vmap(lambda k: STYLES.space.random(k, 1)[0])(keys))
 
 
+def style_matches(styles: np.ndarray, matches: int, seed: int):
+    """The generalisation benchmark's matches of seed ``seed``: ``matches`` keys per style, style
+    by style, and each match's style (its away parameters), so that any home team played on
+    them is paired with the benchmark's KKBase. Returns (keys (n x matches, 2), away (n x
+    matches, 13))."""
+    j, i = np.meshgrid(np.arange(styles.shape[0]), np.arange(matches), indexing="ij")
+    keys = rollout.match_keys(seed, STYLES_STREAM, j.reshape(-1), i.reshape(-1))
+    return keys, jnp.asarray(styles, jnp.float32)[j.reshape(-1)]
+
+
 def play(
     engine,
     strategy,
@@ -59,9 +69,7 @@ def play(
     common keys per style, as one batched rollout. Returns ({"KKBase" | "KKEvolved": {measure:
     (styles, matches)}}, play seconds)."""
     n = styles.shape[0]
-    j, i = np.meshgrid(np.arange(n), np.arange(matches), indexing="ij")
-    keys = rollout.match_keys(seed, STYLES_STREAM, j.reshape(-1), i.reshape(-1))
-    away = jnp.asarray(styles, jnp.float32)[j.reshape(-1)]
+    keys, away = style_matches(styles, matches, seed)
     home = jnp.concatenate(
         [home_side(spec, keys, strategy.x, strategy.team)[1] for spec in ("base", "file")]
     )

@@ -25,7 +25,6 @@ import jax.numpy as jnp
 import numpy as np
 
 from feaso_jax.config.tables import EvaluationConfig
-from feaso_jax.engine import rollout
 from feaso_jax.engine.measures import per_match
 from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.evaluation.batching import play_batches
@@ -103,11 +102,7 @@ def main():
         n_styles = max(1, int(STYLES_N * args.scale))
         per_style = max(1, int(STYLE_MATCHES * args.scale))
         styles = generalisation.draw_styles(args.seed, n_styles)
-        j, i = np.meshgrid(np.arange(n_styles), np.arange(per_style), indexing="ij")
-        keys = rollout.match_keys(
-            args.seed, generalisation.STYLES_STREAM, j.reshape(-1), i.reshape(-1)
-        )
-        away = jnp.asarray(styles, jnp.float32)[j.reshape(-1)]
+        keys, away = generalisation.style_matches(styles, per_style, args.seed)
         n = n_styles * per_style
         stats, c, s = play_batches(
             engine,
