@@ -24,6 +24,8 @@ CLAIMS = [
     ("robust-general", "direct", "goals_against", -1),
     ("robust-general", "swarm", "goals_against", -1),
     ("robust-general", "champion", "goals_against", -1),
+    ("robust-general-shallow", "swarm", "goals_against", -1),
+    ("robust-general-shallow", "champion", "goals_against", -1),
     ("full-general", "swarm", "goal_difference", +1),
     ("full-general", "champion", "goal_difference", +1),
 ]
