@@ -59,6 +59,19 @@ def test_a_fit_recovers_a_style_that_plays_like_the_logs(engine):
     assert len(c["dimensions"]) == SPACE.dim
 
 
+def test_recovery_counts_the_points_that_agree_per_point_and_over_the_study(engine):
+    fs = scout_fit.FitSettings(table=32, table_matches=1, iterations=1, design=4, matches=2, seconds=60.0,
+                               check_matches=8, probe_matches=2)
+    out = scout.recovery(engine, 2, 8, fs, seed=5)
+    assert len(out["rows"]) == 2 and all(set(r["p"]) == set(r["agree"]) | set(r["disagree"]) for r in out["rows"])
+    assert all(np.isnan(v) or 0 <= v <= 1 for r in out["rows"] for v in [*r["p"].values(), *r["true_p"].values()])
+    # Holm over the whole study's measures is stricter per test than over one point's, never looser
+    assert out["all_agree"] <= out["all_agree_study"] <= 2 and out["true_all_agree"] <= out["true_all_agree_study"] <= 2
+    # 0.001 x 3 tests rejects point 0's first measure; point 1's 0.04 x 2 = 0.08 does not
+    assert scout._agree_over_the_study([{"a": 0.001, "b": 0.5}, {"a": 0.04}]) == 1
+    assert scout._agree_over_the_study([{"a": 0.03}, {"a": 0.04}]) == 2  # each alone would fail at 0.05
+
+
 def test_the_distance_has_a_floor_for_a_measure_the_logs_show_constant():
     logs = np.ones((40, 3))
     logs[:, 1] = np.arange(40)  # one measure spreads, two are constant (a team that never scores)

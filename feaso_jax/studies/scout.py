@@ -304,6 +304,16 @@ def figure(checked: dict, path) -> None:
     save(fig, path)
 
 
+def _agree_over_the_study(ps: list[dict], confidence: float = 0.95) -> int:
+    """The points whose every measure agrees when Holm's correction runs over every measure of
+    every point: the family of the claim "all the points agree", where the per-point test above
+    (Holm over one point's measures) lets about one point in twenty of a perfect fit fail."""
+    flat = [(i, v) for i, p in enumerate(ps) for v in p.values() if math.isfinite(v)]
+    adjusted = significance.holm([v for _, v in flat])
+    failed = {i for (i, _), a in zip(flat, adjusted) if a < 1 - confidence}
+    return len(ps) - len(failed)
+
+
 def recovery(
     engine, points: int, logs: int, fs: FitSettings = FitSettings(), seed: int = 0, on_point=None
 ) -> dict:
@@ -313,8 +323,9 @@ def recovery(
     checked (``check``). The true style is checked against its own logs too, on the same fresh
     keys: how often the truth itself agrees is the ceiling of the test. Returns per point the
     true and the fitted style, the distance, the measures that agree (fitted and true) and the
-    dimensions the logs cannot identify, and over the points how often each measure agrees and
-    each dimension is identified."""
+    dimensions the logs cannot identify and each measure's Welch p, and over the points how often
+    each measure agrees and each dimension is identified, and how many points agree in every
+    measure, per point and over the whole study (``_agree_over_the_study``)."""
     truth = np.asarray(
         SPACE.random(jax.random.fold_in(jax.random.PRNGKey(seed), SCOUT_STREAM), points)
     )
@@ -335,6 +346,8 @@ def recovery(
                 "disagree": [r["measure"] for r in given if not r["agree"]],
                 "true_disagree": [r["measure"] for r in own if r["given"] and not r["agree"]],
                 "not_identified": [d["dimension"] for d in c["dimensions"] if not d["identified"]],
+                "p": {r["measure"]: r["p"] for r in given},
+                "true_p": {r["measure"]: r["p"] for r in own if r["given"]},
             }
         )
         if on_point is not None:
@@ -350,6 +363,8 @@ def recovery(
         },
         "all_agree": int(sum(not r["disagree"] for r in rows)),
         "true_all_agree": int(sum(not r["true_disagree"] for r in rows)),
+        "all_agree_study": _agree_over_the_study([r["p"] for r in rows]),
+        "true_all_agree_study": _agree_over_the_study([r["true_p"] for r in rows]),
         "identified_share": {
             d: float(np.mean([d not in r["not_identified"] for r in rows])) for d in SPACE.names
         },
