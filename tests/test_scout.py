@@ -70,6 +70,7 @@ def test_recovery_counts_the_points_that_agree_per_point_and_over_the_study(engi
     # 0.001 x 3 tests rejects point 0's first measure; point 1's 0.04 x 2 = 0.08 does not
     assert scout._agree_over_the_study([{"a": 0.001, "b": 0.5}, {"a": 0.04}]) == 1
     assert scout._agree_over_the_study([{"a": 0.03}, {"a": 0.04}]) == 2  # each alone would fail at 0.05
+    assert scout._agree_over_the_study([{"a": float("nan")}, {"a": 0.5}]) == 1  # no test, as per point: no agreement
 
 
 def test_the_distance_has_a_floor_for_a_measure_the_logs_show_constant():

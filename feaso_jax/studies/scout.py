@@ -144,13 +144,29 @@ def agreement(
                 "given": bool(len(a)),
             }
         )
-    given = [r for r in rows if r["given"] and math.isfinite(r["p"])]
-    for r, adjusted in zip(given, significance.holm([r["p"] for r in given])):
-        r["holm_p"] = float(adjusted)
+    given = [r for r in rows if r["given"]]
+    for r, adjusted in zip(given, _holm_over_finite([r["p"] for r in given])):
+        r["holm_p"] = adjusted
     for r in rows:
         r.setdefault("holm_p", math.nan)
-        r["agree"] = bool(math.isfinite(r["holm_p"]) and r["holm_p"] >= 1 - confidence)
+        r["agree"] = _agrees(r["holm_p"], confidence)
     return rows
+
+
+def _holm_over_finite(ps: list[float]) -> list[float]:
+    """Holm's adjusted p over the finite ``ps``, in their order; NaN where a p is not (a measure
+    with fewer than two matches on a side, which has no test)."""
+    finite = [i for i, p in enumerate(ps) if math.isfinite(p)]
+    adjusted = [math.nan] * len(ps)
+    for i, a in zip(finite, significance.holm([ps[i] for i in finite])):
+        adjusted[i] = float(a)
+    return adjusted
+
+
+def _agrees(holm_p: float, confidence: float) -> bool:
+    """A measure agrees when its Holm-adjusted p is at least 1 - ``confidence``; one without a
+    test does not (no evidence that the model plays like the logs)."""
+    return bool(math.isfinite(holm_p) and holm_p >= 1 - confidence)
 
 
 def check(
@@ -308,9 +324,9 @@ def _agree_over_the_study(ps: list[dict], confidence: float = 0.95) -> int:
     """The points whose every measure agrees when Holm's correction runs over every measure of
     every point: the family of the claim "all the points agree", where the per-point test above
     (Holm over one point's measures) lets about one point in twenty of a perfect fit fail."""
-    flat = [(i, v) for i, p in enumerate(ps) for v in p.values() if math.isfinite(v)]
-    adjusted = significance.holm([v for _, v in flat])
-    failed = {i for (i, _), a in zip(flat, adjusted) if a < 1 - confidence}
+    flat = [(i, v) for i, p in enumerate(ps) for v in p.values()]
+    adjusted = _holm_over_finite([v for _, v in flat])
+    failed = {i for (i, _), a in zip(flat, adjusted) if not _agrees(a, confidence)}
     return len(ps) - len(failed)
 
 
