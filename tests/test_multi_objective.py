@@ -29,9 +29,11 @@ common_keys = true
 [nsga2]
 population = 4
 objectives = ["goals_against", "goals_for", "goals_against@wings"]
+start = "robust-general"
 
 [race]
 confirm_matches = 4
+front_aim = "goals_against"
 """
 
 
@@ -67,14 +69,24 @@ def test_a_run_writes_its_raced_front_and_its_pick(run):
     rows = record["contestants"]
     assert record["home"] == "koalas-full"
     assert record["objectives"] == ["goals_against", "goals_for", "goals_against@wings"]
-    assert rows[0]["name"] == "KKBase" and rows[0]["versus_kkbase"] is None and len(rows) >= 2
+    assert rows[0]["name"] == "KKBase" and rows[0]["versus_kkbase"] is None and len(rows) >= 3
+    # the warm start races too: the strategy the run set out to improve, KKBase's attack with it
+    from feaso_jax.teams.full import with_attack
+    from feaso_jax.teams.strategy import named_strategy
+
+    assert rows[1]["name"] == "start (robust-general)"
+    np.testing.assert_allclose(rows[1]["strategy"], with_attack(named_strategy("robust-general")[1].x), rtol=1e-6)
     assert all(r["measures"]["goals_against"]["n"] == 2 * 4 for r in rows)  # 4 fresh matches per opponent
     assert all(r["measures"]["goals_against@wings"]["n"] == 4 for r in rows)  # those against wings
     assert "goals against per match against wings" in (out / "front.md").read_text()
-    # the default pick concedes no more than KKBase overall and against the objective's opponent
-    assert record["pick"]["rule"].endswith("with goals_against, goals_against@wings no worse than KKBase's")
+    # the run's pick (race.front_aim): the fewest goals against of the contestants that concede no
+    # more than KKBase overall and against the objective's opponent, the start among them
+    assert record["aim"] == "goals_against"
+    assert record["pick"]["rule"] == "the best goals_against with goals_against, goals_against@wings no worse than KKBase's"
     ga = lambda i, m: rows[i]["measures"][m]["mean"]
     assert all(ga(record["pick"]["index"], m) <= ga(0, m) for m in ("goals_against", "goals_against@wings"))
+    eligible = [i for i in range(len(rows)) if ga(i, "goals_against@wings") <= ga(0, "goals_against@wings")]
+    assert ga(record["pick"]["index"], "goals_against") == min(ga(i, "goals_against") for i in eligible)
     for row in rows:  # goal difference is goals for - goals against, match by match
         m = row["measures"]
         assert m["goal_difference"]["mean"] == pytest.approx(m["goals_for"]["mean"] - m["goals_against"]["mean"])
@@ -138,9 +150,9 @@ def test_pick_by_a_rule_writes_a_strategy_file(run, tmp_path):
     assert got["index"] == max(ok, key=lambda i: (score(i), -i))
     r = pick(str(out), "--json", "--no-worse", "goals_against@wings")
     got = json.loads(r.stdout)
-    assert got["rule"] == "the best goal_difference with goals_against@wings no worse than KKBase's"
+    assert got["rule"] == "the best goals_against with goals_against@wings no worse than KKBase's"  # the run's aim
     ok = [i for i in range(len(rows)) if rows[i]["measures"]["goals_against@wings"]["mean"] <= rows[0]["measures"]["goals_against@wings"]["mean"]]
-    assert got["index"] == max(ok, key=lambda i: (rows[i]["measures"]["goal_difference"]["mean"], -i))
+    assert got["index"] == max(ok, key=lambda i: (-rows[i]["measures"]["goals_against"]["mean"], -i))
     for args, message in (((str(tmp_path),), "has no front.json"), ((str(out), "--aim", "possession"), "expected one of"),
                           ((str(out), "--aim", "goals_for@direct"), "unknown measure 'goals_for@direct'"),
                           ((str(out), "--no-worse", "none", "--no-worse", "points"), "give it alone")):

@@ -177,6 +177,7 @@ confirm_matches = 4
 @pytest.mark.parametrize("bad, message", [
     ("[race]\ncandidates = -1", "race.candidates"),
     ("[race]\neta = 1", "race.eta"),
+    ("[race]\nfront_aim = \"possession\"", "race.front_aim: must be one of goals_against"),
     ("[evaluation]\naggregate = \"median\"", "evaluation.aggregate"),
     ("[evaluation]\ncommon_keys = 1", "expected true or false"),
     ("[cmaes]\nsigma = 2.0", "cmaes.sigma"),

@@ -12,7 +12,8 @@ DESCRIPTION = (
     'Choose one strategy of the front a multi-objective run (ea.algorithm = "nsga2") re-measured '
     "on fresh matches (RUN/front.json): among the strategies whose every --no-worse measure is no "
     "worse than KKBase's, the best --aim (or the largest weighted sum of --weight measures). The "
-    "default is the run's own pick: the best goal difference that concedes no more than KKBase."
+    "default is the run's own pick: the best race.front_aim (goal difference unless the config "
+    "named another) that concedes no more than KKBase."
 )
 """What the subcommand does (its --help)."""
 
@@ -76,8 +77,8 @@ def add(sub) -> None:
         p,
         "--aim",
         MEASURE,
-        f"the measure to make best ({measures}; goals against is minimised)",
-        "goal_difference",
+        f"the measure to make best ({measures}; goals against is minimised; default the run's "
+        "own, race.front_aim)",
     )
     p.add_argument(
         "--no-worse",

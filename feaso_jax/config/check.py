@@ -7,6 +7,7 @@ import importlib.util
 
 from feaso_jax.config.tables import Config
 from feaso_jax.ea import ALGORITHMS
+from feaso_jax.engine.measures import FRONT_MEASURES
 from feaso_jax.engine.params import PHYSICS
 from feaso_jax.errors import UserError
 
@@ -171,6 +172,11 @@ def check(cfg: Config, src: str) -> None:
         2 <= rc.confirm_matches <= 1_000_000,
         "race.confirm_matches",
         f"must be in [2, 1000000], got {rc.confirm_matches}",
+    )
+    need(
+        rc.front_aim in FRONT_MEASURES,
+        "race.front_aim",
+        f"must be one of {', '.join(FRONT_MEASURES)}, got {rc.front_aim!r}",
     )
     need(
         ad.population == 0 or 4 <= ad.population <= 100_000,

@@ -166,6 +166,10 @@ class RaceConfig:
     confirm_matches: int = 200
     """Fresh matches per opponent on which the winner and KKBase are compared at the end
     (matches the race did not select on)."""
+    front_aim: str = "goal_difference"
+    """What a multi-objective run's pick makes best among its raced front, of the contestants that
+    concede no more than KKBase (overall and in each goals_against@TEAM objective):
+    goal_difference, goals_against (the fewest), goals_for, points or fitness."""
 
 
 @dataclasses.dataclass(frozen=True)

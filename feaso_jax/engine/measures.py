@@ -67,6 +67,9 @@ MEASURES = {
 benchmark report each by its mean and confidence interval; a multi-objective run selects on
 those marked ``objective``. A new measure is one entry here."""
 
+FRONT_MEASURES = ("goals_against", "goals_for", "goal_difference", "points", "fitness")
+"""What a multi-objective run's front race reports per contestant, each a mean per match, and so
+what its pick can aim at (``race.front_aim``)."""
 OBJECTIVES = {name: m.description for name, m in MEASURES.items() if m.objective}
 """The measures a multi-objective run (``[nsga2] objectives``) can be told."""
 

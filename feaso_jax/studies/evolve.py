@@ -195,7 +195,9 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
         arena = dataclasses.replace(arena, archive=np.asarray(local.archive))
     objectives = objectives_of(cfg)
     if objectives:  # a front: every member of it re-measured
-        strategies, names = front_mod.contestants(local, arena.home.space, objectives)
+        strategies, names = front_mod.contestants(
+            local, arena.home.space, objectives, optimizer_of(cfg)[1].start, cfg.nsga2.start
+        )
         hooks.say(
             f"front of {len(names) - 1} strategies and KKBase on {cfg.race.confirm_matches} fresh "
             "matches each per opponent ..."
@@ -211,6 +213,7 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
             progress=Path(out) / run_mod.FRONT_PROGRESS,
             writes=primary,
             on_contestant=hooks.front,
+            aim=cfg.race.front_aim,
         )
     elif cfg.race.candidates:
         strategies, names = race_mod.run_contestants(*optimizer_of(cfg), local, cfg.race.candidates)

@@ -29,7 +29,7 @@ import numpy as np
 
 from feaso_jax import files
 from feaso_jax.ea import pareto
-from feaso_jax.engine.measures import describe, measure_of, split_objective
+from feaso_jax.engine.measures import FRONT_MEASURES, describe, measure_of, split_objective
 from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.evaluation.pfem import Arena
 from feaso_jax.studies import significance
@@ -38,19 +38,28 @@ from feaso_jax.studies.race import play_common
 FRONT_STREAM = 0xF407_0000
 """First index of the front race's match keys (seed, FRONT_STREAM, 0, opponent, i): above any
 generation number, apart from the race's and the confirmation's streams."""
-MEASURED = ("goals_against", "goals_for", "goal_difference", "points", "fitness")
+MEASURED = FRONT_MEASURES
 """What the front race reports per contestant (``engine.measures.MEASURES``), each a mean per match,
 and the run's objectives besides (``measured``)."""
 DEFAULT_AIM = "goal_difference"
 
 
-def contestants(state, space, objectives: tuple[str, ...]) -> tuple[np.ndarray, list[str]]:
-    """KKBase, then the final population's first front by its pooled ``objectives``, distinct,
-    in the order of the first objective (best first), each named with its estimates in the run."""
+def contestants(
+    state, space, objectives: tuple[str, ...], start=(), start_name: str = ""
+) -> tuple[np.ndarray, list[str]]:
+    """KKBase; a warm-started run's ``start`` (its vector, named ``start_name``): the strategy the
+    run set out to improve, so that the race says whether it did and the pick can keep it; then
+    the final population's first front by its pooled ``objectives``, distinct, in the order of
+    the first objective (best first), each named with its estimates in the run."""
     pop = np.asarray(jax.device_get(state.population), np.float32)
     obj = np.asarray(jax.device_get(state.objectives), np.float64)
     seed = np.asarray(space.x_seed, np.float32)
     strategies, names, seen = [seed], ["KKBase"], {seed.tobytes()}
+    start = np.asarray(start, np.float32)
+    if start.size and start.tobytes() not in seen:
+        seen.add(start.tobytes())
+        strategies.append(start)
+        names.append(f"start ({start_name or 'the warm start'})")
     members = np.flatnonzero(pareto.front_mask(obj))
     for i in members[np.argsort(-obj[members, 0], kind="stable")]:
         if pop[i].tobytes() not in seen:
@@ -121,11 +130,12 @@ def race_front(
     progress: Path | None = None,
     writes: bool = True,
     on_contestant=None,
+    aim: str = DEFAULT_AIM,
 ) -> dict:
     """Play ``strategies`` (k, d; row 0 KKBase) on ``matches`` common fresh matches per opponent
-    column of ``arena`` and return the JSON-able record (module doc). ``on_contestant(i, k)`` is
-    called before each contestant plays; ``progress``: a file to go on from and (``writes``) to
-    keep each finished contestant's matches in."""
+    column of ``arena`` and return the JSON-able record (module doc), picked with ``aim``
+    (``pick``). ``on_contestant(i, k)`` is called before each contestant plays; ``progress``: a
+    file to go on from and (``writes``) to keep each finished contestant's matches in."""
     strategies = np.asarray(strategies, np.float32)
     if not np.array_equal(strategies[0], np.asarray(arena.home.space.x_seed, np.float32)):
         raise ValueError(
@@ -146,7 +156,7 @@ def race_front(
         played.append({m: _column_values(arena, got, m) for m in reported})
         if progress is not None and writes:
             files.keep(progress, identity, {"played": played})
-    return _record(arena, strategies, names, objectives, matches, seed, played)
+    return _record(arena, strategies, names, objectives, matches, seed, played, aim)
 
 
 def _load(progress: Path | None, identity: str, reported) -> list:
@@ -167,7 +177,7 @@ def _signed(measure: str, value):
     return measure_of(measure).maximised(np.asarray(value))
 
 
-def _record(arena, strategies, names, objectives, matches, seed, played) -> dict:
+def _record(arena, strategies, names, objectives, matches, seed, played, aim) -> dict:
     reported = measured(objectives)
     per = [{m: np.asarray(p[m], np.float64) for m in reported} for p in played]
     means = np.array([[_signed(o, per[i][o].mean()) for o in objectives] for i in range(len(per))])
@@ -202,17 +212,20 @@ def _record(arena, strategies, names, objectives, matches, seed, played) -> dict
             "front": [names[i] for i in front],
         },
     }
+    record["aim"] = aim
     record["pick"] = pick(record)
     return record
 
 
-def pick(record: dict, aim: str = DEFAULT_AIM, no_worse=None, weights: dict | None = None) -> dict:
+def pick(record: dict, aim: str | None = None, no_worse=None, weights: dict | None = None) -> dict:
     """The contestant of a front race ``record`` that the rule chooses: among those whose mean of
     every ``no_worse`` measure (default ``default_no_worse``) is no worse than KKBase's (at most
-    for goals against, at least for the others), the best mean of ``aim`` (or, given ``weights``
-    {measure: weight}, the best weighted sum of means, each measure in its own sense). KKBase
-    always qualifies, so there is always an answer. Returns {"index", "name", "rule",
-    "strategy"}; a measure the race did not report is a ``ValueError``."""
+    for goals against, at least for the others), the best mean of ``aim`` (default the run's
+    own, ``race.front_aim``; or, given ``weights`` {measure: weight}, the best weighted sum of
+    means, each measure in its own sense). KKBase always qualifies, so there is always an answer.
+    Returns {"index", "name", "rule", "strategy"}; a measure the race did not report is a
+    ``ValueError``."""
+    aim = record.get("aim", DEFAULT_AIM) if aim is None else aim
     no_worse = default_no_worse(record["objectives"]) if no_worse is None else no_worse
     known = measured(record["objectives"])
     for m in [aim, *no_worse, *(weights or {})]:
