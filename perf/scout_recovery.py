@@ -34,10 +34,12 @@ def main(argv=None):
     ap.add_argument("--design", type=int, default=32, help="styles per iteration of the local search")
     ap.add_argument("--matches", type=int, default=8, help="matches per design style")
     ap.add_argument("--seconds", type=float, default=120.0)
+    ap.add_argument("--starts", type=int, default=1, help="local searches side by side per fit")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     compile_cache.enable()
-    fs = scout_fit.FitSettings(table=args.table, iterations=args.iterations, design=args.design, matches=args.matches, seconds=args.seconds)
+    fs = scout_fit.FitSettings(table=args.table, iterations=args.iterations, design=args.design, matches=args.matches, seconds=args.seconds,
+                                starts=args.starts)
     start = time.time()
     out = scout.recovery(load_engine(EngineParams()), args.points, args.logs, fs, args.seed,
                          on_point=lambda p, r: print(f"point {p}: distance {r['distance']:.3f}, disagree {r['disagree']}, "

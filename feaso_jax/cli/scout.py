@@ -66,6 +66,13 @@ def add(sub) -> None:
     arg.add_seconds(
         s, "game time of each simulated match, s (default: the logs' median game time, to 10 s)"
     )
+    arg.count(
+        s,
+        "--starts",
+        "local searches side by side, each from another of the response surface's best starts "
+        "(the fit is the best of them; a GPU plays them at about the cost of one)",
+        1,
+    )
     arg.count(s, "--check-matches", "fresh matches of the fitted style for the report", 64)
     arg.add_seed(s, "seed of the simulated matches", 0)
     arg.switch(s, "--json", "print scout.json")
@@ -96,7 +103,7 @@ def run(args) -> int:
             f"({'see the warnings' if skipped else 'no match logs found'})"
         )
     engine = arg.engine(args.physics)
-    flags = ("table", "table_matches", "iterations", "design", "matches", "check_matches")
+    flags = ("table", "table_matches", "iterations", "design", "matches", "check_matches", "starts")
     seconds = args.seconds or scout.match_seconds(played)
     fs = scout_fit.FitSettings(**{k: getattr(args, k) for k in flags}, seconds=seconds)
     print(
@@ -125,6 +132,8 @@ def run(args) -> int:
             "distance": fitted["distance"],
             "history": fitted["history"],
             "start": scout.style_dict(fitted["start"]),
+            "search": fitted["search"],
+            "starts": [scout.style_dict(z) for z in fitted["starts"]],
             "settings": {**dataclasses.asdict(fs), "seed": args.seed},
         },
         "check": checked,

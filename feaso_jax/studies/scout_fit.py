@@ -15,9 +15,12 @@ in units of the logs' spread per match (``scales``).
    all the design's points), and steps to the bounded least-squares solution of the linearised
    gaps (``scipy.optimize.lsq_linear``) within the radius. A centre worse than the best so far
    is left for the best, whose estimates are then pooled (one lucky estimate does not stand for
-   ever), and the radius shrinks.
-3. The best few centres by their estimates are re-measured on fresh matches, and the best of
-   those is the fit (the winner's curse: the least distance of a noisy search is biased).
+   ever), and the radius shrinks. With ``starts`` > 1, as many searches run side by side from
+   the surface's best few starts, every iteration's designs in one batch of matches: a noisy
+   search can settle in a poorer fit than the one next to it.
+3. The best few centres of each search by their estimates are re-measured on fresh matches,
+   and the best of those is the fit (the winner's curse: the least distance of a noisy search is
+   biased).
 """
 
 from __future__ import annotations
@@ -43,7 +46,9 @@ class FitSettings:
     """The fit's budget: the reference table's styles and matches per style; the local search's
     iterations, design points per iteration and matches per point, and its first trust radius (a
     fraction of every style range); the matches' length (s); the fresh matches of the check and
-    of each dimension's probe; and the home side the styles play against."""
+    of each dimension's probe; the home side the styles play against; and the local searches
+    run side by side, each from another of the response surface's best starts (a noisy search
+    can settle in a poorer fit than the one next to it: the fit is the best of them)."""
 
     table: int = 1024
     table_matches: int = 4
@@ -55,6 +60,7 @@ class FitSettings:
     check_matches: int = 64
     probe_matches: int = 16
     home: str = "base"
+    starts: int = 1
 
 
 def simulate(
@@ -68,16 +74,30 @@ def simulate(
     home: str = "base",
 ):
     """(styles, matches, K) the measures of every style (S, 13) in ``matches`` matches of
-    ``seconds`` against ``home``; every style plays the same keys."""
+    ``seconds`` against ``home``; every style plays the same keys, in device calls of at most
+    ``DEVICE_CALL`` matches."""
     styles = jnp.asarray(styles, jnp.float32)
-    s, i = np.meshgrid(np.arange(styles.shape[0]), np.arange(matches), indexing="ij")
-    keys = rollout.match_keys(seed, SCOUT_STREAM + stage, generation, i.reshape(-1))
-    h, hp = home_side(home, keys)
-    _, frames = rollout.play_matches(
-        engine, h, STYLES, hp, styles[s.reshape(-1)], keys, seconds, record=True
-    )
-    m = play_style.measure_matches(frames, engine.decision_dt, side=1)
-    return np.asarray(m, np.float64).reshape(styles.shape[0], matches, -1)
+    per_call = max(1, DEVICE_CALL.get(jax.default_backend(), 8192) // matches)
+    i = np.tile(np.arange(matches), min(per_call, styles.shape[0]))
+    keys = rollout.match_keys(seed, SCOUT_STREAM + stage, generation, i)
+    out = []
+    for first in range(0, styles.shape[0], per_call):
+        chunk = styles[first : first + per_call]
+        n = chunk.shape[0] * matches
+        h, hp = home_side(home, keys[:n])
+        _, frames = rollout.play_matches(
+            engine,
+            h,
+            STYLES,
+            hp,
+            jnp.repeat(chunk, matches, axis=0),
+            keys[:n],
+            seconds,
+            record=True,
+        )
+        m = play_style.measure_matches(frames, engine.decision_dt, side=1)
+        out.append(np.asarray(m, np.float64).reshape(chunk.shape[0], matches, -1))
+    return np.concatenate(out)
 
 
 def distance(sim, target, scale):
@@ -98,10 +118,10 @@ def _unit(z):
     return (lo + np.clip(z, 0.0, 1.0) * (hi - lo)).astype(np.float32)
 
 
-TABLE_CALL = {"cpu": 512}
-"""Matches of the reference table per device call on a backend (their recorded frames bound the
-memory on a CPU; a GPU's call costs about the same for a few hundred matches and for 8 192, the
-default for any other backend)."""
+DEVICE_CALL = {"cpu": 512}
+"""Matches per device call on a backend (their recorded frames bound the memory on a CPU; a GPU's
+call costs about the same for a few hundred matches and for 8 192, the default for any other
+backend)."""
 
 
 def reference_table(engine, fs: FitSettings = FitSettings(), seed: int = 0, on_chunk=None) -> dict:
@@ -113,7 +133,7 @@ def reference_table(engine, fs: FitSettings = FitSettings(), seed: int = 0, on_c
     from scipy.stats import qmc
 
     z = qmc.Sobol(SPACE.dim, scramble=True, seed=seed).random(fs.table)
-    chunks, chunk = [], max(1, TABLE_CALL.get(jax.default_backend(), 8192) // fs.table_matches)
+    chunks, chunk = [], max(1, DEVICE_CALL.get(jax.default_backend(), 8192) // fs.table_matches)
     for i in range(0, fs.table, chunk):
         chunks.append(
             simulate(
@@ -170,23 +190,23 @@ def scales(measures: np.ndarray, table: dict) -> np.ndarray:
     return np.where(np.isfinite(logs), np.maximum(logs, floor), floor)
 
 
-def _surrogate_start(coef, target, scale, seed: int):
-    """The scaled style that the response surface puts nearest the logs: the best of 20 000 random
-    points, polished by bounded L-BFGS-B from the best eight."""
+def _surrogate_starts(coef, target, scale, seed: int, k: int = 1) -> np.ndarray:
+    """(k, 13) the scaled styles that the response surface puts nearest the logs: the best of
+    20 000 random points, polished by bounded L-BFGS-B from the best max(8, k), best first."""
     from scipy.optimize import minimize
 
     def d(z):
         return _distance(_quadratic(z) @ coef, target, scale)
 
     z = np.random.default_rng(seed).random((20_000, SPACE.dim))
-    starts = z[np.argsort(d(z))[:8]]
+    starts = z[np.argsort(d(z))[: max(8, k)]]
     polished = [
         minimize(
             lambda v: float(d(v[None])[0]), s, bounds=[(0.0, 1.0)] * SPACE.dim, method="L-BFGS-B"
         )
         for s in starts
     ]
-    return min(polished, key=lambda r: r.fun).x
+    return np.stack([r.x for r in sorted(polished, key=lambda r: r.fun)[:k]])
 
 
 def _local_model(design, mean, centre):
@@ -207,7 +227,65 @@ def _local_model(design, mean, centre):
 SHRINK, MIN_RADIUS = 0.7, 0.02
 """The local search's trust radius shrinks by this factor after a worse centre, to at least this."""
 FINALISTS = 4
-"""Centres re-measured on fresh matches at the end of the fit."""
+"""Centres of each local search re-measured on fresh matches at the end of the fit."""
+
+
+@dataclasses.dataclass
+class _Search:
+    """One noisy trust-region search (module doc, step 2): its centre and radius, its best centre
+    so far as (distance, centre, estimates pooled), whether it went back to that best, and each
+    iteration's (iteration, distance, radius) and (distance, centre)."""
+
+    centre: np.ndarray
+    radius: float
+    best: tuple | None = None
+    back: bool = False
+    history: list = dataclasses.field(default_factory=list)
+    centres: list = dataclasses.field(default_factory=list)
+
+    def design(self, points: int, seed: int) -> np.ndarray:
+        """The centre and ``points`` - 1 Sobol points of the box around it within the radius."""
+        from scipy.stats import qmc
+
+        with warnings.catch_warnings():
+            # Sobol's balance wants 2^k points; the centre is one more
+            warnings.simplefilter("ignore", UserWarning)
+            u = qmc.Sobol(SPACE.dim, scramble=True, seed=seed).random(points - 1)
+        return np.clip(
+            np.concatenate([self.centre[None], self.centre + self.radius * (2 * u - 1)]), 0.0, 1.0
+        )
+
+    def step(self, it: int, design, mean, target, scale) -> float:
+        """Take iteration ``it``'s measured ``design`` (its means per style): the centre's distance
+        by the local model, then back to the best centre if it got worse, else a bounded
+        Gauss-Newton step (``scipy.optimize.lsq_linear``). Returns that distance."""
+        from scipy.optimize import lsq_linear
+
+        a, jac = _local_model(design, mean, self.centre)
+        d = float(_distance(a, target, scale))
+        self.history.append((it, d, self.radius))
+        self.centres.append((d, self.centre.copy()))
+        if self.back:  # the best centre again: its estimates pooled, and a step from it
+            b = self.best
+            self.best, self.back = ((b[0] * b[2] + d) / (b[2] + 1), b[1], b[2] + 1), False
+        elif self.best is not None and d > self.best[0]:  # worse: back, and a smaller region
+            self.centre, self.back = self.best[1], True
+            self.radius = max(self.radius * SHRINK, MIN_RADIUS)
+            return d
+        else:
+            self.best = (d, self.centre.copy(), 1)
+        ok = np.isfinite(target) & np.isfinite(a) & (scale > 0)
+        w = 1.0 / scale[ok]
+        step = lsq_linear(
+            jac[ok] * w[:, None],
+            (target[ok] - a[ok]) * w,
+            bounds=(
+                np.maximum(-self.radius, -self.centre),
+                np.minimum(self.radius, 1.0 - self.centre),
+            ),
+        )
+        self.centre = self.centre + step.x
+        return d
 
 
 def fit(
@@ -218,62 +296,67 @@ def fit(
     table: dict | None = None,
     on_iteration=None,
 ) -> dict:
-    """The style that plays like the logs' ``measures`` (n, K) (module doc). ``table``: a
-    ``reference_table`` of the same settings, else one is simulated. Returns {"style" (13,),
-    "distance" (its distance on fresh matches), "start" (the response surface's style),
-    "history": [(iteration, distance at the centre, trust radius)], "target" and "scale" (K,)}."""
-    from scipy.optimize import lsq_linear
-    from scipy.stats import qmc
-
+    """The style that plays like the logs' ``measures`` (n, K) (module doc), by ``fs.starts``
+    local searches side by side, every iteration's designs in one batch of matches on the same
+    keys. ``table``: a ``reference_table`` of the same settings, else one is simulated. Returns
+    {"style" (13,), "distance" (its distance on fresh matches), "search" (the search it came
+    from), "start" (that search's start, the response surface's style), "starts" (every
+    search's), "history": [(iteration, distance at the centre, trust radius)] of that search,
+    "target" and "scale" (K,)}; ``on_iteration(iteration, the least distance)`` follows it."""
     table = reference_table(engine, fs, seed) if table is None else table
     target, scale = _nanmean(measures, 0), scales(measures, table)
-    start = _surrogate_start(surrogate(table), target, scale, seed)
-    centre, radius, best, back, history, centres = start, fs.radius, None, False, [], []
+    starts = _surrogate_starts(surrogate(table), target, scale, seed, fs.starts)
+    searches = [_Search(z.copy(), fs.radius) for z in starts]
     for it in range(fs.iterations):
-        with warnings.catch_warnings():
-            # Sobol's balance wants 2^k points; the centre is one more
-            warnings.simplefilter("ignore", UserWarning)
-            u = qmc.Sobol(SPACE.dim, scramble=True, seed=seed * 1000 + it).random(fs.design - 1)
-        design = np.clip(np.concatenate([centre[None], centre + radius * (2 * u - 1)]), 0.0, 1.0)
+        # search 0's design seed is the single search's, so that one start fits as it always did
+        designs = [
+            s.design(
+                fs.design, seed * 1000 + it if j == 0 else np.random.default_rng([j, seed, it])
+            )
+            for j, s in enumerate(searches)
+        ]
         mean = _nanmean(
-            simulate(engine, _unit(design), fs.matches, fs.seconds, seed, 0, it, fs.home), 1
+            simulate(
+                engine, _unit(np.concatenate(designs)), fs.matches, fs.seconds, seed, 0, it, fs.home
+            ),
+            1,
         )
-        a, jac = _local_model(design, mean, centre)
-        d = float(_distance(a, target, scale))
-        history.append((it, d, radius))
-        centres.append((d, centre.copy()))
+        d = [
+            s.step(it, x, mean[j * fs.design : (j + 1) * fs.design], target, scale)
+            for j, (s, x) in enumerate(zip(searches, designs))
+        ]
         if on_iteration is not None:
-            on_iteration(it, d)
-        if back:  # the best centre again: its estimates pooled, and a step from it
-            best, back = ((best[0] * best[2] + d) / (best[2] + 1), best[1], best[2] + 1), False
-        elif best is not None and d > best[0]:  # the step made it worse: back, and a smaller region
-            centre, radius, back = best[1], max(radius * SHRINK, MIN_RADIUS), True
-            continue
-        else:
-            best = (d, centre.copy(), 1)
-        ok = np.isfinite(target) & np.isfinite(a) & (scale > 0)
-        w = 1.0 / scale[ok]
-        step = lsq_linear(
-            jac[ok] * w[:, None],
-            (target[ok] - a[ok]) * w,
-            bounds=(np.maximum(-radius, -centre), np.minimum(radius, 1.0 - centre)),
-        )
-        centre = centre + step.x
-    # the winner's curse: the best few centres by their noisy estimates, re-measured on fresh
-    # matches
-    centres.sort(key=lambda t: t[0])
-    finalists = _unit(np.stack([c for _, c in centres[:FINALISTS]]))
+            on_iteration(it, min(d))
+    # the winner's curse: each search's best few centres by their noisy estimates, re-measured on
+    # fresh matches
+    finalists = [
+        (j, c)
+        for j, s in enumerate(searches)
+        for _, c in sorted(s.centres, key=lambda t: t[0])[:FINALISTS]
+    ]
     fresh = distance(
-        simulate(engine, finalists, fs.check_matches, fs.seconds, seed, 1, 0, fs.home),
+        simulate(
+            engine,
+            _unit(np.stack([c for _, c in finalists])),
+            fs.check_matches,
+            fs.seconds,
+            seed,
+            1,
+            0,
+            fs.home,
+        ),
         target,
         scale,
     )
-    style, fresh = finalists[int(np.argmin(fresh))], float(np.min(fresh))
+    best = int(np.argmin(fresh))
+    search = finalists[best][0]
     return {
-        "style": style,
-        "distance": fresh,
-        "start": _unit(start),
-        "history": history,
+        "style": _unit(finalists[best][1]),
+        "distance": float(fresh[best]),
+        "search": search,
+        "start": _unit(starts[search]),
+        "starts": _unit(starts),
+        "history": searches[search].history,
         "target": target,
         "scale": scale,
     }
