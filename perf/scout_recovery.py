@@ -36,12 +36,14 @@ def main(argv=None):
     ap.add_argument("--seconds", type=float, default=120.0)
     ap.add_argument("--starts", type=int, default=1, help="local searches side by side per fit")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--only", type=lambda t: [int(v) for v in t.split(",")], default=None,
+                    help="comma-separated indices of the points to measure (default all)")
     args = ap.parse_args(argv)
     compile_cache.enable()
     fs = scout_fit.FitSettings(table=args.table, iterations=args.iterations, design=args.design, matches=args.matches, seconds=args.seconds,
                                 starts=args.starts)
     start = time.time()
-    out = scout.recovery(load_engine(EngineParams()), args.points, args.logs, fs, args.seed,
+    out = scout.recovery(load_engine(EngineParams()), args.points, args.logs, fs, args.seed, only=args.only,
                          on_point=lambda p, r: print(f"point {p}: distance {r['distance']:.3f}, disagree {r['disagree']}, "
                                                      f"truth disagrees {r['true_disagree']}, not identified {r['not_identified']} ({time.time() - start:.0f} s)",
                                                      file=sys.stderr, flush=True))

@@ -2,6 +2,7 @@
 same from an engine match and from its SimSpark log; a style is fitted back from the logs of a
 known style; the real logs in tests/data are reported, not fitted. Real matches and logs."""
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -10,6 +11,7 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 from conftest import ENV
 
 from feaso_jax.engine import rollout
@@ -71,6 +73,25 @@ def test_recovery_counts_the_points_that_agree_per_point_and_over_the_study(engi
     assert scout._agree_over_the_study([{"a": 0.001, "b": 0.5}, {"a": 0.04}]) == 1
     assert scout._agree_over_the_study([{"a": 0.03}, {"a": 0.04}]) == 2  # each alone would fail at 0.05
     assert scout._agree_over_the_study([{"a": float("nan")}, {"a": 0.5}]) == 1  # no test, as per point: no agreement
+    # a study split between machines: one point measured alone is the same point, measured the same
+    part = scout.recovery(engine, 2, 8, fs, seed=5, only=[1])
+    assert part["only"] == [1] and [r["point"] for r in part["rows"]] == [1]
+    assert part["rows"][0]["true"] == out["rows"][1]["true"] and part["rows"][0]["fitted"] == out["rows"][1]["fitted"]
+    with pytest.raises(ValueError, match=r"must be in \[0, 2\)"):
+        scout.recovery(engine, 2, 8, fs, seed=5, only=[2])
+
+
+def test_more_starts_never_fit_worse_on_the_fits_fresh_matches(engine):
+    fs = scout_fit.FitSettings(table=32, table_matches=1, iterations=2, design=4, matches=2, seconds=60.0, check_matches=8)
+    logs = scout_fit.simulate(engine, np.asarray(imitation("passing"))[None], 8, 60.0, 99, 7, 0)[0]
+    table = scout_fit.reference_table(engine, fs, seed=3)
+    one = scout_fit.fit(engine, logs, fs, seed=0, table=table)
+    three = scout_fit.fit(engine, logs, dataclasses.replace(fs, starts=3), seed=0, table=table)
+    # the first search is the single search, and its finalists are among the three searches'
+    np.testing.assert_array_equal(three["starts"][0], one["start"])
+    assert three["starts"].shape == (3, SPACE.dim) and three["search"] in (0, 1, 2)
+    assert three["distance"] <= one["distance"]
+    np.testing.assert_array_equal(three["start"], three["starts"][three["search"]])
 
 
 def test_the_distance_has_a_floor_for_a_measure_the_logs_show_constant():
@@ -88,13 +109,15 @@ def test_scout_writes_a_style_file_that_names_a_team(tmp_path):
     assert r.returncode == 0, r.stderr
     out = tmp_path / "scouted"
     r = feaso("scout", str(lg), str(DATA), "--side", "right", "--out", str(out), "--table", "16", "--table-matches", "1",
-              "--iterations", "2", "--design", "6", "--matches", "2", "--seconds", "60", "--check-matches", "6")
+              "--iterations", "2", "--design", "6", "--matches", "2", "--seconds", "60", "--check-matches", "6", "--starts", "2")
     assert r.returncode == 0, r.stderr
     assert "sparkmonitor.log.gz: the right side has 0 players" in r.stderr and "demo.log.gz: too short" in r.stderr
     style = json.loads((out / "opponent.json").read_text())
     assert style["team"] == "styles" and set(style) == {"team", *SPACE.names}
     report = json.loads((out / "scout.json").read_text())
     assert len(report["logs"]) == 6 and {s["log"] for s in report["skipped"]} >= {str(DATA / "demo.log.gz")}
+    fit = report["fit"]
+    assert fit["settings"]["starts"] == 2 and len(fit["starts"]) == 2 and fit["start"] == fit["starts"][fit["search"]]
     assert [m["measure"] for m in report["check"]["measures"]] == list(play_style.MEASURES)
     assert "Not identified by these logs" in (out / "scout.md").read_text() and (out / "scout.png").stat().st_size > 1000
     r = feaso("match", "--opponent", str(out / "opponent.json"), "--matches", "2", "--seconds", "20")

@@ -125,7 +125,8 @@ class NSGA2Config:
     start: str = ""
     """A warm start: a strategy (a file, a run directory or a shipped name; for koalas-full also a
     koalas strategy, attacking as KKBase) that the first population is drawn around, beside X_seed
-    itself in slot 0; "" for none (the draws are around X_seed)."""
+    itself in slot 0, and that races beside the final front; "" for none (the draws are around
+    X_seed)."""
 
 
 @dataclasses.dataclass(frozen=True)

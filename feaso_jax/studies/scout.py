@@ -331,7 +331,13 @@ def _agree_over_the_study(ps: list[dict], confidence: float = 0.95) -> int:
 
 
 def recovery(
-    engine, points: int, logs: int, fs: FitSettings = FitSettings(), seed: int = 0, on_point=None
+    engine,
+    points: int,
+    logs: int,
+    fs: FitSettings = FitSettings(),
+    seed: int = 0,
+    on_point=None,
+    only=None,
 ) -> dict:
     """Parameter recovery: ``points`` styles drawn uniformly from the box, each measured on ``logs``
     simulated matches of ``fs.seconds`` against ``fs.home`` (the logs: an engine match and its
@@ -341,13 +347,17 @@ def recovery(
     true and the fitted style, the distance, the measures that agree (fitted and true) and the
     dimensions the logs cannot identify and each measure's Welch p, and over the points how often
     each measure agrees and each dimension is identified, and how many points agree in every
-    measure, per point and over the whole study (``_agree_over_the_study``)."""
+    measure, per point and over the whole study (``_agree_over_the_study``). ``only``: the
+    indices of the points to measure (the others drawn but skipped, so that a study can be split
+    between machines or a point measured again); each row names its ``point``."""
+    if only is not None and not set(only) <= set(range(points)):
+        raise ValueError(f"points to measure must be in [0, {points}), got {sorted(set(only))}")
     truth = np.asarray(
         SPACE.random(jax.random.fold_in(jax.random.PRNGKey(seed), SCOUT_STREAM), points)
     )
     table = reference_table(engine, fs, seed + 10_000)
     rows = []
-    for p in range(points):
+    for p in range(points) if only is None else sorted(set(only)):
         measured = simulate(engine, truth[p][None], logs, fs.seconds, seed, 8 + p, 0, fs.home)[0]
         fitted = fit(engine, measured, fs, seed + 1 + p, table)
         c = check(engine, measured, fitted["style"], fs, seed + 1 + p)
@@ -355,6 +365,7 @@ def recovery(
         given = [r for r in c["measures"] if r["given"]]
         rows.append(
             {
+                "point": p,
                 "true": dict(zip(SPACE.names, truth[p].tolist())),
                 "fitted": dict(zip(SPACE.names, fitted["style"].tolist())),
                 "distance": fitted["distance"],
@@ -373,6 +384,7 @@ def recovery(
         "logs": logs,
         "settings": dataclasses.asdict(fs),
         "seed": seed,
+        "only": None if only is None else sorted(set(only)),
         "rows": rows,
         "agree_share": {
             m: float(np.mean([m in r["agree"] for r in rows])) for m in play_style.MEASURES
