@@ -16,7 +16,7 @@ from conftest import ENV
 
 from feaso_jax.engine import rollout
 from feaso_jax.logs import play_style, simspark_writer
-from feaso_jax.studies import scout, scout_fit
+from feaso_jax.studies import scout, scout_fit, scout_recovery
 from feaso_jax.teams import get_team, home_side
 from feaso_jax.teams.styles import SPACE, imitation
 
@@ -64,21 +64,39 @@ def test_a_fit_recovers_a_style_that_plays_like_the_logs(engine):
 def test_recovery_counts_the_points_that_agree_per_point_and_over_the_study(engine):
     fs = scout_fit.FitSettings(table=32, table_matches=1, iterations=1, design=4, matches=2, seconds=60.0,
                                check_matches=8, probe_matches=2)
-    out = scout.recovery(engine, 2, 8, fs, seed=5)
+    out = scout_recovery.recovery(engine, 2, 8, fs, seed=5)
     assert len(out["rows"]) == 2 and all(set(r["p"]) == set(r["agree"]) | set(r["disagree"]) for r in out["rows"])
     assert all(np.isnan(v) or 0 <= v <= 1 for r in out["rows"] for v in [*r["p"].values(), *r["true_p"].values()])
     # Holm over the whole study's measures is stricter per test than over one point's, never looser
     assert out["all_agree"] <= out["all_agree_study"] <= 2 and out["true_all_agree"] <= out["true_all_agree_study"] <= 2
     # 0.001 x 3 tests rejects point 0's first measure; point 1's 0.04 x 2 = 0.08 does not
-    assert scout._agree_over_the_study([{"a": 0.001, "b": 0.5}, {"a": 0.04}]) == 1
-    assert scout._agree_over_the_study([{"a": 0.03}, {"a": 0.04}]) == 2  # each alone would fail at 0.05
-    assert scout._agree_over_the_study([{"a": float("nan")}, {"a": 0.5}]) == 1  # no test, as per point: no agreement
+    assert scout_recovery.agree_over_the_study([{"a": 0.001, "b": 0.5}, {"a": 0.04}]) == 1
+    assert scout_recovery.agree_over_the_study([{"a": 0.03}, {"a": 0.04}]) == 2  # each alone would fail at 0.05
+    assert scout_recovery.agree_over_the_study([{"a": float("nan")}, {"a": 0.5}]) == 1  # no test, as per point: no agreement
     # a study split between machines: one point measured alone is the same point, measured the same
-    part = scout.recovery(engine, 2, 8, fs, seed=5, only=[1])
+    part = scout_recovery.recovery(engine, 2, 8, fs, seed=5, only=[1])
     assert part["only"] == [1] and [r["point"] for r in part["rows"]] == [1]
     assert part["rows"][0]["true"] == out["rows"][1]["true"] and part["rows"][0]["fitted"] == out["rows"][1]["fitted"]
+    # a study that stopped goes on: the rows it kept are not measured again
+    again = scout_recovery.recovery(engine, 2, 8, fs, seed=5, done=[{**out["rows"][0], "distance": -1.0}])
+    assert again["rows"][0]["distance"] == -1.0 and again["rows"][1] == out["rows"][1]
     with pytest.raises(ValueError, match=r"must be in \[0, 2\)"):
-        scout.recovery(engine, 2, 8, fs, seed=5, only=[2])
+        scout_recovery.recovery(engine, 2, 8, fs, seed=5, only=[2])
+
+
+def test_the_recovery_study_goes_on_where_it_stopped(tmp_path):
+    progress = tmp_path / "progress.json"
+    tiny = [sys.executable, str(Path(__file__).parent.parent / "perf" / "scout_recovery.py"), "--points", "2", "--logs", "8", "--table", "32",
+            "--iterations", "1", "--design", "4", "--matches", "2", "--seconds", "60", "--check-matches", "8",
+            "--probe-matches", "2", "--seed", "5", "--progress", str(progress)]
+    first = subprocess.run([*tiny, "--only", "1"], capture_output=True, text=True, env=ENV, timeout=900)
+    assert first.returncode == 0, first.stderr
+    assert [r["point"] for r in json.loads(progress.read_text())["rows"]] == [1]
+    whole = subprocess.run(tiny, capture_output=True, text=True, env=ENV, timeout=900)
+    assert whole.returncode == 0, whole.stderr
+    assert "point 0:" in whole.stderr and "point 1:" not in whole.stderr  # point 1 was kept, not measured again
+    out = json.loads(whole.stdout)
+    assert [r["point"] for r in out["rows"]] == [0, 1] and out["rows"][1] == json.loads(first.stdout)["rows"][0]
 
 
 def test_more_starts_never_fit_worse_on_the_fits_fresh_matches(engine):
