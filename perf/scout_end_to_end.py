@@ -71,13 +71,22 @@ def counter_of(team: str, out: Path, args) -> Path:
     return run
 
 
+def pick_of(run: Path) -> str:
+    """The name of the counter run's answer: the raced front's pick (the start itself where no
+    front member beat it), or the race's winner of a single-objective run."""
+    for file, key in (("front.json", "pick"), ("race.json", "winner")):
+        if (run / file).exists():
+            return json.loads((run / file).read_text())[key]["name"]
+    return "best so far"
+
+
 def compare(team: str, run: Path, args) -> dict:
     """Step 4: every home side on the same fresh matches against the real team."""
     homes = {"KKBase": "base", "counter": str(run / "best.json"), **{a: a for a in args.against}}
     played = {name: feaso_jax.play(home, team, args.matches, args.seconds, args.seed + 1_000_003) for name, home in homes.items()}
     row = {"team": team, "matches": args.matches, "seconds": args.seconds,
            "means": {name: {m: float(v[m].mean()) for m in MEASURES} for name, v in played.items()},
-           "model": json.loads((run.parent / "scouted" / "scout.json").read_text())["check"], "tests": []}
+           "model": json.loads((run.parent / "scouted" / "scout.json").read_text())["check"], "pick": pick_of(run), "tests": []}
     for other in ("KKBase", *args.against):
         for m in MEASURES:
             test = significance.compare(played["counter"][m], played[other][m])
@@ -90,13 +99,13 @@ def markdown(rows: list[dict]) -> str:
     lines = ["# Scouting end to end", "",
              "Goals against, goals for and goal difference per match of the counter minus each other home side, on the "
              "same fresh matches against the real team (paired; Holm over every line).", "",
-             "| team | matches | measure | counter − | difference [95 % CI] | Holm p | agreeing model measures |",
-             "| --- | --- | --- | --- | --- | --- | --- |"]
+             "| team | the counter (the run's pick) | matches | measure | counter − | difference [95 % CI] | Holm p | agreeing model measures |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         agree = sum(m["agree"] for m in r["model"]["measures"] if m["given"])
         given = sum(m["given"] for m in r["model"]["measures"])
         for t in r["tests"]:
-            lines.append(f"| {r['team']} | {r['matches']} | {t['measure']} | {t['counter_minus']} | {t['mean']:+.3f} "
+            lines.append(f"| {r['team']} | {r.get('pick', '')} | {r['matches']} | {t['measure']} | {t['counter_minus']} | {t['mean']:+.3f} "
                          f"[{t['low']:+.3f}, {t['high']:+.3f}] | {significance.format_p(t['holm_p'])} | {agree}/{given} |")
     return "\n".join(lines) + "\n"
 

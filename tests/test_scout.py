@@ -171,6 +171,8 @@ def test_the_end_to_end_study_goes_on_where_it_stopped(tmp_path):
     assert row["team"] == "direct" and row["matches"] == 6 and len(row["tests"]) == 6  # 3 measures x (KKBase, robust-general)
     assert all(0 <= t["p"] <= t["holm_p"] <= 1 for t in row["tests"])
     assert (tmp_path / "e2e" / "report.md").read_text().count("| direct |") == 6
+    race = json.loads((tmp_path / "e2e" / "direct" / "counter" / "race.json").read_text())
+    assert row["pick"] == race["winner"]["name"] and f"| direct | {row['pick']} |" in (tmp_path / "e2e" / "report.md").read_text()
     again = subprocess.run(script, capture_output=True, text=True, env=ENV, timeout=900)
     assert again.returncode == 0 and "+ feaso" not in again.stderr, again.stderr  # every step was there
     assert json.loads(again.stdout)["rows"] == report["rows"]
