@@ -84,6 +84,25 @@ def test_recovery_counts_the_points_that_agree_per_point_and_over_the_study(engi
         scout_recovery.recovery(engine, 2, 8, fs, seed=5, only=[2])
 
 
+def test_a_counter_that_kept_its_start_has_the_starts_matches(tmp_path):
+    """A raced-start run that answered with robust-general: the comparison plays it once, and the
+    report names the pick."""
+    import shutil
+
+    root = Path(__file__).parent.parent
+    team = tmp_path / "e2e" / "direct"
+    shutil.copytree(root / "docs" / "results" / "scout-e2e" / "direct" / "scouted", team / "scouted")
+    (team / "counter").mkdir()
+    shutil.copy(root / "docs" / "results" / "scout-e2e-start-raced" / "seed2" / "direct" / "counter" / "best.json", team / "counter")
+    (team / "counter" / "front.json").write_text(json.dumps({"pick": {"name": "start (robust-general)"}}))
+    r = subprocess.run([sys.executable, str(root / "perf" / "scout_end_to_end.py"), "--teams", "direct", "--out", str(tmp_path / "e2e"),
+                        "--matches", "4", "--seconds", "20"], capture_output=True, text=True, env=ENV, timeout=900)
+    assert r.returncode == 0 and "+ feaso" not in r.stderr, r.stderr  # nothing to record, scout or evolve
+    (row,) = json.loads(r.stdout)["rows"]
+    assert row["pick"] == "start (robust-general)" and row["means"]["counter"] == row["means"]["robust-general"]
+    assert "| direct | start (robust-general) |" in (tmp_path / "e2e" / "report.md").read_text()
+
+
 def test_the_recovery_study_goes_on_where_it_stopped(tmp_path):
     progress = tmp_path / "progress.json"
     tiny = [sys.executable, str(Path(__file__).parent.parent / "perf" / "scout_recovery.py"), "--points", "2", "--logs", "8", "--table", "32",
