@@ -49,7 +49,7 @@ def feaso(*args) -> None:
 
 def counter_of(team: str, out: Path, args) -> Path:
     """Steps 1-3 for ``team``: the counter's run directory."""
-    name = Path(team).stem if team.endswith(".json") or ":" in team else team
+    name = team.rpartition(":")[2] if ":" in team else Path(team).stem if team.endswith(".json") else team  # FILE.py:NAME -> NAME
     root = out / name
     logs, scouted, run = root / "logs", root / "scouted", root / "counter"
     if not (scouted / "opponent.json").exists() and not (logs / f"match-{args.logs - 1}.log.gz").exists():
