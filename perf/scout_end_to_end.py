@@ -84,14 +84,15 @@ def compare(team: str, run: Path, args) -> dict:
     """Step 4: every home side on the same fresh matches against the real team; a counter whose
     run answered with its start, one of the ``--against`` strategies, has that one's matches."""
     homes = {"KKBase": "base", **{a: a for a in args.against}, "counter": str(run / "best.json")}
-    kept = next((a for a in args.against if pick_of(run) == f"start ({a})"), None)
+    pick = pick_of(run)
+    kept = next((a for a in args.against if pick == f"start ({a})"), None)
     played = {name: feaso_jax.play(home, team, args.matches, args.seconds, args.seed + 1_000_003, batch_size=1000)
               for name, home in homes.items() if not (name == "counter" and kept)}
     if kept:
         played["counter"] = played[kept]
     row = {"team": team, "matches": args.matches, "seconds": args.seconds,
            "means": {name: {m: float(v[m].mean()) for m in MEASURES} for name, v in played.items()},
-           "model": json.loads((run.parent / "scouted" / "scout.json").read_text())["check"], "pick": pick_of(run), "tests": []}
+           "model": json.loads((run.parent / "scouted" / "scout.json").read_text())["check"], "pick": pick, "tests": []}
     for other in ("KKBase", *args.against):
         for m in MEASURES:
             test = significance.compare(played["counter"][m], played[other][m])

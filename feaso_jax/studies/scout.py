@@ -143,15 +143,15 @@ def agreement(
             }
         )
     given = [r for r in rows if r["given"]]
-    for r, adjusted in zip(given, _holm_over_finite([r["p"] for r in given])):
+    for r, adjusted in zip(given, holm_over_finite([r["p"] for r in given])):
         r["holm_p"] = adjusted
     for r in rows:
         r.setdefault("holm_p", math.nan)
-        r["agree"] = _agrees(r["holm_p"], confidence)
+        r["agree"] = agrees(r["holm_p"], confidence)
     return rows
 
 
-def _holm_over_finite(ps: list[float]) -> list[float]:
+def holm_over_finite(ps: list[float]) -> list[float]:
     """Holm's adjusted p over the finite ``ps``, in their order; NaN where a p is not (a measure
     with fewer than two matches on a side, which has no test)."""
     finite = [i for i, p in enumerate(ps) if math.isfinite(p)]
@@ -161,7 +161,7 @@ def _holm_over_finite(ps: list[float]) -> list[float]:
     return adjusted
 
 
-def _agrees(holm_p: float, confidence: float) -> bool:
+def agrees(holm_p: float, confidence: float) -> bool:
     """A measure agrees when its Holm-adjusted p is at least 1 - ``confidence``; one without a
     test does not (no evidence that the model plays like the logs)."""
     return bool(math.isfinite(holm_p) and holm_p >= 1 - confidence)

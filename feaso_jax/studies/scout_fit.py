@@ -77,7 +77,7 @@ def simulate(
     ``seconds`` against ``home``; every style plays the same keys, in device calls of at most
     ``DEVICE_CALL`` matches."""
     styles = jnp.asarray(styles, jnp.float32)
-    per_call = max(1, DEVICE_CALL.get(jax.default_backend(), 8192) // matches)
+    per_call = _styles_per_call(matches)
     i = np.tile(np.arange(matches), min(per_call, styles.shape[0]))
     keys = rollout.match_keys(seed, SCOUT_STREAM + stage, generation, i)
     out = []
@@ -124,6 +124,11 @@ call costs about the same for a few hundred matches and for 8 192, the default f
 backend)."""
 
 
+def _styles_per_call(matches: int) -> int:
+    """Styles of ``matches`` matches each that one device call plays (``DEVICE_CALL``)."""
+    return max(1, DEVICE_CALL.get(jax.default_backend(), 8192) // matches)
+
+
 def reference_table(engine, fs: FitSettings = FitSettings(), seed: int = 0, on_chunk=None) -> dict:
     """The reference table: ``fs.table`` styles spread over the box (a scrambled Sobol sequence,
     ``scipy.stats.qmc``), each measured in ``fs.table_matches`` matches against ``fs.home``.
@@ -133,7 +138,7 @@ def reference_table(engine, fs: FitSettings = FitSettings(), seed: int = 0, on_c
     from scipy.stats import qmc
 
     z = qmc.Sobol(SPACE.dim, scramble=True, seed=seed).random(fs.table)
-    chunks, chunk = [], max(1, DEVICE_CALL.get(jax.default_backend(), 8192) // fs.table_matches)
+    chunks, chunk = [], _styles_per_call(fs.table_matches)
     for i in range(0, fs.table, chunk):
         chunks.append(
             simulate(

@@ -23,8 +23,8 @@ def agree_over_the_study(ps: list[dict], confidence: float = 0.95) -> int:
     (``scout.check``: Holm over one point's measures) lets about one point in twenty of a perfect
     fit fail."""
     flat = [(i, v) for i, p in enumerate(ps) for v in p.values()]
-    adjusted = scout._holm_over_finite([v for _, v in flat])
-    failed = {i for (i, _), a in zip(flat, adjusted) if not scout._agrees(a, confidence)}
+    adjusted = scout.holm_over_finite([v for _, v in flat])
+    failed = {i for (i, _), a in zip(flat, adjusted) if not scout.agrees(a, confidence)}
     return len(ps) - len(failed)
 
 
@@ -56,14 +56,15 @@ def recovery(
     truth = np.asarray(
         SPACE.random(jax.random.fold_in(jax.random.PRNGKey(seed), SCOUT_STREAM), points)
     )
-    table = reference_table(engine, fs, seed + 10_000)
     wanted = range(points) if only is None else sorted(set(only))
     kept = {r["point"]: r for r in done if r["point"] in wanted}
-    rows = []
+    rows, table = [], None
     for p in wanted:
         if p in kept:
             rows.append(kept[p])
             continue
+        if table is None:  # one table for every point, built only if a point is to be measured
+            table = reference_table(engine, fs, seed + 10_000)
         measured = simulate(engine, truth[p][None], logs, fs.seconds, seed, 8 + p, 0, fs.home)[0]
         fitted = fit(engine, measured, fs, seed + 1 + p, table)
         c = scout.check(engine, measured, fitted["style"], fs, seed + 1 + p)
