@@ -95,6 +95,10 @@ def test_a_run_writes_its_raced_front_and_its_pick(run):
                    for m in record["objectives"]] for r in rows])
     assert [r["on_front"] for r in rows] == front_mask(F)
     assert record["hypervolume"]["value"] >= 0.0
+    # every contestant but the start has its paired test against it; the guard is off by default
+    assert record["start"] == 1 and record["replace_start_p"] == 1.0
+    assert [r["versus_start"] is None for r in rows] == [i == 1 for i in range(len(rows))]
+    assert rows[0]["versus_start"]["goals_against"]["mean_difference"] == pytest.approx(ga(0, "goals_against") - ga(1, "goals_against"))
     best = json.loads((out / "best.json").read_text())
     assert best["team"] == "koalas-full" and len(best) == 21
     assert [best[k] for k in list(best)[1:]] == pytest.approx(rows[record["pick"]["index"]]["strategy"], rel=1e-6)
@@ -134,6 +138,11 @@ def test_a_resumed_run_has_the_same_history_and_front(run, tmp_path):
     assert (part / "front.json").read_bytes() == (out / "front.json").read_bytes()
 
 
+def ga_no_worse(rows, i):
+    """Whether contestant ``i`` concedes no more than KKBase overall and against wings."""
+    return all(rows[i]["measures"][m]["mean"] <= rows[0]["measures"][m]["mean"] for m in ("goals_against", "goals_against@wings"))
+
+
 def test_pick_by_a_rule_writes_a_strategy_file(run, tmp_path):
     out, _ = run
     record = json.loads((out / "front.json").read_text())
@@ -153,7 +162,13 @@ def test_pick_by_a_rule_writes_a_strategy_file(run, tmp_path):
     assert got["rule"] == "the best goals_against with goals_against@wings no worse than KKBase's"  # the run's aim
     ok = [i for i in range(len(rows)) if rows[i]["measures"]["goals_against@wings"]["mean"] <= rows[0]["measures"]["goals_against@wings"]["mean"]]
     assert got["index"] == max(ok, key=lambda i: (-rows[i]["measures"]["goals_against"]["mean"], -i))
+    # the start's guard from the command line: the start, or a contestant the paired tests let past it
+    r = pick(str(out), "--json", "--replace-start-p", "0.05")
+    got, guarded = json.loads(r.stdout), ga_no_worse(rows, 1)
+    assert got["index"] in ([1] + front.beats_start(record, "goals_against", 0.05) if guarded else range(len(rows)))
+    assert ("Holm p < 0.05" in got["rule"]) == guarded
     for args, message in (((str(tmp_path),), "has no front.json"), ((str(out), "--aim", "possession"), "expected one of"),
+                          ((str(out), "--replace-start-p", "0"), "expected a level in (0, 1], got 0"),
                           ((str(out), "--aim", "goals_for@direct"), "unknown measure 'goals_for@direct'"),
                           ((str(out), "--no-worse", "none", "--no-worse", "points"), "give it alone")):
         r = pick(*args)
@@ -193,6 +208,38 @@ def test_pick_keeps_to_its_constraint():
     assert front.pick({**record, "contestants": record["contestants"][:2]})["name"] == "KKBase"
     with pytest.raises(ValueError, match="unknown measure"):
         front.pick(record, "possession")
+
+
+def test_a_guarded_start_is_replaced_only_by_a_significant_win():
+    from feaso_jax.studies import significance
+
+    rng = np.random.default_rng(0)
+    kk = rng.poisson(1.0, 400).astype(float)
+    per = {"KKBase": kk, "start (rg)": np.maximum(kk - rng.binomial(1, 0.2, 400), 0)}
+    per["noise"] = np.maximum(per["start (rg)"] - rng.binomial(1, 0.01, 400), 0)  # 0.01 fewer: noise
+    per["clear"] = np.maximum(per["start (rg)"] - rng.binomial(1, 0.3, 400), 0)
+
+    def record(names):
+        rows = [{"name": n, "strategy": [float(i)],
+                 "measures": {m: {"mean": float(per[n].mean() if m == "goals_against" else 0.0)} for m in front.MEASURED},
+                 "versus_start": None if n == "start (rg)" else {"goals_against": significance.compare(per[n], per["start (rg)"])}}
+                for i, n in enumerate(names)]
+        return {"objectives": ["goals_against", "goals_for"], "contestants": rows, "aim": "goals_against",
+                "start": names.index("start (rg)"), "replace_start_p": 0.05}
+
+    r = record(["KKBase", "start (rg)", "noise"])
+    assert front.pick(r)["name"] == "start (rg)"  # 0.01 fewer goals is no reason to leave the start
+    assert "beats it on goals_against with Holm p < 0.05" in front.pick(r)["rule"]
+    assert front.pick(r, replace_start_p=1.0)["name"] == "noise"  # the unguarded rule: any better mean
+    r = record(["KKBase", "start (rg)", "noise", "clear"])
+    assert front.beats_start(r, "goals_against", 0.05) == [3] and front.pick(r)["name"] == "clear"
+    with pytest.raises(ValueError, match="tests one aim"):
+        front.pick(r, weights={"goals_against": 1.0})
+    assert front.pick(r, weights={"goals_against": 1.0}, replace_start_p=1.0)["name"] == "clear"
+    # a start that concedes more than KKBase is not guarded: the ordinary rule picks
+    per["start (rg)"] = kk + 1
+    r = record(["KKBase", "start (rg)", "noise"])
+    assert front.pick(r)["name"] == "noise" and "Holm" not in front.pick(r)["rule"]
 
 
 def test_a_warm_start_joins_the_first_population(tmp_path):

@@ -178,6 +178,7 @@ confirm_matches = 4
     ("[race]\ncandidates = -1", "race.candidates"),
     ("[race]\neta = 1", "race.eta"),
     ("[race]\nfront_aim = \"possession\"", "race.front_aim: must be one of goals_against"),
+    ("[race]\nreplace_start_p = 0.0", "race.replace_start_p: must be in"),
     ("[evaluation]\naggregate = \"median\"", "evaluation.aggregate"),
     ("[evaluation]\ncommon_keys = 1", "expected true or false"),
     ("[cmaes]\nsigma = 2.0", "cmaes.sigma"),

@@ -60,6 +60,10 @@ WEIGHT = arg.bounded(
     "expected a finite weight, got {v}",
 )
 
+LEVEL = arg.bounded(
+    float, lambda v: 0 < v <= 1, "expected a number", "expected a level in (0, 1], got {v}"
+)
+
 
 def add(sub) -> None:
     """The ``pick`` subcommand's arguments."""
@@ -98,6 +102,14 @@ def add(sub) -> None:
         help="aim at the largest sum of W x each measure (each in its own sense) instead of --aim "
         "(repeatable)",
     )
+    arg.option(
+        p,
+        "--replace-start-p",
+        LEVEL,
+        "a warm-started run's start is replaced only by a strategy that beats it on the aim "
+        "with a Holm-adjusted paired p below this (1: any better mean; default the run's own, "
+        "race.replace_start_p)",
+    )
     arg.add_out(p, "write the strategy file here (else it is printed)")
     arg.switch(p, "--json", "print the pick as one JSON object")
     p.set_defaults(func=run)
@@ -105,16 +117,18 @@ def add(sub) -> None:
 
 def run(args) -> int:
     from feaso_jax.files import writable_output
-    from feaso_jax.studies import front
+    from feaso_jax.studies import front, front_files
     from feaso_jax.teams.registry import code_team
     from feaso_jax.teams.strategy import save_strategy, strategy_dict
 
-    record = front.load(args.run)
+    record = front_files.load(args.run)
     no_worse = args.no_worse and tuple(m for m in args.no_worse if m != "none")
     if args.no_worse and "none" in args.no_worse and len(set(args.no_worse)) > 1:
         raise UserError("--no-worse none drops every constraint; give it alone")
     try:
-        chosen = front.pick(record, args.aim, no_worse, dict(args.weight) or None)
+        chosen = front.pick(
+            record, args.aim, no_worse, dict(args.weight) or None, args.replace_start_p
+        )
     except ValueError as e:
         raise UserError(f"{args.run}: {e}") from None
     team = code_team(record["home"])

@@ -179,6 +179,11 @@ def check(cfg: Config, src: str) -> None:
         f"must be one of {', '.join(FRONT_MEASURES)}, got {rc.front_aim!r}",
     )
     need(
+        0.0 < rc.replace_start_p <= 1.0,
+        "race.replace_start_p",
+        f"must be in (0, 1], got {rc.replace_start_p}",
+    )
+    need(
         ad.population == 0 or 4 <= ad.population <= 100_000,
         "adversary.population",
         f"must be 0 (no adversary) or in [4, 100000], got {ad.population}",

@@ -171,6 +171,11 @@ class RaceConfig:
     """What a multi-objective run's pick makes best among its raced front, of the contestants that
     concede no more than KKBase (overall and in each goals_against@TEAM objective):
     goal_difference, goals_against (the fewest), goals_for, points or fitness."""
+    replace_start_p: float = 1.0
+    """A warm-started multi-objective run's guard on its start (nsga2.start): where the start
+    concedes no more than KKBase on the race, another contestant is picked only if it beats the
+    start on front_aim with a paired t-test p, Holm-adjusted over all other contestants, below
+    this level (1.0: any better mean replaces it)."""
 
 
 @dataclasses.dataclass(frozen=True)

@@ -214,6 +214,7 @@ def play(cfg: Config, seed: int, out, resume: bool, hooks: Hooks = Hooks()) -> d
             writes=primary,
             on_contestant=hooks.front,
             aim=cfg.race.front_aim,
+            replace_start_p=cfg.race.replace_start_p,
         )
     elif cfg.race.candidates:
         strategies, names = race_mod.run_contestants(*optimizer_of(cfg), local, cfg.race.candidates)

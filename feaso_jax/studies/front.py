@@ -13,14 +13,16 @@ raced point (``ea.pareto.hypervolume``) is the area of the objective space the r
 ``pick`` chooses one contestant by a constraint and an aim ("concede no more than KKBase,
 score the most"): the default is the best goal difference among those whose goals against are
 no worse than KKBase's, overall and against every opponent that a goals-against objective of
-the run names ("goals_against@wings"). The pick is chosen on the same matches it reports, so its
-difference to KKBase has a winner's curse: ``feaso benchmark`` on fresh matches measures it.
+the run names ("goals_against@wings"). A warm-started run's start can be guarded
+(``race.replace_start_p``): where it qualifies, another contestant replaces it only by beating it
+on the aim with a paired test that Holm's correction over every other contestant keeps below that
+level, so that a margin the race cannot tell from noise never replaces the strategy the run set
+out to improve. The pick is chosen on the same matches it reports, so its difference to KKBase
+has a winner's curse: ``feaso benchmark`` on fresh matches measures it.
 """
 
 from __future__ import annotations
 
-import csv
-import io
 import warnings
 from pathlib import Path
 
@@ -29,7 +31,7 @@ import numpy as np
 
 from feaso_jax import files
 from feaso_jax.ea import pareto
-from feaso_jax.engine.measures import FRONT_MEASURES, describe, measure_of, split_objective
+from feaso_jax.engine.measures import FRONT_MEASURES, measure_of, split_objective
 from feaso_jax.engine.stats import FitnessParams
 from feaso_jax.evaluation.pfem import Arena
 from feaso_jax.studies import significance
@@ -42,6 +44,8 @@ MEASURED = FRONT_MEASURES
 """What the front race reports per contestant (``engine.measures.MEASURES``), each a mean per match,
 and the run's objectives besides (``measured``)."""
 DEFAULT_AIM = "goal_difference"
+START = "start ("
+"""How the name of a warm-started run's start among the contestants begins."""
 
 
 def contestants(
@@ -59,7 +63,7 @@ def contestants(
     if start.size and start.tobytes() not in seen:
         seen.add(start.tobytes())
         strategies.append(start)
-        names.append(f"start ({start_name or 'the warm start'})")
+        names.append(f"{START}{start_name or 'the warm start'})")
     members = np.flatnonzero(pareto.front_mask(obj))
     for i in members[np.argsort(-obj[members, 0], kind="stable")]:
         if pop[i].tobytes() not in seen:
@@ -131,11 +135,13 @@ def race_front(
     writes: bool = True,
     on_contestant=None,
     aim: str = DEFAULT_AIM,
+    replace_start_p: float = 1.0,
 ) -> dict:
     """Play ``strategies`` (k, d; row 0 KKBase) on ``matches`` common fresh matches per opponent
-    column of ``arena`` and return the JSON-able record (module doc), picked with ``aim``
-    (``pick``). ``on_contestant(i, k)`` is called before each contestant plays; ``progress``: a
-    file to go on from and (``writes``) to keep each finished contestant's matches in."""
+    column of ``arena`` and return the JSON-able record (module doc), picked with ``aim`` and
+    the start's guard ``replace_start_p`` (``pick``). ``on_contestant(i, k)`` is called before
+    each contestant plays; ``progress``: a file to go on from and (``writes``) to keep each
+    finished contestant's matches in."""
     strategies = np.asarray(strategies, np.float32)
     if not np.array_equal(strategies[0], np.asarray(arena.home.space.x_seed, np.float32)):
         raise ValueError(
@@ -156,7 +162,9 @@ def race_front(
         played.append({m: _column_values(arena, got, m) for m in reported})
         if progress is not None and writes:
             files.keep(progress, identity, {"played": played})
-    return _record(arena, strategies, names, objectives, matches, seed, played, aim)
+    return _record(
+        arena, strategies, names, objectives, matches, seed, played, aim, replace_start_p
+    )
 
 
 def _load(progress: Path | None, identity: str, reported) -> list:
@@ -177,11 +185,14 @@ def _signed(measure: str, value):
     return measure_of(measure).maximised(np.asarray(value))
 
 
-def _record(arena, strategies, names, objectives, matches, seed, played, aim) -> dict:
+def _record(
+    arena, strategies, names, objectives, matches, seed, played, aim, replace_start_p
+) -> dict:
     reported = measured(objectives)
     per = [{m: np.asarray(p[m], np.float64) for m in reported} for p in played]
     means = np.array([[_signed(o, per[i][o].mean()) for o in objectives] for i in range(len(per))])
     on_front = pareto.front_mask(means)
+    start = next((i for i, name in enumerate(names) if name.startswith(START)), None)
     rows = []
     for i, name in enumerate(names):
         rows.append(
@@ -192,6 +203,11 @@ def _record(arena, strategies, names, objectives, matches, seed, played, aim) ->
                 "measures": {m: significance.mean_ci(per[i][m]) for m in reported},
                 "versus_kkbase": {m: significance.compare(per[i][m], per[0][m]) for m in reported}
                 if i
+                else None,
+                "versus_start": {
+                    m: significance.compare(per[i][m], per[start][m]) for m in reported
+                }
+                if start is not None and i != start
                 else None,
             }
         )
@@ -212,20 +228,30 @@ def _record(arena, strategies, names, objectives, matches, seed, played, aim) ->
             "front": [names[i] for i in front],
         },
     }
-    record["aim"] = aim
+    record.update(aim=aim, start=start, replace_start_p=replace_start_p)
     record["pick"] = pick(record)
     return record
 
 
-def pick(record: dict, aim: str | None = None, no_worse=None, weights: dict | None = None) -> dict:
+def pick(
+    record: dict,
+    aim: str | None = None,
+    no_worse=None,
+    weights: dict | None = None,
+    replace_start_p: float | None = None,
+) -> dict:
     """The contestant of a front race ``record`` that the rule chooses: among those whose mean of
     every ``no_worse`` measure (default ``default_no_worse``) is no worse than KKBase's (at most
     for goals against, at least for the others), the best mean of ``aim`` (default the run's
     own, ``race.front_aim``; or, given ``weights`` {measure: weight}, the best weighted sum of
     means, each measure in its own sense). KKBase always qualifies, so there is always an answer.
-    Returns {"index", "name", "rule", "strategy"}; a measure the race did not report is a
-    ``ValueError``."""
+    Where the record has a start that qualifies and ``replace_start_p`` (default the run's
+    ``race.replace_start_p``) is below 1, only the start and the contestants that beat it on
+    ``aim`` with a Holm-adjusted paired p below that level qualify (``beats_start``).
+    Returns {"index", "name", "rule", "strategy"}; a measure the race did not report, or weights
+    with a guarded start (the guard tests one measure), is a ``ValueError``."""
     aim = record.get("aim", DEFAULT_AIM) if aim is None else aim
+    level = record.get("replace_start_p", 1.0) if replace_start_p is None else replace_start_p
     no_worse = default_no_worse(record["objectives"]) if no_worse is None else no_worse
     known = measured(record["objectives"])
     for m in [aim, *no_worse, *(weights or {})]:
@@ -234,6 +260,16 @@ def pick(record: dict, aim: str | None = None, no_worse=None, weights: dict | No
     rows = record["contestants"]
     mean = lambda i, m: float(_signed(m, rows[i]["measures"][m]["mean"]))
     ok = [i for i in range(len(rows)) if all(mean(i, m) >= mean(0, m) for m in no_worse)]
+    start = record.get("start")
+    guarded = start in ok and level < 1.0
+    if guarded:
+        if weights:
+            raise ValueError(
+                "the start's guard (race.replace_start_p) tests one aim: give a replace-start "
+                "p of 1 with weights"
+            )
+        beats = beats_start(record, aim, level)
+        ok = [i for i in ok if i == start or i in beats]
     score = (
         (lambda i: sum(w * mean(i, m) for m, w in weights.items()))
         if weights
@@ -246,6 +282,11 @@ def pick(record: dict, aim: str | None = None, no_worse=None, weights: dict | No
         else f"the best {aim}"
     )
     rule = aim_text + (f" with {', '.join(no_worse)} no worse than KKBase's" if no_worse else "")
+    if guarded:
+        rule += (
+            f"; another than {rows[start]['name']} only where it beats it on {aim} with Holm "
+            f"p < {level:g}"
+        )
     return {
         "index": best,
         "name": rows[best]["name"],
@@ -254,106 +295,16 @@ def pick(record: dict, aim: str | None = None, no_worse=None, weights: dict | No
     }
 
 
-def load(path) -> dict:
-    """The front record of a run directory (its front.json) or of a front.json file; a
-    ``UserError`` with one line when there is none or it cannot be read."""
-    import json
-
-    from feaso_jax import userfiles
-    from feaso_jax.errors import UserError
-
-    path = Path(path)
-    file = path / "front.json" if path.is_dir() else path
-    if path.is_dir() and not file.exists():
-        raise UserError(
-            f"{path} has no front.json: it is not a finished multi-objective run (ea.algorithm = "
-            '"nsga2")'
-        )
-    try:
-        record = json.loads(userfiles.read_text(file, "front file", UserError))
-        if (
-            not isinstance(record, dict)
-            or not isinstance(record["contestants"], list)
-            or not record["contestants"]
-        ):
-            raise ValueError
-        for row in record["contestants"]:
-            if not isinstance(row["strategy"], list) or not all(
-                isinstance(row["measures"][m]["mean"], (int, float)) for m in MEASURED
-            ):
-                raise ValueError
-        if not isinstance(record["home"], str):
-            raise ValueError
-    except (ValueError, KeyError, TypeError):
-        raise UserError(f"{file}: not a front file of `feaso evolve` (front.json)") from None
-    return record
-
-
-def markdown(record: dict) -> str:
-    """The front race as Markdown: every contestant's measures and difference to KKBase."""
-    n = record["contestants"][0]["measures"]["goals_against"]["n"]
-    reported = measured(record["objectives"])
-    lines = [
-        f"# Front of {len(record['contestants']) - 1} strategies against "
-        f"{', '.join(record['opponents'])}",
-        "",
-        f"Objectives: {', '.join(record['objectives'])}. Re-measured on {n} fresh matches of "
-        f"{record['seconds']:g} s per contestant (the run did not select on them); KKBase plays "
-        "the same matches.",
-        "",
-        "| contestant | on the front | " + " | ".join(describe(m) for m in reported) + " |",
-        "| --- | --- |" + " --- |" * len(reported),
+def beats_start(record: dict, aim: str, level: float) -> list[int]:
+    """The contestants of a front ``record`` whose mean of ``aim`` is better than its start's with
+    a paired t-test p (two-sided, on the race's common matches) that Holm's correction over all
+    contestants but the start keeps below ``level``; a p that cannot be computed counts as 1."""
+    others = [i for i, row in enumerate(record["contestants"]) if row["versus_start"] is not None]
+    tests = [record["contestants"][i]["versus_start"][aim] for i in others]
+    p = [t["paired"]["p"] for t in tests]
+    adjusted = significance.holm([1.0 if not np.isfinite(x) else x for x in p]) if p else []
+    return [
+        i
+        for i, t, q in zip(others, tests, adjusted)
+        if q < level and _signed(aim, t["mean_difference"]) > 0
     ]
-    for row in record["contestants"]:
-        cells = []
-        for m in reported:
-            x, v = row["measures"][m], row["versus_kkbase"]
-            cells.append(
-                f"{x['mean']:.3f}"
-                + (
-                    ""
-                    if v is None
-                    else f" ({v[m]['mean_difference']:+.3f}, "
-                    f"p {significance.format_p(v[m]['paired']['p'], 'nan')})"
-                )
-            )
-        lines.append(
-            f"| {row['name']} | {'yes' if row['on_front'] else ''} | " + " | ".join(cells) + " |"
-        )
-    hv, p = record["hypervolume"], record["pick"]
-    lines += [
-        "",
-        "Differences to KKBase in brackets, with the paired t-test's p.",
-        "",
-        f"Hypervolume of the raced front over KKBase's point: **{hv['value']:.4f}** "
-        f"({len(hv['front'])} strategies; 0 when no strategy dominates KKBase).",
-        "",
-        f"Picked: **{p['name']}**, {p['rule']} (chosen on these matches: `feaso benchmark` "
-        "measures it afresh).",
-        "",
-    ]
-    return "\n".join(lines)
-
-
-def csv_text(record: dict, space) -> str:
-    """front.csv: one row per contestant: its measures (mean, CI, difference to KKBase, p) and
-    its strategy's parameters."""
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    head, reported = ["name", "on_front", "picked"], measured(record["objectives"])
-    for m in reported:
-        head += [m, f"{m}_low", f"{m}_high", f"{m}_difference", f"{m}_p"]
-    w.writerow(head + list(space.names))
-    for i, row in enumerate(record["contestants"]):
-        cells = [row["name"], int(row["on_front"]), int(i == record["pick"]["index"])]
-        for m in reported:
-            x, v = row["measures"][m], (row["versus_kkbase"] or {}).get(m)
-            cells += [
-                f"{x['mean']:.6g}",
-                f"{x['low']:.6g}",
-                f"{x['high']:.6g}",
-                "" if v is None else f"{v['mean_difference']:.6g}",
-                "" if v is None else f"{v['paired']['p']:.3g}",
-            ]
-        w.writerow(cells + [f"{v:.6g}" for v in row["strategy"]])
-    return buf.getvalue()

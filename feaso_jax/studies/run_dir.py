@@ -303,11 +303,11 @@ def write_race(path: Path, result: dict, team) -> None:
 def write_front(path: Path, record: dict, team) -> None:
     """front.json, front.csv and front.md, then best.json as the front's pick
     (``studies.front``)."""
-    from feaso_jax.studies import front
+    from feaso_jax.studies import front_files
 
     atomic_write(Path(path) / "front.json", json.dumps(finite(record), indent=1) + "\n")
-    atomic_write(Path(path) / "front.csv", front.csv_text(record, team.space))
-    atomic_write(Path(path) / "front.md", front.markdown(record))
+    atomic_write(Path(path) / "front.csv", front_files.csv_text(record, team.space))
+    atomic_write(Path(path) / "front.md", front_files.markdown(record))
     save_strategy(
         Path(path) / "best.json", np.asarray(record["pick"]["strategy"], np.float32), team
     )
