@@ -4,8 +4,10 @@ in; the counter that comes out is measured against the real team (docs/scouting.
 Per team, each step through the command line a user types, and skipped when its output is there
 (so a run that was stopped goes on from where it was):
 
-1. ``feaso match --home base --opponent TEAM --matches LOGS --logs DIR/TEAM/logs``: its logs;
-2. ``feaso scout DIR/TEAM/logs --side right --out DIR/TEAM/scouted``: the model;
+1. ``feaso match --home base --opponent TEAM --matches LOGS --logs DIR/TEAM/logs``: its logs (and
+   with ``--also-defence D`` as many against D, in DIR/TEAM/logs-D, on keys of seed + 500);
+2. ``feaso scout DIR/TEAM/logs --side right --out DIR/TEAM/scouted`` (``--also D=DIR/TEAM/logs-D``):
+   the model;
 3. ``feaso evolve --config CONFIG --set evaluation.opponents=[model] --out DIR/TEAM/counter``: the
    counter (``--resume`` when a run was started);
 4. KKBase, the counter and each ``--against`` strategy play the same ``--matches`` fresh matches of
@@ -36,6 +38,7 @@ import jax
 
 from feaso_jax import compile_cache, files
 from feaso_jax.studies import significance
+from feaso_jax.studies.match_logs import log_name
 
 MEASURES = ("goals_against", "goals_for", "goal_difference")
 
@@ -52,14 +55,22 @@ def counter_of(team: str, out: Path, args) -> Path:
     name = team.rpartition(":")[2] if ":" in team else Path(team).stem if team.endswith(".json") else team  # FILE.py:NAME -> NAME
     root = out / name
     logs, scouted, run = root / "logs", root / "scouted", root / "counter"
-    if not (scouted / "opponent.json").exists() and not (logs / f"match-{args.logs - 1}.log.gz").exists():
+    if not (scouted / "opponent.json").exists() and not (logs / log_name(args.logs - 1, args.logs)).exists():
         shutil.rmtree(logs, ignore_errors=True)  # a recording that was stopped half-way
         feaso("match", "--home", "base", "--opponent", team, "--matches", str(args.logs), "--seconds", str(args.log_seconds),
               "--seed", str(args.seed), "--logs", str(logs))
+    also = []
+    for d in args.also_defence:
+        more = root / f"logs-{Path(d).stem}"
+        also += ["--also", f"{d}={more}"]
+        if not (scouted / "opponent.json").exists() and not (more / log_name(args.logs - 1, args.logs)).exists():
+            shutil.rmtree(more, ignore_errors=True)
+            feaso("match", "--home", d, "--opponent", team, "--matches", str(args.logs), "--seconds", str(args.log_seconds),
+                  "--seed", str(args.seed + 500), "--logs", str(more))
     if "scout" not in args.steps:
         return run
     if not (scouted / "opponent.json").exists():
-        feaso("scout", str(logs), "--side", "right", "--out", str(scouted), "--seed", str(args.seed), *args.scout)
+        feaso("scout", str(logs), "--side", "right", "--out", str(scouted), "--seed", str(args.seed), *also, *args.scout)
     if "evolve" not in args.steps:
         return run
     if not (run / "best.json").exists():
@@ -125,6 +136,8 @@ def main(argv=None):
     ap.add_argument("--config", default="scout_cpu", help="the counter's evolve config")
     ap.add_argument("--set", action="append", default=[], help="an override of the counter's config (repeatable)")
     ap.add_argument("--scout", nargs=argparse.REMAINDER, default=[], help="what follows goes to feaso scout")
+    ap.add_argument("--also-defence", action="append", default=[],
+                    help="record as many logs of each team against this defence too and fit the model to both (repeatable)")
     ap.add_argument("--against", default="robust-general", help="comma-separated strategies the counter is compared with too")
     ap.add_argument("--matches", type=int, default=1000, help="fresh matches of the comparison")
     ap.add_argument("--seconds", type=float, default=300.0)

@@ -145,18 +145,27 @@ def test_scout_writes_a_style_file_that_names_a_team(tmp_path):
     r = feaso("match", "--home", "base", "--opponent", "swarm", "--matches", "6", "--seconds", "70", "--logs", str(lg))
     assert r.returncode == 0, r.stderr
     out = tmp_path / "scouted"
+    vs_rg = tmp_path / "vs-rg"  # the same team against another defence
+    r = feaso("match", "--home", "robust-general", "--opponent", "swarm", "--matches", "4", "--seconds", "70", "--logs", str(vs_rg))
+    assert r.returncode == 0, r.stderr
     r = feaso("scout", str(lg), str(DATA), "--side", "right", "--out", str(out), "--table", "16", "--table-matches", "1",
-              "--iterations", "2", "--design", "6", "--matches", "2", "--seconds", "60", "--check-matches", "6", "--starts", "2")
+              "--iterations", "2", "--design", "6", "--matches", "2", "--seconds", "60", "--check-matches", "6", "--starts", "2",
+              "--also", f"robust-general={vs_rg}")
     assert r.returncode == 0, r.stderr
     assert "sparkmonitor.log.gz: the right side has 0 players" in r.stderr and "demo.log.gz: too short" in r.stderr
     style = json.loads((out / "opponent.json").read_text())
     assert style["team"] == "styles" and set(style) == {"team", *SPACE.names}
     report = json.loads((out / "scout.json").read_text())
-    assert len(report["logs"]) == 6 and {s["log"] for s in report["skipped"]} >= {str(DATA / "demo.log.gz")}
+    assert len(report["logs"]) == 10 and {s["log"] for s in report["skipped"]} >= {str(DATA / "demo.log.gz")}
     fit = report["fit"]
     assert fit["settings"]["starts"] == 2 and len(fit["starts"]) == 2 and fit["start"] == fit["starts"][fit["search"]]
-    assert [m["measure"] for m in report["check"]["measures"]] == list(play_style.MEASURES)
-    assert "Not identified by these logs" in (out / "scout.md").read_text() and (out / "scout.png").stat().st_size > 1000
+    # every measure against KKBase, then each against robust-general as a measure of its own
+    assert [m["measure"] for m in report["check"]["measures"]] == [*play_style.MEASURES, *(f"{m}@robust-general" for m in play_style.MEASURES)]
+    assert [(d["defence"], d["logs"]) for d in report["check"]["defences"]] == [("KKBase", 6), ("robust-general", 4)]
+    assert fit["settings"]["homes"][0] == "base" and fit["settings"]["homes"][1].endswith("robust-general.json")
+    md = (out / "scout.md").read_text()
+    assert "Against KKBase (6 logs), robust-general (4 logs)" in md and "| goals@robust-general |" in md
+    assert "Not identified by these logs" in md and (out / "scout.png").stat().st_size > 1000
     r = feaso("match", "--opponent", str(out / "opponent.json"), "--matches", "2", "--seconds", "20")
     assert r.returncode == 0, r.stderr  # the style plays wherever a team is named
 
@@ -169,6 +178,9 @@ def test_no_usable_log_is_one_line_and_exit_2(tmp_path):
     assert "Traceback" not in r.stderr and "goalieTeam_0.rcg.gz: the right side has 1 player" in r.stderr
     r = feaso("scout", str(DATA / "sparkmonitor.log.gz"), "--side", "Nobody", "--out", str(tmp_path / "y"))
     assert r.returncode == 2 and "team 'Nobody' does not play in it" in r.stderr
+    for also, message in (("robust-general", "expected DEFENCE=LOG, got 'robust-general'"), ("nowhere.json=x", "nowhere.json")):
+        r = feaso("scout", str(DATA), "--side", "right", "--out", str(tmp_path / "z"), "--also", also)
+        assert r.returncode == 2 and message in r.stderr and "Traceback" not in r.stderr, r.stderr
 
 
 
@@ -176,7 +188,7 @@ def test_the_end_to_end_study_goes_on_where_it_stopped(tmp_path):
     """perf/scout_end_to_end.py at a tiny size: logs, a scout, a counter and the comparison; run
     again, it plays nothing and reports the same."""
     tiny = ["--teams", "direct", "--out", str(tmp_path / "e2e"), "--logs", "3", "--log-seconds", "70", "--matches", "6",
-            "--seconds", "20"]
+            "--seconds", "20", "--also-defence", "robust-general"]
     for s in ("ea.generations=1", "ea.population=4", "ea.parents=2", "ea.random_injections=1", "evaluation.replicas=1",
               "evaluation.styles=1", "evaluation.match_seconds=20", "race.candidates=2", "race.matches=2", "race.confirm_matches=4"):
         tiny += ["--set", s]
@@ -189,6 +201,9 @@ def test_the_end_to_end_study_goes_on_where_it_stopped(tmp_path):
     (row,) = report["rows"]
     assert row["team"] == "direct" and row["matches"] == 6 and len(row["tests"]) == 6  # 3 measures x (KKBase, robust-general)
     assert all(0 <= t["p"] <= t["holm_p"] <= 1 for t in row["tests"])
+    # the model is fitted to the team's logs against KKBase and against robust-general
+    assert len(list((tmp_path / "e2e" / "direct" / "logs-robust-general").glob("*.log.gz"))) == 3
+    assert [d["logs"] for d in row["model"]["defences"]] == [3, 3]
     assert (tmp_path / "e2e" / "report.md").read_text().count("| direct |") == 6
     race = json.loads((tmp_path / "e2e" / "direct" / "counter" / "race.json").read_text())
     assert row["pick"] == race["winner"]["name"] and f"| direct | {row['pick']} |" in (tmp_path / "e2e" / "report.md").read_text()

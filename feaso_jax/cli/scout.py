@@ -18,13 +18,16 @@ DESCRIPTION = (
     "table of simulated styles finds the region, a trust-region search on common-key designs the "
     "style). Writes DIR/opponent.json (a style file: a team wherever one is named), DIR/scout.md "
     "and DIR/scout.json (each measure: the logs', the model's, and whether they agree; the style "
-    "dimensions the logs cannot identify)."
+    "dimensions the logs cannot identify). With logs of the team against another defence too "
+    "(--also DEFENCE=LOG), the style must play like the team against both: how it reacts to a "
+    "change of defence is fitted too."
 )
 """What the subcommand does (its --help)."""
 
 EXAMPLES = [
     "feaso scout rival-logs/ --side RivalTeam --out scouted",
     "feaso scout match1.log.gz match2.log.gz --side right --out scouted --iterations 12",
+    "feaso scout vs-kkbase/ --also robust-general=vs-rg/ --side right --out scouted",
     "feaso evolve --config scout_cpu --set 'evaluation.opponents=[\"scouted/opponent.json\"]'",
 ]
 """Command lines for its --help."""
@@ -37,6 +40,32 @@ DESIGN = arg.bounded(
     "expected a design of [4, 1024] styles, got {v}",
 )
 """``--design``: the styles of one iteration's design, 4 .. 1024."""
+
+
+def defence(text: str) -> str:
+    """A defence logs were played against, as ``FitSettings.homes`` holds it: "base" (KKBase),
+    or the path of a strategy file (a shipped strategy's name, a run directory's best.json),
+    loaded and validated now."""
+    import argparse
+
+    from feaso_jax.teams.strategy import StrategyFileError, named_strategy
+
+    if text == "base":
+        return text
+    try:
+        return str(named_strategy(text)[0])
+    except StrategyFileError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
+def also(text: str) -> tuple[str, str]:
+    """``--also DEFENCE=LOG``: (the defence, ``defence``; a log, directory or archive)."""
+    import argparse
+
+    name, eq, path = text.partition("=")
+    if not eq or not name or not path:
+        raise argparse.ArgumentTypeError(f"expected DEFENCE=LOG, got {text!r}")
+    return defence(name), path
 
 
 def add(sub) -> None:
@@ -58,6 +87,23 @@ def add(sub) -> None:
         "--side", required=True, help="the scouted team: left, right, or its name in the logs"
     )
     arg.add_out(s, "a new (or empty) directory for the report and opponent.json", required=True)
+    s.add_argument(
+        "--defence",
+        type=defence,
+        default="base",
+        metavar="DEFENCE",
+        help="the defence the LOGs were played against: base (KKBase, the default), a shipped "
+        "strategy's name or a strategy file",
+    )
+    s.add_argument(
+        "--also",
+        type=also,
+        action="append",
+        default=[],
+        metavar="DEFENCE=LOG",
+        help="logs of the same team against another defence (repeatable; one DEFENCE may name "
+        "several LOGs): the style is fitted to play like the team against each",
+    )
     arg.count(s, "--table", "styles of the reference table (a Sobol sample of the box)", 1024)
     arg.count(s, "--table-matches", "matches of each reference-table style", 4)
     arg.count(s, "--iterations", "iterations of the local search", 12)
@@ -92,20 +138,30 @@ def run(args) -> int:
     def warn(message):
         print(f"feaso scout: warning: {message}", file=sys.stderr)
 
-    measures, names, skipped, played = scout.log_measures(
-        sources.match_logs(args.paths, warn), args.side, warn
-    )
-    for name, why in skipped:
-        warn(f"{name}: {why}; skipped")
-    if not len(names):
-        raise UserError(
-            f"no usable log of side {args.side!r} among {len(skipped)} "
-            f"({'see the warnings' if skipped else 'no match logs found'})"
+    paths = {args.defence: list(args.paths)}
+    for home, path in args.also:
+        paths.setdefault(home, []).append(path)
+    sets, names, skipped, played = [], [], [], []
+    for home, given in paths.items():
+        measures, usable, left, seconds = scout.log_measures(
+            sources.match_logs(given, warn), args.side, warn
         )
+        for name, why in left:
+            warn(f"{name}: {why}; skipped")
+        if not len(usable):
+            raise UserError(
+                f"no usable log of side {args.side!r} against {scout.defence_name(home)} among "
+                f"{len(left)} ({'see the warnings' if left else 'no match logs found'})"
+            )
+        sets.append(measures)
+        names, skipped, played = names + usable, skipped + left, [*played, *seconds]
+    measures = scout.side_by_side(sets)
     engine = arg.engine(args.physics)
     flags = ("table", "table_matches", "iterations", "design", "matches", "check_matches", "starts")
     seconds = args.seconds or scout.match_seconds(played)
-    fs = scout_fit.FitSettings(**{k: getattr(args, k) for k in flags}, seconds=seconds)
+    fs = scout_fit.FitSettings(
+        **{k: getattr(args, k) for k in flags}, seconds=seconds, homes=tuple(paths)
+    )
     print(
         f"{len(names)} logs of {args.side}; a reference table of {fs.table} styles x "
         f"{fs.table_matches} matches of {fs.seconds:g} s ...",

@@ -4,7 +4,9 @@
 1. ``log_measures``: every usable log of the team is reduced to the play-style measures of
    ``logs.play_style`` (positions only: a log has no kicks). A log that cannot be used (not a
    log, no play, too short, the side missing) is named with its reason and skipped.
-2. ``scout_fit.fit``: the style whose simulated matches measure like the logs.
+2. ``scout_fit.fit``: the style whose simulated matches measure like the logs. Logs of the team
+   against several defences (``FitSettings.homes``) stand side by side (``side_by_side``): each
+   measure against a second defence is a measure of its own, MEASURE@DEFENCE.
 3. ``check``: the fitted style on fresh matches, each measure's mean and CI beside the logs',
    agreeing when Welch's test does not tell them apart at 5 % after Holm's adjustment over the
    measures (a true style disagrees somewhere in about 5 % of checks, not in 1 - 0.95^11 = 43 %);
@@ -16,6 +18,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import jax.numpy as jnp
 import numpy as np
@@ -108,6 +111,41 @@ def log_measures(logs, side: str, warn=lambda message: None):
     )
 
 
+def defence_name(home: str) -> str:
+    """A defence of ``FitSettings.homes`` as a report names it: KKBase, or its strategy file's
+    name."""
+    return "KKBase" if home == "base" else Path(home).stem
+
+
+def measure_names(homes) -> list[str]:
+    """The side-by-side measures against ``homes`` (``scout_fit.simulate``): the first defence's
+    by their names, every other's as MEASURE@DEFENCE."""
+    return [
+        m if j == 0 else f"{m}@{defence_name(h)}"
+        for j, h in enumerate(homes)
+        for m in play_style.MEASURES
+    ]
+
+
+def side_by_side(sets) -> np.ndarray:
+    """The measures (n_j, K) of the logs against each defence as one (max n_j, K x sets) array:
+    set j's logs in its K columns, NaN below its last (the fit takes each column's mean and
+    spread over its own logs)."""
+    n = max(len(m) for m in sets)
+    return np.concatenate(
+        [np.vstack([m, np.full((n - len(m), m.shape[1]), np.nan)]) for m in sets], axis=1
+    )
+
+
+def logs_per_defence(measures: np.ndarray, homes) -> list[int]:
+    """How many logs against each of ``homes`` the side-by-side ``measures`` hold."""
+    k = len(play_style.MEASURES)
+    return [
+        int(np.isfinite(measures[:, j * k : (j + 1) * k]).any(axis=1).sum())
+        for j in range(len(homes))
+    ]
+
+
 def match_seconds(seconds) -> float:
     """The simulated matches' length for logs of these ``seconds`` of game time: their median,
     to 10 s, in [60, 600]. A measure's spread per match shrinks with the match's length (and the
@@ -126,16 +164,16 @@ def agreement(
     """Per measure the logs' and ``style``'s mean and CI on ``fs.check_matches`` fresh matches,
     Welch's p, Holm's over the measures, and whether they agree (module doc, step 3)."""
     model = simulate(
-        engine, np.asarray(style)[None], fs.check_matches, fs.seconds, seed, 2, 0, fs.home
+        engine, np.asarray(style)[None], fs.check_matches, fs.seconds, seed, 2, 0, fs.homes
     )[0]
     rows = []
-    for k, name in enumerate(play_style.MEASURES):
+    for k, name in enumerate(measure_names(fs.homes)):
         a, b = measures[:, k][np.isfinite(measures[:, k])], model[:, k][np.isfinite(model[:, k])]
         logs_ci, model_ci = significance.mean_ci(a, confidence), significance.mean_ci(b, confidence)
         rows.append(
             {
                 "measure": name,
-                "unit": play_style.UNITS[k],
+                "unit": play_style.UNITS[k % len(play_style.UNITS)],
                 "logs": logs_ci,
                 "model": model_ci,
                 "p": _welch_p(a, b),
@@ -188,7 +226,7 @@ def check(
             x = np.asarray(style, np.float32).copy()
             x[j] = v
             ends.append(x)
-    moved = simulate(engine, np.stack(ends), fs.probe_matches, fs.seconds, seed, 3, 0, fs.home)
+    moved = simulate(engine, np.stack(ends), fs.probe_matches, fs.seconds, seed, 3, 0, fs.homes)
     half = np.array(
         [(r["logs"]["high"] - r["logs"]["low"]) / 2 if r["given"] else np.nan for r in rows]
     )
@@ -200,13 +238,17 @@ def check(
             if len(a) < 2 or len(b) < 2 or not np.isfinite(half[k]):
                 continue
             if abs(b.mean() - a.mean()) > half[k] and _welch_p(a, b) < 0.01:
-                by.append(play_style.MEASURES[k])
+                by.append(rows[k]["measure"])
         probes.append({"dimension": name, "identified": bool(by), "moves": by})
+    per = logs_per_defence(measures, fs.homes)
     return {
         "measures": rows,
         "dimensions": probes,
         "matches": fs.check_matches,
-        "logs": int(len(measures)),
+        "logs": sum(per),
+        "defences": [
+            {"defence": defence_name(h), "home": h, "logs": n} for h, n in zip(fs.homes, per)
+        ],
     }
 
 
@@ -231,6 +273,14 @@ def markdown(result: dict, names: list[str], skipped: list) -> str:
     c = result["check"]
     lines = [
         f"# Scouting report: {c['logs']} logs",
+        "",
+        "Against "
+        + ", ".join(f"{d['defence']} ({d['logs']} logs)" for d in c["defences"])
+        + (
+            ": each measure against a second defence is a measure of its own (@DEFENCE)."
+            if len(c["defences"]) > 1
+            else "."
+        ),
         "",
         f"Fitted style: distance {result['fit']['distance']:.3f} (mean squared gap in the logs' "
         f"spreads) on fresh matches; checked on {c['matches']} more.",

@@ -1,8 +1,10 @@
 """Scouting's fit (docs/scouting.md): the style of the attack-style space whose simulated matches
-measure like a team's logs, by simulation-based fitting against ``home`` (KKBase by default: the
+measure like a team's logs, by simulation-based fitting against ``homes`` (KKBase by default: the
 defence a team's logs were recorded against, as near as we know it). A style's distance to the
 logs is the mean over the measures of the squared gap between its mean and the logs' mean, each
-in units of the logs' spread per match (``scales``).
+in units of the logs' spread per match (``scales``). With logs of the team against several
+defences, a style's measures against each stand side by side (K per defence): the fit must then
+reproduce how the team reacts to a change of defence, not only how it plays against one.
 
 1. A reference table (``reference_table``): a Sobol sample of the style box, a few matches
    each, and a quadratic response surface of every measure over the box (``surrogate``). It
@@ -48,7 +50,9 @@ class FitSettings:
     fraction of every style range); the matches' length (s); the fresh matches of the check and
     of each dimension's probe; the home side the styles play against; and the local searches
     run side by side, each from another of the response surface's best starts (a noisy search
-    can settle in a poorer fit than the one next to it: the fit is the best of them)."""
+    can settle in a poorer fit than the one next to it: the fit is the best of them). ``homes``:
+    the defences the logs were played against, each a home side of ``teams.home_side`` ("base"
+    for KKBase, or a strategy file's path); every style plays each of them."""
 
     table: int = 1024
     table_matches: int = 4
@@ -59,7 +63,7 @@ class FitSettings:
     seconds: float = 120.0
     check_matches: int = 64
     probe_matches: int = 16
-    home: str = "base"
+    homes: tuple[str, ...] = ("base",)
     starts: int = 1
 
 
@@ -71,11 +75,11 @@ def simulate(
     seed: int,
     stage: int,
     generation: int,
-    home: str = "base",
+    homes: tuple[str, ...] = ("base",),
 ):
-    """(styles, matches, K) the measures of every style (S, 13) in ``matches`` matches of
-    ``seconds`` against ``home``; every style plays the same keys, in device calls of at most
-    ``DEVICE_CALL`` matches."""
+    """(styles, matches, K x len(homes)) the measures of every style (S, 13) in ``matches``
+    matches of ``seconds`` against each of ``homes``, side by side in their order; every style
+    plays the same keys against each, in device calls of at most ``DEVICE_CALL`` matches."""
     styles = jnp.asarray(styles, jnp.float32)
     per_call = _styles_per_call(matches)
     i = np.tile(np.arange(matches), min(per_call, styles.shape[0]))
@@ -84,19 +88,22 @@ def simulate(
     for first in range(0, styles.shape[0], per_call):
         chunk = styles[first : first + per_call]
         n = chunk.shape[0] * matches
-        h, hp = home_side(home, keys[:n])
-        _, frames = rollout.play_matches(
-            engine,
-            h,
-            STYLES,
-            hp,
-            jnp.repeat(chunk, matches, axis=0),
-            keys[:n],
-            seconds,
-            record=True,
-        )
-        m = play_style.measure_matches(frames, engine.decision_dt, side=1)
-        out.append(np.asarray(m, np.float64).reshape(chunk.shape[0], matches, -1))
+        each = []
+        for home in homes:
+            h, hp = home_side(home, keys[:n])
+            _, frames = rollout.play_matches(
+                engine,
+                h,
+                STYLES,
+                hp,
+                jnp.repeat(chunk, matches, axis=0),
+                keys[:n],
+                seconds,
+                record=True,
+            )
+            m = play_style.measure_matches(frames, engine.decision_dt, side=1)
+            each.append(np.asarray(m, np.float64).reshape(chunk.shape[0], matches, -1))
+        out.append(np.concatenate(each, axis=-1))
     return np.concatenate(out)
 
 
@@ -131,7 +138,7 @@ def _styles_per_call(matches: int) -> int:
 
 def reference_table(engine, fs: FitSettings = FitSettings(), seed: int = 0, on_chunk=None) -> dict:
     """The reference table: ``fs.table`` styles spread over the box (a scrambled Sobol sequence,
-    ``scipy.stats.qmc``), each measured in ``fs.table_matches`` matches against ``fs.home``.
+    ``scipy.stats.qmc``), each measured in ``fs.table_matches`` matches against ``fs.homes``.
     Returns {"z": (N, 13) the styles scaled to [0, 1], "measures": (N, m, K)}. It depends on
     no log: one table serves every team scouted with the same settings. ``on_chunk(styles done)``
     follows its progress."""
@@ -142,7 +149,7 @@ def reference_table(engine, fs: FitSettings = FitSettings(), seed: int = 0, on_c
     for i in range(0, fs.table, chunk):
         chunks.append(
             simulate(
-                engine, _unit(z[i : i + chunk]), fs.table_matches, fs.seconds, seed, 4, i, fs.home
+                engine, _unit(z[i : i + chunk]), fs.table_matches, fs.seconds, seed, 4, i, fs.homes
             )
         )
         if on_chunk is not None:
@@ -322,7 +329,14 @@ def fit(
         ]
         mean = _nanmean(
             simulate(
-                engine, _unit(np.concatenate(designs)), fs.matches, fs.seconds, seed, 0, it, fs.home
+                engine,
+                _unit(np.concatenate(designs)),
+                fs.matches,
+                fs.seconds,
+                seed,
+                0,
+                it,
+                fs.homes,
             ),
             1,
         )
@@ -348,7 +362,7 @@ def fit(
             seed,
             1,
             0,
-            fs.home,
+            fs.homes,
         ),
         target,
         scale,

@@ -39,7 +39,7 @@ def recovery(
     done=(),
 ) -> dict:
     """Parameter recovery: ``points`` styles drawn uniformly from the box, each measured on ``logs``
-    simulated matches of ``fs.seconds`` against ``fs.home`` (the logs: an engine match and its
+    simulated matches of ``fs.seconds`` against ``fs.homes`` (the logs: an engine match and its
     SimSpark log give the same measures), fitted back (``fit``, one reference table for all) and
     checked (``check``). The true style is checked against its own logs too, on the same fresh
     keys: how often the truth itself agrees is the ceiling of the test. Returns per point the
@@ -65,7 +65,7 @@ def recovery(
             continue
         if table is None:  # one table for every point, built only if a point is to be measured
             table = reference_table(engine, fs, seed + 10_000)
-        measured = simulate(engine, truth[p][None], logs, fs.seconds, seed, 8 + p, 0, fs.home)[0]
+        measured = simulate(engine, truth[p][None], logs, fs.seconds, seed, 8 + p, 0, fs.homes)[0]
         fitted = fit(engine, measured, fs, seed + 1 + p, table)
         c = scout.check(engine, measured, fitted["style"], fs, seed + 1 + p)
         own = scout.agreement(engine, measured, truth[p], fs, seed + 1 + p)
