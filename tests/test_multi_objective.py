@@ -34,6 +34,7 @@ start = "robust-general"
 [race]
 confirm_matches = 4
 front_aim = "goals_against"
+replace_start_p = 0.5
 """
 
 
@@ -81,11 +82,16 @@ def test_a_run_writes_its_raced_front_and_its_pick(run):
     assert "goals against per match against wings" in (out / "front.md").read_text()
     # the run's pick (race.front_aim): the fewest goals against of the contestants that concede no
     # more than KKBase overall and against the objective's opponent, the start among them
-    assert record["aim"] == "goals_against"
-    assert record["pick"]["rule"] == "the best goals_against with goals_against, goals_against@wings no worse than KKBase's"
+    # (race.replace_start_p): where the start qualifies, only the contestants that beat it on
+    # goals against with a Holm p below 0.5 may replace it
+    assert record["aim"] == "goals_against" and record["replace_start_p"] == 0.5
+    guarded = ga_no_worse(rows, 1)
+    assert record["pick"]["rule"] == "the best goals_against with goals_against, goals_against@wings no worse than KKBase's" + (
+        "; another than start (robust-general) only where it beats it on goals_against with Holm p < 0.5" if guarded else "")
     ga = lambda i, m: rows[i]["measures"][m]["mean"]
     assert all(ga(record["pick"]["index"], m) <= ga(0, m) for m in ("goals_against", "goals_against@wings"))
-    eligible = [i for i in range(len(rows)) if ga(i, "goals_against@wings") <= ga(0, "goals_against@wings")]
+    eligible = [i for i in range(len(rows)) if ga_no_worse(rows, i)
+                and (not guarded or i in [1, *front.beats_start(record, "goals_against", 0.5)])]
     assert ga(record["pick"]["index"], "goals_against") == min(ga(i, "goals_against") for i in eligible)
     for row in rows:  # goal difference is goals for - goals against, match by match
         m = row["measures"]
@@ -95,8 +101,8 @@ def test_a_run_writes_its_raced_front_and_its_pick(run):
                    for m in record["objectives"]] for r in rows])
     assert [r["on_front"] for r in rows] == front_mask(F)
     assert record["hypervolume"]["value"] >= 0.0
-    # every contestant but the start has its paired test against it; the guard is off by default
-    assert record["start"] == 1 and record["replace_start_p"] == 1.0
+    # every contestant but the start has its paired test against it
+    assert record["start"] == 1
     assert [r["versus_start"] is None for r in rows] == [i == 1 for i in range(len(rows))]
     assert rows[0]["versus_start"]["goals_against"]["mean_difference"] == pytest.approx(ga(0, "goals_against") - ga(1, "goals_against"))
     best = json.loads((out / "best.json").read_text())
@@ -147,21 +153,24 @@ def test_pick_by_a_rule_writes_a_strategy_file(run, tmp_path):
     out, _ = run
     record = json.loads((out / "front.json").read_text())
     rows = record["contestants"]
-    r = pick(str(out), "--aim", "goals_for", "--no-worse", "none", "--out", str(tmp_path / "p.json"))
+    # the rules below unguarded (--replace-start-p 1); the run's own guard (0.5) after them
+    r = pick(str(out), "--aim", "goals_for", "--no-worse", "none", "--out", str(tmp_path / "p.json"), "--replace-start-p", "1")
     assert r.returncode == 0, r.stderr
     most = max(range(len(rows)), key=lambda i: (rows[i]["measures"]["goals_for"]["mean"], -i))
     assert json.loads((tmp_path / "p.json").read_text())["team"] == "koalas-full"
     assert rows[most]["name"] in r.stdout
-    r = pick(str(out), "--json", "--weight", "goals_for=1", "--weight", "goals_against=3")
+    r = pick(str(out), "--json", "--weight", "goals_for=1", "--weight", "goals_against=3", "--replace-start-p", "1")
     got = json.loads(r.stdout)
     score = lambda i: rows[i]["measures"]["goals_for"]["mean"] - 3 * rows[i]["measures"]["goals_against"]["mean"]
     ok = [i for i in range(len(rows)) if rows[i]["measures"]["goals_against"]["mean"] <= rows[0]["measures"]["goals_against"]["mean"]]
     assert got["index"] == max(ok, key=lambda i: (score(i), -i))
-    r = pick(str(out), "--json", "--no-worse", "goals_against@wings")
+    r = pick(str(out), "--json", "--no-worse", "goals_against@wings", "--replace-start-p", "1")
     got = json.loads(r.stdout)
-    assert got["rule"] == "the best goals_against with goals_against@wings no worse than KKBase's"  # the run's aim
+    assert got["rule"].startswith("the best goals_against with goals_against@wings no worse than KKBase's")  # the run's aim
     ok = [i for i in range(len(rows)) if rows[i]["measures"]["goals_against@wings"]["mean"] <= rows[0]["measures"]["goals_against@wings"]["mean"]]
     assert got["index"] == max(ok, key=lambda i: (-rows[i]["measures"]["goals_against"]["mean"], -i))
+    r = pick(str(out), "--weight", "goals_for=1")  # the run's guard tests one measure
+    assert (r.returncode, "tests one aim" in r.stderr) == ((2, True) if ga_no_worse(rows, 1) else (0, False)), r.stderr
     # the start's guard from the command line: the start, or a contestant the paired tests let past it
     r = pick(str(out), "--json", "--replace-start-p", "0.05")
     got, guarded = json.loads(r.stdout), ga_no_worse(rows, 1)
