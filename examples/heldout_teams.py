@@ -19,23 +19,10 @@ import jax.numpy as jnp
 from feaso_jax.engine.field import FIELD
 from feaso_jax.engine.policy import Team
 from feaso_jax.engine.vectors import norm
-from feaso_jax.teams.opponents import (
-    best_dribble,
-    best_shot,
-    distance_to_goal,
-    formation,
-    lane_clearance,
-    take_ball,
-)
+from feaso_jax.teams.opponents import best_dribble, formation, lane_clearance, shot_or, take_ball
 
 HL, HW = FIELD.half_length, FIELD.half_width
 N = 11
-
-
-def _shot_or(obs, shoot_from, lane, otherwise):
-    aim, clear = best_shot(obs.ball_pos, obs.opp_pos)
-    dist = distance_to_goal(obs.ball_pos)
-    return jnp.where((dist < shoot_from) & ((clear > lane) | (dist < 4.0)), aim, otherwise)
 
 
 LONGBALL_BASE = jnp.array([[-14.5, 0.0], [-11.0, 2.0], [-11.0, -2.0], [-10.0, 6.0], [-10.0, -6.0],
@@ -51,7 +38,7 @@ def longball_act(params, obs, key):
     target = target.at[9:].set(jnp.stack([jnp.full(2, last_line), jnp.array([2.5, -2.5])], axis=1))
     switch = jnp.stack([jnp.minimum(ball[0] + 18.0, HL - 2.0), -jnp.where(ball[1] >= 0, 1.0, -1.0) * 6.0])
     aim = jnp.where(ball[0] < HL / 3, switch, best_dribble(ball, obs.opp_pos, 4.0))
-    return take_ball(obs, target, _shot_or(obs, 16.0, 0.4, aim))
+    return take_ball(obs, target, shot_or(obs.ball_pos, obs.opp_pos, 16.0, 0.4, aim))
 
 
 COUNTER_BASE = jnp.array([[-14.5, 0.0], [-12.0, 2.5], [-12.0, -2.5], [-11.0, 6.0], [-11.0, -6.0],
@@ -71,7 +58,7 @@ def counter_act(params, obs, key):
     ahead = jnp.where(open_lane & ~obs.own_fallen & (obs.own_pos[:, 0] > ball[0] + 3.0), obs.own_pos[:, 0], -jnp.inf)
     j = jnp.argmax(ahead)
     aim = jnp.where(jnp.isfinite(ahead[j]), obs.own_pos[j] + jnp.array([1.5, 0.0]), best_dribble(ball, obs.opp_pos, 5.0))
-    return take_ball(obs, target, _shot_or(obs, 11.0, 0.2, aim))
+    return take_ball(obs, target, shot_or(obs.ball_pos, obs.opp_pos, 11.0, 0.2, aim))
 
 
 OVERLOAD_BASE = jnp.array([[-14.5, 0.0], [-10.0, 2.0], [-10.0, -2.0], [-7.0, 0.0], [-4.0, 5.0],
@@ -88,7 +75,7 @@ def overload_act(params, obs, key):
     spot = jnp.array([HL - 5.0, 0.0])
     cut = ball + 3.0 * (spot - ball) / jnp.maximum(norm(spot - ball), 1e-6)
     aim = jnp.where(ball[0] > 0, cut, best_dribble(ball, obs.opp_pos, 6.0))
-    return take_ball(obs, target, _shot_or(obs, 13.0, 0.2, aim))
+    return take_ball(obs, target, shot_or(obs.ball_pos, obs.opp_pos, 13.0, 0.2, aim))
 
 
 LONGBALL = Team("longball", "a deep 4-4-2 playing long switches behind the defence", longball_act, speed=1.3, kick_noise=0.4)

@@ -20,23 +20,10 @@ import jax.numpy as jnp
 from feaso_jax.engine.field import FIELD
 from feaso_jax.engine.policy import Team
 from feaso_jax.engine.vectors import norm
-from feaso_jax.teams.opponents import (
-    best_dribble,
-    best_shot,
-    distance_to_goal,
-    formation,
-    lane_clearance,
-    take_ball,
-)
+from feaso_jax.teams.opponents import best_dribble, formation, lane_clearance, shot_or, take_ball
 
 HL, HW = FIELD.half_length, FIELD.half_width
 N = 11
-
-
-def _shot_or(obs, shoot_from, lane, otherwise):
-    aim, clear = best_shot(obs.ball_pos, obs.opp_pos)
-    dist = distance_to_goal(obs.ball_pos)
-    return jnp.where((dist < shoot_from) & ((clear > lane) | (dist < 4.0)), aim, otherwise)
 
 
 CROSSER_BASE = jnp.array([[-14.5, 0.0], [-10.0, 5.0], [-10.0, -5.0], [-11.0, 1.5], [-11.0, -1.5],
@@ -59,7 +46,7 @@ def crosser_act(params, obs, key):
     cross = jnp.array([HL - 4.0, -1.0]) * jnp.stack([1.0, side])
     aim = jnp.where(ball[0] < 0, out_wide, jnp.where(ball[0] > HL - 3.5, cross, down_flank))
     aim = jnp.where(jnp.abs(ball[1]) < 3.0, jnp.where(ball[0] < 0, out_wide, best_dribble(ball, obs.opp_pos, 4.0)), aim)
-    return take_ball(obs, target, _shot_or(obs, 11.0, 0.25, aim))
+    return take_ball(obs, target, shot_or(obs.ball_pos, obs.opp_pos, 11.0, 0.25, aim))
 
 
 THROUGH_BASE = jnp.array([[-14.5, 0.0], [-9.0, 6.0], [-9.0, -6.0], [-10.0, 2.0], [-10.0, -2.0],
@@ -79,7 +66,7 @@ def through_act(params, obs, key):
     open_lane = (lane_clearance(ball, space, obs.opp_pos) > 0.8) & ~obs.own_fallen[7:] & (space[:, 0] > ball[0] + 2.0)
     j = jnp.argmax(jnp.where(open_lane, room, -jnp.inf))
     aim = jnp.where(open_lane[j], space[j], best_dribble(ball, obs.opp_pos, 4.0))
-    return take_ball(obs, target, _shot_or(obs, 14.0, 0.25, aim))
+    return take_ball(obs, target, shot_or(obs.ball_pos, obs.opp_pos, 14.0, 0.25, aim))
 
 
 CROSSER = Team("crosser", "a 4-3-3 crossing from the byline to a centre-forward", crosser_act, speed=1.55, kick_noise=0.3)

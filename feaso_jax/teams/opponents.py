@@ -148,15 +148,21 @@ def cover_point(ball, distance):
     return ball + distance * (own_goal - ball) / jnp.maximum(norm(own_goal - ball), 1e-6)
 
 
+def shot_or(ball, opp_pos, shoot_from, lane, otherwise):
+    """The widest shot when within ``shoot_from`` metres of the goal with a lane wider than
+    ``lane`` m (or from point-blank range, 4 m); otherwise the aim ``otherwise``."""
+    aim, clear = best_shot(ball, opp_pos)
+    dist = distance_to_goal(ball)
+    return jnp.where((dist < shoot_from) & ((clear > lane) | (dist < 4.0)), aim, otherwise)
+
+
 def shoot_or_dribble(ball, opp_pos, shoot_from):
     """Shoot through the widest lane when within ``shoot_from`` metres and the lane is open (or
     from point-blank range); otherwise play into space toward the goal: a 10 m ball out of our
     own half; in theirs a 6 m ball, or a 3.5 m dribble when an opponent is within 2 m."""
-    aim, clear = best_shot(ball, opp_pos)
-    shoot = (distance_to_goal(ball) < shoot_from) & ((clear > 0.3) | (distance_to_goal(ball) < 4.0))
     pressed = jnp.min(norm(opp_pos - ball)) < 2.0
     length = jnp.where(ball[0] < 0, 10.0, jnp.where(pressed, 3.5, 6.0))
-    return jnp.where(shoot, aim, best_dribble(ball, opp_pos, length))
+    return shot_or(ball, opp_pos, shoot_from, 0.3, best_dribble(ball, opp_pos, length))
 
 
 DIRECT_COVER = 3  # the defender who stands between the ball and our goal
