@@ -240,8 +240,11 @@ def test_a_guarded_start_is_replaced_only_by_a_significant_win():
     assert front.pick(r)["name"] == "start (rg)"  # 0.01 fewer goals is no reason to leave the start
     assert "beats it on goals_against with Holm p < 0.05" in front.pick(r)["rule"]
     assert front.pick(r, replace_start_p=1.0)["name"] == "noise"  # the unguarded rule: any better mean
-    r = record(["KKBase", "start (rg)", "noise", "clear"])
+    per["same"] = per["start (rg)"]  # no test (p NaN; null in a front.json): never a win
+    r = record(["KKBase", "start (rg)", "noise", "clear", "same"])
     assert front.beats_start(r, "goals_against", 0.05) == [3] and front.pick(r)["name"] == "clear"
+    r["contestants"][4]["versus_start"]["goals_against"]["paired"]["p"] = None
+    assert front.beats_start(r, "goals_against", 0.05) == [3]
     with pytest.raises(ValueError, match="tests one aim"):
         front.pick(r, weights={"goals_against": 1.0})
     assert front.pick(r, weights={"goals_against": 1.0}, replace_start_p=1.0)["name"] == "clear"

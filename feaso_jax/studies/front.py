@@ -298,11 +298,12 @@ def pick(
 def beats_start(record: dict, aim: str, level: float) -> list[int]:
     """The contestants of a front ``record`` whose mean of ``aim`` is better than its start's with
     a paired t-test p (two-sided, on the race's common matches) that Holm's correction over all
-    contestants but the start keeps below ``level``; a p that cannot be computed counts as 1."""
+    contestants but the start keeps below ``level``; a p that cannot be computed (NaN, or null in
+    a front.json) counts as 1."""
     others = [i for i, row in enumerate(record["contestants"]) if row["versus_start"] is not None]
     tests = [record["contestants"][i]["versus_start"][aim] for i in others]
     p = [t["paired"]["p"] for t in tests]
-    adjusted = significance.holm([1.0 if not np.isfinite(x) else x for x in p]) if p else []
+    adjusted = significance.holm([x if x is not None and np.isfinite(x) else 1.0 for x in p])
     return [
         i
         for i, t, q in zip(others, tests, adjusted)
