@@ -26,6 +26,7 @@ import feaso_jax
 feaso_jax.configure_cpu()  # the CLI's CPU set-up, before the engine's modules start JAX
 
 import argparse
+import hashlib
 import json
 import os
 import shutil
@@ -73,13 +74,20 @@ def counter_of(team: str, out: Path, args) -> Path:
         feaso("scout", str(logs), "--side", "right", "--out", str(scouted), "--seed", str(args.seed), *also, *args.scout)
     if "evolve" not in args.steps:
         return run
-    if not (run / "best.json").exists():
+    if not finished(run):
         if (run / "run.json").exists():
             feaso("evolve", "--resume", str(run))
         else:
             feaso("evolve", "--config", args.config, "--seed", str(args.seed), "--out", str(run),
                   "--set", f'evaluation.opponents=["{scouted / "opponent.json"}"]', *sum((["--set", s] for s in args.set), []))
     return run
+
+
+def finished(run: Path) -> bool:
+    """Whether the counter's run has ended: its answer raced (front.json, race.json) or its plots
+    written. A stopped run has a best.json too (the best so far, kept every generation), so that
+    file alone says nothing."""
+    return any((run / name).exists() for name in ("front.json", "race.json", "plots"))
 
 
 def pick_of(run: Path) -> str:
@@ -154,7 +162,8 @@ def main(argv=None):
         if "compare" not in args.steps:
             continue
         kept = run.parent / "compare.json"  # each team's comparison kept, so a stopped study keeps what it measured
-        same = {"matches": args.matches, "seconds": args.seconds, "seed": args.seed, "against": args.against}
+        same = {"matches": args.matches, "seconds": args.seconds, "seed": args.seed, "against": args.against,
+                "counter": hashlib.sha256((run / "best.json").read_bytes()).hexdigest()}  # a new answer is compared again
         row = json.loads(kept.read_text()) if kept.exists() else None
         if row is None or row.get("settings") != same:
             row = {**compare(team, run, args), "settings": same}

@@ -4,6 +4,7 @@ known style; the real logs in tests/data are reported, not fitted. Real matches 
 
 import dataclasses
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -87,8 +88,6 @@ def test_recovery_counts_the_points_that_agree_per_point_and_over_the_study(engi
 def test_a_counter_that_kept_its_start_has_the_starts_matches(tmp_path):
     """A raced-start run that answered with robust-general: the comparison plays it once, and the
     report names the pick."""
-    import shutil
-
     root = Path(__file__).parent.parent
     team = tmp_path / "e2e" / "direct"
     shutil.copytree(root / "docs" / "results" / "scout-e2e" / "direct" / "scouted", team / "scouted")
@@ -209,4 +208,10 @@ def test_the_end_to_end_study_goes_on_where_it_stopped(tmp_path):
     assert row["pick"] == race["winner"]["name"] and f"| direct | {row['pick']} |" in (tmp_path / "e2e" / "report.md").read_text()
     again = subprocess.run(script, capture_output=True, text=True, env=ENV, timeout=900)
     assert again.returncode == 0 and "+ feaso" not in again.stderr, again.stderr  # every step was there
+    assert json.loads(again.stdout)["rows"] == report["rows"]
+    # a counter run that stopped before its race has a best.json (the best so far): it is resumed
+    (tmp_path / "e2e" / "direct" / "counter" / "race.json").unlink()
+    shutil.rmtree(tmp_path / "e2e" / "direct" / "counter" / "plots")
+    again = subprocess.run(script, capture_output=True, text=True, env=ENV, timeout=900)
+    assert again.returncode == 0 and "+ feaso evolve --resume" in again.stderr, again.stderr
     assert json.loads(again.stdout)["rows"] == report["rows"]
