@@ -32,17 +32,19 @@ def _arena(cfg):
 
 
 def test_an_attack_evolved_against_a_weak_defence_finds_its_hole():
-    """A defence with every defender as far from its goal as the box allows: five generations of
+    """A defence with every defender as far from its goal as the box allows: ten generations of
     the adversary (8 attacks, 4 matches of 60 s each) against it alone find an attack that, on
-    64 fresh matches, scores far more against it than the style space's seed (direct's style)."""
+    128 fresh matches, scores far more against it than the style space's seed (direct's style).
+    (Five generations found one only on some seeds and machines: 0.25 goals against the seed's
+    0.19 on one, 0.46 on another.)"""
     cfg = config.from_dict({"ea": {"generations": 1}, "evaluation": {"opponents": ["direct"], "match_seconds": 60.0},
                             "adversary": {"population": 8, "defences": 1, "replicas": 4, "archive": 1}})
     arena = _arena(cfg)
     weak = np.asarray(UPPER, np.float32)[None]
-    state, best, goals = adversary.evolve_attacks(arena, cfg, 0, weak, 5)
-    assert best.shape == (6, SPACE.dim) and goals.shape == (6,)
+    state, best, goals = adversary.evolve_attacks(arena, cfg, 0, weak, 10)
+    assert best.shape == (11, SPACE.dim) and goals.shape == (11,)
     found = SPACE.lo + np.clip(np.asarray(state.es_state.mean), 0.0, 1.0) * (SPACE.hi - SPACE.lo)  # CMA-ES's answer
-    n = 64
+    n = 128
     keys = rollout.match_keys(99, jnp.arange(n))
 
     def goals_against(style):
