@@ -44,18 +44,9 @@ DESIGN = arg.bounded(
 
 def defence(text: str) -> str:
     """A defence logs were played against, as ``FitSettings.homes`` holds it: "base" (KKBase),
-    or the path of a strategy file (a shipped strategy's name, a run directory's best.json),
-    loaded and validated now."""
-    import argparse
-
-    from feaso_jax.teams.strategy import StrategyFileError, named_strategy
-
-    if text == "base":
-        return text
-    try:
-        return str(named_strategy(text)[0])
-    except StrategyFileError as e:
-        raise argparse.ArgumentTypeError(str(e)) from None
+    or the path of a strategy file (``arguments.strategy_source``: a shipped strategy's name, a
+    run directory's best.json), loaded and validated now."""
+    return text if text == "base" else arg.strategy_source(text)[0]
 
 
 def also(text: str) -> tuple[str, str]:

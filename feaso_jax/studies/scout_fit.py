@@ -48,7 +48,7 @@ class FitSettings:
     """The fit's budget: the reference table's styles and matches per style; the local search's
     iterations, design points per iteration and matches per point, and its first trust radius (a
     fraction of every style range); the matches' length (s); the fresh matches of the check and
-    of each dimension's probe; the home side the styles play against; and the local searches
+    of each dimension's probe; and the local searches
     run side by side, each from another of the response surface's best starts (a noisy search
     can settle in a poorer fit than the one next to it: the fit is the best of them). ``homes``:
     the defences the logs were played against, each a home side of ``teams.home_side`` ("base"
