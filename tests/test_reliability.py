@@ -515,8 +515,10 @@ def test_ctrl_c_at_any_moment_ends_with_one_line(after):
     """Ctrl-C while the command imports, compiles or plays: exit code 130 and one line, never a
     traceback and never an interrupt that JAX's callbacks swallow (the run would go on). Until the
     arguments are read the process ends at once: an interrupt raised inside the import of JAX's
-    native modules aborted it (exit 134) or crashed it (139) about 0.2 s in."""
-    p = subprocess.Popen([sys.executable, "-m", "feaso_jax", "match", "--matches", "64", "--seconds", "120"],
+    native modules aborted it (exit 134) or crashed it (139) about 0.2 s in. The match is long
+    enough to be still playing at 5 s on an idle machine with a warm compile cache (64 matches of
+    120 s had ended by then)."""
+    p = subprocess.Popen([sys.executable, "-m", "feaso_jax", "match", "--matches", "512", "--seconds", "300"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
     time.sleep(after)
     p.send_signal(signal.SIGINT)
